@@ -1,0 +1,121 @@
+"""Machine profile: what the target V-bed can do (read from TOML, defaults for an SWG091N2).
+
+Every layer that needs a machine limit takes a ``MachineProfile``: the scheduler (needle count,
+racking, stacked loops, carriers), the ``.dat`` codec (bed width, stitch and speed ranges), the
+simulator (it enforces the same limits) and the station (which profile a job uses).
+
+TOML layout (all keys optional; unknown keys are an error, so a typo is not silently ignored)::
+
+    model = "SWG091N2"
+    gauge = 15            # needles per inch
+    needles = 540         # needles per bed (36 in at 15 gauge), numbered 1..needles
+    rack_limit = 4        # |racking| in needle pitches
+    max_stacked = 2       # loops one needle may hold
+    carriers = ["1", "2", "3", "4", "5", "6", "7", "8", "9", "10"]
+    stitch_number = 5     # default x-stitch-number for knitting
+    stitch_range = [1, 120]
+    speed_number = 0
+    speed_range = [0, 15]
+    sliders = true
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+from planner.errors import ProfileError
+
+SWG_CARRIERS = tuple(str(c) for c in range(1, 11))
+
+
+@dataclass(frozen=True)
+class MachineProfile:
+    model: str = "SWG091N2"
+    gauge: int = 15
+    needles: int = 540
+    rack_limit: int = 4
+    max_stacked: int = 2
+    carriers: tuple[str, ...] = field(default=SWG_CARRIERS)
+    stitch_number: int = 5
+    stitch_range: tuple[int, int] = (1, 120)
+    speed_number: int = 0
+    speed_range: tuple[int, int] = (0, 15)
+    sliders: bool = True
+
+    def __post_init__(self) -> None:
+        def bad(key: str, message: str) -> ProfileError:
+            return ProfileError(f"machine profile: {key} {message}")
+
+        if not (1 <= self.needles <= 2000):
+            raise bad("needles", f"= {self.needles} is out of range 1..2000")
+        if not (0 <= self.rack_limit <= 8):
+            raise bad("rack_limit", f"= {self.rack_limit} is out of range 0..8 (SWG converter "
+                      "limit is 8)")
+        if not (1 <= self.max_stacked <= 4):
+            raise bad("max_stacked", f"= {self.max_stacked} is out of range 1..4")
+        if not self.carriers or len(set(self.carriers)) != len(self.carriers):
+            raise bad("carriers", "must be a non-empty list of distinct names")
+        for key in ("stitch_range", "speed_range"):
+            lo, hi = getattr(self, key)
+            if lo > hi:
+                raise bad(key, f"= [{lo}, {hi}] is empty")
+        if not (self.stitch_range[0] <= self.stitch_number <= self.stitch_range[1]):
+            raise bad("stitch_number", f"= {self.stitch_number} is outside stitch_range "
+                      f"{list(self.stitch_range)}")
+        if not (self.speed_range[0] <= self.speed_number <= self.speed_range[1]):
+            raise bad("speed_number", f"= {self.speed_number} is outside speed_range "
+                      f"{list(self.speed_range)}")
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["carriers"] = list(self.carriers)
+        d["stitch_range"] = list(self.stitch_range)
+        d["speed_range"] = list(self.speed_range)
+        return d
+
+
+def profile_from_dict(data: dict, source: str = "machine profile") -> MachineProfile:
+    """Build a profile from parsed TOML; names the unknown key or the wrong type."""
+    known = {f.name: f for f in fields(MachineProfile)}
+    kwargs = {}
+    for key, value in data.items():
+        if key not in known:
+            raise ProfileError(f"{source}: unknown key {key!r} (known: {', '.join(known)})")
+        default = getattr(MachineProfile(), key)
+        if isinstance(default, tuple):
+            if not isinstance(value, list):
+                raise ProfileError(f"{source}: {key} must be a list, got {value!r}")
+            value = tuple(str(v) for v in value) if key == "carriers" else tuple(value)
+            if key != "carriers" and (len(value) != 2 or
+                                      not all(isinstance(v, int) for v in value)):
+                raise ProfileError(f"{source}: {key} must be two integers [low, high]")
+        elif isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise ProfileError(f"{source}: {key} must be true or false, got {value!r}")
+        elif isinstance(default, int):
+            if not isinstance(value, int) or isinstance(value, bool):
+                raise ProfileError(f"{source}: {key} must be an integer, got {value!r}")
+        elif not isinstance(value, str):
+            raise ProfileError(f"{source}: {key} must be a string, got {value!r}")
+        kwargs[key] = value
+    try:
+        return MachineProfile(**kwargs)
+    except ProfileError as exc:
+        reason = str(exc).removeprefix("machine profile: ")
+        raise ProfileError(f"{source}: {reason}") from None
+
+
+def load_profile(path: str | Path | None) -> MachineProfile:
+    """Read a profile TOML file; ``None`` gives the default SWG091N2 profile."""
+    if path is None:
+        return MachineProfile()
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ProfileError(f"{p}: cannot read machine profile: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ProfileError(f"{p}: not valid TOML: {exc}") from None
+    return profile_from_dict(data, source=str(p))

@@ -1,0 +1,2 @@
+"""Simulators: the software knitting machine (device side of the link protocol, virtual beds).
+Imports ``planner`` and ``drivers``, never ``station``."""

@@ -1,0 +1,1 @@
+"""Station: jobs, persistent queue, unattended worker, CLI and the Textual UI (top layer)."""
