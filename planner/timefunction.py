@@ -1,0 +1,93 @@
+"""Harmonic time function ``h``: where the knit starts (0) and where it ends (1).
+
+Conventions (paper §3.1, planner-math §1):
+
+* ``h`` is piecewise linear, one value per vertex, and discrete harmonic for the cotan Laplacian
+  ``L = d0ᵀ diag(w) d0`` (raw weights, ``planner.dec.laplacian``) at every vertex that is not
+  fixed: ``L_II h_I = −L_IB h_B``.
+* Fixed (Dirichlet) vertices: ``h = 0`` on every vertex of the start loops, ``h = 1`` on every
+  vertex of the end loops, or ``h = 1`` at one end vertex (a cap, e.g. the pole of a hat).
+* Every other boundary loop is free: the natural (Neumann) condition of ``L`` applies there.
+* With obtuse triangles ``L`` has negative off-diagonal weights and the discrete maximum principle
+  can fail slightly, so ``h`` may leave [0, 1] by a small amount; it is not clipped.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from planner.dec import laplacian
+from planner.errors import InputError
+from planner.mesh.record import Mesh
+
+
+class TimeFunctionError(InputError):
+    """The start/end choice cannot define a time function on this mesh."""
+
+
+def _check_loops(mesh: Mesh, ids: Sequence[int], what: str) -> list[int]:
+    n = len(mesh.loops)
+    out = []
+    for i in ids:
+        if not isinstance(i, int | np.integer) or not 0 <= int(i) < n:
+            have = f"loop ids 0..{n - 1}" if n else "no boundary loops"
+            raise TimeFunctionError(f"{what} loop {i!r} does not exist: the mesh has {have} "
+                                    "(list them with `knit-station mesh MESH`)")
+        if int(i) in out:
+            raise TimeFunctionError(f"{what} loop {int(i)} is given twice")
+        out.append(int(i))
+    return out
+
+
+def harmonic_time(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[int] = (),
+                  end_vertex: int | None = None) -> np.ndarray:
+    """Harmonic ``h`` (V,) with 0 on ``start_loops`` and 1 on ``end_loops`` or at ``end_vertex``.
+
+    Raises ``TimeFunctionError`` for unknown loop ids, a loop used as start and end, no start, no
+    end, both an end loop and an end vertex, an end vertex out of range or on a start loop.
+    """
+    start = _check_loops(mesh, start_loops, "start")
+    end = _check_loops(mesh, end_loops, "end")
+    if not start:
+        raise TimeFunctionError("no start loop given: choose the boundary loop where knitting "
+                                "begins (--start LOOP)")
+    both = sorted(set(start) & set(end))
+    if both:
+        raise TimeFunctionError(f"loop {both[0]} is both a start and an end loop: h cannot be 0 "
+                                "and 1 on the same loop; choose different loops")
+    if end and end_vertex is not None:
+        raise TimeFunctionError("give either end loops or an end vertex, not both")
+    if not end and end_vertex is None:
+        raise TimeFunctionError("no end given: choose end loops (--end LOOP) or, for a cap with "
+                                "one opening, the vertex where knitting ends (--end-vertex V)")
+    h_fixed = np.full(mesh.n_vertices, np.nan)
+    for i in start:
+        h_fixed[mesh.loops[i].vertices] = 0.0
+    if end_vertex is not None:
+        v = end_vertex
+        if not isinstance(v, int | np.integer) or not 0 <= int(v) < mesh.n_vertices:
+            raise TimeFunctionError(f"end vertex {v!r} does not exist: vertex ids are "
+                                    f"0..{mesh.n_vertices - 1}")
+        if h_fixed[int(v)] == 0.0:
+            raise TimeFunctionError(f"end vertex {int(v)} lies on a start loop; choose a vertex "
+                                    "away from where knitting begins")
+        h_fixed[int(v)] = 1.0
+    for i in end:
+        h_fixed[mesh.loops[i].vertices] = 1.0
+    return _dirichlet_solve(mesh, h_fixed)
+
+
+def _dirichlet_solve(mesh: Mesh, h_fixed: np.ndarray) -> np.ndarray:
+    """Solve ``L_II h_I = −L_IB h_B`` where ``h_fixed`` is NaN on the free vertices."""
+    L = laplacian(mesh).tocsr()
+    fixed = ~np.isnan(h_fixed)
+    free = np.nonzero(~fixed)[0]
+    h = np.where(fixed, h_fixed, 0.0)
+    if len(free):
+        L_ii = L[free][:, free].tocsc()
+        rhs = -(L[free][:, np.nonzero(fixed)[0]] @ h[fixed])
+        h[free] = spla.splu(L_ii).solve(rhs)
+    return h
