@@ -1,0 +1,98 @@
+"""Fault injection for the simulated machine: what to break, read from flags or a TOML file.
+
+Byte counts are bytes the device has *received* on the link since it started (all connections
+together), so ``--stall-at 100000`` means "after the host has sent 100 kB". Rates are per byte
+and apply to both directions of each connection (``drivers.link.transport.FaultyTransport``).
+
+TOML layout (every key optional; unknown keys are an error)::
+
+    corrupt = 0.01            # probability a byte is changed
+    drop = 0.0                # probability a byte is lost
+    disconnect_every = 1500000  # bytes per connection before the device cuts it
+    stall_at = 200000         # the device stops answering once, for stall_seconds
+    stall_seconds = 1.0
+    reboot_at = 3000000       # the device power-cycles once (job lost, acked bytes kept)
+    yarn_break_at = 12        # the yarn breaks when the machine reaches this course
+    seed = 0                  # makes corruption and drops reproducible
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+from planner.errors import InputError
+
+
+class FaultConfigError(InputError):
+    """A fault flag or fault file entry is out of range or unknown."""
+
+
+@dataclass(frozen=True)
+class FaultPlan:
+    corrupt: float = 0.0
+    drop: float = 0.0
+    disconnect_every: int | None = None
+    stall_at: int | None = None
+    stall_seconds: float = 1.0
+    reboot_at: int | None = None
+    yarn_break_at: int | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for key in ("corrupt", "drop"):
+            rate = getattr(self, key)
+            if not 0.0 <= rate < 1.0:
+                raise FaultConfigError(f"fault {key} = {rate} must be a rate in [0, 1)")
+        for key in ("disconnect_every", "stall_at", "reboot_at", "yarn_break_at"):
+            value = getattr(self, key)
+            if value is not None and value < (1 if key != "stall_at" else 0):
+                raise FaultConfigError(f"fault {key} = {value} must be a positive count")
+        if self.stall_seconds < 0:
+            raise FaultConfigError(f"fault stall_seconds = {self.stall_seconds} must be >= 0")
+
+    @property
+    def link_faults(self) -> bool:
+        return bool(self.corrupt or self.drop or self.disconnect_every)
+
+
+_KEYS = {f.name: f for f in fields(FaultPlan)}
+
+
+def faults_from_dict(data: dict, source: str = "faults") -> FaultPlan:
+    kwargs = {}
+    for key, value in data.items():
+        name = key.replace("-", "_")
+        if name not in _KEYS:
+            raise FaultConfigError(f"{source}: unknown fault {key!r} (known: "
+                                   f"{', '.join(_KEYS)})")
+        want_float = name in ("corrupt", "drop", "stall_seconds")
+        ok = isinstance(value, (int, float)) if want_float else isinstance(value, int)
+        if not ok or isinstance(value, bool):
+            kind = "a number" if want_float else "an integer"
+            raise FaultConfigError(f"{source}: {key} must be {kind}, got {value!r}")
+        kwargs[name] = float(value) if want_float else value
+    try:
+        return FaultPlan(**kwargs)
+    except FaultConfigError as exc:
+        raise FaultConfigError(f"{source}: {exc}") from None
+
+
+def load_faults(path: str | Path) -> FaultPlan:
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise FaultConfigError(f"{p}: cannot read fault file: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise FaultConfigError(f"{p}: not valid TOML: {exc}") from None
+    return faults_from_dict(data, source=str(p))
+
+
+def with_overrides(plan: FaultPlan, **overrides: object) -> FaultPlan:
+    """``plan`` with every override that is not ``None`` applied (flags beat the file)."""
+    given = {k: v for k, v in overrides.items() if v is not None}
+    return faults_from_dict({**{f: getattr(plan, f) for f in _KEYS
+                                if getattr(plan, f) is not None}, **given}) if given else plan
+

@@ -1,0 +1,300 @@
+"""The software knitting machine: file memory, job control and knitting on the virtual V-bed.
+
+This is the device *application*, free of any link: ``simulators.device`` feeds it requests
+from the protocol and sends back what ``tick`` returns. It models a file-store machine (the
+Shima way): receive a file by offset → verify → commit (validated, then selected) → start →
+knit pass by pass on ``planner.knitout.bed.VirtualBed`` → progress per course → finished, or a
+fault with the course and the reason. Job states use the session's names: idle, ready,
+knitting, paused, finished, fault.
+
+Time: ``speed`` is carriage passes (``.dat`` rows) per second; ``None`` knits as fast as the
+host polls (at most ``BATCH`` passes per ``tick``), which is what tests use. Courses and passes
+are 1-based in reports; a fault names the course in progress (courses done + 1).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from planner.errors import KnitStationError, MachineError
+from planner.knitout.program import Program
+from planner.profile import MachineProfile
+from simulators.filestore import FileStore, StoreError
+from simulators.passes import Pass, course_count, split_passes
+from simulators.validate import ProgramRejected, load_program
+
+BATCH = 64
+FIRMWARE = "knit-sim 0.1"
+CAPACITY = 64 * 1024 * 1024
+
+
+class Refused(MachineError):
+    """A request the machine turns down; ``code`` is the protocol error name."""
+
+    def __init__(self, message: str, *, code: str):
+        super().__init__(message)
+        self.code = code
+
+
+@dataclass(frozen=True)
+class CourseDone:
+    name: str
+    course: int
+    courses: int
+    pass_: int
+    passes: int
+    carriers: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class JobFault:
+    code: str
+    reason: str
+    course: int
+
+
+@dataclass(frozen=True)
+class JobDone:
+    name: str
+    courses: int
+
+
+MachineEvent = CourseDone | JobFault | JobDone
+
+
+@dataclass(frozen=True)
+class MachineStatus:
+    state: str
+    file: str  # the selected program ("" if none)
+    course: int  # courses completed
+    courses: int
+    pass_: int  # passes completed
+    passes: int
+    carriers: tuple[str, ...]
+    fault_code: str = ""
+    fault_reason: str = ""
+
+
+class KnitJob:
+    """One run of a program on a fresh bed, pass by pass."""
+
+    def __init__(self, name: str, program: Program, profile: MachineProfile):
+        from planner.knitout.bed import VirtualBed  # the scheduler's bed: the one bed model
+
+        self.name = name
+        self.passes: list[Pass] = split_passes(program)
+        self.courses = course_count(self.passes)
+        self.bed = VirtualBed(profile, source=name)
+        self.next = 0  # index of the next pass to knit
+        self.course = 0  # courses completed
+        self.carriers: tuple[str, ...] = ()
+
+    @property
+    def done(self) -> bool:
+        return self.next >= len(self.passes)
+
+    def knit_pass(self) -> Pass:
+        """Execute the next pass on the bed (``BedError`` propagates, pass not counted)."""
+        p = self.passes[self.next]
+        for ins in p.instructions:
+            self.bed.execute(ins)
+        self.next += 1
+        if p.course:
+            self.course = p.course
+            self.carriers = p.carriers
+        return p
+
+    def skip_to(self, course: int) -> None:
+        """Knit silently up to the start of ``course`` (1-based) so the bed holds its state."""
+        while not self.done and self.course < course - 1:
+            self.knit_pass()
+
+
+class SimulatedMachine:
+    """The machine model; every request method raises ``Refused`` with a protocol code."""
+
+    def __init__(self, profile: MachineProfile | None = None, *, store: str | Path | None = None,
+                 speed: float | None = None, yarn_break_at: int | None = None,
+                 capacity: int = CAPACITY, firmware: str = FIRMWARE,
+                 fabric_out: str | Path | None = None,
+                 clock: Callable[[], float] = time.monotonic):
+        if speed is not None and speed <= 0:
+            raise ValueError(f"speed must be > 0 passes per second (or None), got {speed}")
+        self.profile = profile or MachineProfile()
+        self.files = FileStore(capacity, Path(store) if store is not None else None)
+        self.speed = speed
+        self.firmware = firmware
+        self.fabric_out = Path(fabric_out) if fabric_out is not None else None
+        self.clock = clock
+        self.yarn_break_at = yarn_break_at
+        self.state = "idle"
+        self.selected = ""
+        self.programs: dict[str, Program] = {}
+        self.job: KnitJob | None = None
+        self.fault: JobFault | None = None
+        self.boots = 1
+        self._credit = 0.0
+        self._last = clock()
+
+    # -- files -------------------------------------------------------------------------------
+    def begin_upload(self, name: str, size: int, sha256: str) -> int:
+        return self._store(self.files.begin, name, size, sha256)
+
+    def write_chunk(self, name: str, offset: int, data: bytes) -> int:
+        return self._store(self.files.write, name, offset, data)
+
+    def verify(self, name: str) -> tuple[int, str]:
+        return self._store(self.files.verify, name)
+
+    def commit(self, name: str, sha256: str) -> bool:
+        """Validate, keep and select the file; False if it was already committed (a repeat)."""
+        part = self.files.partials.get(name)
+        if part is not None:
+            size, got = self.files.verify(name)
+            if size == part.size and got == sha256:
+                try:
+                    self.programs[name] = load_program(name, bytes(part.data), self.profile)
+                except ProgramRejected as exc:
+                    self.files.discard(name)
+                    raise Refused(str(exc), code=exc.code) from None
+        _, new = self._store(self.files.commit, name, sha256)
+        if self.state in ("idle", "ready", "finished", "fault"):
+            self.selected = name
+            self.state = "ready"
+            self.fault = None
+        return new
+
+    def _store(self, fn, *args):
+        try:
+            return fn(*args)
+        except StoreError as exc:
+            raise Refused(str(exc), code=exc.code) from None
+
+    # -- job control -------------------------------------------------------------------------
+    def start(self, name: str = "", from_course: int = 0) -> None:
+        name = name or self.selected
+        if self.state in ("knitting", "paused"):
+            raise Refused(f"already {self.state} {self.selected}; abort it first",
+                          code="wrong_state")
+        if not name or name not in self.programs:
+            have = ", ".join(sorted(self.programs)) or "none"
+            raise Refused(f"no program {name!r} in machine memory (have: {have}); upload and "
+                          "commit it first", code="no_file")
+        job = KnitJob(name, self.programs[name], self.profile)
+        if not 0 <= from_course <= max(job.courses, 1):
+            raise Refused(f"cannot start {name} at course {from_course}: it has {job.courses} "
+                          "courses", code="bad_argument")
+        self.selected, self.job, self.fault = name, job, None
+        if from_course > 1:
+            try:
+                job.skip_to(from_course)
+            except KnitStationError as exc:
+                self.state = "fault"
+                self.fault = JobFault("machine_rule", str(exc), job.course + 1)
+                raise Refused(f"cannot reach course {from_course}: {exc}",
+                              code="machine_rule") from None
+        self.state = "knitting"
+        self._credit, self._last = 0.0, self.clock()
+
+    def pause(self) -> None:
+        self._require({"knitting"}, "pause")
+        self.state = "paused"
+
+    def resume(self) -> None:
+        self._require({"paused"}, "resume")
+        self.state = "knitting"
+        self._last = self.clock()
+
+    def abort(self) -> None:
+        self._require({"knitting", "paused", "fault", "finished"}, "abort")
+        self.job = None
+        self.fault = None
+        self.state = "ready" if self.selected else "idle"
+
+    def _require(self, states: set[str], action: str) -> None:
+        if self.state not in states:
+            raise Refused(f"cannot {action}: the machine is {self.state}", code="wrong_state")
+
+    def status(self) -> MachineStatus:
+        job = self.job
+        fault = self.fault
+        return MachineStatus(
+            state=self.state, file=self.selected,
+            course=job.course if job else 0, courses=job.courses if job else 0,
+            pass_=job.next if job else 0, passes=len(job.passes) if job else 0,
+            carriers=job.carriers if job else (),
+            fault_code=fault.code if fault else "", fault_reason=fault.reason if fault else "",
+        )
+
+    def reboot(self) -> None:
+        """Power cycle: the job and the selection are lost; durable files and acked bytes stay."""
+        self.job, self.fault, self.selected, self.state = None, None, "", "idle"
+        self.boots += 1
+
+    # -- knitting ----------------------------------------------------------------------------
+    def tick(self) -> list[MachineEvent]:
+        """Knit the passes that are due now; returns what happened, in order."""
+        now = self.clock()
+        job = self.job
+        if self.state != "knitting" or job is None:
+            self._last = now
+            return []
+        if self.speed is None:
+            budget = BATCH
+        else:
+            self._credit += (now - self._last) * self.speed
+            budget = int(self._credit)
+            self._credit -= budget
+        self._last = now
+        events: list[MachineEvent] = []
+        for _ in range(budget):
+            if job.done:
+                break
+            p = job.passes[job.next]
+            if p.course and p.course == self.yarn_break_at:
+                self.yarn_break_at = None  # a broken yarn is fixed by the operator once
+                return events + [self._stop("yarn_break", f"yarn break on carrier "
+                                            f"{' '.join(p.carriers)} at course {p.course} "
+                                            f"(line {p.line})", p.course)]
+            try:
+                job.knit_pass()
+            except KnitStationError as exc:
+                return events + [self._stop("machine_rule", str(exc), job.course + 1)]
+            if p.course:
+                events.append(CourseDone(job.name, p.course, job.courses, job.next,
+                                         len(job.passes), p.carriers))
+        if job.done:
+            self.state = "finished"
+            self._write_fabric()
+            events.append(JobDone(job.name, job.courses))
+        return events
+
+    def _stop(self, code: str, reason: str, course: int) -> JobFault:
+        self.state = "fault"
+        self.fault = JobFault(code, reason, course)
+        self._write_fabric()
+        return self.fault
+
+    def fabric(self):
+        """The fabric the current (or last) job made on the bed, or ``None``."""
+        return self.job.bed.fabric if self.job is not None else None
+
+    def _write_fabric(self) -> None:
+        if self.fabric_out is not None and self.job is not None:
+            write_fabric(self.job.bed.fabric, self.fabric_out)
+
+
+def write_fabric(fabric, path: str | Path) -> None:
+    """The fabric as JSON: loops (id, needle, carriers, kind, parents, line, pass) and drops."""
+    loops = [{**asdict(loop), "needle": str(loop.needle)} for loop in fabric.loops]
+    drops = [{**asdict(d), "needle": str(d.needle)} for d in fabric.drops]
+    doc = {"loops": loops, "drops": drops, "passes": fabric.passes,
+           "transfers": fabric.transfers, "max_abs_rack": fabric.max_abs_rack}
+    p = Path(path)
+    tmp = p.with_name(p.name + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+    tmp.replace(p)
