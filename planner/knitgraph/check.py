@@ -1,0 +1,162 @@
+"""Knittability check of a knit graph (AutoKnit's tracer rules, autoknit-and-stripes.md §1.3).
+
+A graph is knittable here when:
+
+1. every link is mutual (``a.row_out = b ⇔ b.row_in = a``; ``b ∈ a.col_out ⇔ a ∈ b.col_in``), no
+   node links to itself, the two entries of a col pair are distinct and a present entry comes
+   first (so ≤ 1 row in/out and ≤ 2 col in/out, by the record's shape);
+2. every row (connected component of row links) is a simple cycle or an open chain;
+3. where a node has two col_out (an increase) or two col_in (a decrease) in the same row, slot 0
+   is the one earlier along the row direction;
+4. wale edges join different rows and the row digraph is a DAG (``planner.knitgraph.helix``).
+
+``check_knitgraph`` never raises on a bad graph: it lists every problem in the report, so one
+run shows everything to fix. ``CheckReport.ok`` is the verdict.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planner.knitgraph.graph import NONE, KnitGraph
+from planner.knitgraph.helix import Helix, find_helices
+
+
+@dataclass
+class Problem:
+    kind: str  # "link", "slot", "row", "helix"
+    node: int  # a node to look at (-1 for none)
+    message: str
+
+
+@dataclass
+class CheckReport:
+    nodes: int
+    rows: int
+    closed_rows: int
+    open_rows: int
+    increases: int
+    decreases: int
+    problems: list[Problem] = field(default_factory=list)
+    helices: list[Helix] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems and not self.helices
+
+    def lines(self, limit: int = 20) -> list[str]:
+        """Human-readable summary, then at most ``limit`` problems and every helix."""
+        head = (f"{self.nodes} nodes, {self.rows} rows ({self.closed_rows} closed, "
+                f"{self.open_rows} open), {self.increases} increases, {self.decreases} "
+                f"decreases: " + ("knittable" if self.ok else "NOT knittable"))
+        out = [head]
+        for p in self.problems[:limit]:
+            out.append(f"  {p.kind}: node {p.node}: {p.message}")
+        if len(self.problems) > limit:
+            out.append(f"  ... and {len(self.problems) - limit} more problems")
+        for h in self.helices:
+            out.append("  helix: " + h.describe())
+        return out
+
+    def to_dict(self) -> dict:
+        return {
+            "ok": self.ok, "nodes": self.nodes, "rows": self.rows,
+            "closed_rows": self.closed_rows, "open_rows": self.open_rows,
+            "increases": self.increases, "decreases": self.decreases,
+            "problems": [{"kind": p.kind, "node": p.node, "message": p.message}
+                         for p in self.problems],
+            "helices": [{"rows": h.rows, "nodes": h.nodes,
+                         "wale_path": [list(e) for e in h.wale_path],
+                         "birth_faces": h.birth_faces, "death_faces": h.death_faces}
+                        for h in self.helices],
+        }
+
+
+def check_knitgraph(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = None
+                    ) -> CheckReport:
+    """Check every rule of the module docstring; ``row_ends`` (from the tracer) lets helix
+    reports name the singular faces where each helical stripe is born and dies."""
+    problems = _link_problems(graph)
+    link_ok = not problems
+    rows = graph.rows() if link_ok else []
+    closed = sum(1 for r in rows if len(r) > 1 and graph.row_out[r[-1]] == r[0])
+    if link_ok:
+        problems += _row_problems(graph, rows)
+        problems += _slot_problems(graph, rows)
+    helices = find_helices(graph, row_ends) if not problems else []
+    n_inc = int(np.sum((graph.col_out != NONE).sum(axis=1) == 2))
+    n_dec = int(np.sum((graph.col_in != NONE).sum(axis=1) == 2))
+    return CheckReport(graph.n, len(rows), closed, len(rows) - closed, n_inc, n_dec,
+                       problems, helices)
+
+
+def _link_problems(g: KnitGraph) -> list[Problem]:
+    out: list[Problem] = []
+    for i in range(g.n):
+        j = int(g.row_out[i])
+        if j == i or g.row_in[i] == i:
+            out.append(Problem("link", i, "row link to itself"))
+        if j != NONE and g.row_in[j] != i:
+            out.append(Problem("link", i, f"row_out = {j} but node {j} has row_in = "
+                                          f"{int(g.row_in[j])} (not mutual)"))
+        j = int(g.row_in[i])
+        if j != NONE and g.row_out[j] != i:
+            out.append(Problem("link", i, f"row_in = {j} but node {j} has row_out = "
+                                          f"{int(g.row_out[j])} (not mutual)"))
+        for name, mine, theirs in (("col_out", g.col_out, g.col_in),
+                                   ("col_in", g.col_in, g.col_out)):
+            a, b = int(mine[i, 0]), int(mine[i, 1])
+            if a == NONE and b != NONE:
+                out.append(Problem("slot", i, f"{name} slot 0 empty but slot 1 = {b}"))
+            if a != NONE and a == b:
+                out.append(Problem("link", i, f"{name} holds {a} twice"))
+            for j in (a, b):
+                if j == i:
+                    out.append(Problem("link", i, f"{name} links the node to itself"))
+                elif j != NONE and i not in theirs[j]:
+                    other = "col_in" if name == "col_out" else "col_out"
+                    out.append(Problem("link", i, f"{name} holds {j} but node {j} has {other} "
+                                                  f"= {list(map(int, theirs[j]))} (not mutual)"))
+    return out
+
+
+def _row_problems(g: KnitGraph, rows: list[list[int]]) -> list[Problem]:
+    out = []
+    for row in rows:
+        tail = int(g.row_out[row[-1]])
+        if tail not in (NONE, row[0]):
+            out.append(Problem("row", row[0], f"row starting at node {row[0]} is neither a "
+                                              f"simple cycle nor an open chain"))
+    return out
+
+
+def _slot_problems(g: KnitGraph, rows: list[list[int]]) -> list[Problem]:
+    pos = np.full(g.n, -1, dtype=np.int64)
+    row_id = np.full(g.n, -1, dtype=np.int64)
+    length = np.zeros(len(rows), dtype=np.int64)
+    for r, row in enumerate(rows):
+        pos[row] = np.arange(len(row))
+        row_id[row] = r
+        length[r] = len(row)
+    out = []
+    for name, arr in (("col_out", g.col_out), ("col_in", g.col_in)):
+        for i in np.nonzero((arr != NONE).all(axis=1))[0]:
+            a, b = int(arr[i, 0]), int(arr[i, 1])
+            if row_id[a] != row_id[b]:
+                continue
+            if not earlier_along_row(g, a, b, pos):
+                out.append(Problem("slot", int(i), f"{name} = [{a}, {b}] but {b} comes before "
+                                                   f"{a} along the row (slot 0 must be earlier)"))
+    return out
+
+
+def earlier_along_row(g: KnitGraph, a: int, b: int, pos: np.ndarray) -> bool:
+    """Whether a comes before b along their common row (adjacent nodes decide across the
+    seam of a closed row; otherwise the row order of ``KnitGraph.rows()``)."""
+    if g.row_out[a] == b:
+        return True
+    if g.row_out[b] == a:
+        return False
+    return bool(pos[a] < pos[b])
