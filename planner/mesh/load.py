@@ -1,0 +1,111 @@
+"""Mesh files → a validated ``planner.mesh.Mesh``.
+
+* Formats: OBJ, PLY, STL, OFF, read by trimesh with ``process=False`` (trimesh neither merges
+  nor reorders anything); polygons arrive fan-triangulated by trimesh's readers.
+* Duplicate vertices are then merged by us: vertices closer than ``MERGE_TOLERANCE`` × the
+  bounding-box diagonal become one (the smallest id survives; ids keep their file order). This
+  rejoins vertices a reader split at UV or normal seams and STL's per-face vertex copies.
+  Vertices no face uses are dropped. Vertex ids printed by ``knit-station mesh`` are the ids after
+  this step, so they are the ones ``--end-vertex`` and constraint files refer to.
+* Units: the planner works in millimetres; ``scale`` multiplies every coordinate (e.g. 10 for a
+  file in centimetres) after merging, so the tolerance is independent of it.
+* The result is checked by ``planner.mesh.validate`` before ``build_mesh`` sees it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from planner.mesh.record import Mesh, build_mesh
+from planner.mesh.validate import EmptyMeshError, MeshError, MeshFormatError, validate_triangles
+
+FORMATS = ("obj", "ply", "stl", "off")
+MERGE_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class Triangles:
+    """A triangle list as read from a file, before validation."""
+
+    vertices: np.ndarray  # (V, 3)
+    faces: np.ndarray  # (F, 3)
+    merged: int = 0  # duplicate vertices merged away
+    dropped: int = 0  # unreferenced vertices dropped
+
+
+def read_triangles(path: str | Path) -> Triangles:
+    """Read a mesh file into raw triangles (no merging). Raises ``MeshFormatError`` or
+    ``EmptyMeshError``."""
+    import trimesh  # heavy import, only when a file is read
+
+    p = Path(path)
+    ext = p.suffix.lower().lstrip(".")
+    if ext not in FORMATS:
+        raise MeshFormatError(f"{p}: unsupported mesh format '.{ext}'; use one of "
+                              + ", ".join("." + f for f in FORMATS))
+    if not p.is_file():
+        raise MeshFormatError(f"{p}: no such file")
+    if p.stat().st_size == 0:
+        raise EmptyMeshError(f"{p}: the file is empty")
+    try:
+        tm = trimesh.load(str(p), file_type=ext, process=False, force="mesh")
+    except ImportError as exc:  # trimesh's text fallback for undecodable bytes
+        raise MeshFormatError(f"{p}: cannot read as .{ext}: the file is neither a valid "
+                              "binary nor a text file of that format") from exc
+    except Exception as exc:  # trimesh raises many kinds for malformed files
+        raise MeshFormatError(f"{p}: cannot read as .{ext}: {exc}") from exc
+    vertices = np.asarray(getattr(tm, "vertices", np.empty((0, 3))), dtype=float).reshape(-1, 3)
+    faces = np.asarray(getattr(tm, "faces", np.empty((0, 3))), dtype=np.int64).reshape(-1, 3)
+    if len(faces) == 0:
+        raise EmptyMeshError(f"{p}: no faces could be read as .{ext} ({len(vertices)} vertices);"
+                             " the file is not a surface mesh of that format or is damaged")
+    return Triangles(vertices, faces)
+
+
+def merge_vertices(tri: Triangles, tolerance: float = MERGE_TOLERANCE) -> Triangles:
+    """Merge vertices closer than ``tolerance`` × bbox diagonal and drop unreferenced ones.
+    Non-finite coordinates are left alone (validation reports them)."""
+    V, F = tri.vertices, tri.faces
+    n = len(V)
+    finite = np.isfinite(V).all(axis=1)
+    rep = np.arange(n)
+    if finite.sum() > 1:
+        idx = np.nonzero(finite)[0]
+        diag = float(np.linalg.norm(V[idx].max(0) - V[idx].min(0)))
+        pairs = cKDTree(V[idx]).query_pairs(tolerance * diag, output_type="ndarray")
+        if len(pairs):
+            a, b = idx[pairs[:, 0]], idx[pairs[:, 1]]
+            g = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+            _, label = connected_components(g, directed=False)
+            smallest = np.full(label.max() + 1, n)
+            np.minimum.at(smallest, label, np.arange(n))
+            rep = smallest[label]
+    F = rep[F] if len(F) and F.min() >= 0 and F.max() < n else F
+    used = np.zeros(n, dtype=bool)
+    inside = (F >= 0) & (F < n)
+    used[F[inside]] = True
+    keep = np.nonzero(used)[0]
+    new_id = np.full(n, -1, dtype=np.int64)
+    new_id[keep] = np.arange(len(keep))
+    F = np.where(inside, new_id[np.clip(F, 0, n - 1)], F)
+    merged = int(np.count_nonzero(rep != np.arange(n)))
+    return Triangles(V[keep], F, merged, n - len(keep) - merged)
+
+
+def load_mesh(path: str | Path, *, scale: float = 1.0,
+              merge_tolerance: float = MERGE_TOLERANCE) -> Mesh:
+    """Read, merge, scale and validate a mesh file (OBJ/PLY/STL/OFF) into a ``Mesh``.
+    Raises a ``MeshError`` subclass naming the problem."""
+    if not (isinstance(scale, int | float) and math.isfinite(scale) and scale > 0):
+        raise MeshError(f"scale {scale!r} is not a positive number (mesh units → millimetres)")
+    tri = merge_vertices(read_triangles(path), merge_tolerance)
+    vertices = tri.vertices * float(scale)
+    validate_triangles(vertices, tri.faces, source=str(path))
+    return build_mesh(vertices, tri.faces)
