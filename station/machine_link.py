@@ -1,0 +1,59 @@
+"""What the worker needs from a machine, as one small interface (``MachineLink``).
+
+The worker never talks to a transport: it asks a ``MachineLink`` whether the machine is idle,
+uploads a ``.dat`` under a name, knits it from a course while being told about each finished
+course, and reads a snapshot (link state, health counters) to publish for the UI. The real
+implementation wraps ``drivers.session.MachineSession`` (``station.session_link``); tests of
+the worker's control flow may pass their own object with these methods.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from planner.errors import MachineError
+
+
+class KnitStopped(MachineError):
+    """Knitting was stopped on request (worker stop or job cancelled) at ``course``."""
+
+    def __init__(self, message: str, *, course: int):
+        super().__init__(message)
+        self.course = course
+
+
+@dataclass(frozen=True)
+class LinkSnapshot:
+    """The machine as the host last saw it (published to the UI through the queue database)."""
+
+    state: str  # the session state name (disconnected, idle, uploading, knitting, fault, ...)
+    port: str
+    simulated: bool
+    model: str = ""
+    firmware: str = ""
+    counters: dict[str, float] = field(default_factory=dict)  # bytes, frames, retransmits, ...
+
+    def to_dict(self) -> dict:
+        return {"state": self.state, "port": self.port, "simulated": self.simulated,
+                "model": self.model, "firmware": self.firmware, "counters": dict(self.counters)}
+
+
+class MachineLink(Protocol):
+    def snapshot(self) -> LinkSnapshot: ...
+
+    def is_idle(self) -> bool:
+        """True when the machine can take a new file (no job loaded or running)."""
+
+    def upload(self, name: str, data: bytes, on_progress: Callable[[int, int], None]) -> None:
+        """Transfer ``data`` as ``name`` and return once the machine verified and committed it.
+        Raises ``MachineError`` on failure (the worker retries)."""
+
+    def knit(self, name: str, *, from_course: int, on_course: Callable[[int, int], None],
+             should_stop: Callable[[], bool]) -> int:
+        """Knit ``name`` from ``from_course`` (0 = start); calls ``on_course(course, courses)``
+        after each finished course; returns the number of courses. Raises ``KnitStopped`` when
+        ``should_stop()`` turned true, ``MachineError`` with a ``course`` attribute on a fault."""
+
+    def close(self) -> None: ...

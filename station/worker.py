@@ -1,0 +1,418 @@
+"""The unattended worker: takes jobs in queue order, plans, transfers and knits them.
+
+One worker per data root (an exclusive ``flock`` on ``<root>/worker.lock``); holding it is what
+makes start-up recovery safe: any job still *held by a worker* in the database belongs to a
+worker that died, so it becomes ``interrupted`` and, unless ``unattended``, the queue is paused
+for the operator. Interrupted jobs are never resumed automatically: the operator chooses
+(``queue retry JOB [--from-course N]``).
+
+Per job: ``queued -> planning`` (the stage runs in a child process) ``-> planned``; then wait
+for the machine to be idle, ``-> transferring`` (retried up to ``transfer_retries`` times)
+``-> ready -> knitting`` (the last confirmed course is written back as it goes) ``-> done``, or
+``-> planned`` again for the next copy. A machine fault fails the job with its course and
+pauses the queue. Every step is a compare-and-set in the queue, so an operator's cancel from
+another process is noticed at the next step (and stops knitting at the next course).
+
+``request_stop`` (called from SIGTERM/SIGINT handlers) stops at the next safe point: planning
+is killed and the job goes back to ``queued``; a transfer is abandoned (``planned``); knitting
+is stopped and the job is ``interrupted`` at its course.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from planner.errors import KnitStationError, MachineError
+from station.jobs import Job, JobState, JobStateError
+from station.machine_link import KnitStopped, LinkSnapshot, MachineLink
+from station.queue import JobQueue
+from station.stages import PlanRequest, PlanStage, PlanStopped, ProcessPlanRunner
+
+S = JobState
+
+
+class WorkerLockError(KnitStationError):
+    """Another worker already runs on this data root."""
+
+
+@dataclass(frozen=True)
+class WorkerOptions:
+    transfer_retries: int = 3
+    poll_seconds: float = 0.5
+    idle_timeout: float = 600.0
+    unattended: bool = False
+    exit_when_empty: bool = False  # return once nothing is runnable (demo, scripts, tests)
+    status_interval: float = 0.25  # at most this often a progress write to the database
+
+
+@dataclass
+class WorkerSummary:
+    done: list[int] = field(default_factory=list)
+    failed: list[int] = field(default_factory=list)
+    recovered: list[int] = field(default_factory=list)
+    stopped: str = ""  # why run() returned
+
+
+class _Stop(Exception):
+    pass
+
+
+class Worker:
+    def __init__(self, queue: JobQueue, *, plan: PlanStage,
+                 connect: Callable[[], MachineLink], options: WorkerOptions | None = None,
+                 runner=None, clock: Callable[[], float] = time.monotonic):
+        self.queue = queue
+        self.options = options or WorkerOptions()
+        self._plan = plan
+        self._connect = connect
+        self._runner = runner or ProcessPlanRunner()
+        self._clock = clock
+        self._stop = threading.Event()
+        self._stop_reason = ""
+        self._link: MachineLink | None = None
+        self._lock_file = None
+        self._status: dict = {"pid": os.getpid(), "job": None, "stage": "starting"}
+        self._last_publish = 0.0
+
+    # -- control ------------------------------------------------------------------------------
+
+    def request_stop(self, reason: str = "stop requested") -> None:
+        """Ask the worker to stop at the next safe point (thread- and signal-safe)."""
+        if not self._stop.is_set():
+            self._stop_reason = reason
+            self._stop.set()
+
+    @property
+    def stopping(self) -> bool:
+        return self._stop.is_set()
+
+    def _acquire_lock(self) -> None:
+        path = self.queue.data_root / "worker.lock"
+        f = open(path, "a+")  # held for the worker's lifetime
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.seek(0)
+            holder = f.read().strip() or "?"
+            f.close()
+            raise WorkerLockError(f"another worker (pid {holder}) is running on "
+                                  f"{self.queue.data_root}; stop it first") from None
+        f.truncate(0)
+        f.write(str(os.getpid()))
+        f.flush()
+        self._lock_file = f
+
+    def _release_lock(self) -> None:
+        if self._lock_file is not None:
+            fcntl.flock(self._lock_file, fcntl.LOCK_UN)
+            self._lock_file.close()
+            self._lock_file = None
+
+    # -- main loop ----------------------------------------------------------------------------
+
+    def run(self) -> WorkerSummary:
+        summary = WorkerSummary()
+        self._acquire_lock()
+        try:
+            recovered = self.queue.recover_interrupted("worker restarted after a crash")
+            summary.recovered = [j.id for j in recovered]
+            for job in recovered:
+                self.queue.log("worker", f"job {job.id} {job.name}: interrupted ({job.reason})",
+                               level="warning", job_id=job.id)
+            if self.options.unattended:
+                if self.queue.paused:
+                    self.queue.resume("worker started with --unattended")
+            elif recovered:
+                self.queue.pause(f"{len(recovered)} job(s) were interrupted by a crash; check "
+                                 "the machine, retry them, then resume the queue")
+            self.queue.log("worker", f"worker started (pid {os.getpid()})")
+            self._loop(summary)
+        finally:
+            self._set_status(stage="stopped", job=None, force=True)
+            if self._link is not None:
+                try:
+                    self._link.close()
+                except KnitStationError as exc:
+                    self.queue.log("worker", f"closing the link: {exc}", level="warning")
+            self.queue.log("worker", f"worker stopped: {summary.stopped}")
+            self._release_lock()
+        return summary
+
+    def _loop(self, summary: WorkerSummary) -> None:
+        while True:
+            if self._stop.is_set():
+                summary.stopped = self._stop_reason
+                return
+            if self.queue.paused:
+                self._set_status(stage="paused", job=None)
+                if self.options.exit_when_empty:
+                    summary.stopped = f"queue paused: {self.queue.pause_reason}"
+                    return
+                self._stop.wait(self.options.poll_seconds)
+                continue
+            job = self.queue.next_runnable()
+            if job is None:
+                self._set_status(stage="idle", job=None)
+                if self.options.exit_when_empty:
+                    summary.stopped = "no more jobs"
+                    return
+                self._stop.wait(self.options.poll_seconds)
+                continue
+            try:
+                end = self._plan_job(job) if job.state is S.QUEUED else self._knit_job(job)
+            except JobStateError as exc:  # someone else changed the job: theirs wins
+                self.queue.log("worker", f"job {job.id}: left alone: {exc}", job_id=job.id)
+                continue
+            if end is S.DONE:
+                summary.done.append(job.id)
+            elif end is S.FAILED:
+                summary.failed.append(job.id)
+
+    # -- planning -----------------------------------------------------------------------------
+
+    def _plan_job(self, job: Job) -> JobState:
+        job = self.queue.transition(job.id, S.PLANNING, f"planning (worker {os.getpid()})",
+                                    expect=S.QUEUED)
+        folder = self.queue.folder(job)
+        request = PlanRequest(folder=folder, mesh=folder / job.mesh, params=job.params,
+                              profile=folder / job.profile if job.profile else None,
+                              job_name=job.name)
+        self._set_status(stage="planning", job=job, force=True)
+        self.queue.log("worker", f"job {job.id} {job.name}: planning", job_id=job.id)
+        last_stage = [""]
+
+        def progress(stage: str, fraction: float | None, message: str) -> None:
+            if stage != last_stage[0]:
+                last_stage[0] = stage
+                self.queue.log("planner", f"job {job.id}: {stage}: {message}", job_id=job.id)
+            self._set_status(stage="planning", job=job, plan_stage=stage, fraction=fraction,
+                             message=message)
+
+        t0 = self._clock()
+        try:
+            outcome = self._runner.run(self._plan, request, progress, self._stop.is_set)
+        except PlanStopped:
+            self.queue.transition(job.id, S.QUEUED, "worker stopped during planning; will plan "
+                                  "again", expect=S.PLANNING)
+            return S.QUEUED
+        except KnitStationError as exc:
+            self.queue.transition(job.id, S.FAILED, f"planning failed: {exc}", expect=S.PLANNING)
+            self.queue.log("planner", f"job {job.id}: planning failed: {exc}", level="error",
+                           job_id=job.id)
+            return S.FAILED
+        if "dat" not in outcome.artefacts or not (folder / outcome.artefacts["dat"]).is_file():
+            self.queue.transition(job.id, S.FAILED, "planning produced no .dat file",
+                                  expect=S.PLANNING)
+            return S.FAILED
+        stats = dict(job.stats) | dict(outcome.stats) | {"plan_seconds": self._clock() - t0}
+        self.queue.transition(job.id, S.PLANNED, f"planned: {outcome.total_courses} courses",
+                              expect=S.PLANNING, artefacts=dict(outcome.artefacts), stats=stats,
+                              total_courses=outcome.total_courses)
+        self.queue.log("worker", f"job {job.id} {job.name}: planned ({outcome.total_courses} "
+                       "courses)", job_id=job.id)
+        return S.PLANNED
+
+    # -- machine ------------------------------------------------------------------------------
+
+    def _machine(self) -> MachineLink | None:
+        if self._link is None:
+            try:
+                self._link = self._connect()
+            except KnitStationError as exc:
+                self.queue.pause(f"cannot reach the machine: {exc}")
+                return None
+        return self._link
+
+    def _wait_idle(self, link: MachineLink, job: Job) -> bool:
+        deadline = self._clock() + self.options.idle_timeout
+        while not link.is_idle():
+            self._set_status(stage="waiting for machine", job=job, link=link)
+            if self._stop.is_set():
+                return False
+            if self._clock() > deadline:
+                self.queue.pause(f"machine not idle after {self.options.idle_timeout:g} s "
+                                 f"(state {link.snapshot().state}); clear it, then resume")
+                return False
+            self._stop.wait(self.options.poll_seconds)
+        return True
+
+    def _knit_job(self, job: Job) -> JobState:
+        link = self._machine()
+        if link is None or not self._wait_idle(link, job):
+            return job.state
+        job = self.queue.transition(job.id, S.TRANSFERRING, "transferring to the machine",
+                                    expect=S.PLANNED)
+        dat_path = self.queue.folder(job) / job.artefacts["dat"]
+        try:
+            data = dat_path.read_bytes()
+        except OSError as exc:
+            self.queue.transition(job.id, S.FAILED, f"{dat_path}: cannot read: {exc.strerror}",
+                                  expect=S.TRANSFERRING)
+            return S.FAILED
+        name = f"job{job.id:05d}.dat"
+        try:
+            self._transfer(link, job, name, data)
+        except _Stop:
+            self.queue.transition(job.id, S.PLANNED, "worker stopped during the transfer",
+                                  expect=S.TRANSFERRING)
+            return S.PLANNED
+        except MachineError as exc:
+            why = (f"transfer failed after {self.options.transfer_retries} attempt(s): {exc}")
+            self.queue.transition(job.id, S.FAILED, why, expect=S.TRANSFERRING)
+            self.queue.pause(f"job {job.id}: {why}")
+            self._drop_link()
+            return S.FAILED
+        self.queue.transition(job.id, S.READY, f"{name} verified on the machine",
+                              expect=S.TRANSFERRING)
+        if self._stop.is_set():
+            self.queue.transition(job.id, S.PLANNED, "worker stopped before knitting",
+                                  expect=S.READY)
+            return S.PLANNED
+        start = job.start_course
+        job = self.queue.transition(job.id, S.KNITTING, f"knitting from course {start}"
+                                    if start else "knitting", expect=S.READY,
+                                    last_course=start)
+        return self._follow(link, job, name)
+
+    def _transfer(self, link: MachineLink, job: Job, name: str, data: bytes) -> None:
+        attempts = self.options.transfer_retries
+        for attempt in range(1, attempts + 1):
+            if self._stop.is_set():
+                raise _Stop
+            try:
+                self._set_status(stage="transferring", job=job, sent=0, size=len(data),
+                                 link=link, force=True)
+                link.upload(name, data, lambda sent, total, job=job: self._set_status(
+                    stage="transferring", job=job, sent=sent, size=total, link=link))
+                self.queue.log("worker", f"job {job.id}: {name} transferred ({len(data)} bytes, "
+                               f"attempt {attempt})", job_id=job.id)
+                return
+            except MachineError as exc:
+                self.queue.log("machine", f"job {job.id}: transfer attempt {attempt}/{attempts} "
+                               f"failed: {exc}", level="warning", job_id=job.id)
+                if attempt == attempts:
+                    raise
+                job = self.queue.get(job.id)
+                if job.state is not S.TRANSFERRING:
+                    raise JobStateError(f"job {job.id}: is {job.state.value} now") from None
+                self._stop.wait(min(2.0, 0.1 * 2 ** attempt))
+
+    def _follow(self, link: MachineLink, job: Job, name: str) -> JobState:
+        t0 = self._clock()
+        first = job.start_course
+        cancelled = [False]
+        last_check = [0.0]
+
+        def on_course(course: int, courses: int) -> None:
+            now = self._clock()
+            done = course - first
+            eta = (now - t0) / done * (courses - course) if done > 0 else None
+            self._set_status(stage="knitting", job=job, course=course, courses=courses,
+                             eta=eta, link=link)
+            if now - last_check[0] >= self.options.status_interval or course == courses:
+                last_check[0] = now
+                try:
+                    self.queue.update(job.id, expect=S.KNITTING, last_course=course,
+                                      total_courses=courses)
+                except JobStateError:
+                    cancelled[0] = True
+
+        def should_stop() -> bool:
+            return self._stop.is_set() or cancelled[0]
+
+        try:
+            courses = link.knit(name, from_course=first, on_course=on_course,
+                                should_stop=should_stop)
+        except KnitStopped as exc:
+            if cancelled[0]:
+                self.queue.log("worker", f"job {job.id}: knitting stopped at course "
+                               f"{exc.course}: the job was cancelled", job_id=job.id)
+                return S.CANCELLED
+            self.queue.transition(job.id, S.INTERRUPTED, f"worker stopped at course "
+                                  f"{exc.course}: {self._stop_reason}", expect=S.KNITTING,
+                                  last_course=exc.course)
+            return S.INTERRUPTED
+        except MachineError as exc:
+            course = getattr(exc, "course", None)
+            if course is None:
+                course = self.queue.get(job.id).last_course
+            why = f"machine fault at course {course}: {exc}"
+            try:
+                self.queue.transition(job.id, S.FAILED, why, expect=S.KNITTING,
+                                      last_course=course)
+            finally:
+                self.queue.pause(f"job {job.id} {job.name}: {why}; fix the machine, then retry "
+                                 f"the job (from course {course}) and resume")
+                self._set_status(stage="fault", job=job, course=course, link=link, force=True)
+            return S.FAILED
+        seconds = self._clock() - t0
+        job = self.queue.get(job.id)
+        copies_done = job.copies_done + 1
+        stats = dict(job.stats) | {"knit_seconds": seconds, "courses": courses}
+        if copies_done < job.copies:
+            self.queue.transition(job.id, S.PLANNED, f"copy {copies_done} of {job.copies} done",
+                                  expect=S.KNITTING, copies_done=copies_done, start_course=0,
+                                  last_course=courses, stats=stats)
+            return S.PLANNED
+        self.queue.transition(job.id, S.DONE, f"knitted {courses} courses in {seconds:.1f} s",
+                              expect=S.KNITTING, copies_done=copies_done, last_course=courses,
+                              stats=stats)
+        self.queue.log("worker", f"job {job.id} {job.name}: done", job_id=job.id)
+        return S.DONE
+
+    def _drop_link(self) -> None:
+        if self._link is not None:
+            try:
+                self._link.close()
+            except KnitStationError:
+                pass
+            self._link = None
+
+    # -- status for the UI --------------------------------------------------------------------
+
+    def _set_status(self, *, stage: str, job: Job | None, link: MachineLink | None = None,
+                    force: bool = False, **extra) -> None:
+        now = self._clock()
+        status = {"pid": os.getpid(), "stage": stage, "paused": self.queue.paused,
+                  "job": None if job is None else {"id": job.id, "name": job.name}, **extra}
+        link = link or self._link
+        if link is not None:
+            snap: LinkSnapshot = link.snapshot()
+            status["link"] = snap.to_dict()
+        changed = status.get("stage") != self._status.get("stage")
+        self._status = status
+        if force or changed or now - self._last_publish >= self.options.status_interval:
+            self._last_publish = now
+            self.queue.set_machine_status(status)
+
+
+def install_signal_handlers(worker: Worker) -> None:
+    """SIGTERM and SIGINT ask the worker to stop cleanly (a second one is not special)."""
+    import signal
+
+    def handler(signum, frame):
+        worker.request_stop(f"signal {signal.Signals(signum).name}")
+
+    signal.signal(signal.SIGTERM, handler)
+    signal.signal(signal.SIGINT, handler)
+
+
+def data_root_lock_holder(data_root: Path) -> int | None:
+    """The pid in ``worker.lock`` if a worker holds it now, else None (for the UI)."""
+    path = Path(data_root) / "worker.lock"
+    if not path.is_file():
+        return None
+    with open(path) as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            text = f.read().strip()
+            return int(text) if text.isdigit() else -1
+        fcntl.flock(f, fcntl.LOCK_UN)
+    return None
