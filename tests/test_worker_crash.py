@@ -1,0 +1,88 @@
+"""kill -9 of the worker (and its planning child) at each stage: the job becomes interrupted,
+the queue starts paused, the job can be resumed, nothing is lost and nothing is done twice."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from station.jobs import JobState
+from station.queue import JobQueue
+from test_worker_flow import ScriptedLink, make_worker
+
+S = JobState
+ROOT = Path(__file__).resolve().parents[1]
+
+_WORKER = textwrap.dedent("""
+    import os, sys
+    from pathlib import Path
+    sys.path.insert(0, sys.argv[3])
+    from test_worker_flow import ScriptedLink, recorded_plan
+    from station.queue import JobQueue
+    from station.stages import ProcessPlanRunner
+    from station.worker import Worker, WorkerOptions
+    root, stage = Path(sys.argv[1]), sys.argv[2]
+    os.environ["KS_TEST_PLAN_DELAY"] = "60" if stage == "planning" else "0"
+    link = ScriptedLink(root / "knits.log", upload_delay=60 if stage == "transferring" else 0,
+                        course_delay=60 if stage == "knitting" else 0)
+    if stage == "planned":
+        link.state = "knitting"  # machine busy: the worker waits with the job planned
+    Worker(JobQueue(root), plan=recorded_plan, connect=lambda: link,
+           runner=ProcessPlanRunner(start_method="fork"),
+           options=WorkerOptions(poll_seconds=0.01, unattended=True)).run()
+""")
+
+
+@pytest.mark.parametrize("stage", ["planning", "planned", "transferring", "knitting"])
+def test_kill_9_at_each_stage(tmp_path, stage):
+    root = tmp_path / "data"
+    mesh = tmp_path / "m.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    with JobQueue(root) as q:
+        first = q.add(mesh, name="first")
+        second = q.add(mesh, name="second")
+    script = tmp_path / "worker.py"
+    script.write_text(_WORKER)
+    proc = subprocess.Popen([sys.executable, str(script), str(root), stage, str(ROOT / "tests")],
+                            cwd=ROOT, start_new_session=True)
+    try:
+        with JobQueue(root) as q:
+            deadline = time.monotonic() + 30
+            target = S(stage)
+            while q.get(first.id).state is not target:
+                assert proc.poll() is None, "worker exited early"
+                assert time.monotonic() < deadline, f"never reached {stage}"
+                time.sleep(0.02)
+            time.sleep(0.1)  # let it settle inside the stage
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the worker and its planning child
+        proc.wait(10)
+
+    with JobQueue(root) as q:
+        link = ScriptedLink(tmp_path / "knits.log")
+        summary = make_worker(q, link).run()
+        j = q.get(first.id)
+        if stage == "planned":  # a runnable state: nothing was held, nothing to recover
+            assert summary.recovered == [] and j.state is S.DONE
+        else:
+            assert summary.recovered == [first.id]
+            assert j.state is S.INTERRUPTED and f"was {stage}" in j.reason
+            assert q.paused and summary.done == []
+            assert q.get(second.id).state is S.QUEUED  # not lost, not started
+            q.retry(first.id)
+            q.resume()
+            summary = make_worker(q, link).run()
+        assert q.get(first.id).state is S.DONE and q.get(second.id).state is S.DONE
+    knitted = (tmp_path / "knits.log").read_text().split("\n")
+    assert sorted(filter(None, knitted)) == [f"knitted job{first.id:05d}.dat",
+                                             f"knitted job{second.id:05d}.dat"]
+    plans = (root / "plans.log").read_text().split()
+    assert sorted(plans) == ["first", "second"]  # each planned once (a killed plan left no mark)
+    assert not (root / "knits.log").exists()  # the killed worker's link never finished a job
