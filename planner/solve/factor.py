@@ -1,0 +1,61 @@
+"""Weighted least-norm solves under linear equalities, with one factorisation reused.
+
+``min Σ_e w_e (σ_e − ω_e)²  s.t.  A σ = r``. The KKT system ``[W Aᵀ; A 0][σ; −λ] = [Wω; r]``
+has a diagonal W block, so it is eliminated exactly: ``σ = ω + W⁻¹Aᵀλ`` with
+``S λ = r − Aω``, ``S = A W⁻¹ Aᵀ``. ``S`` is factorised once (sparse LU) for any number of right
+sides ``r`` and targets ``ω``.
+
+Redundant rows (Stokes ties face rows to boundary rows; users repeat constraints) make ``S``
+singular, so ``S + εI`` is factorised with ``ε = REGULARISATION · max diag S`` and the solve is
+refined until the residual stops falling: for a consistent ``r`` this converges to the exact
+constrained optimum; for an inconsistent one the residual converges to the part of ``r`` that no
+σ can reach (``Π_null(Aᵀ) r``), which is how contradictions are detected and located.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+REGULARISATION = 1e-11
+MAX_REFINE = 12
+
+
+class ConstrainedLeastSquares:
+    """Factorisation of ``A W⁻¹ Aᵀ + εI`` for one constraint matrix and weight vector."""
+
+    def __init__(self, A: sp.spmatrix, weights: np.ndarray):
+        self.A = sp.csr_matrix(A)
+        self.AT = self.A.T.tocsr()
+        w = np.asarray(weights, dtype=float)
+        if w.shape != (self.A.shape[1],) or not np.all(w > 0):
+            raise ValueError("weights must be one positive number per edge")
+        self.winv = 1.0 / w
+        S = (self.A @ sp.diags(self.winv) @ self.AT).tocsc()
+        n = S.shape[0]
+        scale = float(S.diagonal().max()) if n else 1.0
+        self.eps = REGULARISATION * max(scale, 1e-300)
+        self.lu = splu((S + self.eps * sp.identity(n, format="csc")).tocsc(),
+                       permc_spec="MMD_AT_PLUS_A") if n else None
+
+    @property
+    def n_rows(self) -> int:
+        return self.A.shape[0]
+
+    def solve(self, omega: np.ndarray, rhs: np.ndarray, atol: float = 0.0
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """(σ, residual ``rhs − Aσ``) for the target ``omega`` and right side ``rhs``."""
+        sigma = np.array(omega, dtype=float, copy=True)
+        if self.lu is None:
+            return sigma, np.zeros(0)
+        r = rhs - self.A @ sigma
+        best = np.inf
+        for _ in range(MAX_REFINE):
+            sigma += self.winv * (self.AT @ self.lu.solve(r))
+            r = rhs - self.A @ sigma
+            size = float(np.abs(r).max()) if len(r) else 0.0
+            if size <= atol or size > 0.5 * best:
+                break
+            best = size
+        return sigma, r
