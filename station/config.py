@@ -130,3 +130,20 @@ def load_config(path: str | Path | None = None) -> StationConfig:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: not valid TOML: {exc}") from None
     return config_from_dict(data, str(p))
+
+
+def add_config_arguments(parser) -> None:
+    """``--config`` and ``--data-root`` for every station command."""
+    parser.add_argument("--config", metavar="FILE",
+                        help="station config TOML (default: $KNIT_STATION_CONFIG or "
+                             "~/.config/knit-station/config.toml)")
+    parser.add_argument("--data-root", metavar="DIR",
+                        help="queue database and job folders (overrides data_root)")
+
+
+def config_from_args(args) -> StationConfig:
+    cfg = load_config(getattr(args, "config", None))
+    root = getattr(args, "data_root", None)
+    port = getattr(args, "port", None)
+    return cfg.with_overrides(data_root=Path(root).expanduser() if root else None,
+                              machine_port=port)

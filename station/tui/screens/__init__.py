@@ -1,0 +1,1 @@
+"""Screens: machine console, queue, planner, log, and the modal dialogs they open."""

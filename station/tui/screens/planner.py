@@ -1,0 +1,238 @@
+"""Planner screen: load a mesh, see its facts and boundary loops, choose start/end loops and
+parameters, run the planner with per-stage progress, preview stripes and knit graph in the
+terminal, see where the PNG is, and queue the result as a job.
+
+Planning runs in a thread worker (``app.plan_run``, the same stage function the worker uses);
+its progress callbacks are marshalled to the UI with ``call_from_thread``.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+from textual import on, work
+from textual.app import ComposeResult
+from textual.containers import Horizontal, Vertical, VerticalScroll
+from textual.screen import Screen
+from textual.widgets import Button, Footer, Header, Input, Label, SelectionList, Static
+
+from planner.errors import KnitStationError
+from planner.knitgraph import read_knitgraph
+from planner.mesh.facts import mesh_facts
+from planner.mesh.load import load_mesh
+from station.jobs import PlanParams
+from station.tui.screens.dialogs import FilePickerDialog
+from station.tui.widgets.preview import (
+    PlanPreview,
+    graph_raster,
+    stripe_bands,
+    stripe_raster,
+)
+
+PREVIEW_SIZE = (56, 14)
+
+
+class StageProgress(Static):
+    """One line per planner stage: a 20-cell bar, percent, seconds since the stage began."""
+
+    DEFAULT_CSS = "StageProgress { border: round $accent; height: auto; padding: 0 1; }"
+
+    def on_mount(self) -> None:
+        self.border_title = "Stages"
+        self.stages: dict[str, tuple[float | None, str, float]] = {}
+        self.update("not run yet")
+
+    def reset(self) -> None:
+        self.stages = {}
+        self.update("starting...")
+
+    def report(self, stage: str, fraction: float | None, message: str) -> None:
+        begun = self.stages.get(stage, (None, "", time.monotonic()))[2]
+        for name, (frac, msg, t0) in list(self.stages.items()):
+            if name != stage and frac is not None and frac < 1:
+                self.stages[name] = (1.0, msg, t0)  # a later stage began: earlier ones ended
+        self.stages[stage] = (fraction, message, begun)
+        lines = []
+        for name, (frac, msg, _t0) in self.stages.items():
+            bar = "?" * 20 if frac is None else "#" * round(20 * frac) + "." * (20 - round(
+                20 * frac))
+            pct = "   " if frac is None else f"{100 * frac:3.0f}%"
+            lines.append(f"{name:<10} [{bar}] {pct} {msg[:40]}")
+        self.update("\n".join(lines))
+
+
+class PlannerScreen(Screen):
+    DEFAULT_CSS = """
+    PlannerScreen #planner-left { width: 48; }
+    PlannerScreen #planner-right { width: 1fr; }
+    PlannerScreen SelectionList { height: auto; max-height: 6; }
+    PlannerScreen .row { height: auto; }
+    PlannerScreen .row Input { width: 1fr; }
+    PlannerScreen #png { padding: 0 1; }
+    """
+
+    def compose(self) -> ComposeResult:
+        yield Header()
+        with Horizontal():
+            with VerticalScroll(id="planner-left"):
+                with Horizontal(classes="row"):
+                    yield Input(placeholder="mesh file", id="mesh")
+                    yield Button("Browse", id="browse")
+                yield Static("no mesh loaded", id="facts")
+                yield Label("Start loops")
+                yield SelectionList[int](id="start")
+                yield Label("End loops")
+                yield SelectionList[int](id="end")
+                with Horizontal(classes="row"):
+                    yield Input("4", placeholder="course mm", id="course")
+                    yield Input("4", placeholder="wale mm", id="wale")
+                    yield Input("1", placeholder="scale", id="scale")
+                with Horizontal(classes="row"):
+                    yield Button("Run planner", id="run", variant="primary", disabled=True)
+                    yield Button("Queue it", id="queue-it", disabled=True)
+            with Vertical(id="planner-right"):
+                yield StageProgress(id="stages")
+                yield PlanPreview("run the planner to see the stripes", id="stripes")
+                yield PlanPreview("", id="graph")
+                yield Label("", id="png")
+        yield Footer()
+
+    # -- mesh ---------------------------------------------------------------------------------
+
+    @on(Button.Pressed, "#browse")
+    def _browse(self) -> None:
+        def picked(path: Path | None) -> None:
+            if path is not None:
+                self.query_one("#mesh", Input).value = str(path)
+                self.load(path)
+
+        self.app.push_screen(FilePickerDialog(self.app.browse_root), picked)
+
+    @on(Input.Submitted, "#mesh")
+    def _typed(self, event: Input.Submitted) -> None:
+        self.load(Path(event.value.strip()).expanduser())
+
+    def load(self, path: Path) -> None:
+        self.mesh_path = path
+        self.query_one("#facts", Static).update(f"loading {path} ...")
+        self._load(path)
+
+    @work(thread=True, exclusive=True, group="mesh")
+    def _load(self, path: Path) -> None:
+        try:
+            facts = mesh_facts(load_mesh(path))
+        except KnitStationError as exc:
+            self.app.call_from_thread(self._loaded, path, None, str(exc))
+            return
+        self.app.call_from_thread(self._loaded, path, facts, "")
+
+    def _loaded(self, path: Path, facts: dict | None, error: str) -> None:
+        start, end = self.query_one("#start", SelectionList), self.query_one("#end",
+                                                                            SelectionList)
+        start.clear_options()
+        end.clear_options()
+        self.facts = facts
+        if facts is None:
+            self.query_one("#facts", Static).update(f"[b red]{error}[/]")
+            self.query_one("#run", Button).disabled = True
+            return
+        lines = [f"{path.name}: {facts['vertices']} vertices, {facts['faces']} faces"]
+        for lp in facts["loops"]:
+            x, y, z = lp["centroid"]
+            label = (f"loop {lp['id']}: {lp['vertices']} v, {lp['length']:.1f} mm at "
+                     f"({x:.0f}, {y:.0f}, {z:.0f})")
+            lines.append("  " + label)
+            start.add_option((label, lp["id"], lp["id"] == 0))
+            end.add_option((label, lp["id"], lp["id"] == 1))
+        self.query_one("#facts", Static).update("\n".join(lines))
+        self.query_one("#run", Button).disabled = False
+
+    # -- planning -----------------------------------------------------------------------------
+
+    def params(self) -> PlanParams:
+        def num(wid: str) -> float:
+            text = self.query_one(f"#{wid}", Input).value.strip()
+            try:
+                return float(text)
+            except ValueError:
+                raise KnitStationError(f"{wid}: {text!r} is not a number") from None
+
+        return PlanParams(start=tuple(self.query_one("#start", SelectionList).selected),
+                          end=tuple(self.query_one("#end", SelectionList).selected),
+                          course_height=num("course"), wale_width=num("wale"),
+                          scale=num("scale"))
+
+    @on(Button.Pressed, "#run")
+    def run_planner(self) -> None:
+        if self.app.plan_run is None:
+            self.notify("this UI was started without a planner", severity="error")
+            return
+        try:
+            params = self.params()
+        except KnitStationError as exc:
+            self.notify(str(exc), title="Planner", severity="error")
+            return
+        out = self.app.config.data_root / "plans" / self.mesh_path.stem
+        out.mkdir(parents=True, exist_ok=True)
+        self.query_one(StageProgress).reset()
+        self.query_one("#run", Button).disabled = True
+        self._plan(self.mesh_path, params, out)
+
+    @work(thread=True, exclusive=True, group="plan")
+    def _plan(self, mesh: Path, params: PlanParams, out: Path) -> None:
+        def progress(stage: str, fraction: float | None, message: str) -> None:
+            self.app.call_from_thread(self.query_one(StageProgress).report, stage, fraction,
+                                      message)
+        try:
+            outcome = self.app.plan_run(mesh, params, out, None, progress)
+        except KnitStationError as exc:
+            self.app.call_from_thread(self._planned, out, None, str(exc))
+            return
+        self.app.call_from_thread(self._planned, out, outcome, "")
+
+    def _planned(self, out: Path, outcome, error: str) -> None:
+        self.query_one("#run", Button).disabled = False
+        if outcome is None:
+            self.notify(error, title="Planner", severity="error", timeout=10)
+            self.query_one(StageProgress).report("failed", None, error)
+            return
+        self.planned_params = self.params()
+        self.query_one("#queue-it", Button).disabled = False
+        self.show_previews(out, outcome.artefacts)
+
+    def show_previews(self, out: Path, artefacts: dict[str, str]) -> None:
+        stripes = self.query_one("#stripes", PlanPreview)
+        graph = self.query_one("#graph", PlanPreview)
+        w, h = PREVIEW_SIZE
+        forms = artefacts.get("forms")
+        if forms and (out / forms).is_file():
+            f = np.load(out / forms)
+            bands = stripe_bands(f["vertices"], f["faces"], f["edges"], f["sigma_course"],
+                                 f["sigma_wale"], float(f["period_course"]),
+                                 float(f["period_wale"]))
+            stripes.show_raster("Stripes (course x wale bands)",
+                                stripe_raster(f["vertices"], f["faces"], bands, w, h),
+                                stripes=True)
+        else:
+            stripes.show_message("Stripes", "no forms.npz written")
+        kg = artefacts.get("knitgraph")
+        if kg and (out / kg).is_file():
+            g = read_knitgraph(out / kg)
+            graph.show_raster(f"Knit graph ({g.n} stitches, {len(g.rows())} rows)",
+                              graph_raster(g.positions, g.rows(), w, h), stripes=False)
+        else:
+            graph.show_message("Knit graph", "no knit graph written")
+        png = artefacts.get("stripes_png")
+        self.query_one("#png", Label).update(f"PNG: {out / png}" if png else "PNG: none")
+
+    @on(Button.Pressed, "#queue-it")
+    def queue_it(self) -> None:
+        try:
+            job = self.app.queue.add(self.mesh_path, params=self.planned_params)
+        except KnitStationError as exc:
+            self.notify(str(exc), title="Queue", severity="error")
+            return
+        self.notify(f"queued job {job.id} {job.name}", title="Queue")
+        self.app.refresh_snapshot()

@@ -1,0 +1,1 @@
+"""Panels shared by the screens; each draws from a ``Snapshot`` passed to ``show``."""
