@@ -1,0 +1,87 @@
+"""``knit-station plan MESH --start L --end L|--end-vertex V --course-height MM --wale-width MM
+--out DIR``: plan a mesh into stripe forms (and, where the stages exist, a knit graph and a
+knitout program).
+
+Writes ``DIR/forms.npz``, ``DIR/report.json``, ``DIR/stripes.obj`` (+ ``.mtl`` and texture),
+``DIR/stripes.png`` and, when traced and scheduled, ``DIR/knitgraph.txt``, ``knitgraph.png`` and
+``program.k``. Progress per stage goes to stderr; the last stdout line names the folder.
+Loop ids come from ``knit-station mesh MESH``.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from planner.pipeline import STRATEGIES, PlanParams, plan_mesh
+from planner.progress import StderrProgress
+from station import exit_codes
+
+NAME = "plan"
+HELP = "plan a mesh: stripe forms, pictures, knit graph and program (see `mesh` for loop ids)"
+
+
+def loop_list(text: str) -> tuple[int, ...]:
+    """``"0,2"`` → ``(0, 2)``."""
+    try:
+        ids = tuple(int(t) for t in text.split(",") if t.strip() != "")
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a comma-separated list of loop ids (e.g. 0 or 0,2)") from None
+    if not ids or any(i < 0 for i in ids):
+        raise argparse.ArgumentTypeError(f"{text!r}: give loop ids ≥ 0, e.g. 0 or 0,2")
+    return ids
+
+
+def positive(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not v > 0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
+    return v
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("mesh", metavar="MESH", help="OBJ, PLY, STL or OFF file (millimetres)")
+    parser.add_argument("--start", type=loop_list, required=True, metavar="LOOP[,LOOP]",
+                        help="boundary loop(s) where knitting starts (time 0)")
+    end = parser.add_mutually_exclusive_group(required=True)
+    end.add_argument("--end", type=loop_list, metavar="LOOP[,LOOP]",
+                     help="boundary loop(s) where knitting ends (time 1)")
+    end.add_argument("--end-vertex", type=int, metavar="V",
+                     help="the vertex where knitting ends, for a cap with one opening")
+    parser.add_argument("--course-height", type=positive, required=True, metavar="MM",
+                        help="row spacing of the knit graph (course period P_c)")
+    parser.add_argument("--wale-width", type=positive, required=True, metavar="MM",
+                        help="column spacing of the knit graph (wale period P_w)")
+    parser.add_argument("--constraints", metavar="FILE", help="constraints file (TOML)")
+    parser.add_argument("--scale", type=positive, default=1.0, metavar="S",
+                        help="multiply mesh coordinates by S to get millimetres (default 1)")
+    parser.add_argument("--strategy", choices=STRATEGIES, default="s1",
+                        help="s1: given singular faces, solved exactly (default); s2: "
+                             "irregularities placed by the solver")
+    parser.add_argument("--profile", metavar="FILE",
+                        help="machine profile (TOML) for scheduling (default SWG091N2)")
+    parser.add_argument("--no-render", action="store_true", help="skip the PNG pictures")
+    parser.add_argument("--forms-only", action="store_true",
+                        help="stop after the stripe forms (no tracing or scheduling)")
+    parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
+
+
+def run(args: argparse.Namespace) -> int:
+    params = PlanParams(start=args.start, end=args.end or (), end_vertex=args.end_vertex,
+                        course_height=args.course_height, wale_width=args.wale_width,
+                        constraints=args.constraints, scale=args.scale, strategy=args.strategy,
+                        profile=args.profile, render=not args.no_render,
+                        knit=not args.forms_only)
+    result = plan_mesh(args.mesh, params, args.out, StderrProgress())
+    r = result.report
+    for form, fr in r.forms.items():
+        print(f"{form}: objective {fr.objective:.6g}, {fr.integers} integers, "
+              f"{len(fr.singular_faces)} singular faces, max residual {fr.max_residual:.2e}"
+              + ("" if fr.optimal else " (not proven optimal)"))
+    for stage, why in r.skipped.items():
+        print(f"skipped {stage}: {why}")
+    print(f"wrote {', '.join(sorted(p.name for p in result.artefacts.values()))} to {args.out}")
+    return exit_codes.OK
