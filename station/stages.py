@@ -20,8 +20,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from planner.errors import KnitStationError
+from planner.pipeline import PlanParams
 from planner.progress import Progress
-from station.jobs import PlanParams
 
 
 @dataclass(frozen=True)

@@ -6,15 +6,17 @@ import os
 
 import pytest
 
+from planner.pipeline import PlanParams
 from station.jobs import (
     HELD_BY_WORKER,
     TRANSITIONS,
     JobFolderError,
     JobState,
     JobStateError,
-    PlanParams,
     check_transition,
     job_folder_name,
+    params_from_dict,
+    params_to_dict,
     resolve_job_folder,
 )
 from station.jobs.state import RETRYABLE, RUNNABLE
@@ -68,12 +70,8 @@ def test_resolve_refuses_dotdot_and_symlink_escape(tmp_path):
         resolve_job_folder(root, "00002-link")
 
 
-def test_plan_params_round_trip_and_errors():
-    p = PlanParams(start=(1,), end=(0, 2), course_height=3.5)
-    assert PlanParams.from_dict(p.to_dict()) == p
-    with pytest.raises(Exception, match="course_height = -1"):
-        PlanParams(course_height=-1)
+def test_plan_params_round_trip_and_unknown_key():
+    p = PlanParams(start=(1,), end=(0, 2), course_height=3.5, strategy="s2")
+    assert params_from_dict(params_to_dict(p)) == p
     with pytest.raises(Exception, match="unknown key"):
-        PlanParams.from_dict({"strat": [0]})
-    with pytest.raises(Exception, match="not both"):
-        PlanParams(end=(1,), end_vertex=5)
+        params_from_dict({"strat": [0]})

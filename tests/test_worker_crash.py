@@ -12,10 +12,11 @@ import time
 from pathlib import Path
 
 import pytest
+from test_worker_flow import ScriptedLink, make_worker
 
 from station.jobs import JobState
 from station.queue import JobQueue
-from test_worker_flow import ScriptedLink, make_worker
+from station.worker import data_root_lock_holder
 
 S = JobState
 ROOT = Path(__file__).resolve().parents[1]
@@ -64,6 +65,9 @@ def test_kill_9_at_each_stage(tmp_path, stage):
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the worker and its planning child
         proc.wait(10)
+    deadline = time.monotonic() + 10  # a forked child shares the lock until it is reaped
+    while data_root_lock_holder(root) is not None and time.monotonic() < deadline:
+        time.sleep(0.02)
 
     with JobQueue(root) as q:
         link = ScriptedLink(tmp_path / "knits.log")

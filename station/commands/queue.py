@@ -14,9 +14,11 @@ import json
 import time
 from dataclasses import asdict
 
+from planner.pipeline import STRATEGIES, PlanParams
 from station import exit_codes
+from station.commands.plan import loop_list, positive
 from station.config import add_config_arguments, config_from_args
-from station.jobs import Job, PlanParams
+from station.jobs import Job
 from station.queue import JobQueue
 
 NAME = "queue"
@@ -24,33 +26,29 @@ HELP = "add, list, cancel, retry, reorder jobs; pause or resume the queue"
 DESCRIPTION = __doc__.split("\n\n", 1)[1]
 
 
-def _ints(text: str) -> tuple[int, ...]:
-    try:
-        return tuple(int(t) for t in text.split(",") if t.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected loop ids like 0 or 0,2") from None
-
-
 def add_plan_arguments(p: argparse.ArgumentParser) -> None:
-    """The planning flags of a job (same names as ``knit-station plan``)."""
-    d = PlanParams()
-    p.add_argument("--start", type=_ints, default=d.start, metavar="LOOP[,LOOP]",
+    """The planning flags of a job (the same names and checks as ``knit-station plan``)."""
+    p.add_argument("--start", type=loop_list, default=(0,), metavar="LOOP[,LOOP]",
                    help="boundary loop id(s) where knitting starts (default 0)")
-    p.add_argument("--end", type=_ints, default=d.end, metavar="LOOP[,LOOP]",
-                   help="boundary loop id(s) where knitting ends")
-    p.add_argument("--end-vertex", type=int, metavar="V", help="end at one vertex (a cap)")
-    p.add_argument("--course-height", type=float, default=d.course_height, metavar="MM",
-                   help=f"course height in mm (default {d.course_height:g})")
-    p.add_argument("--wale-width", type=float, default=d.wale_width, metavar="MM",
-                   help=f"wale width in mm (default {d.wale_width:g})")
-    p.add_argument("--scale", type=float, default=d.scale, metavar="S",
+    end = p.add_mutually_exclusive_group()
+    end.add_argument("--end", type=loop_list, metavar="LOOP[,LOOP]",
+                     help="boundary loop id(s) where knitting ends (default 1)")
+    end.add_argument("--end-vertex", type=int, metavar="V", help="end at one vertex (a cap)")
+    p.add_argument("--course-height", type=positive, default=4.0, metavar="MM",
+                   help="course height in mm (default 4)")
+    p.add_argument("--wale-width", type=positive, default=4.0, metavar="MM",
+                   help="wale width in mm (default 4)")
+    p.add_argument("--scale", type=positive, default=1.0, metavar="S",
                    help="multiply mesh coordinates by S to get mm (default 1)")
+    p.add_argument("--constraints", metavar="FILE", help="constraints file (copied into the job)")
+    p.add_argument("--strategy", choices=STRATEGIES, default="s1", help="planner strategy")
 
 
 def params_from_args(args: argparse.Namespace) -> PlanParams:
-    return PlanParams(start=args.start, end=args.end, end_vertex=args.end_vertex,
+    end = args.end if args.end is not None else (() if args.end_vertex is not None else (1,))
+    return PlanParams(start=args.start, end=end, end_vertex=args.end_vertex,
                       course_height=args.course_height, wale_width=args.wale_width,
-                      scale=args.scale)
+                      scale=args.scale, constraints=args.constraints, strategy=args.strategy)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -1,4 +1,7 @@
-"""Records that cross module boundaries: a job, one state change, the planning parameters.
+"""Records that cross module boundaries: a job and one state change.
+
+A job's planning parameters are the planner's own ``planner.pipeline.PlanParams`` (one model);
+``params_to_dict``/``params_from_dict`` store them as JSON in the queue.
 
 Times are UTC seconds since the epoch (``float``); the UI formats them. Paths inside a job are
 relative to the job folder so a data root can be moved as a whole.
@@ -6,54 +9,33 @@ relative to the job folder so a data root can be moved as a whole.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 from planner.errors import InputError
+from planner.pipeline import PlanParams
 from station.jobs.state import JobState
 
 
-@dataclass(frozen=True)
-class PlanParams:
-    """What the planner needs besides the mesh (``knit-station plan`` flags, as data).
+def params_to_dict(params: PlanParams) -> dict:
+    """The planner's parameters as JSON-ready data (tuples become lists)."""
+    d = asdict(params)
+    d["start"], d["end"] = list(params.start), list(params.end)
+    return d
 
-    ``start``/``end`` are boundary-loop ids of the mesh (``knit-station mesh`` lists them);
-    ``end_vertex`` replaces ``end`` for a cap. ``course_height``/``wale_width`` in millimetres.
-    """
 
-    start: tuple[int, ...] = (0,)
-    end: tuple[int, ...] = ()
-    end_vertex: int | None = None
-    course_height: float = 4.0
-    wale_width: float = 4.0
-    scale: float = 1.0
-
-    def __post_init__(self) -> None:
-        if not self.start:
-            raise InputError("plan parameters: start needs at least one boundary loop id")
-        if self.end and self.end_vertex is not None:
-            raise InputError("plan parameters: give end loops or end_vertex, not both")
-        for key in ("course_height", "wale_width", "scale"):
-            value = getattr(self, key)
-            if not value > 0:
-                raise InputError(f"plan parameters: {key} = {value} must be > 0")
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["start"], d["end"] = list(self.start), list(self.end)
-        return d
-
-    @classmethod
-    def from_dict(cls, data: dict) -> PlanParams:
-        known = {"start", "end", "end_vertex", "course_height", "wale_width", "scale"}
-        unknown = set(data) - known
-        if unknown:
-            raise InputError(f"plan parameters: unknown key(s) {', '.join(sorted(unknown))} "
-                             f"(known: {', '.join(sorted(known))})")
-        d = dict(data)
-        for key in ("start", "end"):
-            if key in d:
-                d[key] = tuple(int(v) for v in d[key])
-        return cls(**d)
+def params_from_dict(data: dict) -> PlanParams:
+    """Inverse of ``params_to_dict``; an unknown key is an error that names it."""
+    known = {f.name for f in fields(PlanParams)}
+    unknown = set(data) - known
+    if unknown:
+        raise InputError(f"plan parameters: unknown key(s) {', '.join(sorted(unknown))} "
+                         f"(known: {', '.join(sorted(known))})")
+    d = dict(data)
+    for key in ("start", "end"):
+        if key in d:
+            d[key] = tuple(int(v) for v in d[key])
+    d.setdefault("start", (0,))
+    return PlanParams(**d)
 
 
 @dataclass(frozen=True)

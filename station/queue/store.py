@@ -16,20 +16,22 @@ import threading
 import time
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from planner.errors import InputError
+from planner.pipeline import PlanParams
 from station.jobs import (
     HELD_BY_WORKER,
     RUNNABLE,
     Job,
     JobState,
     JobStateError,
-    PlanParams,
     StateChange,
     check_transition,
     job_folder_name,
+    params_from_dict,
+    params_to_dict,
     resolve_job_folder,
 )
 from station.jobs.folders import check_job_name
@@ -64,7 +66,7 @@ def _job(row: tuple) -> Job:
      copies_done, start_course, last_course, total_courses, created, updated, artefacts,
      stats) = row
     return Job(id=id_, name=name, folder=folder, mesh=mesh,
-               params=PlanParams.from_dict(json.loads(params)), profile=profile,
+               params=params_from_dict(json.loads(params)), profile=profile,
                state=JobState(state), reason=reason, priority=priority, position=position,
                copies=copies, copies_done=copies_done, start_course=start_course,
                last_course=last_course, total_courses=total_courses, created=created,
@@ -147,16 +149,28 @@ class JobQueue:
 
     def add(self, mesh: str | Path, *, name: str | None = None, params: PlanParams | None = None,
             profile: str | Path | None = None, copies: int = 1, priority: int = 0) -> Job:
-        """Queue a job: copies the mesh (and profile) into a new job folder, state ``queued``."""
+        """Queue a job: copies the mesh, the profile and the constraints file (if any) into a
+        new job folder, state ``queued``. The stored parameters name the copies, so the job
+        does not depend on files outside its folder."""
         mesh = Path(mesh)
-        if not mesh.is_file():
-            raise InputError(f"{mesh}: no such mesh file; give the path of an OBJ/PLY/STL/OFF")
-        if profile is not None and not Path(profile).is_file():
-            raise InputError(f"{profile}: no such machine profile file")
+        params = params or PlanParams(start=(0,), end=(1,))
+        profile = profile if profile is not None else params.profile
+        inputs = [("mesh", "mesh" + mesh.suffix.lower(), mesh)]
+        if profile is not None:
+            inputs.append(("machine profile", "profile.toml", Path(profile)))
+        if params.constraints is not None:
+            inputs.append(("constraints", "constraints.toml", Path(params.constraints)))
+        copies_in = {target: src for _, target, src in inputs}
+        for what, _, src in inputs:
+            if not src.is_file():
+                raise InputError(f"{src}: no such {what} file"
+                                 + ("; give the path of an OBJ/PLY/STL/OFF" if what == "mesh"
+                                    else ""))
         if copies < 1:
             raise InputError(f"copies = {copies}: must be at least 1")
         name = check_job_name(name if name is not None else mesh.stem)
-        params = params or PlanParams()
+        stored = replace(params, profile=None, constraints="constraints.toml"
+                         if params.constraints is not None else None)
         now = self._clock()
         with self._write() as conn:
             position = conn.execute("SELECT COALESCE(MAX(position), 0) + 1 FROM jobs").fetchone()[0]
@@ -164,7 +178,7 @@ class JobQueue:
                 "INSERT INTO jobs (name, folder, mesh, params, profile, state, reason, priority, "
                 "position, copies, created, updated) VALUES (?, '', ?, ?, ?, 'queued', ?, ?, ?, "
                 "?, ?, ?)",
-                (name, "mesh" + mesh.suffix.lower(), json.dumps(params.to_dict()),
+                (name, "mesh" + mesh.suffix.lower(), json.dumps(params_to_dict(stored)),
                  "profile.toml" if profile is not None else None, "added", priority, position,
                  copies, now, now))
             job_id = cur.lastrowid
@@ -172,15 +186,15 @@ class JobQueue:
             conn.execute("UPDATE jobs SET folder = ? WHERE id = ?", (folder, job_id))
             path = resolve_job_folder(self.data_root, folder)
             # The files are copied inside the transaction: if copying fails the row is rolled
-            # back, so there is never a queued job without its mesh.
+            # back, so there is never a queued job without its inputs.
             path.mkdir(parents=True, exist_ok=False)
             try:
-                shutil.copyfile(mesh, path / ("mesh" + mesh.suffix.lower()))
-                if profile is not None:
-                    shutil.copyfile(profile, path / "profile.toml")
+                for target, src in copies_in.items():
+                    shutil.copyfile(src, path / target)
             except OSError as exc:
                 shutil.rmtree(path, ignore_errors=True)
-                raise InputError(f"{mesh}: cannot copy into {path}: {exc.strerror}") from None
+                raise InputError(f"{exc.filename}: cannot copy into {path}: "
+                                 f"{exc.strerror}") from None
             self._record(conn, job_id, None, JobState.QUEUED, f"added from {mesh}")
             return self._row(conn, job_id)
 

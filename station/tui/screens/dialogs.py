@@ -13,7 +13,8 @@ from textual.screen import ModalScreen
 from textual.widgets import Button, DirectoryTree, Input, Label
 
 from planner.errors import InputError
-from station.jobs import Job, PlanParams
+from planner.pipeline import PlanParams
+from station.jobs import Job
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off")
 

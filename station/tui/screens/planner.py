@@ -22,7 +22,7 @@ from planner.errors import KnitStationError
 from planner.knitgraph import read_knitgraph
 from planner.mesh.facts import mesh_facts
 from planner.mesh.load import load_mesh
-from station.jobs import PlanParams
+from planner.pipeline import PlanParams
 from station.tui.screens.dialogs import FilePickerDialog
 from station.tui.widgets.preview import (
     PlanPreview,
