@@ -87,12 +87,21 @@ class PlanResult:
     program: Any = None  # the scheduled program when scheduled
 
 
-def has_module(name: str) -> bool:
-    """True when ``name`` exists in this tree (later stages are wired only when present)."""
+def optional(module: str, attr: str) -> Any:
+    """``module.attr`` if that module and name exist in this tree, else None (later stages are
+    wired only when present). Errors inside an existing module propagate."""
     try:
-        return importlib.util.find_spec(name) is not None
+        if importlib.util.find_spec(module) is None:
+            return None
     except ModuleNotFoundError:
-        return False
+        return None
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name and module.startswith(exc.name):
+            return None
+        raise
+    return getattr(mod, attr, None)
 
 
 class _Stages:
@@ -179,11 +188,10 @@ def _compile(mesh: Mesh, params: PlanParams) -> dict[str, Any]:
 
 
 def _read_constraints(path: str, mesh: Mesh, root: int) -> Any:
-    if not has_module("planner.constraints.tomlfile"):
+    read_constraints = optional("planner.constraints.tomlfile", "read_constraints")
+    if read_constraints is None:
         raise InputError(f"{path}: constraints files are not supported by this build yet "
-                         "(planner.constraints.tomlfile is missing)")
-    from planner.constraints.tomlfile import read_constraints
-
+                         "(planner.constraints.tomlfile.read_constraints is missing)")
     return read_constraints(path, mesh, root_loop=root)
 
 
@@ -191,13 +199,11 @@ def _solve(mesh: Mesh, system: Any, omega: np.ndarray, weights: np.ndarray,
            params: PlanParams, progress: Progress) -> Any:
     """One form's ``planner.solve.FormSolution`` (S1 exact, or the S2 strategy)."""
     if params.strategy == "s2":
-        if not has_module("planner.s2"):
+        solve_s2 = optional("planner.s2", "solve_form_s2")
+        if solve_s2 is None:
             raise InputError("--strategy s2 is not available in this build (planner.s2 is "
                              "missing); use s1")
-        import planner.s2 as s2
-
-        return s2.solve_form_s2(mesh, omega, weights, system, system.period,
-                                progress=progress)
+        return solve_s2(mesh, omega, weights, system, system.period, progress=progress)
     from planner.solve import solve_form
 
     return solve_form(mesh, omega, weights, system, system.period, progress=progress)
@@ -255,11 +261,11 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
                  ) -> None:
     """Trace → check → schedule, each only when its module exists in this tree."""
     report, out, forms = result.report, result.out_dir, result.forms
-    if not has_module("planner.trace"):
+    trace_knitgraph = optional("planner.trace", "trace_knitgraph")
+    if trace_knitgraph is None:
         report.skipped["trace"] = "planner.trace is not in this build"
         return
     from planner.knitgraph import write_knitgraph
-    from planner.trace import trace_knitgraph
 
     with st.stage("trace", "tracing level sets into a knit graph"):
         tr = trace_knitgraph(result.mesh, forms.sigma_course, forms.sigma_wale,
@@ -271,15 +277,13 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
                                  "wale_polylines": tr.wale_polylines,
                                  "increases": tr.increases, "decreases": tr.decreases,
                                  "warnings": list(tr.warnings)}
-        if has_module("planner.knitgraph.stats"):
-            from planner.knitgraph.stats import edge_stats
-
+        edge_stats = optional("planner.knitgraph.stats", "edge_stats")
+        if edge_stats is not None:
             report.extra["edge_stats"] = _as_dict(edge_stats(tr.graph))
         else:
             report.skipped["edge_stats"] = "planner.knitgraph.stats is not in this build"
-        if params.render and has_module("planner.knitgraph.render"):
-            from planner.knitgraph.render import write_knitgraph_png
-
+        write_knitgraph_png = optional("planner.knitgraph.render", "write_knitgraph_png")
+        if params.render and write_knitgraph_png is not None:
             write_knitgraph_png(tr.graph, out / "knitgraph.png")
             result.artefacts["knitgraph_png"] = out / "knitgraph.png"
         elif params.render:
@@ -295,11 +299,11 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
         raise PlanError("the knit graph is not knittable: " + "; ".join(chk.lines(limit=5))
                         + " (see report.json; helices need level-set or helix-elimination "
                         "constraints, or --strategy s2)")
-    if not has_module("planner.schedule"):
+    schedule_knitgraph = optional("planner.schedule", "schedule_knitgraph")
+    if schedule_knitgraph is None:
         report.skipped["schedule"] = "planner.schedule is not in this build"
         return
     from planner.profile import load_profile
-    from planner.schedule import schedule_knitgraph
 
     with st.stage("schedule", "scheduling onto the V-bed"):
         profile = load_profile(params.profile)

@@ -81,6 +81,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{form}: objective {fr.objective:.6g}, {fr.integers} integers, "
               f"{len(fr.singular_faces)} singular faces, max residual {fr.max_residual:.2e}"
               + ("" if fr.optimal else " (not proven optimal)"))
+    if result.check is not None:
+        print(result.check.lines(limit=0)[0])
     for stage, why in r.skipped.items():
         print(f"skipped {stage}: {why}")
     print(f"wrote {', '.join(sorted(p.name for p in result.artefacts.values()))} to {args.out}")

@@ -1,0 +1,191 @@
+"""The plan pipeline end to end: outputs, the forms.npz contract, automatic constraints, errors."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from planner.dec import d1
+from planner.errors import InputError
+from planner.export import KEYS
+from planner.mesh.generate import cap, cylinder
+from planner.pipeline import PlanParams, plan_mesh
+from planner.timefunction import TimeFunctionError
+from station.cli import main
+
+
+def _write_obj(path, mesh):
+    lines = [f"v {x:.17g} {y:.17g} {z:.17g}" for x, y, z in mesh.vertices]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in mesh.faces]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.fixture(scope="module")
+def tube(tmp_path_factory):
+    """A small jittered tube (radius 10 mm, height 30 mm) planned once through the CLI."""
+    d = tmp_path_factory.mktemp("plan")
+    mesh = cylinder(14, 16, radius=10.0, height=30.0, jitter=0.3, seed=2)
+    obj = _write_obj(d / "tube.obj", mesh)
+    return d, obj, mesh
+
+
+@pytest.fixture(scope="module")
+def planned(tube):
+    d, obj, mesh = tube
+    import contextlib
+    import io
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = main(["plan", str(obj), "--start", "0", "--end", "1", "--course-height", "2.5",
+                     "--wale-width", "3", "--out", str(d / "out")])
+    return code, d / "out", err.getvalue(), mesh
+
+
+def test_cli_plan_writes_every_output(planned):
+    code, out, err, _ = planned
+    assert code == 0, err
+    for name in ("forms.npz", "report.json", "stripes.obj", "stripes.mtl", "stripes_texture.png",
+                 "stripes.png"):
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    for stage in ("load", "time", "guidance", "constraints", "solve course", "solve wale",
+                  "export"):
+        assert f"{stage}" in err and "done in" in err
+
+
+def test_forms_npz_has_exactly_the_contract(planned):
+    _, out, _, mesh = planned
+    with np.load(out / "forms.npz") as f:
+        assert sorted(f.files) == sorted(KEYS)
+        V, F, E = mesh.n_vertices, mesh.n_faces, mesh.n_edges
+        assert f["vertices"].shape == (V, 3) and f["faces"].shape == (F, 3)
+        assert f["edges"].shape == (E, 2) and (f["edges"][:, 0] < f["edges"][:, 1]).all()
+        assert f["sigma_course"].shape == (E,) and f["sigma_wale"].shape == (E,)
+        assert f["time"].shape == (V,)
+        assert f["k_course"].shape == (F,) and f["k_wale"].shape == (F,)
+        assert f["k_course"].dtype.kind == "i" and f["k_wale"].dtype.kind == "i"
+        assert f["period_course"].shape == () and float(f["period_course"]) == 2.5
+        assert f["period_wale"].shape == () and float(f["period_wale"]) == 3.0
+        assert np.array_equal(f["faces"], mesh.faces)
+        for form, P in (("course", 2.5), ("wale", 3.0)):
+            curl = d1(mesh) @ f[f"sigma_{form}"] / P
+            assert np.abs(curl - f[f"k_{form}"]).max() < 1e-9
+
+
+def test_automatic_constraints_hold(planned):
+    _, out, _, mesh = planned
+    with np.load(out / "forms.npz") as f:
+        sc, sw = f["sigma_course"], f["sigma_wale"]
+        Pc, Pw = float(f["period_course"]), float(f["period_wale"])
+    assert np.abs(sc[mesh.boundary_edges]).max() < 1e-9 * Pc  # boundary alignment
+    # boundary-tight: from the root loop (α ≡ 0) to the other loop the integral is P(k + ½)
+    from planner.constraints.paths import PathFinder, edge_path_row
+
+    path = PathFinder(mesh).between_sets(mesh.loops[0].vertices, mesh.loops[1].vertices)
+    e, c = edge_path_row(mesh, path)
+    frac = (c @ sc[e]) / Pc - 0.5
+    assert abs(frac - round(frac)) < 1e-9
+    assert round(frac) == round(30.0 / 2.5 - 0.5)  # about height / P_c rows
+    # wale closure: every loop integral is a whole number of wales, ≈ circumference / P_w
+    for loop in mesh.loops:
+        m = loop.integral(sw) / Pw
+        assert abs(m - round(m)) < 1e-9
+        assert abs(round(m)) == round(loop.length / Pw)
+
+
+def test_report_json(planned):
+    _, out, _, mesh = planned
+    rep = json.loads((out / "report.json").read_text())
+    names = [s["name"] for s in rep["stages"]]
+    assert names[:7] == ["load", "time", "guidance", "constraints", "solve course",
+                         "solve wale", "export"]
+    assert all(s["seconds"] >= 0 for s in rep["stages"])
+    assert rep["seconds_total"] == pytest.approx(sum(s["seconds"] for s in rep["stages"]))
+    assert rep["mesh"]["faces"] == mesh.n_faces
+    for form in ("course", "wale"):
+        fr = rep["forms"][form]
+        assert fr["objective"] > 0 and fr["integers"] == 1 and fr["optimal"] is True
+        assert fr["singular_faces"] == [] and fr["max_residual"] <= 1e-9 * fr["period"]
+        assert fr["integrality"] <= 1e-9 and fr["max_residual_row"]
+    assert "boundary_tight" in next(iter(rep["forms"]["course"]["integer_values"]))
+    assert rep["artefacts"]["forms"] == "forms.npz"
+
+
+def test_traced_knit_graph_when_the_tracer_exists(planned):
+    _, out, _, _ = planned
+    rep = json.loads((out / "report.json").read_text())
+    if "trace" in rep["skipped"]:
+        pytest.skip("planner.trace is not in this tree")
+    assert (out / "knitgraph.txt").is_file()
+    assert rep["extra"]["check"]["ok"] is True
+    assert rep["extra"]["trace"]["nodes"] > 0
+
+
+def test_plan_mesh_on_a_cap_with_an_end_vertex(tmp_path):
+    m = cap(6, 16, radius=20.0)
+    res = plan_mesh(m, PlanParams(start=(0,), end_vertex=m.n_vertices - 1, course_height=4.0,
+                                  wale_width=4.0, render=False, knit=False), tmp_path)
+    assert res.forms.time[m.n_vertices - 1] == 1.0
+    assert (tmp_path / "forms.npz").is_file() and not (tmp_path / "stripes.png").exists()
+    # one boundary: wale closure on "all loops but one" leaves no integer, the rim integral is
+    # then whatever Stokes makes it: Σ k_w P_w (0 here: no singular faces given)
+    assert res.report.forms["wale"].integers == 0
+    assert res.mesh.loops[0].integral(res.forms.sigma_wale) == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("argv, code, words", [
+    (["--start", "5", "--end", "1"], 3, "start loop 5 does not exist"),
+    (["--start", "0", "--end", "0"], 3, "both a start and an end loop"),
+    (["--start", "x", "--end", "1"], 2, ""),
+    (["--start", "0", "--end", "1", "--end-vertex", "3"], 2, ""),
+    (["--start", "0"], 2, ""),
+])
+def test_cli_bad_choices(tube, tmp_path, capsys, argv, code, words):
+    _, obj, _ = tube
+    base = ["plan", str(obj), "--course-height", "2", "--wale-width", "2", "--out",
+            str(tmp_path / "o")]
+    try:
+        got = main(base + argv)
+    except SystemExit as exc:  # argparse usage errors
+        got = exc.code
+    assert got == code
+    assert words in capsys.readouterr().err
+
+
+def test_cli_bad_mesh_and_bad_numbers(tmp_path, capsys):
+    bad = tmp_path / "closed.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n")
+    assert main(["plan", str(bad), "--start", "0", "--end", "1", "--course-height", "2",
+                 "--wale-width", "2", "--out", str(tmp_path / "o")]) == 3
+    assert "closed" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:
+        main(["plan", str(bad), "--start", "0", "--end", "1", "--course-height", "-2",
+              "--wale-width", "2", "--out", str(tmp_path / "o")])
+    assert info.value.code == 2
+
+
+def test_params_are_checked():
+    with pytest.raises(InputError, match="course-height"):
+        PlanParams(start=(0,), end=(1,), course_height=0.0)
+    with pytest.raises(InputError, match="strategy"):
+        PlanParams(start=(0,), end=(1,), strategy="s3")
+    m = cylinder(5, 8)
+    with pytest.raises(TimeFunctionError):
+        plan_mesh(m, PlanParams(start=(0,)), "/nonexistent-not-written")
+
+
+def test_cli_mesh_json(tube, capsys):
+    _, obj, mesh = tube
+    assert main(["mesh", str(obj), "--json", "--scale", "2"]) == 0
+    facts = json.loads(capsys.readouterr().out)
+    assert set(facts) == {"vertices", "faces", "loops"}
+    assert (facts["vertices"], facts["faces"]) == (mesh.n_vertices, mesh.n_faces)
+    for lp, ref in zip(facts["loops"], mesh.loops, strict=True):
+        assert set(lp) == {"id", "vertices", "length", "centroid"}
+        assert lp["length"] == pytest.approx(2 * ref.length)
+        assert lp["centroid"] == pytest.approx(list(2 * ref.centroid))
+    assert main(["mesh", str(obj)]) == 0
+    assert "loop 1:" in capsys.readouterr().out
