@@ -28,11 +28,12 @@ from planner.constraints.records import (
     WaleClosure,
 )
 from planner.constraints.system import ConstraintSet, EqualitySystem, compile_system
+from planner.constraints.tomlfile import load_constraints, parse_constraints
 
 __all__ = [
     "BoundaryAlignment", "BoundaryTight", "Constraint", "ConstraintConflictError",
     "ConstraintError", "ConstraintSet", "EqualitySystem", "FaceIndex", "HelixElimination",
     "LevelSet", "PointPath", "Polyline", "StripeAlignment", "StripePlacement", "SurfacePoint",
-    "VertexPath", "WaleClosure", "compile_system", "face_difference", "point_at_vertex",
-    "point_on_edge",
+    "VertexPath", "WaleClosure", "compile_system", "face_difference", "load_constraints",
+    "parse_constraints", "point_at_vertex", "point_on_edge",
 ]

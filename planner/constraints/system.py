@@ -369,5 +369,20 @@ def compile_system(mesh: Mesh, constraints: ConstraintSet | Sequence[Constraint]
     for c in entries:
         if not isinstance(c, FaceIndex):
             c.compile(sb)
+    _check_index_sum(sb, entries)
     return sb.build()
+
+
+def _check_index_sum(sb: SystemBuilder, entries: Sequence[Constraint]) -> None:
+    """Stokes (Theorem 3.1, corrected sign): ``Σ_f P k_f = Σ_loops ∮σ``. With σ = 0 on every
+    boundary edge the fixed indices must sum to 0: say so plainly instead of a generic
+    contradiction spread over every face row."""
+    aligned = any(isinstance(c, BoundaryAlignment) and c.loops is None for c in entries)
+    total = int(sb.face_index.sum())
+    if aligned and sb.mesh.loops and not sb.free and total != 0:
+        named = [f"{sb._face_labels[int(f)]} ({int(sb.face_index[f]):+d})"
+                 for f in np.nonzero(sb.face_index)[0]]
+        raise sb.error("face_index", f"the stripe indices sum to {total:+d}, but with boundary "
+                       "alignment on every loop Stokes' theorem requires them to sum to 0 "
+                       f"(pair each +1 with a −1); indices: {', '.join(named)}")
 
