@@ -11,11 +11,11 @@ defaults below. ``$KNIT_STATION_HOME`` overrides the default data root.
     port = "sim"            # "sim" = start the bundled simulator; or socket://host:port, a
                             # serial device (/dev/ttyUSB0), or any URL drivers.session accepts
     profile = ""            # machine profile TOML ("" = the default SWG091N2)
+    sim_speed = 100         # bundled simulator: carriage passes per second (0 = unthrottled)
     [worker]
     transfer_retries = 3    # attempts per transfer before the job fails
     poll_seconds = 0.5      # how often an idle worker looks at the queue
     idle_timeout = 600      # seconds to wait for the machine to become idle before pausing
-    sim_speed = 50.0        # simulator speed factor when port = "sim"
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ class StationConfig:
     transfer_retries: int = 3
     poll_seconds: float = 0.5
     idle_timeout: float = 600.0
-    sim_speed: float = 50.0
+    sim_speed: float = 100.0
     source: str = "defaults"
 
     @property
@@ -79,8 +79,8 @@ _KEYS = {
                                  "a number of seconds 0.01..60"),
     ("worker", "idle_timeout"): ("idle_timeout", float, lambda v: 1 <= v <= 86400,
                                  "a number of seconds 1..86400"),
-    ("worker", "sim_speed"): ("sim_speed", float, lambda v: 0 < v <= 1e6,
-                              "a speed factor > 0"),
+    ("machine", "sim_speed"): ("sim_speed", float, lambda v: 0 <= v <= 1e6,
+                               "passes per second, 0..1e6 (0 = unthrottled)"),
 }
 _SECTIONS = {"machine", "worker"}
 

@@ -120,3 +120,52 @@ class InlinePlanRunner:
         if should_stop():
             raise PlanStopped("planning stopped on request")
         return stage(request, progress)
+
+
+class NoProgramError(KnitStationError):
+    """The planner ran but stopped before a knitting program (a stage is missing or refused)."""
+
+
+def plan_folder(mesh: Path, params: PlanParams, out: Path, profile: Path | None,
+                progress: Progress) -> PlanOutcome:
+    """The real planning stage: ``planner.pipeline.plan_mesh`` (mesh → forms → knit graph →
+    ``program.k``) into ``out``, then ``drivers.shima.encode_dat`` → ``out/program.dat``.
+
+    ``params.constraints`` relative to ``out`` (a job folder holds its own copy). Figures:
+    stitches (knit-graph nodes), courses and passes of the program, .dat bytes.
+    """
+    from dataclasses import replace
+
+    from drivers.shima import encode_dat
+    from planner.pipeline import plan_mesh
+    from planner.profile import load_profile
+    from simulators.passes import course_count, split_passes
+
+    out = Path(out)
+    constraints = params.constraints
+    if constraints is not None and not Path(constraints).is_absolute():
+        constraints = str(out / constraints)
+    params = replace(params, profile=str(profile) if profile else None, constraints=constraints)
+    result = plan_mesh(mesh, params, out, progress)
+    if result.program is None:
+        skipped = "; ".join(f"{k}: {v}" for k, v in result.report.skipped.items())
+        raise NoProgramError(f"{mesh}: planning stopped before a knitting program"
+                             + (f" ({skipped})" if skipped else ""))
+    program = result.program.program
+    progress("dat", 0.0, "encoding the Shima .dat")
+    data = encode_dat(program, load_profile(profile))
+    (out / "program.dat").write_bytes(data)
+    passes = split_passes(program)
+    courses = course_count(passes)
+    progress("dat", 1.0, f"program.dat: {len(data)} bytes, {courses} courses")
+    artefacts = {role: Path(p).name for role, p in result.artefacts.items()}
+    artefacts["dat"] = "program.dat"
+    stats = {"courses": courses, "passes": len(passes), "dat_bytes": len(data)}
+    if result.trace is not None:
+        stats["stitches"] = int(result.trace.graph.n)
+    return PlanOutcome(artefacts=artefacts, total_courses=courses, stats=stats)
+
+
+def plan_job(request: PlanRequest, progress: Progress) -> PlanOutcome:
+    """``plan_folder`` for a queued job (what ``knit-station worker`` runs in its child)."""
+    return plan_folder(request.mesh, request.params, request.folder, request.profile, progress)

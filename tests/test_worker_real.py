@@ -1,0 +1,87 @@
+"""The worker against the real pieces: the .dat encoder, the machine session with its link
+protocol and the bundled simulator (with its fault injection). The planning stage here encodes
+a fixed knitout tube (``simulators.samples.tube_program``) instead of planning a mesh, so these
+tests stay fast; the full planner runs in the demo tests."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from drivers.shima import encode_dat
+from planner.knitout import parse_knitout
+from planner.profile import MachineProfile
+from simulators.faults import FaultPlan
+from simulators.passes import course_count, split_passes
+from simulators.samples import tube_program
+from station.config import StationConfig
+from station.jobs import JobState
+from station.queue import JobQueue
+from station.session_link import open_machine
+from station.stages import InlinePlanRunner, PlanOutcome
+from station.worker import Worker, WorkerOptions
+
+S = JobState
+
+
+def encode_sample_tube(request, progress):
+    """Writes program.k and program.dat for a 10-course sample tube (real encoder)."""
+    text = tube_program(width=6, courses=10)
+    (request.folder / "program.k").write_text(text)
+    program = parse_knitout(text)
+    (request.folder / "program.dat").write_bytes(encode_dat(program, MachineProfile()))
+    return PlanOutcome(artefacts={"program": "program.k", "dat": "program.dat"},
+                       total_courses=course_count(split_passes(program)))
+
+
+@pytest.fixture
+def mesh(tmp_path) -> Path:
+    p = tmp_path / "m.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    return p
+
+
+def run_worker(q: JobQueue, faults: FaultPlan | None = None, store: Path | None = None):
+    cfg = StationConfig(data_root=q.data_root, sim_speed=0)
+    worker = Worker(q, plan=encode_sample_tube, runner=InlinePlanRunner(),
+                    connect=lambda: open_machine(cfg, sim_faults=faults, sim_store=store),
+                    options=WorkerOptions(exit_when_empty=True, poll_seconds=0.01,
+                                          status_interval=0.0))
+    return worker.run()
+
+
+def test_two_jobs_knit_on_the_simulator_and_arrive_byte_identical(tmp_path, mesh):
+    store = tmp_path / "machine-store"
+    with JobQueue(tmp_path / "data") as q:
+        a, b = q.add(mesh, name="a"), q.add(mesh, name="b", copies=2)
+        summary = run_worker(q, store=store)
+        assert summary.done == [a.id, b.id]
+        for job in (a, b):
+            j = q.get(job.id)
+            assert j.state is S.DONE and j.last_course == j.total_courses > 0
+            sent = (q.folder(j) / "program.dat").read_bytes()
+            assert (store / f"job{j.id:05d}.dat").read_bytes() == sent
+        assert q.get(b.id).copies_done == 2
+        _, status = q.machine_status()
+        assert status["link"]["simulated"] is True
+        assert status["link"]["counters"]["frames_out"] > 0
+
+
+def test_yarn_break_fails_the_job_at_its_course_pauses_and_resumes_from_it(tmp_path, mesh):
+    with JobQueue(tmp_path / "data") as q:
+        job = q.add(mesh)
+        waiting = q.add(mesh, name="waiting")
+        summary = run_worker(q, faults=FaultPlan(yarn_break_at=4))
+        failed = q.get(job.id)
+        assert summary.failed == [job.id] and failed.state is S.FAILED
+        assert failed.last_course == 4 and "course 4" in failed.reason
+        assert q.paused and "course 4" in q.pause_reason
+        assert q.get(waiting.id).state is S.QUEUED  # the queue stopped behind the fault
+        q.retry(job.id, from_course=4)
+        q.resume()
+        summary = run_worker(q)
+        assert summary.done == [job.id, waiting.id]
+        done = q.get(job.id)
+        assert done.last_course == done.total_courses
+        assert "knitting from course 4" in [h.reason for h in q.history(job.id)]
