@@ -37,7 +37,7 @@ class ConstrainedLeastSquares:
         scale = float(S.diagonal().max()) if n else 1.0
         self.eps = REGULARISATION * max(scale, 1e-300)
         self.lu = splu((S + self.eps * sp.identity(n, format="csc")).tocsc(),
-                       permc_spec="MMD_AT_PLUS_A") if n else None
+                       permc_spec="COLAMD") if n else None
 
     @property
     def n_rows(self) -> int:
