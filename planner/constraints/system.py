@@ -299,6 +299,12 @@ class SystemBuilder:
         self.check_point(point, label)
         (loop,) = self.loops((self.root_loop if from_loop is None else from_loop,), label)
         sup = support(self.mesh, point)
+        on_loop = set(sup) <= set(int(v) for v in loop.vertices) and (
+            len(sup) == 1 or (len(sup) == 2 and self.mesh.edge_id(*sup)[0] in set(loop.edges)))
+        if on_loop:
+            raise self.error(label, f"the point lies on boundary loop {loop.id}, where the "
+                                    "course texture is 0 (aligned boundary), so no stripe centre "
+                                    "can pass through it; move the point into the surface")
         if len(sup) == 1:
             path = self.finder.between_sets(loop.vertices, sup)
             return edge_path_row(self.mesh, path)
