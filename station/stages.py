@@ -46,9 +46,10 @@ PlanStage = Callable[[PlanRequest, Progress], PlanOutcome]
 class StageFailed(KnitStationError):
     """A stage failed in the child process; carries the original message and exit code."""
 
-    def __init__(self, message: str, exit_code: int = 1):
+    def __init__(self, message: str, exit_code: int = 1, detail: str = ""):
         super().__init__(message)
         self.exit_code = exit_code
+        self.detail = detail  # the child's traceback for an internal error
 
 
 class PlanStopped(KnitStationError):
@@ -63,9 +64,9 @@ def _child(stage: PlanStage, request: PlanRequest, conn) -> None:
         outcome = stage(request, progress)
         conn.send(("done", outcome))
     except KnitStationError as exc:
-        conn.send(("error", str(exc), exc.exit_code))
+        conn.send(("error", str(exc), exc.exit_code, ""))
     except BaseException as exc:  # a bug in a stage: keep the traceback for the log
-        conn.send(("error", f"internal error in planning: {exc!r}\n{traceback.format_exc()}", 1))
+        conn.send(("error", f"internal error in planning: {exc!r}", 1, traceback.format_exc()))
     finally:
         conn.close()
 
@@ -102,7 +103,7 @@ class ProcessPlanRunner:
                     elif msg[0] == "done":
                         return msg[1]
                     else:
-                        raise StageFailed(msg[1], msg[2])
+                        raise StageFailed(msg[1], msg[2], msg[3])
         finally:
             parent.close()
             proc.join(5)

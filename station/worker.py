@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from planner.errors import KnitStationError, MachineError
+from planner.progress import Progress, no_progress
 from station.jobs import Job, JobState, JobStateError
 from station.machine_link import KnitStopped, LinkSnapshot, MachineLink
 from station.queue import JobQueue
@@ -57,6 +58,8 @@ class WorkerSummary:
     failed: list[int] = field(default_factory=list)
     recovered: list[int] = field(default_factory=list)
     stopped: str = ""  # why run() returned
+    paused: str = ""  # the queue's pause reason when run() returned ("" = not paused)
+    signalled: bool = False  # stopped by request_stop (a signal or the UI)
 
 
 class _Stop(Exception):
@@ -66,12 +69,14 @@ class _Stop(Exception):
 class Worker:
     def __init__(self, queue: JobQueue, *, plan: PlanStage,
                  connect: Callable[[], MachineLink], options: WorkerOptions | None = None,
-                 runner=None, clock: Callable[[], float] = time.monotonic):
+                 runner=None, progress: Progress = no_progress,
+                 clock: Callable[[], float] = time.monotonic):
         self.queue = queue
         self.options = options or WorkerOptions()
         self._plan = plan
         self._connect = connect
         self._runner = runner or ProcessPlanRunner()
+        self._progress = progress  # for a console (the demo); the UI reads the database
         self._clock = clock
         self._stop = threading.Event()
         self._stop_reason = ""
@@ -133,6 +138,7 @@ class Worker:
                                  "the machine, retry them, then resume the queue")
             self.queue.log("worker", f"worker started (pid {os.getpid()})")
             self._loop(summary)
+            summary.paused = self.queue.pause_reason if self.queue.paused else ""
         finally:
             self._set_status(stage="stopped", job=None, force=True)
             if self._link is not None:
@@ -148,6 +154,7 @@ class Worker:
         while True:
             if self._stop.is_set():
                 summary.stopped = self._stop_reason
+                summary.signalled = True
                 return
             if self.queue.paused:
                 self._set_status(stage="paused", job=None)
@@ -193,6 +200,7 @@ class Worker:
                 self.queue.log("planner", f"job {job.id}: {stage}: {message}", job_id=job.id)
             self._set_status(stage="planning", job=job, plan_stage=stage, fraction=fraction,
                              message=message)
+            self._progress(stage, fraction, message)
 
         t0 = self._clock()
         try:
@@ -203,8 +211,9 @@ class Worker:
             return S.QUEUED
         except KnitStationError as exc:
             self.queue.transition(job.id, S.FAILED, f"planning failed: {exc}", expect=S.PLANNING)
-            self.queue.log("planner", f"job {job.id}: planning failed: {exc}", level="error",
-                           job_id=job.id)
+            detail = getattr(exc, "detail", "")
+            self.queue.log("planner", f"job {job.id}: planning failed: {exc}"
+                           + (f"\n{detail}" if detail else ""), level="error", job_id=job.id)
             return S.FAILED
         if "dat" not in outcome.artefacts or not (folder / outcome.artefacts["dat"]).is_file():
             self.queue.transition(job.id, S.FAILED, "planning produced no .dat file",
@@ -288,8 +297,13 @@ class Worker:
             try:
                 self._set_status(stage="transferring", job=job, sent=0, size=len(data),
                                  link=link, force=True)
-                link.upload(name, data, lambda sent, total, job=job: self._set_status(
-                    stage="transferring", job=job, sent=sent, size=total, link=link))
+                def sent(done: int, total: int, job: Job = job) -> None:
+                    self._set_status(stage="transferring", job=job, sent=done, size=total,
+                                     link=link)
+                    self._progress("transfer", done / total if total else None,
+                                   f"{done} of {total} bytes")
+
+                link.upload(name, data, sent)
                 self.queue.log("worker", f"job {job.id}: {name} transferred ({len(data)} bytes, "
                                f"attempt {attempt})", job_id=job.id)
                 return
@@ -315,6 +329,8 @@ class Worker:
             eta = (now - t0) / done * (courses - course) if done > 0 else None
             self._set_status(stage="knitting", job=job, course=course, courses=courses,
                              eta=eta, link=link)
+            self._progress("knit", course / courses if courses else None,
+                           f"course {course} of {courses}")
             if now - last_check[0] >= self.options.status_interval or course == courses:
                 last_check[0] = now
                 try:

@@ -1,0 +1,40 @@
+"""``knit-station ui`` (also ``knit-station`` alone): the Textual operator UI.
+
+Keys: 1 machine, 2 queue, 3 planner, 4 log; on the machine screen w starts a worker inside the
+UI (unless ``knit-station worker`` already runs on this data root, whose status it then shows),
+s stops it, p pauses or resumes the queue; ctrl+q quits.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from station import exit_codes
+from station.commands.worker import make_worker
+from station.config import add_config_arguments, config_from_args
+from station.stages import plan_folder
+
+NAME = "ui"
+HELP = "the operator UI (machine, queue, planner, log); the default with no command"
+DESCRIPTION = __doc__.split("\n\n", 1)[1]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_config_arguments(parser)
+    parser.add_argument("--port", metavar="URL",
+                        help="machine port (overrides machine.port; 'sim' = bundled simulator)")
+    parser.add_argument("--worker", action="store_true",
+                        help="start the embedded worker at once")
+    parser.add_argument("--browse", metavar="DIR", type=Path,
+                        help="folder the file pickers open in (default: the current folder)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from station.tui.app import KnitStationApp  # Textual loads only for the UI
+
+    cfg = config_from_args(args)
+    app = KnitStationApp(cfg, worker_factory=lambda q: make_worker(cfg, q), plan_run=plan_folder,
+                         browse_root=args.browse, start_worker=args.worker)
+    app.run()
+    return exit_codes.OK
