@@ -1,0 +1,6 @@
+"""Level-set tracing of stripe forms into a knit graph (``trace_knitgraph``; see ``tracer``)."""
+
+from planner.trace.texture import StripeTexture, TraceError
+from planner.trace.tracer import TraceResult, trace_knitgraph
+
+__all__ = ["StripeTexture", "TraceError", "TraceResult", "trace_knitgraph"]

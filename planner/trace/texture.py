@@ -1,0 +1,128 @@
+"""Stripe texture of one closed-mod-P 1-form: integration along a spanning tree, exact integers.
+
+Conventions (planner-math §3): for a 1-form σ with period P, integrate along a BFS spanning tree
+from a root vertex with value 0 and store ``value[v] = α(v) mod P`` in [0, P). Every edge then
+gets an integer **shift** ``shift[e] = round((value[i] + σ_e − value[j]) / P)`` (canonical
+``e = (i, j)``), so that ``value[i] + σ_e = value[j] + P·shift[e]`` up to float error; the
+residual is checked on every edge. Around face f the shifts sum to the stripe index
+``k_f = (d1 σ)_f / P`` exactly (an integer by construction), which is also checked against d1.
+
+Level sets ``α ≡ level (mod P)`` are handled with integers only: vertex v lies in the band
+``level_index[v] = floor((value[v] − level) / P)``, a face lifts its corners by
+``corner_lift[f, m]`` periods (0 for corner 0), and a level numbered n crosses an edge iff n lies
+in the half-open range between the two (lifted) band indices of its ends. A vertex exactly on a
+level counts as above it; ``choose_level`` nudges the level by at most 1 % of P so that no vertex
+is within ``LEVEL_MARGIN · P`` of one, so crossings never sit on vertices.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order
+
+from planner.dec import d1
+from planner.errors import KnitStationError
+from planner.mesh.record import Mesh
+
+LEVEL_MARGIN = 1e-4
+RESIDUAL_TOL = 1e-6  # × P, on every edge and every face
+
+
+class TraceError(KnitStationError):
+    """The forms cannot be traced (not closed mod P, or broken fields); names what and where."""
+
+
+@dataclass
+class StripeTexture:
+    period: float
+    level: float  # the traced level offset in [0, P)
+    value: np.ndarray  # (V,) α mod P
+    shift: np.ndarray  # (E,) int
+    face_k: np.ndarray  # (F,) int stripe index
+    corner_lift: np.ndarray  # (F, 4) int: lifts of corners 0, 1, 2 and of corner 0 again (= k)
+    level_index: np.ndarray  # (V,) int band index of each vertex
+    root: int
+
+
+def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float,
+              root: int = 0, name: str = "form") -> StripeTexture:
+    """Integrate ``sigma`` from ``root`` and return its texture (raises ``TraceError``)."""
+    sigma = np.asarray(sigma, dtype=float)
+    if sigma.shape != (mesh.n_edges,):
+        raise TraceError(f"{name}: expected one value per edge ({mesh.n_edges}), got shape "
+                         f"{sigma.shape}")
+    if not np.all(np.isfinite(sigma)):
+        bad = int(np.argmin(np.isfinite(sigma)))
+        raise TraceError(f"{name}: has non-finite values (edge {bad})")
+    if period <= 0:
+        raise TraceError(f"{name}: period must be positive, got {period}")
+    i, j = mesh.edges[:, 0], mesh.edges[:, 1]
+    nv = mesh.n_vertices
+    adj = sp.csr_matrix((np.arange(1, mesh.n_edges + 1, dtype=float), (i, j)), shape=(nv, nv))
+    adj = adj + adj.T
+    order, pred = breadth_first_order(adj, root, directed=False, return_predecessors=True)
+    if len(order) != nv:
+        raise TraceError(f"{name}: the mesh is not connected ({nv - len(order)} vertices are "
+                         f"not reachable from vertex {root})")
+    child = order[1:]
+    parent = pred[child]
+    keys = mesh.edges[:, 0] * (nv + 1) + mesh.edges[:, 1]
+    tree_e = np.searchsorted(keys, np.minimum(parent, child) * (nv + 1)
+                             + np.maximum(parent, child))
+    step = np.where(parent < child, 1.0, -1.0) * sigma[tree_e]
+    alpha = np.zeros(nv)
+    for v, u, d in zip(child.tolist(), parent.tolist(), step.tolist(), strict=True):
+        alpha[v] = alpha[u] + d
+    value = np.mod(alpha, period)
+    value[value >= period] = 0.0
+    raw = (value[i] + sigma - value[j]) / period
+    shift = np.rint(raw).astype(np.int64)
+    resid = np.abs(raw - shift)
+    worst = int(np.argmax(resid))
+    if resid[worst] > RESIDUAL_TOL:
+        raise TraceError(
+            f"{name}: not closed modulo P on edge {worst} ({int(i[worst])}-{int(j[worst])}): "
+            f"integrating around a loop misses a whole period by {resid[worst]:.3g} P; a "
+            "boundary or handle loop integral is not a multiple of P (missing constraint)")
+    s = mesh.face_signs.astype(np.int64)
+    step = s * shift[mesh.face_edges]  # lift gained along face edge m (corner m → m+1)
+    lift = np.zeros((mesh.n_faces, 4), dtype=np.int64)
+    lift[:, 1:] = np.cumsum(step, axis=1)
+    face_k = lift[:, 3].copy()
+    curl = d1(mesh) @ sigma / period
+    bad = np.abs(curl - face_k)
+    fw = int(np.argmax(bad)) if len(bad) else 0
+    if len(bad) and bad[fw] > RESIDUAL_TOL:
+        raise TraceError(f"{name}: d1σ/P on face {fw} is {curl[fw]:.6g}, not the integer "
+                         f"{face_k[fw]} (the form is not closed modulo P there)")
+    level = choose_level(value, period, nominal_level)
+    level_index = np.floor((value - level) / period).astype(np.int64)
+    return StripeTexture(period, level, value, shift, face_k, lift, level_index, int(root))
+
+
+def choose_level(value: np.ndarray, period: float, nominal: float) -> float:
+    """The level nearest ``nominal`` (within 1 % of P) with no vertex closer than
+    ``LEVEL_MARGIN · P``."""
+    for step in range(0, 201):
+        for sign in (1, -1):
+            level = np.mod(nominal + sign * step * 5e-5 * period, period)
+            frac = np.mod((value - level) / period, 1.0)
+            if np.min(np.minimum(frac, 1.0 - frac), initial=1.0) >= LEVEL_MARGIN:
+                return float(level)
+    raise TraceError("cannot find a level offset that avoids every vertex (the mesh has more "
+                     "vertices than the level search resolves)")
+
+
+def lifted_values(tex: StripeTexture, mesh: Mesh) -> np.ndarray:
+    """(F, 4) lifted corner values A_0, A_1, A_2, A_3 = A_0 + P k_f of every face."""
+    v = tex.value[np.concatenate([mesh.faces, mesh.faces[:, :1]], axis=1)]
+    return v + tex.period * tex.corner_lift
+
+
+def lifted_bands(tex: StripeTexture, mesh: Mesh) -> np.ndarray:
+    """(F, 4) lifted band indices of corners 0, 1, 2, 0 (the last one + k_f)."""
+    corners = np.concatenate([mesh.faces, mesh.faces[:, :1]], axis=1)
+    return tex.level_index[corners] + tex.corner_lift
