@@ -25,7 +25,7 @@ from drivers.shima import codes
 from drivers.shima.errors import DatFormatError
 from drivers.shima.layout import FIRST_PASS_ROW, Frame, RowView
 from drivers.shima.passes import AMISS, DROP, MOVE, SPLIT, XFER, YARN, Pass
-from planner.knitout.program import Instruction, Needle, Program
+from planner.knitout.program import Instruction, Needle, Program, new_instruction
 from planner.profile import MachineProfile
 
 LEFT_OPTIONS = frozenset({2, 3, 4, 5, 6, 7, 12, 13})
@@ -186,12 +186,13 @@ def passes_to_program(passes: list[Pass], position: int,
                                "Position": "Keep" if position >= 1 else "Right"})
     out = program.instructions
     emit = out.append
-    needles: dict[tuple[str, int], Needle] = {}
+    make = new_instruction
+    cache: dict[str, dict[int, Needle]] = {bed: {} for bed in ("f", "b", "fs", "bs")}
 
     def needle(bed: str, index: int) -> Needle:
-        n = needles.get((bed, index))
+        n = cache[bed].get(index)
         if n is None:
-            n = needles[(bed, index)] = Needle(bed, index)
+            n = cache[bed][index] = Needle(bed, index)
         return n
 
     racking, stitch, xfer_stitch = 0.0, profile.stitch_number, 0
@@ -223,20 +224,29 @@ def passes_to_program(passes: list[Pass], position: int,
         shift = math.floor(p.racking)
         d = p.direction
         if p.kind in (YARN, SPLIT, DROP, AMISS):
-            pairs = list(zip(p.slots, p.colours, strict=True))
+            cols, colours = p.slots, p.colours
             if d == "-":
-                pairs.reverse()
-            for col, colour in pairs:
+                cols, colours = cols[::-1], colours[::-1]
+            front_cache, back_cache = cache["f"], cache["b"]
+            for col, colour in zip(cols, colours, strict=True):
                 front_n = base + col
+                single = codes.SINGLE_OPS.get(colour)
+                if single is not None and p.kind == YARN:  # the common case, kept lean
+                    op, back = single
+                    if back:
+                        n = back_cache.get(front_n - shift) or needle("b", front_n - shift)
+                    else:
+                        n = front_cache.get(front_n) or needle("f", front_n)
+                    emit(make(op, d, n, None, cs, None, (), y, ""))
+                    continue
                 back_n = front_n - shift
                 if p.kind == SPLIT:
                     f, b = needle("f", front_n), needle("b", back_n)
                     src, dst = (f, b) if colour == codes.SPLIT_F else (b, f)
-                    emit(Instruction("split", d, src, dst, cs, line=y))
+                    emit(make("split", d, src, dst, cs, None, (), y, ""))
                     continue
-                single = codes.SINGLE_OPS.get(colour)
                 if single is not None:
-                    ops = [(single[0], single[1])]
+                    ops = [single]
                 else:
                     f_op, b_op = codes.PAIR_OPS[colour]
                     ops = [(f_op, False), (b_op, True)] if d == "+" else [(b_op, True),
@@ -244,11 +254,11 @@ def passes_to_program(passes: list[Pass], position: int,
                 for op, back in ops:
                     n = needle("b", back_n) if back else needle("f", front_n)
                     if p.kind == DROP:
-                        emit(Instruction("drop", needle=n, line=y))
+                        emit(make("drop", None, n, None, (), None, (), y, ""))
                     elif p.kind == AMISS:
-                        emit(Instruction("amiss", needle=n, line=y))
+                        emit(make("amiss", None, n, None, (), None, (), y, ""))
                     else:
-                        emit(Instruction(op, d, n, None, cs, line=y))
+                        emit(make(op, d, n, None, cs, None, (), y, ""))
         elif p.kind == XFER:
             front_bed = "fs" if p.slider == codes.FROM_SLIDERS else "f"
             back_bed = "bs" if p.slider == codes.FROM_SLIDERS else "b"
@@ -258,11 +268,10 @@ def passes_to_program(passes: list[Pass], position: int,
                 front_n = base + col
                 back_n = front_n - shift
                 if colour == codes.XFER_F:
-                    emit(Instruction("xfer", needle=needle(front_bed, front_n),
-                                     needle2=needle(to_back, back_n), line=y))
+                    src, dst = needle(front_bed, front_n), needle(to_back, back_n)
                 else:
-                    emit(Instruction("xfer", needle=needle(back_bed, back_n),
-                                     needle2=needle(to_front, front_n), line=y))
+                    src, dst = needle(back_bed, back_n), needle(to_front, front_n)
+                emit(make("xfer", None, src, dst, (), None, (), y, ""))
         if cs and p.gripper == code + codes.GRIPPER_OUT:
             emit(Instruction("outhook" if p.hook == codes.HOOK_OUT else "out", carriers=cs,
                              line=y))

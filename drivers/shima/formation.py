@@ -125,6 +125,9 @@ class _Former:
         self.cur_beds = 0
         self.cur_slotmap: dict[int, tuple[int, bool, bool]] = {}
         self.cur_presser: tuple[str, bool] = ("off", False)
+        # True while the open pass is a yarn pass whose key equals the current state's (a
+        # knit/tuck with its carriers and direction may then join it via ``_fast_yarn``)
+        self.fast_ok = False
         # extent
         self.min_slot: int | None = None
         self.max_slot: int | None = None
@@ -175,8 +178,12 @@ class _Former:
             "x-xfer-stitch-number": self.op_xfer_stitch_number,
             "x-speed-number": self.op_speed_number, "x-presser-mode": self.op_presser_mode,
         }
+        fast = self._fast_yarn
         for ins in self.program.instructions:
-            handler = handlers.get(ins.op)
+            op = ins.op
+            if (op == "knit" or op == "tuck") and self.fast_ok and fast(ins):
+                continue
+            handler = handlers.get(op)
             if handler is not None:
                 handler(ins)
             elif ins.op in IGNORED_EXTENSIONS:
@@ -292,16 +299,46 @@ class _Former:
                 self.cur_beds |= 2 if back else 1
                 if slot < self.min_slot or slot > self.max_slot:
                     self._extend(ins, slot)
+                self.fast_ok = True
                 return
             if op != "miss" and self.cur_last_op != "miss":
                 pair = (self.cur_last_op, op) if d == "+" else (op, self.cur_last_op)
                 cur.colours[-1] = codes.PAIR_COLOUR[pair]
                 self.cur_last_pos, self.cur_last_op = pos, "pair"
                 self.cur_beds = 3
+                self.fast_ok = True
                 return
         self._open_directed(ins, YARN, d, slot, pos, codes.SINGLE_COLOUR[(op, back)], code, key)
         self.cur_last_op = op
         self.cur_beds = 2 if back else 1
+        self.fast_ok = True
+
+    def _fast_yarn(self, ins: Instruction) -> bool:
+        """The common case of ``_yarn``: a knit/tuck on a hook needle that joins the open yarn
+        pass at a new slot. Returns False (nothing done) whenever anything else may apply."""
+        cur = self.cur
+        if ins.carriers != cur.carriers or ins.direction != cur.direction:
+            return False
+        needle = ins.needle
+        bed = needle.bed
+        if bed == "f":
+            slot = needle.index
+            pos = 4 * slot
+            back = False
+        elif bed == "b":
+            slot = needle.index + self.floor_r
+            pos = 4 * slot + 1 if self.quarter else 4 * slot
+            back = True
+        else:
+            return False
+        if ((pos <= self.cur_last_pos) if ins.direction == "+" else (pos >= self.cur_last_pos)
+                ) or slot == self.cur_last_slot or slot < self.min_slot or slot > self.max_slot:
+            return False
+        cur.slots.append(slot)
+        cur.colours.append(codes.SINGLE_COLOUR[(ins.op, back)])
+        self.cur_last_pos, self.cur_last_slot, self.cur_last_op = pos, slot, ins.op
+        self.cur_beds |= 2 if back else 1
+        return True
 
     def op_split(self, ins: Instruction) -> None:
         if not ins.carriers:
@@ -487,6 +524,7 @@ class _Former:
     def _close(self) -> None:
         """Finish the open pass: carrier positions after it, and its presser (R11)."""
         cur = self.cur
+        self.fast_ok = False
         if cur is None or self.cur_key is None:
             return
         self.cur_key = None  # nothing joins it any more
@@ -502,6 +540,7 @@ class _Former:
 
     # --- carriers -------------------------------------------------------------------------
     def op_in(self, ins: Instruction) -> None:
+        self.fast_ok = False  # the state key may change: take the full path
         cs = ins.carriers
         self._check_set(ins, cs)
         for c in cs:
@@ -588,6 +627,7 @@ class _Former:
 
     # --- machine settings -----------------------------------------------------------------
     def op_rack(self, ins: Instruction) -> None:
+        self.fast_ok = False  # the state key may change: take the full path
         r = float(ins.value)  # type: ignore[arg-type]
         whole = math.floor(r)
         limit = min(self.profile.rack_limit, MAX_RACK)
@@ -606,19 +646,23 @@ class _Former:
         return value
 
     def op_stitch_number(self, ins: Instruction) -> None:
+        self.fast_ok = False  # the state key may change: take the full path
         lo, hi = self.profile.stitch_range
         self.stitch = self._in_range(ins, ins.value, max(lo, 1), min(hi, 255), "stitch number")
 
     def op_xfer_stitch_number(self, ins: Instruction) -> None:
+        self.fast_ok = False  # the state key may change: take the full path
         _, hi = self.profile.stitch_range
         self.xfer_stitch = self._in_range(ins, ins.value, 0, min(hi, 255),
                                           "transfer stitch number (0 = machine default)")
 
     def op_speed_number(self, ins: Instruction) -> None:
+        self.fast_ok = False  # the state key may change: take the full path
         lo, hi = self.profile.speed_range
         self.speed = self._in_range(ins, ins.value, max(lo, 0), min(hi, 15), "speed number")
 
     def op_stitch(self, ins: Instruction) -> None:
+        self.fast_ok = False  # the state key may change: take the full path
         number = codes.STITCH_TABLE.get(tuple(ins.values))
         if number is None:
             pairs = " ".join(f"({a},{b})" for a, b in codes.STITCH_TABLE)
@@ -628,9 +672,11 @@ class _Former:
         self.stitch = self._in_range(ins, number, lo, hi, "stitch number")
 
     def op_presser_mode(self, ins: Instruction) -> None:
+        self.fast_ok = False  # the state key may change: take the full path
         if ins.value not in ("on", "off", "auto"):
             raise self.fail(ins, f"x-presser-mode {ins.value}: expected on, off or auto")
         self.presser_mode = str(ins.value)
 
     def op_pause(self, ins: Instruction) -> None:
+        self.fast_ok = False  # the state key may change: take the full path
         self.pause = True

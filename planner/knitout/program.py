@@ -49,7 +49,7 @@ NEEDLE_OPS = frozenset({"knit", "tuck", "split", "miss", "drop", "amiss", "xfer"
 CARRIER_OPS = frozenset({"in", "inhook", "releasehook", "out", "outhook"})
 
 
-@dataclass(frozen=True, order=True)
+@dataclass(frozen=True, order=True, slots=True)
 class Needle:
     """One needle (or slider) of a V-bed: ``Needle("f", 12)`` prints as ``f12``."""
 
@@ -90,7 +90,7 @@ class Needle:
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Instruction:
     """One knitout operation.
 
@@ -132,6 +132,35 @@ class Instruction:
         return self
 
 
+class _Builder:
+    """Same slot layout as ``Instruction`` but mutable: ``new_instruction`` fills one and then
+    turns it into an ``Instruction`` (``__class__`` assignment between equal layouts)."""
+
+    __slots__ = Instruction.__slots__
+
+    def __init__(self, op, direction, needle, needle2, carriers, value, values, line, comment):
+        self.op = op
+        self.direction = direction
+        self.needle = needle
+        self.needle2 = needle2
+        self.carriers = carriers
+        self.value = value
+        self.values = values
+        self.line = line
+        self.comment = comment
+
+
+def new_instruction(op: str, direction: str | None, needle: Needle | None,
+                    needle2: Needle | None, carriers: tuple[str, ...],
+                    value: float | int | str | None, values: tuple[float, ...], line: int,
+                    comment: str) -> Instruction:
+    """``Instruction(...)`` with every field given positionally, built without the frozen
+    ``__init__`` (about twice as fast: readers and decoders make hundreds of thousands)."""
+    ins = _Builder(op, direction, needle, needle2, carriers, value, values, line, comment)
+    ins.__class__ = Instruction
+    return ins  # type: ignore[return-value]
+
+
 @dataclass
 class Program:
     """A knitout program: version, ordered headers (``;;Name: value``), instructions.
@@ -139,12 +168,17 @@ class Program:
     ``comments[i]`` holds the whole-line comments (without ``;``) that stand just before
     instruction ``i`` (``i == len(instructions)`` for comments at the end), so pass-to-row
     annotations survive a read/write round trip; instructions keep their trailing comments.
+    ``header_lines`` maps a header name to its line in the source file and ``warnings`` holds
+    what the reader accepted leniently (CRLF line ends, a newer version, unknown or repeated
+    headers); neither takes part in comparing programs.
     """
 
     version: int = 2
     headers: dict[str, str] = field(default_factory=dict)
     instructions: list[Instruction] = field(default_factory=list)
     comments: dict[int, list[str]] = field(default_factory=dict)
+    header_lines: dict[str, int] = field(default_factory=dict, compare=False)
+    warnings: list[str] = field(default_factory=list, compare=False)
 
     @property
     def carriers(self) -> tuple[str, ...]:

@@ -1,8 +1,11 @@
 """Knitout text → ``Program`` (syntax only; machine rules are checked by the virtual bed).
 
 Every error is a ``KnitoutError`` naming the line and the offending token. Accepted leniently
-(as the spec allows, with the line kept): CRLF line ends, tabs, unknown ``x-`` extensions
-(kept as instructions with their raw words in ``values``/``value``).
+(as the spec allows, with the line kept and a note in ``Program.warnings``): CRLF line ends,
+tabs, a version newer than 2, unknown or repeated headers, unknown ``x-`` extensions (kept as
+instructions with their raw words in ``value``). Header parsing stops at the first line that is
+not ``;;Name: value``; a later ``;;X: y`` line is an ordinary comment. Comments keep the text
+after the first ``;`` (so ``;!source: ...`` lines survive a round trip).
 """
 
 from __future__ import annotations
@@ -11,7 +14,7 @@ import math
 from pathlib import Path
 
 from planner.errors import KnitoutError
-from planner.knitout.program import OPCODES, Instruction, Needle, Program
+from planner.knitout.program import OPCODES, Instruction, Needle, Program, new_instruction
 
 
 def read_knitout(path: str | Path) -> Program:
@@ -27,8 +30,19 @@ def read_knitout(path: str | Path) -> Program:
     return parse_knitout(text, source=str(p))
 
 
+KNOWN_HEADERS = frozenset({"Carriers", "Machine", "Gauge", "Position", "Width"})
+LATEST_VERSION = 2
+#: Opcodes the fast path reads directly (direction, needle, carriers); others go through
+#: ``_parse_operation``, which also produces every error message.
+_DIRECTED = frozenset({"knit", "tuck", "miss"})
+
+
 def parse_knitout(text: str, source: str | None = None) -> Program:
-    """Parse knitout text. ``source`` is used in error messages (a path or ``<string>``)."""
+    """Parse knitout text. ``source`` is used in error messages (a path or ``<string>``).
+
+    Leniencies are recorded in ``Program.warnings`` (CRLF, version newer than 2, unknown or
+    repeated headers); header lines in ``Program.header_lines``.
+    """
     lines = text.split("\n")
     if not lines or not lines[0].rstrip("\r").startswith(";!knitout-"):
         raise KnitoutError(
@@ -41,22 +55,68 @@ def parse_knitout(text: str, source: str | None = None) -> Program:
         raise KnitoutError(f"bad magic line {magic!r}: expected ';!knitout-N' with an integer N",
                            line=1, path=source) from None
     program = Program(version=version)
-    in_header = True
-    for lineno, raw in enumerate(lines[1:], start=2):
-        line = raw.rstrip("\r")
-        if in_header and line.startswith(";;") and ": " in line:
-            name, value = line[2:].split(": ", 1)
-            program.headers[name.strip()] = value.strip()
-            continue
-        in_header = False
-        code, sep, comment = line.partition(";")
+    if version > LATEST_VERSION:
+        program.warnings.append(f"line 1: knitout version {version} is newer than "
+                                f"{LATEST_VERSION}; read as version {LATEST_VERSION}")
+    lineno = 1
+    for lineno in range(2, len(lines) + 1):
+        line = lines[lineno - 1].rstrip("\r")
+        if not (line.startswith(";;") and ": " in line):
+            break
+        name, value = line[2:].split(": ", 1)
+        name = name.strip()
+        if name in program.headers:
+            program.warnings.append(f"line {lineno}: header {name} repeated (line "
+                                    f"{program.header_lines[name]}); the later value is used")
+        elif name not in KNOWN_HEADERS and not name.startswith(("Yarn-", "X-")):
+            program.warnings.append(f"line {lineno}: unknown header {name!r} kept")
+        program.headers[name] = value.strip()
+        program.header_lines[name] = lineno
+    else:
+        lineno = len(lines) + 1
+    _parse_body(program, lines, lineno, source)
+    return program
+
+
+def _parse_body(program: Program, lines: list[str], first: int, source: str | None) -> None:
+    """Operations and comments from line ``first`` (1-based) on; the hot loop of the reader."""
+    instructions = program.instructions
+    append = instructions.append
+    needles: dict[str, Needle] = {}
+    carrier_sets: dict[tuple[str, ...], tuple[str, ...]] = {}
+    make = new_instruction
+    crlf = 0
+    for lineno in range(first, len(lines) + 1):
+        line = lines[lineno - 1]
+        if line.endswith("\r"):
+            line = line[:-1]
+            crlf = crlf or lineno
+        if ";" in line:
+            code, _, comment = line.partition(";")
+        else:
+            code, comment = line, None
         words = code.split()
         if not words:
-            if sep:
-                program.comment(comment)
+            if comment is not None:
+                program.comments.setdefault(len(instructions), []).append(comment)
             continue
-        program.append(_parse_operation(words, comment if sep else "", lineno, source))
-    return program
+        op = words[0]
+        if op in _DIRECTED and len(words) >= (4 if op == "miss" else 3) and (
+                words[1] == "+" or words[1] == "-"):
+            needle = needles.get(words[2])
+            if needle is None:
+                try:
+                    needle = needles[words[2]] = Needle.parse(words[2])
+                except ValueError:
+                    append(_parse_operation(words, comment or "", lineno, source))  # raises
+                    continue
+            cs = tuple(words[3:])
+            cs = carrier_sets.setdefault(cs, cs)
+            append(make(op, words[1], needle, None, cs, None, (), lineno, comment or ""))
+        else:
+            append(_parse_operation(words, comment or "", lineno, source))
+    if crlf:
+        program.warnings.append(f"line {crlf}: CRLF line ends (knitout uses LF); accepted")
 
 
 def _parse_operation(words: list[str], comment: str, lineno: int, source: str | None
