@@ -41,6 +41,7 @@ from planner.timefunction import harmonic_time
 
 STRATEGIES = ("s1", "s2")
 INTEGRALITY_TOL = 1e-9  # |d1σ/P − k| allowed in forms.npz
+CLOSURE_TOL = 1e-6  # edge mismatch of the integrated texture, in periods
 
 
 class PlanError(KnitStationError):
@@ -248,13 +249,21 @@ def _export(result: PlanResult, params: PlanParams) -> None:
     write_forms(out / "forms.npz", forms)
     result.artefacts["forms"] = out / "forms.npz"
     root = _root_vertex(mesh, params)
-    course = face_texture(mesh, forms.sigma_course, forms.period_course, root, "course form")
-    wale = face_texture(mesh, forms.sigma_wale, forms.period_wale, root, "wale form")
+    course = face_texture(mesh, forms.sigma_course, forms.period_course, root)
+    wale = face_texture(mesh, forms.sigma_wale, forms.period_wale, root)
+    for form, tex in (("course", course), ("wale", wale)):
+        result.report.forms[form].closure = tex.closure
     obj, mtl, tex = write_stripes_obj(out / "stripes.obj", mesh, course, wale)
     result.artefacts.update({"stripes_obj": obj, "stripes_mtl": mtl, "stripes_texture": tex})
     if params.render:
         write_stripes_png(out / "stripes.png", mesh, course, wale)
         result.artefacts["stripes_png"] = out / "stripes.png"
+    for form, tex in (("course", course), ("wale", wale)):
+        if tex.closure > CLOSURE_TOL:
+            raise PlanError(f"the {form} form is not closed modulo its period: integrating "
+                            f"around some loop misses a whole period by {tex.closure:.3g} P "
+                            "(a boundary or handle loop lacks its constraint); see "
+                            "stripes.png for the seam")
 
 
 def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: Progress

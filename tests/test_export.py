@@ -165,3 +165,12 @@ def test_png_and_obj_files(tmp_path):
 
     back = trimesh.load(str(tmp_path / "stripes.obj"), process=False, force="mesh")
     assert len(back.faces) == m.n_faces
+
+
+def test_closure_measures_a_loop_that_misses_a_period():
+    m = cylinder(6, 12)
+    P = 0.25
+    closed = face_texture(m, _angle_form(m, (0, 0), 5 * P), P)
+    assert closed.closure < 1e-9
+    broken = face_texture(m, _angle_form(m, (0, 0), 5.3 * P), P)  # ∮ = 5.3 P
+    assert broken.closure == pytest.approx(0.3, abs=1e-6)

@@ -13,7 +13,9 @@ Layout::
 Per form: ``period``, ``objective`` (Σ_e w_e(σ_e − ω_e)²), ``integers`` (count of integer
 unknowns), ``integer_values`` (label → value), ``singular_faces`` (ids with k ≠ 0),
 ``max_residual`` (largest |A σ + C k − b| over every constraint row), ``max_residual_row``
-(its label), ``integrality`` (max |d1σ/P − round(d1σ/P)|), ``optimal`` (proven by the solver).
+(its label), ``integrality`` (max |d1σ/P − round(d1σ/P)|), ``optimal`` (proven by the solver),
+``closure`` (max over edges of the integrated texture's mismatch, in periods: 0 when every loop
+integral is a multiple of P).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ class FormReport:
     max_residual_row: str
     integrality: float
     optimal: bool
+    closure: float = 0.0  # max edge mismatch of the integrated texture, in periods
     solver: dict[str, Any] = field(default_factory=dict)
 
 

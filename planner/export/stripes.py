@@ -1,15 +1,20 @@
 """The stripe texture function at arbitrary surface points (vectorised), for pictures and OBJ.
 
-Conventions (planner-math §3): a form σ with period P is integrated along a spanning tree
-(``planner.trace.texture.integrate``) to ``value = α mod P`` at the vertices; each face lifts its
-corners to ``A_0, A_1, A_2`` (``A_0 + P k`` after a full turn, k the stripe index). Inside a
-face with barycentrics b, Knöppel et al.'s interpolant is
+Conventions (planner-math §3): a form σ with period P is integrated along a BFS spanning tree
+from a root vertex (α = 0 there) to ``value = α mod P`` at the vertices; each face lifts its
+corners to ``A_0 = value[v0]``, ``A_1 = A_0 + σ(0→1)``, ``A_2 = A_1 + σ(1→2)`` (and
+``A_0 + P k`` after a full turn, k = d1σ/P the stripe index). Inside a face with barycentrics
+b, Knöppel et al.'s interpolant is
 
     ``α(b) = b_0 A_0 + b_1 (A_1 − P k/3) + b_2 (A_2 − 2 P k/3) + P k Λ(b)``,
 
 with ``Λ`` the piecewise angle about the barycentre (0, 1/3, 2/3 at the corners; the scalar
 version is ``planner.constraints.points.knoppel_angle``). For k = 0 it is the linear
 interpolant. The stripe is where ``α mod P ∈ (0, P/2)``, centred on the level P/4.
+
+This is the picture's own light integration (no level choice, no band indices, any mesh size);
+``planner.trace.texture`` does the tracer's. ``closure`` is the largest edge mismatch
+``|wrap(value_i + σ_ij − value_j)| / P``: 0 when every loop integral is a multiple of P.
 """
 
 from __future__ import annotations
@@ -17,9 +22,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order
 
 from planner.mesh.record import Mesh
-from planner.trace.texture import integrate, lifted_values
 
 
 @dataclass
@@ -29,15 +35,43 @@ class FaceTexture:
     period: float
     corners: np.ndarray  # (F, 3) A_0, A_1, A_2
     k: np.ndarray  # (F,) int stripe index
+    closure: float  # max edge mismatch in periods (0 for a form closed mod P)
 
 
-def face_texture(mesh: Mesh, sigma: np.ndarray, period: float, root: int = 0,
-                 name: str = "form") -> FaceTexture:
-    """Integrate ``sigma`` from ``root`` (raises ``planner.trace.texture.TraceError`` if it is
-    not closed modulo ``period``)."""
-    tex = integrate(mesh, sigma, period, 0.25 * period, root=root, name=name)
-    A = lifted_values(tex, mesh)
-    return FaceTexture(period, A[:, :3].copy(), tex.face_k.astype(np.int64))
+def integrate_mod(mesh: Mesh, sigma: np.ndarray, period: float, root: int = 0
+                  ) -> tuple[np.ndarray, float]:
+    """(α mod P at the vertices, closure) by a BFS tree from ``root``."""
+    i, j = mesh.edges[:, 0], mesh.edges[:, 1]
+    nv = mesh.n_vertices
+    eid = np.arange(1, mesh.n_edges + 1, dtype=np.float64)
+    adj = sp.csr_matrix((np.r_[eid, eid], (np.r_[i, j], np.r_[j, i])), shape=(nv, nv))
+    order, pred = breadth_first_order(adj, root, directed=False, return_predecessors=True)
+    order, pred = order.astype(np.int64), pred.astype(np.int64)
+    alpha = np.zeros(nv)
+    if len(order) > 1:
+        child = order[1:]
+        parent = pred[child]
+        e = np.asarray(adj[parent, child]).ravel().astype(np.int64) - 1  # tree edge ids
+        step = np.where(parent == i[e], sigma[e], -sigma[e])
+        for v, u, dv in zip(child.tolist(), parent.tolist(), step.tolist(), strict=True):
+            alpha[v] = alpha[u] + dv  # BFS order: every parent is set before its children
+    value = np.mod(alpha, period)
+    mis = (value[i] + sigma - value[j]) / period
+    closure = float(np.abs(mis - np.rint(mis)).max()) if len(mis) else 0.0
+    return value, closure
+
+
+def face_texture(mesh: Mesh, sigma: np.ndarray, period: float, root: int = 0) -> FaceTexture:
+    """Integrate ``sigma`` from ``root`` and lift every face's corners."""
+    sigma = np.asarray(sigma, dtype=float)
+    value, closure = integrate_mod(mesh, sigma, period, root)
+    s = mesh.face_signs.astype(float) * sigma[mesh.face_edges]  # σ(m→m+1)
+    A = np.empty((mesh.n_faces, 3))
+    A[:, 0] = value[mesh.faces[:, 0]]
+    A[:, 1] = A[:, 0] + s[:, 0]
+    A[:, 2] = A[:, 1] + s[:, 1]
+    k = np.rint(s.sum(axis=1) / period).astype(np.int64)
+    return FaceTexture(float(period), A, k, closure)
 
 
 def knoppel_angles(b: np.ndarray) -> np.ndarray:
