@@ -1,0 +1,179 @@
+"""Reed-Solomon forward error correction for frame bodies on noisy lines.
+
+Conventions: GF(2^8) with primitive polynomial x^8+x^4+x^3+x^2+1 (0x11D), generator element
+alpha = 2; a code word of n <= 255 bytes is the polynomial c(x) = sum c[j] x^(n-1-j) (first byte
+= highest power); generator g(x) = prod_{i=0}^{15} (x - alpha^i) (first consecutive root 0), so
+``PARITY`` = 16 check bytes per block repair up to 8 wrong bytes anywhere in it. Data is cut into
+blocks of at most ``DATA_PER_BLOCK`` = 239 bytes, each followed by its 16 check bytes (the last
+block shortened). Decoding: syndromes, Berlekamp-Massey, Chien search, Forney.
+"""
+
+from __future__ import annotations
+
+PARITY = 16
+BLOCK = 255
+DATA_PER_BLOCK = BLOCK - PARITY
+
+_EXP = [0] * 512
+_LOG = [0] * 256
+_x = 1
+for _i in range(255):
+    _EXP[_i] = _x
+    _LOG[_x] = _i
+    _x <<= 1
+    if _x & 0x100:
+        _x ^= 0x11D
+for _i in range(255, 512):
+    _EXP[_i] = _EXP[_i - 255]
+
+
+def gf_mul(a: int, b: int) -> int:
+    if a == 0 or b == 0:
+        return 0
+    return _EXP[_LOG[a] + _LOG[b]]
+
+
+def gf_div(a: int, b: int) -> int:
+    if b == 0:
+        raise ZeroDivisionError("division by zero in GF(256)")
+    if a == 0:
+        return 0
+    return _EXP[(_LOG[a] - _LOG[b]) % 255]
+
+
+def _mul_table(c: int) -> list[int]:
+    return [gf_mul(c, x) for x in range(256)]
+
+
+def _generator() -> list[int]:
+    g = [1]
+    for i in range(PARITY):
+        root = _EXP[i]
+        # multiply g by (x - root) == (x + root)
+        g = [a ^ gf_mul(b, root) for a, b in zip(g + [0], [0] + g, strict=True)]
+    return g
+
+
+_GEN = _generator()  # descending powers, _GEN[0] == 1
+_GEN_TABLES = [_mul_table(c) for c in _GEN[1:]]
+_SYN_TABLES = [_mul_table(_EXP[i]) for i in range(PARITY)]
+
+
+def encoded_size(n: int) -> int:
+    """Length of ``encode`` output for ``n`` data bytes."""
+    blocks = max(1, -(-n // DATA_PER_BLOCK))
+    return n + PARITY * blocks
+
+
+def _parity(block: bytes) -> bytes:
+    reg = [0] * PARITY
+    tables = _GEN_TABLES
+    for byte in block:
+        fb = byte ^ reg[0]
+        reg = reg[1:] + [0]
+        if fb:
+            for j in range(PARITY):
+                reg[j] ^= tables[j][fb]
+    return bytes(reg)
+
+
+def encode(data: bytes) -> bytes:
+    """``data`` with 16 check bytes after every block of up to 239 bytes."""
+    out = bytearray()
+    for i in range(0, max(len(data), 1), DATA_PER_BLOCK):
+        block = data[i:i + DATA_PER_BLOCK]
+        out += block
+        out += _parity(block)
+    return bytes(out)
+
+
+def _syndromes(block: bytes) -> list[int]:
+    out = []
+    for table in _SYN_TABLES:
+        s = 0
+        for byte in block:
+            s = table[s] ^ byte
+        out.append(s)
+    return out
+
+
+def _correct(block: bytearray) -> int | None:
+    """Repair ``block`` in place; the number of bytes fixed, or None if beyond repair."""
+    synd = _syndromes(block)
+    if not any(synd):
+        return 0
+    # Berlekamp-Massey: error locator C (ascending powers, C[0] == 1)
+    c, b = [1], [1]
+    big_l, m, bb = 0, 1, 1
+    for n in range(PARITY):
+        d = synd[n]
+        for i in range(1, big_l + 1):
+            if i < len(c):
+                d ^= gf_mul(c[i], synd[n - i])
+        if d == 0:
+            m += 1
+            continue
+        coef = gf_div(d, bb)
+        shifted = [0] * m + [gf_mul(coef, x) for x in b]
+        new_c = [(c[i] if i < len(c) else 0) ^ (shifted[i] if i < len(shifted) else 0)
+                 for i in range(max(len(c), len(shifted)))]
+        if 2 * big_l <= n:
+            b, bb, big_l, m = c, d, n + 1 - big_l, 1
+        else:
+            m += 1
+        c = new_c
+    while len(c) > 1 and c[-1] == 0:
+        c.pop()
+    if big_l > PARITY // 2 or len(c) - 1 != big_l:
+        return None
+    n_len = len(block)
+    # Chien search: position j (power p = n-1-j) is wrong when C(alpha^-p) == 0
+    positions = []
+    for j in range(n_len):
+        p = n_len - 1 - j
+        xinv = _EXP[(255 - p) % 255]
+        acc = 0
+        for coef in reversed(c):
+            acc = gf_mul(acc, xinv) ^ coef
+        if acc == 0:
+            positions.append(j)
+    if len(positions) != big_l:
+        return None
+    # Forney (first consecutive root 0): e = X * Omega(X^-1) / C'(X^-1)
+    omega = [0] * PARITY
+    for i, s in enumerate(synd):
+        for k, coef in enumerate(c):
+            if i + k < PARITY:
+                omega[i + k] ^= gf_mul(s, coef)
+    for j in positions:
+        p = n_len - 1 - j
+        x = _EXP[p % 255]
+        xinv = _EXP[(255 - p) % 255]
+        num = 0
+        for coef in reversed(omega):
+            num = gf_mul(num, xinv) ^ coef
+        den = 0
+        for k in range(1, len(c), 2):  # formal derivative keeps odd powers
+            den ^= gf_mul(c[k], _EXP[(_LOG[xinv] * (k - 1)) % 255])
+        if den == 0:
+            return None
+        block[j] ^= gf_mul(x, gf_div(num, den))
+    if any(_syndromes(block)):
+        return None
+    return len(positions)
+
+
+def decode(coded: bytes) -> tuple[bytes, int] | None:
+    """Undo ``encode``: ``(data, bytes_corrected)``, or None when a block cannot be repaired."""
+    data = bytearray()
+    fixed = 0
+    for i in range(0, len(coded), BLOCK):
+        block = bytearray(coded[i:i + BLOCK])
+        if len(block) <= PARITY:
+            return None
+        n = _correct(block)
+        if n is None:
+            return None
+        fixed += n
+        data += block[:-PARITY]
+    return bytes(data), fixed

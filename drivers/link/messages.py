@@ -1,0 +1,403 @@
+"""Application messages: kinds, payload layouts, encode / decode.
+
+Every message is a frozen dataclass with a ``KIND`` (the frame kind) and a fixed layout of
+big-endian fields; strings are u16 length + UTF-8, byte strings u32 length + bytes, lists of
+carriers u8 count + u8 each. ``encode(msg) -> (kind, payload)`` and
+``decode(kind, payload) -> message`` (``MessageFormatError`` with ``kind`` set on a bad
+payload, so the receiver can answer ERROR BAD_PAYLOAD / UNKNOWN_TYPE). ``Hello`` and ``Ident``
+are frozen: their layouts never change, so version checks work across versions. Requests (host →
+device) are answered by one reply: ``Ok`` (echoing the request kind), ``Error`` or the reply named
+in the docstring. drivers/PROTOCOL.md is the reference table.
+"""
+
+from __future__ import annotations
+
+import enum
+import struct
+from dataclasses import dataclass, fields
+from typing import Any, ClassVar
+
+from drivers.link.control import PROTOCOL_VERSION, Control, unpack_reject
+from drivers.link.error_codes import ErrorCode, describe
+from drivers.link.errors import MessageFormatError, ProtocolVersionError
+
+
+class DeviceState(enum.IntEnum):
+    """The device's own state as reported in STATUS_REPORT and STATE events."""
+
+    IDLE = 0
+    UPLOADING = 1
+    READY = 2  # a committed file is selected and can be started
+    KNITTING = 3
+    PAUSED = 4
+    FINISHED = 5
+    FAULT = 6
+
+
+# field codecs: (name, struct format) or special markers
+_STR, _BYTES, _LIST8, _SHA = "str", "bytes", "list8", "sha256"
+
+
+class _Writer:
+    def __init__(self) -> None:
+        self.out = bytearray()
+
+    def put(self, codec: str, value: Any) -> None:
+        if codec == _STR:
+            raw = str(value).encode("utf-8")
+            if len(raw) > 0xFFFF:
+                raise ValueError("string longer than 65535 bytes")
+            self.out += struct.pack(">H", len(raw)) + raw
+        elif codec == _BYTES:
+            self.out += struct.pack(">I", len(value)) + bytes(value)
+        elif codec == _LIST8:
+            items = list(value)
+            if len(items) > 255:
+                raise ValueError("list longer than 255 items")
+            self.out += bytes([len(items), *items])
+        elif codec == _SHA:
+            if len(value) != 32:
+                raise ValueError("SHA-256 digest must be 32 bytes")
+            self.out += bytes(value)
+        else:
+            self.out += struct.pack(">" + codec, value)
+
+
+class _Reader:
+    def __init__(self, data: bytes, kind: int):
+        self.data = data
+        self.pos = 0
+        self.kind = kind
+
+    def _take(self, n: int, what: str) -> bytes:
+        if self.pos + n > len(self.data):
+            raise MessageFormatError(
+                f"message 0x{self.kind:02X}: payload ends inside field {what!r} "
+                f"(byte {self.pos}, {len(self.data)} bytes in all)", kind=self.kind)
+        part = self.data[self.pos:self.pos + n]
+        self.pos += n
+        return part
+
+    def get(self, codec: str, name: str) -> Any:
+        if codec == _STR:
+            (n,) = struct.unpack(">H", self._take(2, name))
+            raw = self._take(n, name)
+            try:
+                return raw.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise MessageFormatError(f"message 0x{self.kind:02X}: field {name!r} is not "
+                                         f"UTF-8", kind=self.kind) from exc
+        if codec == _BYTES:
+            (n,) = struct.unpack(">I", self._take(4, name))
+            return self._take(n, name)
+        if codec == _LIST8:
+            (n,) = self._take(1, name)
+            return tuple(self._take(n, name))
+        if codec == _SHA:
+            return self._take(32, name)
+        size = struct.calcsize(">" + codec)
+        return struct.unpack(">" + codec, self._take(size, name))[0]
+
+
+class _Msg:
+    KIND: ClassVar[int]
+    LAYOUT: ClassVar[tuple[str, ...]] = ()  # one codec per dataclass field, in order
+
+    def pack(self) -> bytes:
+        w = _Writer()
+        for f, codec in zip(fields(self), self.LAYOUT, strict=True):  # type: ignore[arg-type]
+            w.put(codec, getattr(self, f.name))
+        return bytes(w.out)
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> Any:
+        r = _Reader(payload, cls.KIND)
+        values = [r.get(codec, f.name)
+                  for f, codec in zip(fields(cls), cls.LAYOUT, strict=True)]  # type: ignore
+        if r.pos != len(payload) and cls.KIND not in _EXTENSIBLE:
+            raise MessageFormatError(f"message 0x{cls.KIND:02X}: {len(payload) - r.pos} bytes "
+                                     f"after the last field", kind=cls.KIND)
+        return cls(*values)
+
+
+# --- identification (frozen) ------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Hello(_Msg):
+    """Host → device, first message. Reply: ``Ident``. FROZEN layout."""
+
+    KIND: ClassVar[int] = 0x10
+    LAYOUT: ClassVar[tuple[str, ...]] = ("B", "B", _STR)
+    major: int = PROTOCOL_VERSION[0]
+    minor: int = PROTOCOL_VERSION[1]
+    host: str = "knit-station"
+
+
+@dataclass(frozen=True)
+class Ident(_Msg):
+    """Device → host, answer to ``Hello``. FROZEN layout (later versions may append fields)."""
+
+    KIND: ClassVar[int] = 0x11
+    LAYOUT: ClassVar[tuple[str, ...]] = ("B", "B", _STR, "B", "H", _STR, "I")
+    major: int
+    minor: int
+    model: str  # e.g. "SWG091N2"
+    gauge: int  # needles per inch
+    needles: int  # needles per bed
+    firmware: str
+    max_file: int  # largest file the store accepts, bytes
+
+
+def check_version(ident: Ident, mine: tuple[int, int] = PROTOCOL_VERSION) -> None:
+    """Raise ``ProtocolVersionError`` (once, no retry) when the major versions differ."""
+    if ident.major != mine[0]:
+        raise ProtocolVersionError(
+            f"machine {ident.model} (firmware {ident.firmware}) speaks protocol "
+            f"{ident.major}.{ident.minor}, this host {mine[0]}.{mine[1]}; update the host "
+            f"software or the machine firmware so the major versions match")
+
+
+# --- generic replies --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Ok(_Msg):
+    """Device → host: the request of kind ``request`` was carried out."""
+
+    KIND: ClassVar[int] = 0x12
+    LAYOUT: ClassVar[tuple[str, ...]] = ("B",)
+    request: int
+
+
+@dataclass(frozen=True)
+class Error(_Msg):
+    """Either way: the request of kind ``request`` failed with ``code`` (error_codes.py)."""
+
+    KIND: ClassVar[int] = 0x13
+    LAYOUT: ClassVar[tuple[str, ...]] = ("H", "B", _STR)
+    code: int
+    request: int
+    text: str
+
+    def describe(self) -> str:
+        return f"{describe(self.code)} ({self.text})" if self.text else describe(self.code)
+
+
+# --- upload -----------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class UploadBegin(_Msg):
+    """Host → device: announce a file. Reply: ``UploadReady`` with the offset to continue from
+    (0 for a new file; the bytes already held when the same name + size + digest was begun
+    before, so an interrupted upload resumes)."""
+
+    KIND: ClassVar[int] = 0x20
+    LAYOUT: ClassVar[tuple[str, ...]] = (_STR, "Q", _SHA)
+    name: str
+    size: int
+    sha256: bytes
+
+
+@dataclass(frozen=True)
+class UploadReady(_Msg):
+    KIND: ClassVar[int] = 0x21
+    LAYOUT: ClassVar[tuple[str, ...]] = (_STR, "Q")
+    name: str
+    offset: int
+
+
+@dataclass(frozen=True)
+class UploadChunk(_Msg):
+    """Host → device: file bytes at ``offset``. No reply per chunk (the link acknowledges);
+    a chunk beyond the bytes held gets ``Error(OFFSET_GAP)``, one before it is accepted again
+    (idempotent)."""
+
+    KIND: ClassVar[int] = 0x22
+    LAYOUT: ClassVar[tuple[str, ...]] = ("Q", _BYTES)
+    offset: int
+    data: bytes
+
+
+CHUNK_OVERHEAD = 12  # UploadChunk payload bytes around the data
+
+
+@dataclass(frozen=True)
+class UploadVerify(_Msg):
+    """Host → device. Reply: ``VerifyReport`` of what the device holds."""
+
+    KIND: ClassVar[int] = 0x23
+    LAYOUT: ClassVar[tuple[str, ...]] = (_STR,)
+    name: str
+
+
+@dataclass(frozen=True)
+class VerifyReport(_Msg):
+    KIND: ClassVar[int] = 0x24
+    LAYOUT: ClassVar[tuple[str, ...]] = (_STR, "Q", _SHA)
+    name: str
+    length: int
+    sha256: bytes
+
+
+@dataclass(frozen=True)
+class UploadCommit(_Msg):
+    """Host → device: store the verified file under its name. Reply: ``Ok`` or ``Error``
+    (NOT_VERIFIED, VERIFY_MISMATCH, validation codes 0x03xx)."""
+
+    KIND: ClassVar[int] = 0x25
+    LAYOUT: ClassVar[tuple[str, ...]] = (_STR,)
+    name: str
+
+
+# --- job control ------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Start(_Msg):
+    """Host → device: knit the committed file ``name`` from course ``from_course`` (1-based).
+    Reply: ``Ok`` / ``Error``."""
+
+    KIND: ClassVar[int] = 0x30
+    LAYOUT: ClassVar[tuple[str, ...]] = (_STR, "I")
+    name: str
+    from_course: int = 1
+
+
+@dataclass(frozen=True)
+class Pause(_Msg):
+    KIND: ClassVar[int] = 0x31
+
+
+@dataclass(frozen=True)
+class Resume(_Msg):
+    KIND: ClassVar[int] = 0x32
+
+
+@dataclass(frozen=True)
+class Abort(_Msg):
+    KIND: ClassVar[int] = 0x33
+
+
+# --- status and events ------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class StatusRequest(_Msg):
+    """Host → device. Reply: ``StatusReport``."""
+
+    KIND: ClassVar[int] = 0x40
+
+
+@dataclass(frozen=True)
+class StatusReport(_Msg):
+    KIND: ClassVar[int] = 0x41
+    LAYOUT: ClassVar[tuple[str, ...]] = ("B", _STR, "I", "I", "I", _LIST8, "Q", "H")
+    state: int  # DeviceState
+    file: str  # selected / knitting file, "" if none
+    course: int  # last completed course, 0 before the first
+    courses: int  # courses in the file
+    passes: int  # carriage passes done
+    carriers: tuple[int, ...]  # carriers in
+    upload_offset: int  # bytes held of the upload in progress
+    fault: int  # error code of the last fault, 0 if none
+
+
+@dataclass(frozen=True)
+class StateEvent(_Msg):
+    """Device → host, unsolicited: the device changed state."""
+
+    KIND: ClassVar[int] = 0x50
+    LAYOUT: ClassVar[tuple[str, ...]] = ("B", "B")
+    state: int
+    previous: int
+
+
+@dataclass(frozen=True)
+class ProgressEvent(_Msg):
+    """Device → host, unsolicited: course ``course`` of ``courses`` done."""
+
+    KIND: ClassVar[int] = 0x51
+    LAYOUT: ClassVar[tuple[str, ...]] = ("I", "I", "I", _LIST8)
+    course: int
+    courses: int
+    passes: int
+    carriers: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class FaultEvent(_Msg):
+    """Device → host, unsolicited: the job stopped at ``course`` for ``code`` / ``reason``."""
+
+    KIND: ClassVar[int] = 0x52
+    LAYOUT: ClassVar[tuple[str, ...]] = ("H", "I", _STR)
+    code: int
+    course: int
+    reason: str
+
+
+# --- closing ----------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Bye(_Msg):
+    """Host → device before closing. Reply: ``ByeAck`` — sent after every queued event, so the
+    host that waits for it has seen the last event."""
+
+    KIND: ClassVar[int] = 0x70
+
+
+@dataclass(frozen=True)
+class ByeAck(_Msg):
+    KIND: ClassVar[int] = 0x71
+
+
+@dataclass(frozen=True)
+class Rejected:
+    """The peer's link refused a frame of ``kind`` (link REJECT; not an application message)."""
+
+    KIND: ClassVar[int] = Control.REJECT
+    code: int
+    kind: int
+    seq: int
+    text: str
+
+
+MESSAGE_TYPES: dict[int, type[_Msg]] = {
+    cls.KIND: cls for cls in (Hello, Ident, Ok, Error, UploadBegin, UploadReady, UploadChunk,
+                              UploadVerify, VerifyReport, UploadCommit, Start, Pause, Resume,
+                              Abort, StatusRequest, StatusReport, StateEvent, ProgressEvent,
+                              FaultEvent, Bye, ByeAck)
+}
+KINDS = frozenset(MESSAGE_TYPES)  # pass as ReliableLink(accept_kinds=KINDS)
+_EXTENSIBLE = frozenset({Ident.KIND, Hello.KIND})
+
+AnyMessage = Any  # one of the dataclasses above
+
+
+def encode(msg: _Msg) -> tuple[int, bytes]:
+    """``(kind, payload)`` for ``ReliableLink.send``."""
+    return msg.KIND, msg.pack()
+
+
+def decode(kind: int, payload: bytes) -> AnyMessage:
+    """The message dataclass for a received frame; ``MessageFormatError`` if it cannot be."""
+    if kind == Control.REJECT:
+        return Rejected(*unpack_reject(payload))
+    cls = MESSAGE_TYPES.get(kind)
+    if cls is None:
+        raise MessageFormatError(f"unknown message kind 0x{kind:02X}", kind=kind)
+    return cls.unpack(payload)
+
+
+def error_for(exc: MessageFormatError, request: int) -> Error:
+    """The ``Error`` reply a receiver sends for a payload it could not decode."""
+    code = ErrorCode.UNKNOWN_TYPE if exc.kind not in MESSAGE_TYPES else ErrorCode.BAD_PAYLOAD
+    return Error(code, request & 0xFF, str(exc))
+
+
+def send_message(link: Any, msg: _Msg, timeout: float | None = None) -> None:
+    """``link.send(*encode(msg))`` for a ``ReliableLink``."""
+    kind, payload = encode(msg)
+    link.send(kind, payload, timeout=timeout)
+
+
+def receive_message(link: Any, timeout: float) -> AnyMessage | None:
+    """The next decoded message from a ``ReliableLink``, or None after ``timeout``."""
+    got = link.receive(timeout)
+    return None if got is None else decode(got.kind, got.payload)
