@@ -1,0 +1,75 @@
+"""Knöppel-style start for S2: a stripe phase ψ: V → C whose angle follows a guidance form.
+
+With ``θ_e = 2π ω_e / P`` on the canonical edge i→j, ψ minimises
+``Σ_e w_e |ψ_j − e^{iθ_e} ψ_i|²`` (clamped cotan weights ``planner.dec.energy_weights``):
+
+* course form: Dirichlet values ψ = 1 on the root loop and ψ = −1 on every other loop, so the
+  boundaries sit at α ≡ 0 and α ≡ P/2 (boundary-aligned and tight, (6b) and (6e));
+* wale form: no boundary values; ψ is the smallest eigenvector of the Hermitian connection
+  Laplacian (inverse iteration), as in Knöppel et al. 2015.
+
+The stripe form is then ``σ_e = ω_e + (P/2π)·wrap(arg ψ_j − arg ψ_i − θ_e)``: closed modulo P
+by construction, so every face gets an integer index ``k_f = (d1σ)_f / P`` (the singular faces
+are where ψ winds about a zero). S2 takes these integers as its rounding (see ``strategy``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from planner.dec import d1, energy_weights
+from planner.mesh.record import Mesh
+
+
+def _connection_laplacian(mesh: Mesh, omega: np.ndarray, period: float) -> sp.csc_matrix:
+    w = energy_weights(mesh)
+    i, j = mesh.edges[:, 0], mesh.edges[:, 1]
+    z = np.exp(1j * 2 * np.pi * omega / period)
+    n = mesh.n_vertices
+    diag = np.bincount(i, w, minlength=n) + np.bincount(j, w, minlength=n)
+    rows = np.concatenate([np.arange(n), j, i])
+    cols = np.concatenate([np.arange(n), i, j])
+    vals = np.concatenate([diag.astype(complex), -w * z, -w * np.conj(z)])
+    return sp.csc_matrix((vals, (rows, cols)), shape=(n, n))
+
+
+def phase_course(mesh: Mesh, omega: np.ndarray, period: float, root_loop: int = 0
+                 ) -> np.ndarray:
+    L = _connection_laplacian(mesh, omega, period).tocsr()
+    fixed = np.zeros(mesh.n_vertices, dtype=bool)
+    psi = np.zeros(mesh.n_vertices, dtype=complex)
+    for lp in mesh.loops:
+        fixed[lp.vertices] = True
+        psi[lp.vertices] = 1.0 if lp.id == root_loop else -1.0
+    free = np.nonzero(~fixed)[0]
+    if len(free):
+        Lff = L[free][:, free].tocsc()
+        rhs = -(L[free][:, fixed] @ psi[fixed])
+        psi[free] = splu(Lff).solve(rhs)
+    return psi
+
+
+def phase_wale(mesh: Mesh, omega: np.ndarray, period: float, iterations: int = 12
+               ) -> np.ndarray:
+    L = _connection_laplacian(mesh, omega, period)
+    n = mesh.n_vertices
+    shift = 1e-8 * float(np.abs(L.diagonal()).max())
+    lu = splu((L + shift * sp.identity(n, format="csc")).tocsc())
+    x = np.exp(1j * np.linspace(0, 1, n))
+    for _ in range(iterations):
+        x = lu.solve(x)
+        x /= np.linalg.norm(x)
+    return x
+
+
+def stripe_form(mesh: Mesh, omega: np.ndarray, psi: np.ndarray, period: float
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(σ (E,), k (F,) int) of the phase ψ (module docstring)."""
+    i, j = mesh.edges[:, 0], mesh.edges[:, 1]
+    theta = 2 * np.pi * omega / period
+    turn = np.angle(psi[j] * np.conj(psi[i]) * np.exp(-1j * theta))
+    sigma = omega + period / (2 * np.pi) * turn
+    k = np.rint(d1(mesh) @ sigma / period).astype(np.int64)
+    return sigma, k

@@ -1,0 +1,280 @@
+"""S2, mixed-integer irregularity placement (paper §4.2), automated with helix elimination.
+
+Problem: ``min Σ_e w_e (σ_e − ω_e)²`` s.t. ``A σ + C k = b`` (``planner.constraints``) with a
+free integer stripe index on every face (user ``FaceIndex`` entries stay fixed), for the course
+and the wale form, plus helix-elimination cycles ``∮_γ σ_c = 0`` found automatically.
+
+Design of the many-integer solve (the paper used Gurobi, stopped early):
+
+1. **Knöppel start** (``knoppel``): a complex phase ψ whose angle follows ω. Its stripe form is
+   closed modulo P, so it yields an integer for every face at once, placed where the guidance
+   field's curl accumulates (where a rounding of the continuous relaxation would smear it), and
+   it already meets boundary alignment, tight boundaries and wale closure. The other integers
+   (boundary-tight paths, wale closure, user placements) are read off its form.
+2. **Continuous solve with all integers fixed**: the system matrix does not depend on the
+   integers, so ``ConstrainedLeastSquares`` factorises it once per form and every integer
+   assignment costs one refined back-solve.
+3. **Helix loop** (course only; wales have no helices, §4.2): trace, find helices, build for each
+   helix the cycle γ between its birth and death faces (``cycles``); by Stokes ``∮_γ σ_c = 0``
+   is ``Σ_{f∈R} k_f = 0``. Candidate integer moves — cancel the ±1 pair, move the birth face
+   to the death face's height (or the death face to the birth face's), or across γ — that keep
+   every cycle found so far balanced are scored by that one back-solve each; the cheapest is
+   kept (greedy local search on the integers with one factorisation). Repeat until helix-free
+   or ``max_iterations``.
+
+Reported: the objective (course + wale) and the **continuous relaxation** as a lower bound
+(every integer real, helix cycles imposed as rows), so the gap is visible.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import scipy.sparse as sp
+
+from planner.constraints import ConstraintSet, EqualitySystem, FaceIndex, compile_system
+from planner.dec import energy_weights
+from planner.errors import KnitStationError
+from planner.knitgraph.check import CheckReport, check_knitgraph
+from planner.mesh.record import Mesh
+from planner.progress import Progress, no_progress
+from planner.s2.cycles import HelixCycle, face_time, helix_cycle
+from planner.s2.knoppel import phase_course, phase_wale, stripe_form
+from planner.solve import ConstrainedLeastSquares
+from planner.solve.relaxed import fixed_rows
+from planner.trace import TraceResult, trace_knitgraph
+
+NEAREST = 12  # candidate faces per move kind
+
+
+class S2Error(KnitStationError):
+    """S2 cannot run on this input (says what is missing)."""
+
+    exit_code = 3
+
+
+@dataclass
+class IterationLog:
+    iteration: int
+    helices: int
+    course_singular: int
+    wale_singular: int
+    nodes: int
+    objective: float
+    seconds: float
+    actions: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass
+class S2Result:
+    sigma_c: np.ndarray
+    sigma_w: np.ndarray
+    k_c: np.ndarray  # (F,) course stripe indices
+    k_w: np.ndarray  # (F,) wale stripe indices
+    trace: TraceResult
+    check: CheckReport
+    log: list[IterationLog]
+    cycles: list[HelixCycle]
+    objective_c: float
+    objective_w: float
+    lower_bound_c: float
+    lower_bound_w: float
+    n_integers: int
+    helices_before: int
+    helices_after: int
+    seconds: float
+    max_residual: float
+    course_system: EqualitySystem
+    wale_system: EqualitySystem
+
+    @property
+    def objective(self) -> float:
+        return self.objective_c + self.objective_w
+
+    @property
+    def lower_bound(self) -> float:
+        return self.lower_bound_c + self.lower_bound_w
+
+
+class _Form:
+    """One form's system, its factorisation and the integer bookkeeping."""
+
+    def __init__(self, mesh: Mesh, system: EqualitySystem, omega: np.ndarray, w: np.ndarray):
+        self.sys, self.omega, self.w = system, np.asarray(omega, float), w
+        self.P = system.period
+        self.factor = ConstrainedLeastSquares(system.A, w)
+        self.col_of_face = np.full(mesh.n_faces, -1, dtype=np.int64)
+        fc = np.nonzero(system.integer_faces >= 0)[0]
+        self.col_of_face[system.integer_faces[fc]] = fc
+
+    def integers_from(self, sigma: np.ndarray) -> np.ndarray:
+        r = self.sys.integer_rows
+        return np.rint((self.sys.A[r] @ sigma - self.sys.b[r]) / self.P).astype(np.int64)
+
+    def faces(self, k: np.ndarray) -> np.ndarray:
+        out = self.sys.face_index.copy()
+        has = self.col_of_face >= 0
+        out[has] = k[self.col_of_face[has]]
+        return out
+
+    def solve(self, k: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """(σ, objective, max residual) with every integer fixed to k."""
+        rhs = self.sys.b - self.sys.C @ k.astype(float)
+        sigma, res = self.factor.solve(self.omega, rhs, 1e-12 * self.P)
+        d = sigma - self.omega
+        return sigma, float(d @ (self.w * d)), float(np.abs(res).max(initial=0.0))
+
+
+def _with_free_faces(cset: ConstraintSet, n_faces: int) -> ConstraintSet:
+    given = {(c.face, c.form) for c in cset.entries if isinstance(c, FaceIndex)}
+    free = tuple(FaceIndex(f, None, form, f"s2_index({form} face {f})")
+                 for form in ("course", "wale") for f in range(n_faces)
+                 if (f, form) not in given)
+    return replace(cset, entries=tuple(cset.entries) + free)
+
+
+def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
+            constraints: ConstraintSet | None, period_c: float, period_w: float, *,
+            time: np.ndarray | None = None, max_iterations: int = 10,
+            weights: np.ndarray | None = None, start_course_indices: np.ndarray | None = None,
+            progress: Progress = no_progress) -> S2Result:
+    """Solve both forms with S2 and eliminate helices automatically (module docstring).
+
+    ``time`` is the time function h (V,) the cycles follow; ``max_iterations`` bounds the
+    trace / eliminate / re-solve loop (the log says whether it ended helix-free).
+    ``start_course_indices`` (F,) replaces the Knöppel start of the course face indices (to
+    start from a given, e.g. helical, placement)."""
+    if time is None:
+        raise S2Error("S2 needs the time function h (time=...) to place helix-elimination "
+                      "cycles along its isocontours")
+    if not mesh.loops:
+        raise S2Error("S2 needs a mesh with at least one boundary loop (a closed mesh has no "
+                      "start course)")
+    t0 = _time.perf_counter()
+    cset = _with_free_faces(constraints or ConstraintSet(), mesh.n_faces)
+    w = energy_weights(mesh) if weights is None else np.asarray(weights, dtype=float)
+    progress("s2", 0.0, "compiling systems")
+    course = _Form(mesh, compile_system(mesh, cset, "course", period_c), omega_c, w)
+    wale = _Form(mesh, compile_system(mesh, cset, "wale", period_w), omega_w, w)
+    progress("s2", 0.05, "Knöppel start")
+    sc0, _ = stripe_form(mesh, omega_c, phase_course(mesh, omega_c, period_c,
+                                                     cset.root_loop), period_c)
+    sw0, _ = stripe_form(mesh, omega_w, phase_wale(mesh, omega_w, period_w), period_w)
+    kc, kw = course.integers_from(sc0), wale.integers_from(sw0)
+    if start_course_indices is not None:
+        start = np.asarray(start_course_indices, dtype=np.int64)
+        if start.shape != (mesh.n_faces,):
+            raise S2Error(f"start_course_indices must hold one integer per face "
+                          f"({mesh.n_faces}), got shape {start.shape}")
+        has = course.col_of_face >= 0
+        kc[course.col_of_face[has]] = start[has]
+    sigma_w, obj_w, res_w = wale.solve(kw)
+    kw_faces = wale.faces(kw)
+    hf = face_time(mesh, time)
+    centroid = mesh.vertices[mesh.faces].mean(axis=1)
+    cycles: list[HelixCycle] = []
+    log: list[IterationLog] = []
+    helices_before = -1
+    for it in range(max_iterations + 1):
+        sigma_c, obj_c, res_c = course.solve(kc)
+        tr = trace_knitgraph(mesh, sigma_c, sigma_w, period_c, period_w, time=time)
+        rep = check_knitgraph(tr.graph, tr.row_ends)
+        if helices_before < 0:
+            helices_before = len(rep.helices)
+        entry = IterationLog(it, len(rep.helices), len(tr.course_singular),
+                             len(tr.wale_singular), tr.graph.n, obj_c + obj_w,
+                             _time.perf_counter() - t0)
+        log.append(entry)
+        progress("s2", min(0.95, 0.1 + 0.85 * it / max(max_iterations, 1)),
+                 f"iteration {it}: {len(rep.helices)} helices, {tr.graph.n} nodes")
+        if not rep.helices or it == max_iterations:
+            break
+        for h in rep.helices:
+            if not h.birth_faces or not h.death_faces:
+                entry.actions.append(f"helix through rows {h.rows[:4]}: no singular ends, "
+                                     "left as is")
+                continue
+            cyc = helix_cycle(mesh, time, h.birth_faces[0], h.death_faces[0])
+            kc, note = _eliminate(course, kc, kw_faces, cyc, cycles, hf, centroid)
+            entry.actions.append(note)
+            if cyc.separates:
+                cycles.append(cyc)
+    k_faces = course.faces(kc)
+    lb_c = _lower_bound(course, cycles)
+    lb_w = _lower_bound(wale, [])
+    progress("s2", 1.0, f"{len(rep.helices)} helices left after {len(log) - 1} iterations")
+    return S2Result(sigma_c, sigma_w, k_faces, kw_faces, tr, rep, log, cycles, obj_c, obj_w,
+                    lb_c, lb_w, course.sys.n_integers + wale.sys.n_integers, helices_before,
+                    len(rep.helices), _time.perf_counter() - t0, max(res_c, res_w),
+                    course.sys, wale.sys)
+
+
+def _balanced(k_faces: np.ndarray, cycles: list[HelixCycle]) -> int:
+    """Total |Σ_R k| over the cycles' regions (0: every ∮_γ σ_c = 0 can hold)."""
+    return int(sum(abs(int(k_faces[c.region].sum())) for c in cycles))
+
+
+def _eliminate(course: _Form, kc: np.ndarray, kw_faces: np.ndarray, cyc: HelixCycle,
+               cycles: list[HelixCycle], hf: np.ndarray, centroid: np.ndarray
+               ) -> tuple[np.ndarray, str]:
+    """Best integer move for one helix (module docstring, step 3)."""
+    kf = course.faces(kc)
+    a, b = cyc.birth, cyc.death
+    sa, sb = int(kf[a]), int(kf[b])
+    movable = (course.col_of_face >= 0) & (kf == 0) & (kw_faces == 0)
+    keep = cycles + ([cyc] if cyc.separates else [])
+    cands: list[tuple[str, dict[int, int]]] = []
+    if sa and sa == -sb:
+        cands.append((f"cancel the pair at faces {a}, {b}", {a: 0, b: 0}))
+    width = 0.5 * abs(hf[a] - hf[b]) + 1e-12
+    for src, dst_h, s in ((a, hf[b], sa), (b, hf[a], sb)):
+        if not s or course.col_of_face[src] < 0:
+            continue
+        near_h = np.nonzero(movable & (np.abs(hf - dst_h) <= 0.25 * width))[0]
+        across = np.nonzero(movable & (cyc.region != cyc.region[src]))[0]
+        for pool in (near_h, across):
+            if not len(pool):
+                continue
+            d = np.linalg.norm(centroid[pool] - centroid[src], axis=1)
+            for f in pool[np.argsort(d)[:NEAREST]]:
+                cands.append((f"move the index {s:+d} from face {src} to face {int(f)}",
+                              {src: 0, int(f): s}))
+    best: tuple[float, float, str, np.ndarray] | None = None
+    for note, change in cands:
+        k = kc.copy()
+        for f, v in change.items():
+            col = course.col_of_face[f]
+            if col < 0:
+                break
+            k[col] = v
+        else:
+            viol = _balanced(course.faces(k), keep)
+            _, obj, _ = course.solve(k)
+            if best is None or (viol, obj) < (best[0], best[1]):
+                best = (viol, obj, note, k)
+    if best is None:
+        return kc, f"helix between faces {a} and {b}: no integer move available"
+    return best[3], f"{best[2]} (energy {best[1]:.6g}, unbalanced cycles {best[0]})"
+
+
+def _lower_bound(form: _Form, cycles: list[HelixCycle]) -> float:
+    """Continuous relaxation: every integer real, the helix cycles as rows ∮_γ σ = 0."""
+    rows = fixed_rows(form.sys)
+    blocks = [form.sys.A[rows]]
+    rhs = [form.sys.b[rows]]
+    n = form.sys.A.shape[1]
+    for c in cycles:
+        blocks.append(sp.csr_matrix((c.signs, (np.zeros(len(c.edges), dtype=np.int64),
+                                               c.edges)), shape=(1, n)))
+        rhs.append(np.zeros(1))
+    A = sp.vstack(blocks).tocsr()
+    if A.shape[0] == 0:
+        return 0.0
+    sigma, _ = ConstrainedLeastSquares(A, form.w).solve(form.omega, np.concatenate(rhs))
+    d = sigma - form.omega
+    return float(d @ (form.w * d))
