@@ -9,6 +9,7 @@ TOML layout (every key optional; unknown keys are an error)::
     corrupt = 0.01            # probability a byte is changed
     drop = 0.0                # probability a byte is lost
     disconnect_every = 1500000  # bytes per connection before the device cuts it
+    disconnects = 3           # at most this many planned cuts (default: no limit)
     stall_at = 200000         # the device stops answering once, for stall_seconds
     stall_seconds = 1.0
     reboot_at = 3000000       # the device power-cycles once (job lost, acked bytes kept)
@@ -34,6 +35,7 @@ class FaultPlan:
     corrupt: float = 0.0
     drop: float = 0.0
     disconnect_every: int | None = None
+    disconnects: int | None = None
     stall_at: int | None = None
     stall_seconds: float = 1.0
     reboot_at: int | None = None
@@ -45,7 +47,8 @@ class FaultPlan:
             rate = getattr(self, key)
             if not 0.0 <= rate < 1.0:
                 raise FaultConfigError(f"fault {key} = {rate} must be a rate in [0, 1)")
-        for key in ("disconnect_every", "stall_at", "reboot_at", "yarn_break_at"):
+        for key in ("disconnect_every", "disconnects", "stall_at", "reboot_at",
+                    "yarn_break_at"):
             value = getattr(self, key)
             if value is not None and value < (1 if key != "stall_at" else 0):
                 raise FaultConfigError(f"fault {key} = {value} must be a positive count")

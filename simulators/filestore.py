@@ -17,6 +17,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from drivers.link.error_codes import ErrorCode
 from planner.errors import MachineError
 
 #: Names a file may have on the machine: no path separators, no leading dot, ≤ 64 bytes.
@@ -26,7 +27,7 @@ MAX_NAME = 64
 class StoreError(MachineError):
     """An upload request the file memory cannot accept (``code`` names the protocol error)."""
 
-    def __init__(self, message: str, *, code: str):
+    def __init__(self, message: str, *, code: ErrorCode):
         super().__init__(message)
         self.code = code
 
@@ -35,7 +36,7 @@ def check_name(name: str) -> str:
     if not name or len(name.encode("utf-8")) > MAX_NAME or name.startswith(".") \
             or any(c in name for c in "/\\\0") or name in (".", ".."):
         raise StoreError(f"file name {name!r} is not allowed: 1..{MAX_NAME} bytes, no '/', "
-                         "'\\' or NUL, not starting with '.'", code="bad_name")
+                         "'\\' or NUL, not starting with '.'", code=ErrorCode.BAD_NAME)
     return name
 
 
@@ -67,7 +68,7 @@ class FileStore:
         check_name(name)
         if size < 0 or size > self.capacity:
             raise StoreError(f"{name}: {size} bytes do not fit the machine memory "
-                             f"({self.capacity} bytes)", code="too_large")
+                             f"({self.capacity} bytes)", code=ErrorCode.TOO_LARGE)
         part = self.partials.get(name)
         if part is not None and part.size == size and part.sha256 == sha256:
             return len(part.data)
@@ -80,7 +81,7 @@ class FileStore:
         end = offset + len(data)
         if offset < 0 or end > part.size:
             raise StoreError(f"{name}: chunk {offset}..{end} lies outside the announced "
-                             f"{part.size} bytes", code="bad_offset")
+                             f"{part.size} bytes", code=ErrorCode.OFFSET_GAP)
         held = len(part.data)
         if offset <= held < end:
             part.data += data[held - offset:]
@@ -105,7 +106,7 @@ class FileStore:
         if len(part.data) != part.size or got != sha256:
             raise StoreError(f"{name}: cannot commit, holds {len(part.data)} of {part.size} "
                              f"bytes with SHA-256 {got[:16]}…, expected {sha256[:16]}…",
-                             code="verify_failed")
+                             code=ErrorCode.VERIFY_MISMATCH)
         file = Committed(name, bytes(part.data), got)
         if self.store is not None:
             _write_atomic(self.store / name, file.data)
@@ -121,7 +122,7 @@ class FileStore:
         part = self.partials.get(name)
         if part is None:
             raise StoreError(f"{name}: no upload in progress; begin one first",
-                             code="no_upload")
+                             code=ErrorCode.NO_UPLOAD)
         return part
 
 

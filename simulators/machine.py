@@ -2,10 +2,10 @@
 
 This is the device *application*, free of any link: ``simulators.device`` feeds it requests
 from the protocol and sends back what ``tick`` returns. It models a file-store machine (the
-Shima way): receive a file by offset → verify → commit (validated, then selected) → start →
-knit pass by pass on ``planner.knitout.bed.VirtualBed`` → progress per course → finished, or a
-fault with the course and the reason. Job states use the session's names: idle, ready,
-knitting, paused, finished, fault.
+Shima way): receive a file by offset → verify → commit (container checked, then selected) →
+start (decoded and range-checked) → knit pass by pass on ``planner.knitout.bed.VirtualBed`` →
+progress per course → finished, or a fault with the course and the reason. Job states use the
+session's names: idle, ready, knitting, paused, finished, fault.
 
 Time: ``speed`` is carriage passes (``.dat`` rows) per second; ``None`` knits as fast as the
 host polls (at most ``BATCH`` passes per ``tick``), which is what tests use. Courses and passes
@@ -20,12 +20,13 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from drivers.link.error_codes import ErrorCode
 from planner.errors import KnitStationError, MachineError
 from planner.knitout.program import Program
 from planner.profile import MachineProfile
 from simulators.filestore import FileStore, StoreError
 from simulators.passes import Pass, course_count, split_passes
-from simulators.validate import ProgramRejected, load_program
+from simulators.validate import ProgramRejected, check_container, load_program
 
 BATCH = 64
 FIRMWARE = "knit-sim 0.1"
@@ -35,7 +36,7 @@ CAPACITY = 64 * 1024 * 1024
 class Refused(MachineError):
     """A request the machine turns down; ``code`` is the protocol error name."""
 
-    def __init__(self, message: str, *, code: str):
+    def __init__(self, message: str, *, code: ErrorCode):
         super().__init__(message)
         self.code = code
 
@@ -52,7 +53,7 @@ class CourseDone:
 
 @dataclass(frozen=True)
 class JobFault:
-    code: str
+    code: ErrorCode
     reason: str
     course: int
 
@@ -75,8 +76,28 @@ class MachineStatus:
     pass_: int  # passes completed
     passes: int
     carriers: tuple[str, ...]
-    fault_code: str = ""
+    fault_code: int = 0
     fault_reason: str = ""
+
+
+#: Words of the virtual bed's messages -> the machine-fault code reported for them.
+_BED_FAULTS = (
+    ("is not in", ErrorCode.NO_YARN),
+    ("not aligned", ErrorCode.TRANSFER_MISALIGNED),
+    ("stays on one bed", ErrorCode.TRANSFER_MISALIGNED),
+    ("slider to slider", ErrorCode.TRANSFER_MISALIGNED),
+    ("fractional racking", ErrorCode.TRANSFER_MISALIGNED),
+    ("racking", ErrorCode.RACK_LIMIT),
+    ("holds at most", ErrorCode.TOO_MANY_LOOPS),
+    ("ladder", ErrorCode.LOOP_DROPPED),
+    ("outside the bed", ErrorCode.WIDER_THAN_BED),
+)
+
+
+def fault_code(exc: Exception) -> ErrorCode:
+    """The protocol code for a virtual-bed error (``OPTION_RANGE`` for the rarer rules)."""
+    text = str(exc)
+    return next((code for words, code in _BED_FAULTS if words in text), ErrorCode.OPTION_RANGE)
 
 
 class KnitJob:
@@ -157,11 +178,13 @@ class SimulatedMachine:
             size, got = self.files.verify(name)
             if size == part.size and got == sha256:
                 try:
-                    self.programs[name] = load_program(name, bytes(part.data), self.profile)
+                    check_container(name, bytes(part.data), self.profile)
                 except ProgramRejected as exc:
                     self.files.discard(name)
                     raise Refused(str(exc), code=exc.code) from None
         _, new = self._store(self.files.commit, name, sha256)
+        if new:
+            self.programs.pop(name, None)  # a new version replaces the decoded one
         if self.state in ("idle", "ready", "finished", "fault"):
             self.selected = name
             self.state = "ready"
@@ -179,26 +202,36 @@ class SimulatedMachine:
         name = name or self.selected
         if self.state in ("knitting", "paused"):
             raise Refused(f"already {self.state} {self.selected}; abort it first",
-                          code="wrong_state")
-        if not name or name not in self.programs:
-            have = ", ".join(sorted(self.programs)) or "none"
+                          code=ErrorCode.WRONG_STATE)
+        if not name or name not in self.files.files:
+            have = ", ".join(sorted(self.files.files)) or "none"
             raise Refused(f"no program {name!r} in machine memory (have: {have}); upload and "
-                          "commit it first", code="no_file")
-        job = KnitJob(name, self.programs[name], self.profile)
+                          "commit it first", code=ErrorCode.NO_FILE)
+        job = KnitJob(name, self._program(name), self.profile)
         if not 0 <= from_course <= max(job.courses, 1):
             raise Refused(f"cannot start {name} at course {from_course}: it has {job.courses} "
-                          "courses", code="bad_argument")
+                          "courses", code=ErrorCode.BAD_START_COURSE)
         self.selected, self.job, self.fault = name, job, None
         if from_course > 1:
             try:
                 job.skip_to(from_course)
             except KnitStationError as exc:
                 self.state = "fault"
-                self.fault = JobFault("machine_rule", str(exc), job.course + 1)
+                self.fault = JobFault(fault_code(exc), str(exc), job.course + 1)
                 raise Refused(f"cannot reach course {from_course}: {exc}",
-                              code="machine_rule") from None
+                              code=self.fault.code) from None
         self.state = "knitting"
         self._credit, self._last = 0.0, self.clock()
+
+    def _program(self, name: str) -> Program:
+        """The decoded program of a committed file (decoded once, on its first start)."""
+        if name not in self.programs:
+            try:
+                self.programs[name] = load_program(name, self.files.files[name].data,
+                                                   self.profile)
+            except ProgramRejected as exc:
+                raise Refused(str(exc), code=exc.code) from None
+        return self.programs[name]
 
     def pause(self) -> None:
         self._require({"knitting"}, "pause")
@@ -217,7 +250,8 @@ class SimulatedMachine:
 
     def _require(self, states: set[str], action: str) -> None:
         if self.state not in states:
-            raise Refused(f"cannot {action}: the machine is {self.state}", code="wrong_state")
+            raise Refused(f"cannot {action}: the machine is {self.state}",
+                          code=ErrorCode.WRONG_STATE)
 
     def status(self) -> MachineStatus:
         job = self.job
@@ -227,7 +261,7 @@ class SimulatedMachine:
             course=job.course if job else 0, courses=job.courses if job else 0,
             pass_=job.next if job else 0, passes=len(job.passes) if job else 0,
             carriers=job.carriers if job else (),
-            fault_code=fault.code if fault else "", fault_reason=fault.reason if fault else "",
+            fault_code=int(fault.code) if fault else 0, fault_reason=fault.reason if fault else "",
         )
 
     def reboot(self) -> None:
@@ -257,13 +291,14 @@ class SimulatedMachine:
             p = job.passes[job.next]
             if p.course and p.course == self.yarn_break_at:
                 self.yarn_break_at = None  # a broken yarn is fixed by the operator once
-                return events + [self._stop("yarn_break", f"yarn break on carrier "
+                return events + [self._stop(ErrorCode.YARN_BREAK, f"yarn break on carrier "
                                             f"{' '.join(p.carriers)} at course {p.course} "
                                             f"(line {p.line})", p.course)]
             try:
                 job.knit_pass()
             except KnitStationError as exc:
-                return events + [self._stop("machine_rule", str(exc), job.course + 1)]
+                return events + [self._stop(fault_code(exc), str(exc),
+                                                 job.course + 1)]
             if p.course:
                 events.append(CourseDone(job.name, p.course, job.courses, job.next,
                                          len(job.passes), p.carriers))
@@ -273,7 +308,7 @@ class SimulatedMachine:
             events.append(JobDone(job.name, job.courses))
         return events
 
-    def _stop(self, code: str, reason: str, course: int) -> JobFault:
+    def _stop(self, code: ErrorCode, reason: str, course: int) -> JobFault:
         self.state = "fault"
         self.fault = JobFault(code, reason, course)
         self._write_fabric()

@@ -1,7 +1,9 @@
-"""What the simulated machine checks before it accepts a committed file as a knitting program.
+"""What the simulated machine checks before it accepts a file as a knitting program.
 
-Order (cheapest first, each failure a ``ProgramRejected`` with a protocol error name and a
-message that says what and where):
+The container is checked when a file is committed (so a sender learns at once that it is not a
+program); decoding and option ranges when it is started (as a machine processes a selected
+file), which keeps a commit fast for large files. Order (cheapest first, each failure a
+``ProgramRejected`` with a protocol error code and a message that says what and where):
 
 1. container: a ``.dat`` header (0x600 bytes at least, the two 1000 magic values at offsets 8
    and 16, x/y bounds in order, pixel data in whole (colour, run) pairs, the pattern no wider
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import struct
 
+from drivers.link.error_codes import ErrorCode
 from planner.errors import KnitStationError, MachineError
 from planner.knitout.program import Program
 from planner.knitout.reader import parse_knitout
@@ -34,56 +37,60 @@ DAT_MARGIN = 110
 class ProgramRejected(MachineError):
     """The machine refuses the file as a program; ``code`` names the protocol error."""
 
-    def __init__(self, message: str, *, code: str):
+    def __init__(self, message: str, *, code: ErrorCode):
         super().__init__(message)
         self.code = code
 
 
-def load_program(name: str, data: bytes, profile: MachineProfile) -> Program:
-    """Validate and decode ``data`` (a .dat or knitout text) for ``profile``."""
+def check_container(name: str, data: bytes, profile: MachineProfile) -> None:
+    """Step 1 only (cheap, done at commit): a .dat header that fits the bed, or knitout text."""
     if data.startswith(b";!knitout-"):
-        program = _knitout(name, data)
+        try:
+            data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ProgramRejected(f"{name}: knitout text is not UTF-8 at byte {exc.start}",
+                                  code=ErrorCode.BAD_HEADER) from None
     else:
         check_dat_header(name, data, profile)
-        program = _decode_dat(name, data)
+
+
+def load_program(name: str, data: bytes, profile: MachineProfile) -> Program:
+    """All three steps (done when the file is started): the program, or ``ProgramRejected``."""
+    check_container(name, data, profile)
+    program = _knitout(name, data) if data.startswith(b";!knitout-") else _decode_dat(name, data)
     check_options(name, program, profile)
     return program
 
 
 def _knitout(name: str, data: bytes) -> Program:
     try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ProgramRejected(f"{name}: knitout text is not UTF-8 at byte {exc.start}",
-                              code="bad_header") from None
-    try:
-        return parse_knitout(text, source=name)
+        return parse_knitout(data.decode("utf-8"), source=name)
     except KnitStationError as exc:
-        raise ProgramRejected(str(exc), code="bad_program") from None
+        raise ProgramRejected(str(exc), code=ErrorCode.BAD_HEADER) from None
 
 
 def check_dat_header(name: str, data: bytes, profile: MachineProfile) -> None:
     if len(data) < DAT_HEADER:
         raise ProgramRejected(f"{name}: {len(data)} bytes is shorter than the {DAT_HEADER}-byte "
                               ".dat header and palette; not a .dat file (or truncated)",
-                              code="bad_header")
+                              code=ErrorCode.BAD_HEADER)
     x_min, y_min, x_max, y_max, magic1 = struct.unpack_from("<5H", data, 0)
     (magic2,) = struct.unpack_from("<H", data, 16)
     if magic1 != DAT_MAGIC or magic2 != DAT_MAGIC:
         raise ProgramRejected(f"{name}: bad .dat magic ({magic1}, {magic2} at offsets 8 and 16, "
                               f"expected {DAT_MAGIC}, {DAT_MAGIC}); not a .dat file",
-                              code="bad_header")
+                              code=ErrorCode.BAD_HEADER)
     if x_max < x_min or y_max < y_min:
         raise ProgramRejected(f"{name}: .dat bounds x {x_min}..{x_max}, y {y_min}..{y_max} are "
-                              "empty", code="bad_header")
+                              "empty", code=ErrorCode.BAD_HEADER)
     if (len(data) - DAT_HEADER) % 2:
         raise ProgramRejected(f"{name}: pixel data has an odd length {len(data) - DAT_HEADER}; "
                               "it must be (colour, run) byte pairs (truncated file?)",
-                              code="bad_size")
+                              code=ErrorCode.BAD_SIZE)
     needles = x_max - x_min + 1 - DAT_MARGIN
     if needles > profile.needles:
         raise ProgramRejected(f"{name}: the pattern is {needles} needles wide, the "
-                              f"{profile.model} bed has {profile.needles}", code="bad_size")
+                              f"{profile.model} bed has {profile.needles}", code=ErrorCode.BAD_SIZE)
 
 
 def _decode_dat(name: str, data: bytes) -> Program:
@@ -92,11 +99,12 @@ def _decode_dat(name: str, data: bytes) -> Program:
     except ImportError:
         raise ProgramRejected(f"{name}: this simulator build has no .dat decoder "
                               "(drivers.shima); send knitout text instead",
-                              code="unsupported") from None
+                              code=ErrorCode.BAD_HEADER) from None
     try:
         return decode_dat(data)
     except KnitStationError as exc:
-        raise ProgramRejected(f"{name}: {exc}", code="bad_program") from None
+        code = ErrorCode.BAD_RUN_LENGTH if "run" in str(exc) else ErrorCode.BAD_SIZE
+        raise ProgramRejected(f"{name}: {exc}", code=code) from None
 
 
 def check_options(name: str, program: Program, profile: MachineProfile) -> None:
@@ -106,7 +114,7 @@ def check_options(name: str, program: Program, profile: MachineProfile) -> None:
     if unknown:
         raise ProgramRejected(f"{name}: Carriers header names {', '.join(unknown)}; the "
                               f"{profile.model} has {' '.join(profile.carriers)}",
-                              code="bad_option")
+                              code=ErrorCode.OPTION_RANGE)
     ranges = {"x-stitch-number": profile.stitch_range, "x-speed-number": profile.speed_range}
     for ins in program.instructions:
         where = f"{name}:{ins.line}" if ins.line else name
@@ -114,9 +122,9 @@ def check_options(name: str, program: Program, profile: MachineProfile) -> None:
         if bad:
             raise ProgramRejected(f"{where}: {ins.op} uses carrier {bad[0]}, not on the "
                                   f"{profile.model} (carriers {' '.join(profile.carriers)})",
-                                  code="bad_option")
+                                  code=ErrorCode.OPTION_RANGE)
         if ins.op in ranges and isinstance(ins.value, int):
             lo, hi = ranges[ins.op]
             if not lo <= ins.value <= hi:
                 raise ProgramRejected(f"{where}: {ins.op} {ins.value} is outside {lo}..{hi}",
-                                      code="bad_option")
+                                      code=ErrorCode.OPTION_RANGE)

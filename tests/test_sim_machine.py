@@ -8,6 +8,7 @@ import struct
 
 import pytest
 
+from drivers.link.error_codes import ErrorCode as E
 from planner.knitout.bed import VirtualBed
 from planner.knitout.reader import parse_knitout
 from planner.profile import MachineProfile
@@ -73,17 +74,17 @@ def test_commit_refuses_a_mismatch_and_bad_names():
     m.write_chunk("x.k", 0, data[:5])
     with pytest.raises(Refused) as info:
         m.commit("x.k", sha(data))
-    assert info.value.code == "verify_failed" and "5 of 12" in str(info.value)
+    assert info.value.code == E.VERIFY_MISMATCH and "5 of 12" in str(info.value)
     for name in ("", "../x", ".hidden", "a/b", "x" * 65):
         with pytest.raises(Refused) as info:
             m.begin_upload(name, 1, sha(b"x"))
-        assert info.value.code == "bad_name"
+        assert info.value.code == E.BAD_NAME
     with pytest.raises(Refused) as info:
         m.write_chunk("x.k", 10, b"abcdef")
-    assert info.value.code == "bad_offset"
+    assert info.value.code == E.OFFSET_GAP
     with pytest.raises(Refused) as info:
         m.begin_upload("big", 10**9, sha(b""))
-    assert info.value.code == "too_large"
+    assert info.value.code == E.TOO_LARGE
 
 
 def dat_header(width: int, height: int, magic2: int = 1000) -> bytes:
@@ -94,17 +95,13 @@ def dat_header(width: int, height: int, magic2: int = 1000) -> bytes:
 
 
 @pytest.mark.parametrize("data, code, words", [
-    (b"\x00" * 100, "bad_header", "shorter than"),
-    (dat_header(120, 30, magic2=7), "bad_header", "magic"),
-    (dat_header(120, 30) + b"\x01", "bad_size", "odd length"),
-    (dat_header(110 + 600, 30), "bad_size", "600 needles wide"),
-    (b";!knitout-2\n;;Carriers: 1 2 11\n", "bad_option", "11"),
-    (b";!knitout-2\n;;Carriers: 1 2\nx-stitch-number 500\n", "bad_option", "500"),
-    (b";!knitout-2\nknit + f1 12\n", "bad_option", "carrier 12"),
-    (b";!knitout-2\nfrobnicate f1\n", "bad_program", "unknown opcode"),
-    (b";!knitout-2\n\xff\xfe", "bad_header", "UTF-8"),
+    (b"\x00" * 100, E.BAD_HEADER, "shorter than"),
+    (dat_header(120, 30, magic2=7), E.BAD_HEADER, "magic"),
+    (dat_header(120, 30) + b"\x01", E.BAD_SIZE, "odd length"),
+    (dat_header(110 + 600, 30), E.BAD_SIZE, "600 needles wide"),
+    (b";!knitout-2\n\xff\xfe", E.BAD_HEADER, "UTF-8"),
 ])
-def test_validation_refuses_bad_files_with_a_reason(data, code, words):
+def test_commit_refuses_a_file_that_is_no_program(data, code, words):
     m = SimulatedMachine()
     m.begin_upload("p", len(data), sha(data))
     m.write_chunk("p", 0, data)
@@ -113,6 +110,22 @@ def test_validation_refuses_bad_files_with_a_reason(data, code, words):
     assert info.value.code == code and words in str(info.value), str(info.value)
     assert "p" not in m.files.files and "p" not in m.files.partials
     assert m.state == "idle"
+
+
+@pytest.mark.parametrize("data, code, words", [
+    (b";!knitout-2\n;;Carriers: 1 2 11\n", E.OPTION_RANGE, "11"),
+    (b";!knitout-2\n;;Carriers: 1 2\nx-stitch-number 500\n", E.OPTION_RANGE, "p:3: x-stitch"),
+    (b";!knitout-2\nknit + f1 12\n", E.OPTION_RANGE, "carrier 12"),
+    (b";!knitout-2\nfrobnicate f1\n", E.BAD_HEADER, "unknown opcode"),
+])
+def test_start_refuses_a_program_out_of_range(data, code, words):
+    m = SimulatedMachine()
+    load(m, "p", data)
+    assert m.state == "ready"
+    with pytest.raises(Refused) as info:
+        m.start()
+    assert info.value.code == code and words in str(info.value), str(info.value)
+    assert m.state == "ready" and m.job is None
 
 
 def test_knits_course_by_course_and_makes_the_beds_fabric(tmp_path):
@@ -140,9 +153,9 @@ def test_yarn_break_faults_at_the_course_and_restart_from_it():
     m.start()
     events = run_to_end(m)
     fault = events[-1]
-    assert isinstance(fault, JobFault) and fault.code == "yarn_break" and fault.course == 7
+    assert isinstance(fault, JobFault) and fault.code == E.YARN_BREAK and fault.course == 7
     assert "carrier 3" in fault.reason and m.state == "fault"
-    assert m.status().course == 6 and m.status().fault_code == "yarn_break"
+    assert m.status().course == 6 and m.status().fault_code == E.YARN_BREAK
     m.start(from_course=7)
     events = run_to_end(m)
     assert [e.course for e in events if isinstance(e, CourseDone)][0] == 7
@@ -155,7 +168,7 @@ def test_machine_rule_stops_the_job_naming_course_and_line():
     load(m, "t.k", body.encode())
     m.start()
     fault = run_to_end(m)[-1]
-    assert isinstance(fault, JobFault) and fault.code == "machine_rule"
+    assert isinstance(fault, JobFault) and fault.code == E.RACK_LIMIT
     assert fault.course == 4 and "rack" in fault.reason and "t.k:" in fault.reason
 
 
@@ -178,14 +191,14 @@ def test_job_control_refuses_wrong_states():
     m = SimulatedMachine()
     with pytest.raises(Refused) as info:
         m.start()
-    assert info.value.code == "no_file" and "upload" in str(info.value)
+    assert info.value.code == E.NO_FILE and "upload" in str(info.value)
     with pytest.raises(Refused) as info:
         m.pause()
-    assert info.value.code == "wrong_state"
+    assert info.value.code == E.WRONG_STATE
     load(m, "t.k", tube_program(2, 2).encode())
     with pytest.raises(Refused) as info:
         m.start(from_course=99)
-    assert info.value.code == "bad_argument"
+    assert info.value.code == E.BAD_START_COURSE
     m.start()
     with pytest.raises(Refused):
         m.start()

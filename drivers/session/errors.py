@@ -32,3 +32,9 @@ class DeviceError(MachineError):
     def __init__(self, message: str, *, code: int):
         super().__init__(message)
         self.code = code
+
+
+class FileRejectedError(DeviceError):
+    """The machine refused the file as a program (header, sizes, option ranges): bad input."""
+
+    exit_code = 3

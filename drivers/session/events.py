@@ -45,13 +45,12 @@ class UploadCommitted(SessionEvent):
 
 @dataclass(frozen=True)
 class KnitProgress(SessionEvent):
-    """The machine finished course ``course`` of ``courses`` (pass ``pass_`` of ``passes``)."""
+    """The machine finished course ``course`` of ``courses``; ``pass_`` carriage passes done."""
 
     name: str
     course: int
     courses: int
     pass_: int
-    passes: int
     carriers: tuple[str, ...] = field(default=())
 
 

@@ -1,0 +1,621 @@
+"""``MachineSession``: the host side of the machine protocol, over a reconnectable transport.
+
+The session owns one initiator ``ReliableLink``; ``connect`` is a factory that opens a fresh
+transport (``open_port(url)`` builds one), called again after every loss. Public calls are
+synchronous and drive the link themselves (no thread of the session's own): messages the
+device sends on its own (state, progress, fault events) are handled whenever a call waits, and
+``poll``/``wait_finished`` wait on purpose. Every state change goes through the state machine
+(``states.py``) and reaches the subscribers as an event (``events.py``).
+
+Recovery: a ``LinkDisconnected``/``LinkTimeout`` (cable pulled, device rebooted, stalled) costs a
+reconnect: ``RetryPolicy`` bounds the attempts and their backoff, then ``MachineGoneError``.
+After a reconnect the device's STATUS_REPORT decides the state. An upload resumes from the offset
+the device reports for the same name, size and SHA-256 (bytes it acknowledged), never earlier;
+a commit whose reply was lost is sent again (the device treats a repeat as done), so a file is
+committed once. A protocol version mismatch is raised at once, without retries.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+from drivers.link import messages as m
+from drivers.link.error_codes import ErrorCode, ErrorGroup, describe, group_of
+from drivers.link.errors import LinkDisconnected, LinkError, LinkTimeout, ProtocolVersionError
+from drivers.link.reliable import ReliableLink
+from drivers.link.transport import Transport
+from drivers.session.errors import (
+    DeviceError,
+    FileRejectedError,
+    JobFaultError,
+    MachineGoneError,
+    SessionStateError,
+    UploadError,
+)
+from drivers.session.events import (
+    JobFinished,
+    KnitProgress,
+    LinkLost,
+    MachineFault,
+    SessionEvent,
+    UploadCommitted,
+    UploadProgress,
+)
+from drivers.session.records import JobResult, MachineInfo, MachineStatus, UploadResult
+from drivers.session.retry import RetryPolicy
+from drivers.session.states import SessionState, StateMachine
+from planner.errors import MachineError
+from planner.progress import Progress, no_progress
+
+log = logging.getLogger("drivers.session")
+S = SessionState
+D = m.DeviceState
+
+DEVICE_TO_SESSION = {D.IDLE: S.IDLE, D.UPLOADING: S.UPLOADING, D.READY: S.READY,
+                     D.KNITTING: S.KNITTING, D.PAUSED: S.PAUSED, D.FINISHED: S.FINISHED,
+                     D.FAULT: S.FAULT}
+#: Bytes of chunks between two asynchronous status polls during an upload (progress reports).
+POLL_BYTES = 64 * 1024
+#: Seconds without any message while waiting for a job before the session asks for status.
+TICKLE = 1.0
+#: Link losses one call may survive in all (each loss has its own ``RetryPolicy`` budget).
+MAX_LOSSES = 64
+_RECOVERABLE = (LinkDisconnected, LinkTimeout)
+
+
+class MachineSession:
+    """Host side of one machine; see the module docstring. Use as a context manager."""
+
+    def __init__(self, connect: Callable[[], Transport], *,
+                 on_event: Callable[[SessionEvent], None] | None = None,
+                 retry: RetryPolicy | None = None, timeout: float = 5.0, port: str = "",
+                 link_options: dict[str, Any] | None = None,
+                 sleep: Callable[[float], None] = time.sleep):
+        self._connect = connect
+        self.port = port
+        self.retry = retry or RetryPolicy()
+        self.timeout = timeout
+        self._link_options = {"window": 32, "max_payload": 4096, **(link_options or {})}
+        self._sleep = sleep
+        self._subscribers: list[Callable[[SessionEvent], None]] = []
+        if on_event is not None:
+            self._subscribers.append(on_event)
+        self._sm = StateMachine(self._emit)
+        self._lock = threading.RLock()
+        self._link: ReliableLink | None = None
+        self.info: MachineInfo | None = None
+        self._status: MachineStatus | None = None
+        self._uploading = ""  # name of the upload this session is running
+        self._fault: MachineFault | None = None
+        self._file = ""
+        self.reconnects = 0
+        self._last_rx = time.monotonic()
+        self._stray_error: m.Error | None = None  # an error reply to a request not waited for
+
+    # -- events and state --------------------------------------------------------------------
+    @property
+    def state(self) -> SessionState:
+        return self._sm.state
+
+    @property
+    def history(self):
+        """Every ``StateChanged`` so far, oldest first."""
+        return list(self._sm.history)
+
+    def subscribe(self, callback: Callable[[SessionEvent], None]) -> Callable[[], None]:
+        """Add an event callback; returns a function that removes it again."""
+        self._subscribers.append(callback)
+        return lambda: self._subscribers.remove(callback)
+
+    def _emit(self, event: SessionEvent) -> None:
+        for callback in list(self._subscribers):
+            try:
+                callback(event)
+            except Exception:  # noqa: BLE001 - a subscriber's bug must not break the machine link
+                log.exception("session event subscriber %r failed on %r", callback, event)
+
+    def _move(self, new: SessionState, reason: str = "") -> None:
+        self._sm.transition(new, reason)
+
+    # -- connection --------------------------------------------------------------------------
+    def connect(self) -> MachineInfo:
+        """Open the link, identify the machine and learn its state (retries per policy)."""
+        with self._lock:
+            if self._link is not None and self.state is not S.DISCONNECTED:
+                assert self.info is not None
+                return self.info
+            self._reconnect("connect", first=True)
+            assert self.info is not None
+            return self.info
+
+    def identify(self) -> MachineInfo:
+        """The machine's identification (HELLO / IDENT), asked again over the open link."""
+        with self._lock:
+            self._require_link()
+            return self._robust(self._hello)
+
+    def _open(self) -> None:
+        """One connection attempt: transport, link synchronisation, HELLO, status."""
+        self._move(S.CONNECTING, f"opening {self.port or 'port'}")
+        try:
+            transport = self._connect()
+        except MachineError:
+            self._move(S.DISCONNECTED, "port did not open")
+            raise
+        except OSError as exc:
+            self._move(S.DISCONNECTED, "port did not open")
+            raise LinkDisconnected(f"cannot open {self.port or 'the port'}: {exc}") from None
+        try:
+            if self._link is None:
+                self._link = ReliableLink(transport, initiator=True, accept_kinds=m.KINDS,
+                                          dead_after=max(3 * self.timeout, 5.0),
+                                          **self._link_options)
+                self._link.wait_ready(self.timeout)
+            else:
+                kept = self._link.reattach(transport, self.timeout)
+                log.info("session: link %s after reconnect",
+                         "continued" if kept else "restarted (device lost its link state)")
+            self._hello()
+            self._move(S.IDENTIFIED, f"{self.info.model} firmware {self.info.firmware}")
+            self._refresh_status()
+        except ProtocolVersionError:
+            self._drop_link()
+            raise
+        except BaseException as exc:
+            self._move(S.DISCONNECTED, f"connection failed: {exc}")
+            raise
+
+    def _hello(self) -> MachineInfo:
+        ident = self._call(m.Hello(), m.Ident)
+        m.check_version(ident)
+        self.info = MachineInfo(ident.model, ident.gauge, ident.needles, ident.firmware,
+                                f"{ident.major}.{ident.minor}", ident.max_file)
+        return self.info
+
+    def _reconnect(self, reason: str, first: bool = False) -> None:
+        """Reconnect under the retry policy; ``MachineGoneError`` when every attempt failed."""
+        if not first:
+            self.reconnects += 1
+        if self.state is not S.DISCONNECTED:
+            self._move(S.DISCONNECTED, reason)
+        delays = [0.0] + list(self.retry.delays())
+        last: Exception | None = None
+        for attempt, delay in enumerate(delays):
+            if delay:
+                self._sleep(delay)
+            if attempt or not first:
+                self._emit(LinkLost(time.monotonic(), str(last or reason), attempt + 1))
+            try:
+                self._open()
+                return
+            except ProtocolVersionError:
+                raise
+            except (LinkError, MachineError) as exc:
+                if isinstance(exc, DeviceError):
+                    raise
+                last = exc
+                log.info("session: connection attempt %d failed: %s", attempt + 1, exc)
+        where = self.port or "the port"
+        raise MachineGoneError(
+            f"the machine at {where} is gone: {len(delays)} connection attempts failed "
+            f"(last: {last}); check the cable, the port and that the machine is switched on")
+
+    def _robust(self, fn: Callable[[], Any]) -> Any:
+        """Run ``fn``; after a link loss reconnect and run it again (bounded)."""
+        for _ in range(MAX_LOSSES):
+            try:
+                return fn()
+            except _RECOVERABLE as exc:
+                log.info("session: link lost (%s); reconnecting", exc)
+                self._reconnect(f"link lost: {exc}")
+        raise MachineGoneError(f"the link to {self.port or 'the machine'} broke {MAX_LOSSES} "
+                               "times during one operation; the line is too poor to use")
+
+    def _require_link(self) -> ReliableLink:
+        if self._link is None or self.state is S.DISCONNECTED:
+            raise SessionStateError("not connected to the machine; call connect() first")
+        return self._link
+
+    def _drop_link(self) -> None:
+        if self._link is not None:
+            self._link.close()
+        self._link = None
+        if self.state is not S.DISCONNECTED:
+            self._move(S.DISCONNECTED, "link closed")
+
+    # -- messages ----------------------------------------------------------------------------
+    def _send(self, msg: Any) -> None:
+        assert self._link is not None
+        m.send_message(self._link, msg, timeout=self.timeout)
+
+    def _call(self, msg: Any, expect: type) -> Any:
+        """Send a request and wait for its reply, handling every other message meanwhile."""
+        self._send(msg)
+        deadline = time.monotonic() + self.timeout
+        while True:
+            got = self._receive(min(0.1, max(0.0, deadline - time.monotonic())))
+            if got is None:
+                if time.monotonic() >= deadline:
+                    raise LinkTimeout(f"no reply to {type(msg).__name__} within "
+                                      f"{self.timeout:g}s; the machine stopped answering")
+                continue
+            if isinstance(got, expect):
+                return got
+            if isinstance(got, m.Error) and got.request == msg.KIND:
+                raise self._device_error(got, type(msg).__name__)
+            if isinstance(got, m.Rejected) and got.kind == msg.KIND:
+                raise DeviceError(f"the machine rejected {type(msg).__name__}: {got.text}",
+                                  code=got.code)
+            self._on_message(got)
+
+    def _receive(self, timeout: float) -> Any:
+        assert self._link is not None
+        got = m.receive_message(self._link, timeout)
+        if got is not None:
+            self._last_rx = time.monotonic()
+        return got
+
+    def _device_error(self, err: m.Error, what: str) -> MachineError:
+        text = f"the machine refused {what}: {err.describe()}"
+        if group_of(err.code) is ErrorGroup.FILE:
+            return FileRejectedError(text, code=err.code)
+        return DeviceError(text, code=err.code)
+
+    def _on_message(self, msg: Any) -> None:
+        """A message that is not the reply being waited for: an event or a late reply."""
+        now = time.monotonic()
+        if isinstance(msg, m.StateEvent):
+            self._follow(D(msg.state), "machine reported it")
+        elif isinstance(msg, m.ProgressEvent):
+            carriers = tuple(str(c) for c in msg.carriers)
+            self._emit(KnitProgress(now, self._file, msg.course, msg.courses, msg.passes,
+                                    carriers))
+            st = self._status
+            if st is not None:
+                self._status = MachineStatus(st.state, st.file, msg.course, msg.courses,
+                                             msg.passes, carriers, st.upload_offset,
+                                             st.fault_code, st.fault_reason, st.fault_course)
+        elif isinstance(msg, m.FaultEvent):
+            self._fault = MachineFault(now, msg.code, msg.reason, msg.course)
+            self._emit(self._fault)
+        elif isinstance(msg, m.StatusReport):
+            self._take_status(msg)
+        elif isinstance(msg, m.Error):
+            self._stray_error = msg
+            log.warning("session: machine error for request 0x%02X: %s", msg.request,
+                        msg.describe())
+        else:
+            log.debug("session: ignoring %r", msg)
+
+    def _follow(self, device_state: m.DeviceState, reason: str) -> None:
+        """Move to the state the device reports (an upload in progress stays ``uploading``)."""
+        new = DEVICE_TO_SESSION[device_state]
+        if self._uploading and new in (S.IDLE, S.READY, S.FINISHED, S.FAULT, S.UPLOADING):
+            new = S.UPLOADING
+        elif new is S.UPLOADING:
+            new = S.READY if self._status is not None and self._status.file else S.IDLE
+        old = self.state
+        try:
+            self._move(new, reason)
+        except SessionStateError as exc:
+            log.warning("session: %s", exc)
+            return
+        if new is S.FINISHED and old is not S.FINISHED:
+            courses = self._status.courses if self._status else 0
+            self._emit(JobFinished(time.monotonic(), self._file, courses))
+
+    def _take_status(self, rep: m.StatusReport) -> MachineStatus:
+        fault = self._fault
+        reason = course = None
+        if rep.fault:
+            if fault is not None and fault.code == rep.fault:
+                reason, course = fault.reason, fault.course
+            else:
+                reason, course = describe(rep.fault), rep.course + 1
+        self._status = MachineStatus(
+            D(rep.state).name.lower(), rep.file, rep.course, rep.courses, rep.passes,
+            tuple(str(c) for c in rep.carriers), rep.upload_offset, rep.fault,
+            reason or "", course or 0)
+        if rep.file:
+            self._file = rep.file
+        return self._status
+
+    def _refresh_status(self) -> MachineStatus:
+        rep = self._call(m.StatusRequest(), m.StatusReport)
+        st = self._take_status(rep)
+        self._follow(D(rep.state), "status report")
+        return st
+
+    # -- status ------------------------------------------------------------------------------
+    def status(self) -> MachineStatus:
+        """Ask the machine for its state now."""
+        with self._lock:
+            self._require_link()
+            return self._robust(self._refresh_status)
+
+    def stats(self) -> dict[str, float | int | bool]:
+        """Link-health counters: bytes, frames, retransmits, CRC errors, RTT, reconnects."""
+        if self._link is None:
+            return {"reconnects": self.reconnects}
+        s = self._link.stats
+        return {
+            "bytes_out": s.bytes_out, "bytes_in": s.bytes_in,
+            "frames_out": s.frames_out, "frames_in": s.frames_in,
+            "retransmits": s.retransmits, "timeouts": s.timeouts,
+            "crc_errors": s.crc_errors, "frame_errors": s.frame_errors,
+            "fec_corrected": s.fec_corrected, "fec_active": s.fec_active,
+            "rtt_ms": round(1000 * s.srtt, 2) if s.srtt is not None else 0.0,
+            "rto_ms": round(1000 * s.rto, 2), "resets": s.resets,
+            "reconnects": self.reconnects,
+        }
+
+    def poll(self, timeout: float = 0.1) -> None:
+        """Handle whatever the machine sent within ``timeout`` (events reach subscribers)."""
+        with self._lock:
+            self._require_link()
+
+            def once() -> None:
+                got = self._receive(timeout)
+                if got is not None:
+                    self._on_message(got)
+
+            self._robust(once)
+
+    # -- upload ------------------------------------------------------------------------------
+    def upload(self, name: str, data: bytes, progress: Progress = no_progress) -> UploadResult:
+        """Send ``data`` as ``name``; returns once the machine verified and committed it.
+
+        Resumes from the machine's acknowledged offset after each reconnect; raises
+        ``FileRejectedError`` when the machine refuses the file as a program, ``UploadError``
+        when its verification does not match, ``MachineGoneError`` when it is unreachable.
+        """
+        with self._lock:
+            self._require_link()
+            self._sm.require({S.IDLE, S.READY, S.FINISHED, S.FAULT, S.UPLOADING}, "upload",
+                             "abort the running job first")
+            digest = hashlib.sha256(data).digest()
+            self._uploading = name
+            self._move(S.UPLOADING, f"sending {name} ({len(data)} bytes)")
+            job = _Upload(self, name, data, digest, progress)
+            try:
+                result = job.run()
+            except BaseException:
+                self._uploading = ""
+                if self.state is S.UPLOADING:
+                    self._move(S.IDLE, "upload failed")
+                raise
+            self._uploading = ""
+            self._file = name
+            self._move(S.READY, f"{name} committed")
+            self._emit(UploadCommitted(time.monotonic(), name, result.size, result.sha256))
+            return result
+
+    # -- job control -------------------------------------------------------------------------
+    def start(self, name: str = "", from_course: int = 0) -> None:
+        """Knit ``name`` (default: the file last committed or selected) from a course."""
+        with self._lock:
+            self._require_link()
+            self._sm.require({S.READY, S.FINISHED, S.FAULT, S.IDLE}, "start",
+                             "pause/abort the running job or upload a file first")
+            name = name or self._file
+            if not name:
+                raise SessionStateError("cannot start: no file on the machine is selected; "
+                                        "upload one first or name it")
+            self._file = name
+            self._fault = None
+            self._control(m.Start(name, max(1, from_course)), {S.KNITTING, S.FINISHED})
+
+    def pause(self) -> None:
+        with self._lock:
+            self._require_link()
+            self._sm.require({S.KNITTING}, "pause")
+            self._control(m.Pause(), {S.PAUSED, S.FINISHED, S.FAULT})
+
+    def resume(self) -> None:
+        with self._lock:
+            self._require_link()
+            self._sm.require({S.PAUSED}, "resume")
+            self._control(m.Resume(), {S.KNITTING, S.FINISHED, S.FAULT})
+
+    def abort(self) -> None:
+        with self._lock:
+            self._require_link()
+            self._sm.require({S.KNITTING, S.PAUSED, S.FAULT, S.FINISHED}, "abort")
+            self._control(m.Abort(), {S.READY, S.IDLE})
+
+    def _control(self, msg: Any, done: set[SessionState]) -> None:
+        """Send a job-control request; after a lost link, the machine's state says if it
+        already happened (so it is never done twice)."""
+        for _ in range(MAX_LOSSES):
+            try:
+                self._call(msg, m.Ok)
+                if self.state not in done:
+                    self._refresh_status()
+                return
+            except _RECOVERABLE as exc:
+                self._reconnect(f"link lost: {exc}")
+                if self.state in done:
+                    return
+        raise MachineGoneError(f"the link broke {MAX_LOSSES} times sending "
+                               f"{type(msg).__name__}")
+
+    def wait_finished(self, timeout: float | None = None,
+                      progress: Progress = no_progress) -> JobResult:
+        """Follow the job until it finishes; ``JobFaultError`` (with ``course``) on a fault."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+
+        def on_event(ev: SessionEvent) -> None:
+            if isinstance(ev, KnitProgress) and ev.courses:
+                progress("knit", ev.course / ev.courses, f"course {ev.course} of {ev.courses}"
+                         f", pass {ev.pass_}, carriers {' '.join(ev.carriers) or '-'}")
+
+        unsubscribe = self.subscribe(on_event)
+        try:
+            with self._lock:
+                self._require_link()
+                while True:
+                    state = self.state
+                    if state is S.FINISHED:
+                        st = self._status
+                        return JobResult(self._file, st.courses if st else 0)
+                    if state is S.FAULT:
+                        raise self._fault_error()
+                    if state not in (S.KNITTING, S.PAUSED):
+                        raise SessionStateError(f"no job is running (the machine is {state})")
+                    if deadline is not None and time.monotonic() >= deadline:
+                        raise MachineError(f"the job did not finish within {timeout:g}s "
+                                           f"(machine {state})")
+                    self._robust(self._wait_step)
+        finally:
+            unsubscribe()
+
+    def _wait_step(self) -> None:
+        got = self._receive(0.1)
+        if got is not None:
+            self._on_message(got)
+        elif time.monotonic() - self._last_rx > TICKLE:
+            self._refresh_status()  # tickle: a quiet machine must prove it is alive
+
+    def _fault_error(self) -> JobFaultError:
+        f = self._fault
+        if f is None:
+            st = self._refresh_status()
+            return JobFaultError(f"the machine stopped at course {st.fault_course}: "
+                                 f"{st.fault_reason}", code=st.fault_code,
+                                 course=st.fault_course)
+        return JobFaultError(f"the machine stopped at course {f.course}: {f.reason} "
+                             f"({describe(f.code)})", code=f.code, course=f.course)
+
+    # -- closing -----------------------------------------------------------------------------
+    def close(self) -> None:
+        """Closing round trip (BYE → every pending event → BYE_ACK), then close the link."""
+        with self._lock:
+            if self._link is None:
+                return
+            try:
+                if self.state is not S.DISCONNECTED:
+                    self._call(m.Bye(), m.ByeAck)
+            except LinkError as exc:
+                log.info("session: closing round trip failed: %s", exc)
+            finally:
+                self._drop_link()
+
+    def __enter__(self) -> MachineSession:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class _Resync(Exception):
+    """The machine holds fewer bytes than were sent: ask for its offset again."""
+
+
+class _Upload:
+    """One upload: begin → chunks from the device's offset → verify → commit, resumable."""
+
+    def __init__(self, session: MachineSession, name: str, data: bytes, digest: bytes,
+                 progress: Progress):
+        self.s = session
+        self.name = name
+        self.data = data
+        self.digest = digest
+        self.progress = progress
+        self.resumes = 0
+        self.committing = False
+        self.acked = 0
+
+    def run(self) -> UploadResult:
+        s = self.s
+        for _ in range(MAX_LOSSES):
+            try:
+                return self._attempt()
+            except _Resync as exc:
+                log.info("session: upload of %s resynchronised: %s", self.name, exc)
+                continue
+            except _RECOVERABLE as exc:
+                log.info("session: upload of %s interrupted at %d bytes (%s)", self.name,
+                         self.acked, exc)
+                s._reconnect(f"link lost: {exc}")
+                s._move(S.UPLOADING, f"resuming {self.name}")
+                self.resumes += 1
+        raise MachineGoneError(f"the link broke {MAX_LOSSES} times during the upload of "
+                               f"{self.name}")
+
+    def _report(self, offset: int, resumed: bool = False) -> None:
+        self.acked = max(self.acked, offset) if not resumed else offset
+        size = len(self.data)
+        self.s._emit(UploadProgress(time.monotonic(), self.name, offset, size, resumed))
+        self.progress("upload", offset / size if size else 1.0,
+                      f"{self.name} {offset}/{size} bytes"
+                      + (f" (resumed at {offset})" if resumed else ""))
+
+    def _attempt(self) -> UploadResult:
+        s, size = self.s, len(self.data)
+        if not self.committing:
+            ready = s._call(m.UploadBegin(self.name, size, self.digest), m.UploadReady)
+            self._report(ready.offset, resumed=self.resumes > 0)
+            self._send_from(ready.offset)
+            report = s._call(m.UploadVerify(self.name), m.VerifyReport)
+            if report.length != size or report.sha256 != self.digest:
+                raise UploadError(
+                    f"{self.name}: the machine holds {report.length} bytes with SHA-256 "
+                    f"{report.sha256.hex()[:16]}…, the file has {size} bytes with "
+                    f"{self.digest.hex()[:16]}…; send it again under a new name")
+            self._report(size)
+        self.committing = True  # from here a reconnect re-sends the commit, not the data
+        s._call(m.UploadCommit(self.name), m.Ok)
+        return UploadResult(self.name, size, self.digest.hex(), self.resumes)
+
+    def _send_from(self, offset: int) -> None:
+        s, data = self.s, self.data
+        link = s._link
+        assert link is not None
+        chunk = link.payload_limit - m.CHUNK_OVERHEAD
+        s._stray_error = None
+        pos, since_poll = offset, 0
+        while pos < len(data):
+            part = data[pos:pos + chunk]
+            s._send(m.UploadChunk(pos, part))
+            pos += len(part)
+            since_poll += len(part)
+            if since_poll >= POLL_BYTES:
+                since_poll = 0
+                s._send(m.StatusRequest())
+            self._drain()
+        # the acknowledged offset, as the machine counts it, before asking for verification
+        rep = s._call(m.StatusRequest(), m.StatusReport)
+        s._take_status(rep)
+        self._check_stray()
+        self._report(rep.upload_offset)
+        if rep.upload_offset < len(data):
+            raise _Resync(f"the machine holds {rep.upload_offset} of {len(data)} bytes "
+                                   "after the last chunk; resuming")
+
+    def _drain(self) -> None:
+        """Handle replies and events that arrived (non-blocking): progress from status."""
+        s = self.s
+        while True:
+            got = s._receive(0.0)
+            if got is None:
+                return
+            if isinstance(got, m.StatusReport):
+                s._take_status(got)
+                self._report(got.upload_offset)
+            else:
+                s._on_message(got)
+            self._check_stray()
+
+    def _check_stray(self) -> None:
+        err = self.s._stray_error
+        if err is None:
+            return
+        self.s._stray_error = None
+        if err.code == ErrorCode.OFFSET_GAP:
+            raise _Resync(f"the machine lost bytes ({err.text})")
+        raise UploadError(f"{self.name}: the machine refused a chunk: {err.describe()}")

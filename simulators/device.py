@@ -1,0 +1,332 @@
+"""The device end of the link: serves ``SimulatedMachine`` over any ``Transport``, connection
+after connection, with the fault plan applied.
+
+``DeviceLoop`` runs one thread. It takes connections from ``attach(transport)`` (an endpoint's
+accept loop, or ``connect_in_process`` for tests), wraps each in the fault injectors, keeps one
+responder ``ReliableLink`` across reconnects (``reattach``: frames in flight survive a pulled
+cable), answers every request with its reply (``drivers.link.messages``), ticks the machine and
+sends its events. Events raised while no host is attached wait in a queue (bounded) and go out
+after the next connection, so a host that reconnects still hears about a fault.
+
+Fault plan (``simulators.faults``): byte rates and ``disconnect_every`` act on each connection
+through ``FaultyTransport``; ``stall_at`` makes the device stop reading for ``stall_seconds``
+once; ``reboot_at`` power-cycles the machine once (the job is lost, the link starts over, bytes
+already acknowledged stay); ``yarn_break_at`` is handed to the machine.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+
+from drivers.link import messages as m
+from drivers.link.control import PROTOCOL_VERSION
+from drivers.link.error_codes import ErrorCode
+from drivers.link.errors import LinkError, MessageFormatError
+from drivers.link.reliable import ReliableLink
+from drivers.link.transport import FaultyTransport, Transport, transport_pair
+from simulators.faults import FaultPlan
+from simulators.machine import CourseDone, JobDone, JobFault, Refused, SimulatedMachine
+
+log = logging.getLogger("simulators.device")
+
+STATE_CODES = {
+    "idle": m.DeviceState.IDLE, "ready": m.DeviceState.READY,
+    "knitting": m.DeviceState.KNITTING, "paused": m.DeviceState.PAUSED,
+    "finished": m.DeviceState.FINISHED, "fault": m.DeviceState.FAULT,
+}
+PENDING_EVENTS = 1024
+
+
+def _carrier_codes(carriers: tuple[str, ...]) -> tuple[int, ...]:
+    return tuple(int(c) for c in carriers if c.isdigit() and int(c) < 256)
+
+
+class _Meter:
+    """Counts bytes the device reads (all connections) and fires the one-shot stall / reboot."""
+
+    def __init__(self, inner: Transport, loop: DeviceLoop):
+        self.inner = inner
+        self.loop = loop
+
+    def write(self, data: bytes) -> None:
+        self.inner.write(data)
+
+    def read(self, max_bytes: int, timeout: float) -> bytes:
+        left = self.loop._stall_until - time.monotonic()
+        if left > 0:  # a hung device neither reads nor acknowledges
+            time.sleep(min(left, max(timeout, 0.01)))
+            return b""
+        data = self.inner.read(max_bytes, timeout)
+        if data:
+            self.loop._count_in(len(data))
+        return data
+
+    def close(self) -> None:
+        self.inner.close()
+
+
+class DeviceLoop:
+    """One simulated device: a machine, a fault plan and the responder side of the link."""
+
+    def __init__(self, machine: SimulatedMachine, faults: FaultPlan | None = None, *,
+                 version: tuple[int, int] = PROTOCOL_VERSION, max_payload: int = 4096,
+                 window: int = 32, poll: float = 0.002):
+        self.machine = machine
+        self.faults = faults or FaultPlan()
+        if self.faults.yarn_break_at is not None and machine.yarn_break_at is None:
+            machine.yarn_break_at = self.faults.yarn_break_at
+        self.version = version
+        self.max_payload = max_payload
+        self.window = window
+        self.poll = poll
+        self.bytes_in = 0
+        self.connections = 0
+        self.reboots = 0
+        self._stall_pending = self.faults.stall_at is not None
+        self._reboot_pending = self.faults.reboot_at is not None
+        self._stall_until = 0.0
+        self._reboot_now = False
+        self._incoming: queue.Queue[Transport] = queue.Queue()
+        self._link: ReliableLink | None = None
+        self._transport: Transport | None = None
+        self._identified = False
+        self._uploading = ""
+        self._events: deque[m._Msg] = deque(maxlen=PENDING_EVENTS)
+        self._last_state = machine.state
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def start(self) -> DeviceLoop:
+        self._thread = threading.Thread(target=self._run, name="knit-sim-device", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+        if self._link is not None:
+            self._link.close()
+
+    def attach(self, transport: Transport) -> None:
+        """Hand the device a new connection (the previous one, if any, is dropped)."""
+        self._incoming.put(transport)
+
+    def connect_in_process(self) -> Transport:
+        """A fresh in-memory connection: the host end is returned, the device end attached."""
+        host, device = transport_pair(capacity=1 << 20)
+        self.attach(device)
+        return host
+
+    # -- byte-count faults -------------------------------------------------------------------
+    def _count_in(self, n: int) -> None:
+        self.bytes_in += n
+        f = self.faults
+        if self._stall_pending and self.bytes_in >= (f.stall_at or 0):
+            self._stall_pending = False
+            self._stall_until = time.monotonic() + f.stall_seconds
+            log.info("fault: stall for %.2fs after %d bytes", f.stall_seconds, self.bytes_in)
+        if self._reboot_pending and self.bytes_in >= (f.reboot_at or 0):
+            self._reboot_pending = False
+            self._reboot_now = True
+
+    def _wrap(self, transport: Transport) -> Transport:
+        f = self.faults
+        inner = transport
+        cut = f.disconnect_every
+        if cut is not None and f.disconnects is not None and self.connections > f.disconnects:
+            cut = None  # the planned number of cuts is used up
+        if f.corrupt or f.drop or cut is not None:
+            inner = FaultyTransport(transport, corrupt_rate=f.corrupt, drop_rate=f.drop,
+                                    disconnect_every=cut, seed=f.seed + self.connections)
+        return _Meter(inner, self)
+
+    # -- main loop ---------------------------------------------------------------------------
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            self._take_connection(0.0 if self._link is not None else 0.02)
+            if self._reboot_now:
+                self._reboot()
+            link = self._link
+            if link is None:
+                self._tick()
+                time.sleep(self.poll)
+                continue
+            try:
+                msg = link.receive(self.poll)
+                if msg is not None:
+                    self._handle(link, msg.kind, msg.payload)
+                self._tick()
+                self._flush_events(link)
+            except LinkError as exc:
+                log.info("device: connection lost (%s)", exc)
+                self._drop_connection()
+
+    def _take_connection(self, timeout: float) -> None:
+        try:
+            transport = self._incoming.get(timeout=timeout) if timeout else \
+                self._incoming.get_nowait()
+        except queue.Empty:
+            return
+        self.connections += 1
+        wrapped = self._wrap(transport)
+        if self._link is None:
+            self._link = ReliableLink(wrapped, initiator=False, accept_kinds=m.KINDS,
+                                      max_payload=self.max_payload, window=self.window,
+                                      version=self.version, poll=self.poll)
+            self._identified = False
+        else:
+            self._link.reattach(wrapped)
+        self._transport = wrapped
+
+    def _drop_connection(self) -> None:
+        if self._transport is not None:
+            self._transport.close()
+        self._transport = None
+
+    def _reboot(self) -> None:
+        """Power cycle: machine job lost, link state lost (the host sees a RESET)."""
+        self._reboot_now = False
+        self.reboots += 1
+        log.info("fault: reboot after %d bytes", self.bytes_in)
+        self.machine.reboot()
+        self._uploading = ""
+        self._events.clear()
+        self._last_state = self.machine.state
+        if self._link is not None:
+            self._link.close()
+        self._link = None
+        self._transport = None
+        self._identified = False
+
+    # -- events ------------------------------------------------------------------------------
+    def _tick(self) -> None:
+        for ev in self.machine.tick():
+            if isinstance(ev, CourseDone):
+                self._events.append(m.ProgressEvent(ev.course, ev.courses, ev.pass_,
+                                                    _carrier_codes(ev.carriers)))
+            elif isinstance(ev, JobFault):
+                self._events.append(m.FaultEvent(int(ev.code), ev.course, ev.reason))
+            elif isinstance(ev, JobDone):
+                pass  # the FINISHED state event below says it
+        self._note_state()
+
+    def _note_state(self) -> None:
+        state = self._device_state()
+        if state != self._last_state:
+            self._events.append(m.StateEvent(STATE_CODES[state], STATE_CODES[self._last_state]))
+            self._last_state = state
+
+    def _device_state(self) -> str:
+        return self.machine.state
+
+    def _flush_events(self, link: ReliableLink) -> None:
+        while self._events:
+            m.send_message(link, self._events[0], timeout=1.0)
+            self._events.popleft()
+
+    # -- requests ----------------------------------------------------------------------------
+    def _handle(self, link: ReliableLink, kind: int, payload: bytes) -> None:
+        try:
+            msg = m.decode(kind, payload)
+        except MessageFormatError as exc:
+            self._reply(link, m.error_for(exc, kind))
+            return
+        if isinstance(msg, m.Rejected):
+            log.info("device: host rejected kind 0x%02X: %s", msg.kind, msg.text)
+            return
+        if isinstance(msg, m.Hello):
+            self._identified = True
+            p = self.machine.profile
+            self._reply(link, m.Ident(self.version[0], self.version[1], p.model, p.gauge,
+                                      p.needles, self.machine.firmware,
+                                      self.machine.files.capacity))
+            return
+        if not self._identified:
+            self._reply(link, m.Error(ErrorCode.NOT_IDENTIFIED, kind, "send HELLO first"))
+            return
+        handler = self._handlers().get(type(msg))
+        if handler is None:
+            self._reply(link, m.Error(ErrorCode.UNKNOWN_TYPE, kind,
+                                      f"{type(msg).__name__} is not a request"))
+            return
+        try:
+            reply = handler(msg)
+        except Refused as exc:
+            reply = m.Error(int(exc.code), kind, str(exc))
+        if reply is not None:
+            self._note_state()  # a state change caused by the request goes out before its reply
+            self._flush_events(link)
+            self._reply(link, reply)
+
+    def _reply(self, link: ReliableLink, msg: m._Msg) -> None:
+        m.send_message(link, msg, timeout=2.0)
+
+    def _handlers(self) -> dict[type, Callable]:
+        return {
+            m.StatusRequest: self._status,
+            m.UploadBegin: self._begin,
+            m.UploadChunk: self._chunk,
+            m.UploadVerify: self._verify,
+            m.UploadCommit: self._commit,
+            m.Start: lambda msg: self._ok(msg, self.machine.start, msg.name,
+                                          max(0, msg.from_course)),
+            m.Pause: lambda msg: self._ok(msg, self.machine.pause),
+            m.Resume: lambda msg: self._ok(msg, self.machine.resume),
+            m.Abort: lambda msg: self._ok(msg, self.machine.abort),
+            m.Bye: lambda msg: m.ByeAck(),
+        }
+
+    def _ok(self, msg: m._Msg, fn: Callable, *args: object) -> m.Ok:
+        fn(*args)
+        return m.Ok(msg.KIND)
+
+    def _status(self, msg: m.StatusRequest) -> m.StatusReport:
+        st = self.machine.status()
+        part = self.machine.files.partials.get(self._uploading)
+        state = STATE_CODES[st.state]
+        if part is not None and st.state in ("idle", "ready", "finished", "fault"):
+            state = m.DeviceState.UPLOADING
+        return m.StatusReport(state, st.file, st.course, st.courses, st.pass_,
+                              _carrier_codes(st.carriers), len(part.data) if part else 0,
+                              st.fault_code)
+
+    def _begin(self, msg: m.UploadBegin) -> m.UploadReady:
+        offset = self.machine.begin_upload(msg.name, msg.size, msg.sha256.hex())
+        self._uploading = msg.name
+        return m.UploadReady(msg.name, offset)
+
+    def _chunk(self, msg: m.UploadChunk) -> m._Msg | None:
+        name = self._uploading
+        part = self.machine.files.partials.get(name)
+        if part is None:
+            return m.Error(ErrorCode.NO_UPLOAD, msg.KIND, "chunk without an UPLOAD_BEGIN")
+        if msg.offset > len(part.data):
+            return m.Error(ErrorCode.OFFSET_GAP, msg.KIND,
+                           f"chunk at {msg.offset}, holding {len(part.data)} bytes")
+        self.machine.write_chunk(name, msg.offset, msg.data)
+        return None  # the link acknowledges chunks; no reply
+
+    def _verify(self, msg: m.UploadVerify) -> m.VerifyReport:
+        length, digest = self.machine.verify(msg.name)
+        return m.VerifyReport(msg.name, length, bytes.fromhex(digest))
+
+    def _commit(self, msg: m.UploadCommit) -> m.Ok:
+        part = self.machine.files.partials.get(msg.name)
+        done = self.machine.files.files.get(msg.name)
+        if part is not None:
+            digest = part.sha256
+        elif done is not None:
+            digest = done.sha256  # a repeated commit: idempotent
+        else:
+            raise Refused(f"{msg.name}: no upload to commit", code=ErrorCode.NO_UPLOAD)
+        self.machine.commit(msg.name, digest)
+        if self._uploading == msg.name:
+            self._uploading = ""
+        return m.Ok(msg.KIND)

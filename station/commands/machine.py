@@ -1,0 +1,95 @@
+"""``knit-station machine status|start|pause|resume|abort --port URL``: talk to the machine.
+
+``status`` prints what the machine reports (state, model, selected file, course n of N, fault)
+and the link-health counters. ``start`` knits the selected (or named) file, optionally from a
+course, and with ``--wait`` follows it to the end. The port is a URL or device path that
+``drivers.session.open_port`` understands (``/dev/ttyUSB0``, ``socket://127.0.0.1:7000``,
+``knitsim://NAME``, ``usb://VID:PID``); without ``--port`` the station config's machine port is
+used. Exit 0 on success, 4 when the machine refuses or cannot be reached.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from drivers.session import MachineSession, open_port
+from planner.errors import InputError
+from station.commands._bar import ProgressBar
+
+NAME = "machine"
+HELP = "machine status and job control (start, pause, resume, abort) over the link"
+DESCRIPTION = __doc__.split("\n\n", 1)[1] if __doc__ else HELP
+
+
+def add_port_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--port", metavar="URL",
+                        help="machine port: device path, socket://HOST:PORT, knitsim://NAME or "
+                             "usb://VID:PID (default: the station config's machine port)")
+
+
+def port_url(args: argparse.Namespace) -> str:
+    if args.port:
+        return args.port
+    from station.config import SIM_PORT, load_config
+
+    port = load_config(None).machine_port
+    if port == SIM_PORT:
+        raise InputError("no machine port: pass --port URL (the config says 'sim', which "
+                         "only the worker and demo start by themselves)")
+    return port
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
+    status = sub.add_parser("status", help="print the machine state and link counters")
+    add_port_arguments(status)
+    start = sub.add_parser("start", help="start knitting the selected or named file")
+    add_port_arguments(start)
+    start.add_argument("name", nargs="?", default="", help="file in machine memory")
+    start.add_argument("--from-course", type=int, default=0, metavar="N",
+                       help="start at course N (1-based; 0 = the beginning)")
+    start.add_argument("--wait", action="store_true", help="follow the job to its end")
+    for action, text in (("pause", "pause the running job"),
+                         ("resume", "resume a paused job"),
+                         ("abort", "abort the job (the file stays selected)")):
+        add_port_arguments(sub.add_parser(action, help=text))
+
+
+def run(args: argparse.Namespace) -> int:
+    session = MachineSession(open_port(port_url(args)))
+    with session:
+        info = session.connect()
+        if args.action == "status":
+            _print_status(session, info)
+        elif args.action == "start":
+            if args.from_course < 0:
+                raise InputError(f"--from-course {args.from_course}: must be 0 or more")
+            session.start(args.name, from_course=args.from_course)
+            print(f"started {session.status().file}")
+            if args.wait:
+                bar = ProgressBar(sys.stderr)
+                done = session.wait_finished(progress=bar)
+                bar.done()
+                print(f"knitted {done.name}: {done.courses} courses")
+        else:
+            getattr(session, args.action)()
+            print(f"{args.action}: machine is {session.state}")
+    return 0
+
+
+def _print_status(session: MachineSession, info) -> None:
+    st = session.status()
+    print(f"machine   {info.model}, gauge {info.gauge}, {info.needles} needles, "
+          f"firmware {info.firmware}, protocol {info.protocol}")
+    print(f"state     {st.state}")
+    print(f"file      {st.file or '-'}")
+    if st.courses:
+        carriers = " ".join(st.carriers) or "-"
+        print(f"progress  course {st.course} of {st.courses}, pass {st.pass_} of {st.passes}, "
+              f"carriers {carriers}")
+    if st.fault_reason:
+        print(f"fault     {st.fault_reason} (code {st.fault_code}, course {st.fault_course})")
+    health = session.stats()
+    print("link      " + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
+                                    for k, v in health.items()))

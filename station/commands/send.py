@@ -1,0 +1,57 @@
+"""``knit-station send FILE --port URL``: transfer a program to the machine, verified and committed.
+
+The upload is chunked by byte offset, resumes after a lost link from the last offset the machine
+acknowledged, and ends with the machine reporting length and SHA-256 before the commit. Exit 0
+only when the machine confirmed the committed file; 3 when the file cannot be read or the
+machine refuses it as a program; 4 when the link or the machine fails.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from drivers.session import MachineSession, RetryPolicy, open_port
+from planner.errors import InputError
+from station.commands._bar import ProgressBar
+from station.commands.machine import add_port_arguments, port_url
+
+NAME = "send"
+HELP = "send a .dat (or knitout) file to the machine: resumable, verified, committed"
+DESCRIPTION = __doc__.split("\n\n", 1)[1] if __doc__ else HELP
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", type=Path, help="the .dat (or .k) file to send")
+    add_port_arguments(parser)
+    parser.add_argument("--name", help="name on the machine (default: the file's name)")
+    parser.add_argument("--start", action="store_true",
+                        help="start knitting once the file is committed and wait for the end")
+    parser.add_argument("--retries", type=int, default=5, metavar="N",
+                        help="reconnect attempts per link loss before giving up (default 5)")
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        data = args.file.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{args.file}: cannot read the file to send: {exc.strerror}") from None
+    name = args.name or args.file.name
+    if args.retries < 0:
+        raise InputError(f"--retries {args.retries}: must be 0 or more")
+    bar = ProgressBar(sys.stderr)
+    session = MachineSession(open_port(port_url(args)), retry=RetryPolicy(attempts=args.retries))
+    with session:
+        info = session.connect()
+        bar.note(f"connected: {info.model} {info.needles} needles, firmware {info.firmware}")
+        result = session.upload(name, data, progress=bar)
+        bar.done()
+        print(f"committed {result.name}: {result.size} bytes, sha256 {result.sha256}"
+              + (f" ({result.resumes} resumes)" if result.resumes else ""))
+        if args.start:
+            session.start(name)
+            done = session.wait_finished(progress=bar)
+            bar.done()
+            print(f"knitted {done.name}: {done.courses} courses")
+    return 0
