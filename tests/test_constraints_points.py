@@ -87,3 +87,37 @@ def test_singular_coefficients_agree_with_regular_ones_at_the_corners_and_edge_i
               np.array([0.4, 0.6, 0.0])):
         np.testing.assert_allclose(cycle_coefficients(b, True), cycle_coefficients(b, False),
                                    atol=1e-12)
+
+
+def _wrap(x, P):
+    return (x + P / 2) % P - P / 2
+
+
+def test_singular_interior_value_does_not_depend_on_the_corner_called_i():
+    V = np.array([[0, 0, 0], [1, 0, 0], [0.2, 0.9, 0]], dtype=float)
+    mA = build_mesh(V, np.array([[0, 1, 2]]))
+    mB = build_mesh(V, np.array([[1, 2, 0]]))
+    P = 0.7
+    rng = np.random.default_rng(2)
+    sigma = rng.normal(size=3)
+    sigma[mA.edge_id(0, 2)[0]] = 0.0
+    D = (dec.d1(mA) @ sigma)[0]
+    e02, s02 = mA.edge_id(2, 0)
+    sigma[e02] += s02 * (P - D)  # now d1σ = P: index +1
+    assert (dec.d1(mA) @ sigma)[0] == pytest.approx(P)
+    e01, s01 = mA.edge_id(0, 1)
+    worst_singular = worst_regular = 0.0
+    for b in rng.dirichlet(np.ones(3), 30):
+        bB = b[[1, 2, 0]]  # the same point in face (1, 2, 0)
+        for singular in (True, False):
+            eA, cA = face_difference(mA, 0, np.eye(3)[0], b, singular)
+            eB, cB = face_difference(mB, 0, np.eye(3)[0], bB, singular)
+            a = cA @ sigma[eA]  # f(q) − f(vertex 0)
+            bb = cB @ sigma[eB] + s01 * sigma[e01]  # f(q) − f(vertex 1) + f(1) − f(0)
+            gap = abs(_wrap(a - bb, P))
+            if singular:
+                worst_singular = max(worst_singular, gap)
+            else:
+                worst_regular = max(worst_regular, gap)
+    assert worst_singular < 1e-12
+    assert worst_regular > 0.05  # the linear formula is not consistent on a singular face

@@ -309,3 +309,63 @@ def test_helix_cycle_around_a_lone_singularity_contradicts_fixed_indices():
     with pytest.raises(ConstraintConflictError) as err:
         solve_form(m, wc, dec.energy_weights(m), system, 0.5)
     assert "cycle" in err.value.labels
+
+
+def test_free_face_index_tied_by_stokes_is_solved_and_flagged():
+    m = cylinder(12, AROUND)
+    wc, _ = cylinder_forms(m)
+    system = compile_system(m, ConstraintSet((FaceIndex(30, 1), FaceIndex(70, None))),
+                            "course", 0.5)
+    sol = solve_form(m, wc, dec.energy_weights(m), system, 0.5)
+    assert sol.integers["face 70 index"] == -1  # Σ k = 0 with σ_c|∂M = 0
+    check_solution(m, system, sol)
+    assert not sol.proven_optimal  # the exact-penalty path is not claimed optimal
+
+
+def test_relaxed_solve_reuses_one_factorisation():
+    from planner.solve import relaxed_factor
+
+    m = cylinder(12, AROUND, jitter=0.3, seed=1)
+    wc, ww = cylinder_forms(m)
+    w = dec.energy_weights(m)
+    entries = tuple(FaceIndex(f, None, "wale") for f in range(m.n_faces))
+    system = compile_system(m, ConstraintSet(entries), "wale", 0.4)
+    assert system.n_integers == m.n_faces + 1
+    factor = relaxed_factor(system, w)
+    rng = np.random.default_rng(0)
+    for omega in (ww, ww + 0.05 * rng.normal(size=m.n_edges)):
+        a = solve_relaxed(system, omega, w, factor)
+        b = solve_relaxed(system, omega, w)
+        np.testing.assert_allclose(a.sigma, b.sigma, atol=1e-12)
+        # with every face free only the closure row is dropped too: σ = ω exactly
+        np.testing.assert_allclose(a.sigma, omega, atol=1e-12)
+        faces = system.integer_faces >= 0
+        np.testing.assert_allclose(a.k[faces] * 0.4, dec.d1(m) @ omega, atol=1e-12)
+    # fix every face index to 0 but keep the closure integer: S1 on the remaining one
+    cols = {j: 0 for j in np.nonzero(system.integer_faces >= 0)[0]}
+    fixed = system.fix_integers(cols)
+    assert fixed.n_integers == 1
+    sol = solve_form(m, ww, w, fixed, 0.4)
+    check_solution(m, fixed, sol)
+    assert len(sol.integers) == m.n_faces + 1
+
+
+def test_shared_cylinder_with_the_pipeline_guidance_forms(shared):
+    from planner.guidance import guidance_forms
+    from planner.mesh.load import load_mesh
+    from planner.timefunction import harmonic_time
+
+    m = load_mesh(shared / "meshes" / "generated" / "cylinder-27x10.obj")
+    z = m.vertices[:, 2]
+    bottom = min(m.loops, key=lambda lp: z[lp.vertices].mean())
+    top = max(m.loops, key=lambda lp: z[lp.vertices].mean())
+    wc, ww = guidance_forms(m, harmonic_time(m, [bottom.id], [top.id]))
+    H = float(np.ptp(z))
+    Pc, Pw = 0.41, 0.3
+    s = solve_s1(m, wc, ww, ConstraintSet(root_loop=bottom.id), Pc, Pw)
+    check_solution(m, s.course_system, s.course)
+    check_solution(m, s.wale_system, s.wale)
+    assert list(s.course.integers.values()) == [round(H / Pc - 0.5)]
+    (m_w,) = s.wale.integers.values()
+    assert abs(m_w) == round(top.length / Pw)  # ∮ω_w = ± loop length (chords)
+    assert s.course.proven_optimal and s.wale.proven_optimal
