@@ -116,7 +116,12 @@ class _Stages:
     def stage(self, name: str, message: str) -> Iterator[None]:
         self.progress(name, 0.0, message)
         t0 = time.perf_counter()
-        yield
+        try:
+            yield
+        except BaseException as exc:
+            self.report.stages.append({"name": name, "seconds": time.perf_counter() - t0,
+                                       "failed": f"{type(exc).__name__}: {exc}"})
+            raise
         dt = time.perf_counter() - t0
         self.report.stages.append({"name": name, "seconds": dt})
         self.progress(name, 1.0, f"done in {dt:.3f} s")

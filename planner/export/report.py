@@ -4,7 +4,7 @@ Layout::
 
     {"mesh": {"path", "vertices", "faces", "edges", "loops", "scale"},
      "params": {... the PlanParams ...},
-     "stages": [{"name", "seconds"}, ...],           # in run order
+     "stages": [{"name", "seconds"[, "failed"]}, ...],  # in run order; "failed" = the error
      "seconds_total": float,
      "forms": {"course": {...}, "wale": {...}},      # per form, see FormReport
      "artefacts": {"forms": "forms.npz", ...},       # file names inside DIR
