@@ -1,0 +1,85 @@
+"""Edge-length statistics and the knitgraph.png picture."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from planner.knitgraph import NONE, KnitGraph, read_knitgraph
+from planner.knitgraph.render import COURSE, INCREASE, SHORT_END, WALE, render_knitgraph
+from planner.knitgraph.stats import HIST_EDGES, edge_stats
+from planner.mesh.generate import cylinder
+
+
+def grid(per_row=10, rows=4, dx=0.2, dz=0.3, closed=True):
+    """A tube graph with exact spacing: course chords dx apart (radius chosen), rows dz apart."""
+    r = dx / (2 * np.sin(np.pi / per_row))
+    n = per_row * rows
+    t = 2 * np.pi * (np.arange(n) % per_row) / per_row
+    pos = np.column_stack([r * np.cos(t), r * np.sin(t), dz * (np.arange(n) // per_row)])
+    g = KnitGraph(pos, np.full(n, NONE), np.full(n, NONE), np.full((n, 2), NONE),
+                  np.full((n, 2), NONE))
+    for i in range(n):
+        row, a = divmod(i, per_row)
+        if closed or a + 1 < per_row:
+            j = row * per_row + (a + 1) % per_row
+            g.row_out[i], g.row_in[j] = j, i
+        if row + 1 < rows:
+            g.col_out[i, 0], g.col_in[i + per_row, 0] = i + per_row, i
+    return g
+
+
+def test_exact_spacing_is_all_within():
+    st = edge_stats(grid(), period_c=0.3, period_w=0.2)
+    assert st.course.count == 40 and st.wale.count == 30
+    assert st.course.within == 1.0 and st.wale.within == 1.0 and st.within == 1.0
+    assert st.course.mean == pytest.approx(0.2) and st.wale.mean == pytest.approx(0.3)
+    i = int(np.searchsorted(HIST_EDGES, 1.0, side="right")) - 1
+    assert st.course.histogram[i] == 40 and sum(st.course.histogram) == 40
+
+
+def test_wrong_period_is_counted_outside():
+    st = edge_stats(grid(), period_c=0.3, period_w=0.25)  # course edges are 20 % short
+    assert st.course.within == 0.0 and st.wale.within == 1.0
+    assert st.within == pytest.approx(30 / 70)
+    d = st.to_dict()
+    assert d["course"]["within_10pct"] == 0.0 and len(d["wale"]["histogram"]) == len(HIST_EDGES) - 1
+    with pytest.raises(ValueError, match="positive"):
+        edge_stats(grid(), 0.0, 0.2)
+
+
+def test_shared_graph_statistics_are_plausible(shared):
+    g = read_knitgraph(shared / "knitgraphs" / "elbow.txt")
+    ce = g.course_edges()
+    lengths = np.linalg.norm(g.positions[ce[:, 1]] - g.positions[ce[:, 0]], axis=1)
+    typical = float(np.median(lengths))
+    st = edge_stats(g, period_c=typical, period_w=typical)
+    assert 0.0 < st.course.within <= 1.0
+    assert st.course.median == pytest.approx(typical)
+
+
+def _colours(path):
+    img = np.asarray(Image.open(path).convert("RGB")).reshape(-1, 3)
+    return {tuple(c) for c in np.unique(img, axis=0)}
+
+
+def test_render_draws_courses_wales_and_marks(tmp_path):
+    g = grid(closed=False)  # open rows: short-row ends at both ends of each row
+    g.col_out[0, 1] = 11  # make node 0 an increase (its second col_out)
+    g.col_in[11, 1] = 0
+    out = tmp_path / "knitgraph.png"
+    render_knitgraph(g, out, size=200)
+    cols = _colours(out)
+    assert {COURSE, WALE, SHORT_END, INCREASE} <= cols
+    assert Image.open(out).size == (400, 200)
+
+
+def test_render_on_a_mesh(tmp_path):
+    mesh = cylinder(rings=5, around=10, radius=0.32, height=0.9)
+    g = grid()
+    out = tmp_path / "knitgraph.png"
+    render_knitgraph(g, out, mesh=mesh, node_faces=np.zeros(g.n, dtype=int), size=160)
+    cols = _colours(out)
+    assert COURSE in cols and SHORT_END not in cols  # closed rows have no ends
+    assert any(c[0] == c[1] == c[2] and 150 < c[0] < 250 for c in cols)  # grey shaded faces
