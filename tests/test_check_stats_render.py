@@ -7,7 +7,7 @@ import pytest
 from PIL import Image
 
 from planner.knitgraph import NONE, KnitGraph, read_knitgraph
-from planner.knitgraph.render import COURSE, INCREASE, SHORT_END, WALE, render_knitgraph
+from planner.knitgraph.render import COURSE, INCREASE, SHORT_END, WALE, write_knitgraph_png
 from planner.knitgraph.stats import HIST_EDGES, edge_stats
 from planner.mesh.generate import cylinder
 
@@ -69,7 +69,7 @@ def test_render_draws_courses_wales_and_marks(tmp_path):
     g.col_out[0, 1] = 11  # make node 0 an increase (its second col_out)
     g.col_in[11, 1] = 0
     out = tmp_path / "knitgraph.png"
-    render_knitgraph(g, out, size=200)
+    write_knitgraph_png(g, out, size=200)
     cols = _colours(out)
     assert {COURSE, WALE, SHORT_END, INCREASE} <= cols
     assert Image.open(out).size == (400, 200)
@@ -79,7 +79,7 @@ def test_render_on_a_mesh(tmp_path):
     mesh = cylinder(rings=5, around=10, radius=0.32, height=0.9)
     g = grid()
     out = tmp_path / "knitgraph.png"
-    render_knitgraph(g, out, mesh=mesh, node_faces=np.zeros(g.n, dtype=int), size=160)
+    write_knitgraph_png(g, out, mesh=mesh, node_faces=np.zeros(g.n, dtype=int), size=160)
     cols = _colours(out)
     assert COURSE in cols and SHORT_END not in cols  # closed rows have no ends
     assert any(c[0] == c[1] == c[2] and 150 < c[0] < 250 for c in cols)  # grey shaded faces

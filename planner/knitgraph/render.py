@@ -25,7 +25,7 @@ INCREASE = (20, 160, 60)
 DECREASE = (140, 40, 170)
 
 
-def render_knitgraph(graph: KnitGraph, path: str | Path, *, mesh: Mesh | None = None,
+def write_knitgraph_png(graph: KnitGraph, path: str | Path, *, mesh: Mesh | None = None,
                      node_faces: np.ndarray | None = None, size: int = 640) -> None:
     """Write the two-view picture to ``path`` (PNG)."""
     img = Image.new("RGB", (2 * size, size), (255, 255, 255))
