@@ -1,0 +1,122 @@
+"""Writes the scheduler's knitout: headers, racking, yarn in/out, stitches tagged with nodes.
+
+Every stitch that knits a knit-graph node carries the trailing comment ``n<node>/<course>``
+(course 1 or 2, see ``planner.schedule``), so the fidelity proof can rebuild the fabric from
+the program text alone. Knitting always happens at racking 0; transfers set their own racking.
+"""
+
+from __future__ import annotations
+
+import re
+
+from planner.knitout.program import Instruction, Needle, Program
+from planner.profile import MachineProfile
+
+NODE_TAG = re.compile(r"\bn(\d+)/([12])\b")
+
+
+class Builder:
+    """Appends instructions to a knitout 2 program and keeps the machine-side bookkeeping."""
+
+    def __init__(self, profile: MachineProfile, *, main: str, waste: str | None):
+        self.profile = profile
+        headers = {
+            "Machine": profile.model,
+            "Gauge": str(profile.gauge),
+            "Carriers": " ".join(profile.carriers),
+            f"Yarn-{main}": "main",
+        }
+        if waste is not None:
+            headers[f"Yarn-{waste}"] = "waste"
+        headers["Position"] = "Keep"
+        self.program = Program(version=2, headers=headers)
+        self.racking = 0
+        self.hooked: str | None = None
+        self.pending: str | None = None
+        self.hook_used = False
+        self.transfers = 0
+        self.max_rack = 0
+        self.stitches = 0
+        self._last_pos: dict[str, tuple[str, int]] = {}
+        self.max_float = 0  # longest run of needles a yarn crossed without a stitch (pitches)
+        self.append(Instruction("x-stitch-number", value=profile.stitch_number))
+        self.append(Instruction("x-speed-number", value=profile.speed_number))
+
+    def append(self, ins: Instruction) -> int:
+        self.program.instructions.append(ins)
+        return len(self.program.instructions) - 1
+
+    def comment(self, text: str) -> None:
+        self.program.comment(text)
+
+    def rack(self, r: int) -> None:
+        if r != self.racking:
+            self.append(Instruction("rack", value=r))
+            self.racking = r
+            self.max_rack = max(self.max_rack, abs(r))
+
+    # -- yarn --------------------------------------------------------------------------------
+    def inhook(self, carrier: str) -> None:
+        """Bring a yarn in with the hook; the ``inhook`` is written just before its first
+        stitch, so transfers in between never happen with a yarn end on the hook."""
+        self.pending = carrier
+        self._last_pos.pop(carrier, None)
+
+    def release(self) -> None:
+        """Release the hook if it holds a yarn that has made a stitch."""
+        if self.hooked is not None and self.hook_used:
+            self.append(Instruction("releasehook", carriers=(self.hooked,)))
+            self.hooked = None
+
+    def outhook(self, carrier: str) -> None:
+        if self.pending == carrier:
+            self.pending = None  # never stitched: nothing to take out
+            return
+        self.release()
+        self.append(Instruction("outhook", carriers=(carrier,)))
+        self._last_pos.pop(carrier, None)
+
+    # -- stitches ----------------------------------------------------------------------------
+    def _stitch(self, op: str, direction: str, needle: Needle, carrier: str, tag: str,
+                needle2: Needle | None = None) -> int:
+        self.rack(0)
+        if self.pending == carrier:
+            self.append(Instruction("inhook", carriers=(carrier,)))
+            self.pending = None
+            self.hooked = carrier
+            self.hook_used = False
+        if self.hooked == carrier:
+            self.hook_used = True
+        pos = self._last_pos.get(carrier)
+        if pos is not None and pos[0] == needle.bed:
+            self.max_float = max(self.max_float, abs(needle.index - pos[1]) - 2)
+        self._last_pos[carrier] = (needle.bed, needle.index)
+        if op != "miss":
+            self.stitches += 1
+        return self.append(Instruction(op, direction, needle, needle2, carriers=(carrier,),
+                                       comment=tag))
+
+    def knit(self, direction: str, needle: Needle, carrier: str, tag: str = "") -> int:
+        return self._stitch("knit", direction, needle, carrier, tag)
+
+    def tuck(self, direction: str, needle: Needle, carrier: str, tag: str = "") -> int:
+        return self._stitch("tuck", direction, needle, carrier, tag)
+
+    def split(self, direction: str, needle: Needle, to: Needle, carrier: str, tag: str = ""
+              ) -> int:
+        return self._stitch("split", direction, needle, carrier, tag, needle2=to)
+
+    def miss(self, direction: str, needle: Needle, carrier: str) -> int:
+        return self._stitch("miss", direction, needle, carrier, "")
+
+    def xfer(self, src: Needle, dst: Needle) -> None:
+        self.release()  # never rack or transfer with a yarn end on the hook
+        self.append(Instruction("xfer", needle=src, needle2=dst))
+        self.transfers += 1
+
+    def drop(self, needle: Needle) -> None:
+        self.append(Instruction("drop", needle=needle))
+
+
+def node_tag(node: int, course: int) -> str:
+    return f"n{node}/{course}"

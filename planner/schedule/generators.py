@@ -1,0 +1,175 @@
+"""Small knit graphs built in code: tubes, tapers, heels, splits and a helix (for tests and
+benchmarks).
+
+Conventions as in ``planner.knitgraph.graph``: rows run in ``row_out`` order, wale links go up
+(earlier to later), and in each col pair slot 0 is the node earlier along its row. Positions are
+a cylinder of radius ``width / (2π)`` (one unit per stitch round the tube), one unit per row up
+``y``; they only matter for pictures.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from planner.knitgraph.graph import NONE, KnitGraph
+
+
+class GraphMaker:
+    """Accumulates nodes and links, then makes a ``KnitGraph``."""
+
+    def __init__(self) -> None:
+        self.pos: list[tuple[float, float, float]] = []
+        self.row_out: list[int] = []
+        self.row_in: list[int] = []
+        self.col_in: list[list[int]] = []
+        self.col_out: list[list[int]] = []
+
+    def row(self, count: int, y: float, *, closed: bool, phase: float = 0.0,
+            width: int | None = None) -> list[int]:
+        """Add ``count`` nodes linked as a row (a cycle if ``closed``)."""
+        width = width or count
+        radius = max(width, 1) / (2 * math.pi)
+        ids = []
+        for i in range(count):
+            a = 2 * math.pi * (i + phase) / max(width, 1)
+            self.pos.append((radius * math.cos(a), y, radius * math.sin(a)))
+            self.row_in.append(NONE)
+            self.row_out.append(NONE)
+            self.col_in.append([])
+            self.col_out.append([])
+            ids.append(len(self.pos) - 1)
+        for a, b in zip(ids, ids[1:], strict=False):
+            self.row_out[a], self.row_in[b] = b, a
+        if closed and count > 1:
+            self.row_out[ids[-1]], self.row_in[ids[0]] = ids[0], ids[-1]
+        return ids
+
+    def wale(self, u: int, v: int) -> None:
+        """Link u (below) to v (above); call in row order so slot 0 is the earlier node."""
+        self.col_out[u].append(v)
+        self.col_in[v].append(u)
+
+    def connect(self, lower: list[int], upper: list[int]) -> None:
+        """Wale links from ``lower`` to ``upper`` (same direction); the difference in length
+        becomes decreases (upper nodes with two parents) or increases, spread evenly and kept
+        away from the rows' seams."""
+        n0, n1 = len(lower), len(upper)
+        if n0 == n1:
+            for u, v in zip(lower, upper, strict=True):
+                self.wale(u, v)
+            return
+        few, many = (upper, lower) if n1 < n0 else (lower, upper)
+        extra = len(many) - len(few)
+        if extra > len(few) - 2:
+            raise ValueError(f"cannot join rows of {n0} and {n1} nodes with single "
+                             "increases/decreases")
+        doubles = {1 + (2 * k + 1) * (len(few) - 2) // (2 * extra) for k in range(extra)}
+        j = 0
+        for i, f in enumerate(few):
+            group = many[j:j + (2 if i in doubles else 1)]
+            j += len(group)
+            for g in group:
+                if n1 < n0:
+                    self.wale(g, f)
+                else:
+                    self.wale(f, g)
+        assert j == len(many)
+
+    def graph(self) -> KnitGraph:
+        n = len(self.pos)
+
+        def pairs(lists: list[list[int]]) -> np.ndarray:
+            out = np.full((n, 2), NONE, dtype=np.int64)
+            for i, xs in enumerate(lists):
+                out[i, :len(xs)] = xs
+            return out
+
+        return KnitGraph(np.array(self.pos, dtype=float).reshape(n, 3), np.array(self.row_in),
+                         np.array(self.row_out), pairs(self.col_in), pairs(self.col_out))
+
+
+def tube(around: int, rows: int) -> KnitGraph:
+    """A straight tube: ``rows`` closed rows of ``around`` nodes."""
+    return taper([around] * rows)
+
+
+def taper(widths: list[int]) -> KnitGraph:
+    """A tube whose row k has ``widths[k]`` nodes (decreases or increases in between)."""
+    gm = GraphMaker()
+    prev = None
+    for y, w in enumerate(widths):
+        row = gm.row(w, float(y), closed=True)
+        if prev is not None:
+            gm.connect(prev, row)
+        prev = row
+    return gm.graph()
+
+
+def heel(around: int, before: int, short: list[int], after: int) -> KnitGraph:
+    """A tube with a stack of short rows (a heel): ``before`` closed rows, short rows of the
+    given lengths, each centred on the one below, then ``after`` closed rows."""
+    gm = GraphMaker()
+    base = None
+    y = 0.0
+    for _ in range(before):
+        row = gm.row(around, y, closed=True)
+        if base is not None:
+            gm.connect(base, row)
+        base = row
+        y += 1
+    assert base is not None
+    top = list(base)  # the topmost row's node above every position round the tube
+    below = list(range(1, 1 + short[0]))  # positions round the tube under the short row
+    for k, length in enumerate(short):
+        if k:
+            off = (len(below) - length) // 2
+            below = below[off:off + length]
+        row = gm.row(length, y, closed=False, phase=below[0], width=around)
+        for pos, v in zip(below, row, strict=True):
+            gm.wale(top[pos], v)
+            top[pos] = v
+        y += 1
+    for _ in range(after):
+        row = gm.row(around, y, closed=True)
+        for pos, v in enumerate(row):
+            gm.wale(top[pos], v)
+        top = row
+        y += 1
+    return gm.graph()
+
+
+def split(around: int, trunk: int, branch: int) -> KnitGraph:
+    """A tube of ``around`` nodes (``trunk`` rows) that splits into two tubes of half the
+    nodes each (``branch`` rows each): the left half of the tube and the right half."""
+    if around % 2 or around < 4:
+        raise ValueError("a split tube needs an even number of nodes, at least 4")
+    gm = GraphMaker()
+    prev = None
+    for y in range(trunk):
+        row = gm.row(around, float(y), closed=True)
+        if prev is not None:
+            gm.connect(prev, row)
+        prev = row
+    assert prev is not None
+    k = around // 2
+    left = [prev[(i - k // 2) % around] for i in range(k)]
+    right = [prev[(i + k - k // 2) % around] for i in range(k)]
+    for half in (left, right):
+        below = half
+        for y in range(branch):
+            row = gm.row(k, float(trunk + y), closed=True)
+            gm.connect(below, row)
+            below = row
+    return gm.graph()
+
+
+def helix(around: int, turns: int) -> KnitGraph:
+    """One open chain wound ``turns`` times, each node knit on the node one turn below: the
+    row feeds itself, a helix."""
+    gm = GraphMaker()
+    row = gm.row(around * turns, 0.0, closed=False, width=around)
+    for i in range(around, len(row)):
+        gm.wale(row[i - around], row[i])
+    return gm.graph()

@@ -1,0 +1,136 @@
+"""Lay one cycle of loops (a tube course) on the two beds, close to where its loops are now.
+
+Convention: a cycle ``s_0 … s_{m-1}`` in yarn order is laid as a *front run* of ``a`` slots at
+front logical needles ``L … L+a-1`` (left to right) followed by a *back run* of ``b = m - a``
+slots at back logical needles ``M+b-1 … M`` (right to left), so knitting the cycle in order is
+front ``+`` then back ``-``; logical needles map to knitout needles as in
+``planner.schedule.needles``. The runs are balanced (|a - b| <= 1) and their ends line up within
+``EDGE_SLACK`` needles, so the yarn turning round each side of the tube crosses a short gap.
+
+Each slot comes with the homes (bed, logical) of the loops that will be on it (none for a cast
+on). The layout keeps as many loops in place as it can: the run split maximises the loops
+already on their run's bed, and the offsets L and M are the values most loops already agree on
+(each loop that agrees costs no transfer), among those that keep the edges aligned, stay on the
+bed and do not overlap ``blocked`` homes of other tubes.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.schedule.errors import ScheduleError
+from planner.schedule.needles import Home
+
+EDGE_SLACK = 3  # needles by which the front and back ends of a tube may differ
+
+
+@dataclass
+class CycleLayout:
+    homes: list[Home]  # target home of each slot, in slot order
+    start: int  # slot index of the leftmost front slot
+    front: int  # a, number of front slots
+
+
+def _split(m: int, want_front: np.ndarray, want_back: np.ndarray) -> tuple[int, int]:
+    """(start, a): front run = slots start … start+a-1 (cyclic); most slots on a bed they want."""
+    if m == 1:
+        return 0, 1
+    sizes = sorted({m // 2, (m + 1) // 2}, reverse=True)
+    f2 = np.concatenate([[0], np.cumsum(np.concatenate([want_front, want_front]))])
+    b2 = np.concatenate([[0], np.cumsum(np.concatenate([want_back, want_back]))])
+    total_back = int(want_back.sum())
+    best = (-1, 0, 0)
+    s = np.arange(m)
+    for a in sizes:
+        score = (f2[s + a] - f2[s]) + total_back - (b2[s + a] - b2[s])
+        i = int(np.argmax(score))
+        if score[i] > best[0]:
+            best = (int(score[i]), i, a)
+    return best[1], best[2]
+
+
+def layout_cycle(desired: list[list[Home]], *, anchor: int, needles: int,
+                 blocked: set[Home], where: str) -> CycleLayout:
+    """Targets for a cycle; ``anchor`` is the logical centre used when no loop is placed yet."""
+    m = len(desired)
+    want_f = np.array([any(bed == "f" for bed, _ in d) for d in desired], dtype=np.int64)
+    want_b = np.array([any(bed == "b" for bed, _ in d) for d in desired], dtype=np.int64)
+    start, a = _split(m, want_f, want_b)
+    b = m - a
+    front = [(start + j) % m for j in range(a)]
+    back = [(start + a + j) % m for j in range(b)]
+    hits_l: Counter[int] = Counter()
+    hits_m: Counter[int] = Counter()
+    for j, s in enumerate(front):
+        for bed, p in desired[s]:
+            if bed == "f":
+                hits_l[p - j] += 1
+    for j, s in enumerate(back):
+        for bed, q in desired[s]:
+            if bed == "b":
+                hits_m[q - (b - 1 - j)] += 1
+
+    max_p = needles // 2  # f(2p) <= needles
+    max_q = (needles - 1) // 2  # b(2q+1) <= needles
+
+    def fits(lo: int, mo: int) -> bool:
+        if lo < 1 or lo + a - 1 > max_p:
+            return False
+        if b and (mo < 0 or mo + b - 1 > max_q):
+            return False
+        for bed, x in blocked:
+            if bed == "f" and lo <= x <= lo + a - 1:
+                return False
+            if bed == "b" and b and mo <= x <= mo + b - 1:
+                return False
+        return True
+
+    def m_window(lo: int) -> list[int]:
+        if not b:
+            return [lo]
+        out = []
+        for mo in range(lo - 3, lo + 3):
+            left = (2 * mo + 1) - 2 * lo
+            right = (2 * (mo + b - 1) + 1) - 2 * (lo + a - 1)
+            if abs(left) <= EDGE_SLACK and abs(right) <= EDGE_SLACK:
+                out.append(mo)
+        return out
+
+    centre_l = anchor - a // 2
+    cands_l = sorted(set(hits_l) | {mo + d for mo in hits_m for d in (-1, 0, 1)} | {centre_l})
+    best: tuple | None = None
+    for lo in cands_l:
+        for mo in m_window(lo):
+            if not fits(lo, mo):
+                continue
+            score = hits_l[lo] + (hits_m[mo] if b else 0)
+            gaps = abs((2 * mo + 1) - 2 * lo) + abs(2 * (mo + b - 1) + 1 - 2 * (lo + a - 1))
+            key = (score, -gaps, -abs(lo - centre_l))
+            if best is None or key > best[0]:
+                best = (key, lo, mo)
+    if best is None:
+        # nothing near the loops fits: search outward from the centre for free room
+        for dist in range(max_p + 1):
+            for lo in (centre_l - dist, centre_l + dist):
+                for mo in m_window(lo):
+                    if fits(lo, mo):
+                        best = ((0,), lo, mo)
+                        break
+                if best:
+                    break
+            if best:
+                break
+    if best is None:
+        raise ScheduleError(f"{where}: a tube of {m} loops ({a} front, {b} back, half gauge) "
+                            f"does not fit on the bed of {needles} needles beside the other "
+                            "tubes; use a machine with more needles or a smaller model")
+    _, lo, mo = best
+    homes: list[Home] = [("f", 0)] * m
+    for j, s in enumerate(front):
+        homes[s] = ("f", lo + j)
+    for j, s in enumerate(back):
+        homes[s] = ("b", mo + (b - 1 - j))
+    return CycleLayout(homes, start, a)

@@ -1,0 +1,97 @@
+"""Course order for the yarn: which knit-graph row is knit when, and where a yarn starts.
+
+Rows are ``KnitGraph.rows()`` (closed cycles = courses in the round, open chains = short rows
+or flat courses). A row can be knit once every row below it (the sources of its wale links) is
+done; the graph must be knittable (``planner.knitgraph.check``), in particular helix-free, so
+such an order exists. The order follows the yarn like AutoKnit's tracer: after a row, go up to
+a row it feeds that is ready (short rows first, so a heel is knit as one stack), otherwise the
+yarn ends and the next yarn starts on the row made ready most recently (so one branch is
+finished before the next is started and few tubes wait on the bed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from planner.knitgraph.check import check_knitgraph
+from planner.knitgraph.graph import NONE, KnitGraph
+from planner.schedule.errors import HelixError, ScheduleError
+
+
+@dataclass
+class RowInfo:
+    nodes: list[int]  # in row order (row_out direction)
+    closed: bool
+    parents: set[int]  # rows below (sources of wale links into this row)
+    children: set[int]  # rows above
+
+
+@dataclass
+class RowStep:
+    row: int
+    new_yarn: bool  # the yarn of the previous step does not continue into this row
+
+
+def row_infos(graph: KnitGraph) -> tuple[list[RowInfo], list[int]]:
+    """Rows with their wale neighbours, and the row of every node; refuses unknittable graphs."""
+    report = check_knitgraph(graph)
+    if report.helices:
+        h = report.helices[0]
+        raise HelixError(f"knit graph has a helix, so no course order exists: {h.describe()}. "
+                         "Re-plan with helix elimination (the stripes must be helix-free)")
+    if not report.ok:
+        lines = report.lines(limit=3)
+        raise ScheduleError("knit graph is not knittable: " + "; ".join(lines[1:]))
+    rows = graph.rows()
+    row_of = [0] * graph.n
+    for r, row in enumerate(rows):
+        for i in row:
+            row_of[i] = r
+    infos = [RowInfo(row, len(row) > 1 and graph.row_out[row[-1]] == row[0], set(), set())
+             for row in rows]
+    for u, v in graph.wale_edges():
+        ru, rv = row_of[int(u)], row_of[int(v)]
+        infos[rv].parents.add(ru)
+        infos[ru].children.add(rv)
+    return infos, row_of
+
+
+def yarn_order(infos: list[RowInfo]) -> list[RowStep]:
+    """Every row once, each after its parent rows (see the module docstring)."""
+    waiting = [len(info.parents) for info in infos]
+    stack = [r for r in range(len(infos) - 1, -1, -1) if waiting[r] == 0]
+    done = [False] * len(infos)
+    order: list[RowStep] = []
+    last: int | None = None
+    while stack or last is not None:
+        nxt = None
+        if last is not None:
+            ready = [c for c in infos[last].children if waiting[c] == 0 and not done[c]]
+            if ready:
+                nxt = min(ready, key=lambda c: (infos[c].closed, len(infos[c].nodes), c))
+        new_yarn = nxt is None
+        if nxt is None:
+            while stack and done[stack[-1]]:
+                stack.pop()
+            if not stack:
+                break
+            nxt = stack.pop()
+        done[nxt] = True
+        order.append(RowStep(nxt, new_yarn))
+        for c in sorted(infos[nxt].children, reverse=True):
+            waiting[c] -= 1
+            if waiting[c] == 0:
+                stack.append(c)
+        last = nxt
+    if len(order) != len(infos):
+        stuck = [r for r in range(len(infos)) if not done[r]]
+        raise HelixError(f"rows {stuck[:8]} wait on each other through wale links (a helix); "
+                         "no course order exists")
+    return order
+
+
+def node_degrees(graph: KnitGraph) -> tuple[list[list[int]], list[list[int]]]:
+    """(parents, children) of every node as plain lists (slot order kept)."""
+    parents = [[int(j) for j in graph.col_in[i] if j != NONE] for i in range(graph.n)]
+    children = [[int(j) for j in graph.col_out[i] if j != NONE] for i in range(graph.n)]
+    return parents, children

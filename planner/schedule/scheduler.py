@@ -1,0 +1,537 @@
+"""Knit graph + machine profile -> knitout program: the row-by-row scheduler.
+
+What one knit-graph node becomes (agreed with the planner, as in AutoKnit): **one stitch wide
+and two machine courses tall**. The planner's course height is the knit-graph row spacing, and
+a row of loops one course tall is half as tall as it is wide on a half-gauge V-bed, so each
+node is knit twice: course 1 pulls the node's first loop through the loops of its wale parents
+(two stacked loops for a decrease; a tuck on an empty needle for a cast-on node), course 2
+pulls its second loop through the first. An increase's course 2 is a ``split`` at racking 0:
+the new loop stays, the first loop moves to the free facing hook and later feeds the second
+child. So node ``v`` owns loops ``v/1`` and ``v/2``, and each wale link ``u -> v`` is ``v/1``
+pulled through a loop of ``u``. Every node stitch is tagged ``n<v>/<course>`` in the knitout.
+
+Machine state between rows: live loops ("tokens", one per wale link still to knit, or per top
+node) grouped in cycles (tubes) in yarn order, each laid on the beds by
+``planner.schedule.layout``. For each row, in the order of ``planner.schedule.rows``:
+
+1. build the cycle the row leaves: a closed row replaces its parents' loops (a whole tube, or
+   one branch of a tube that splits, or two tubes that merge); a short row (open chain)
+   replaces an arc of its tube;
+2. lay that cycle out near the present loops and move every loop that must move (decreases
+   stack here) with ``planner.schedule.transfers``, within the racking limit;
+3. knit course 1 and course 2: round in a spiral for a closed row; there and back for a short
+   row with a tuck (or a miss where a tuck would overfill a needle) on the next needle at each
+   turn so no hole opens;
+4. a tube whose loops all belong to top nodes is finished: a chain bind-off by default, or
+   waste yarn then drop.
+
+Yarns: the main carrier is the profile's first, brought in with ``inhook`` for each yarn of the
+yarn order, released after its first stitches (always before a transfer), taken out with
+``outhook``. The waste yarn, for the waste finish, is the last carrier.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from planner.knitgraph.graph import NONE, KnitGraph
+from planner.knitout.bed import count_passes
+from planner.knitout.program import Needle, Program
+from planner.profile import MachineProfile
+from planner.progress import Progress, no_progress
+from planner.schedule.builder import Builder, node_tag
+from planner.schedule.errors import ScheduleError
+from planner.schedule.layout import layout_cycle
+from planner.schedule.needles import Home, home_of, needle_of, park_of
+from planner.schedule.rows import node_degrees, row_infos, yarn_order
+from planner.schedule.transfers import MovePlanner
+
+FINISHES = ("bind-off", "waste")
+WASTE_COURSES = 6  # courses of waste yarn that hold the last course before the drop
+TAIL_LOOPS = 2  # extra loops after a bind-off chain, so the operator has a tail to secure
+
+
+@dataclass
+class ScheduleResult:
+    """A scheduled program and its figures."""
+
+    program: Program
+    nodes: int
+    stitches: int  # knit, tuck and split operations (cast-on and finish included)
+    passes: int  # carriage passes (``planner.knitout.bed.count_passes``)
+    transfers: int  # xfer operations
+    max_rack: int  # largest |racking| used
+    seconds: float  # wall time of the scheduling
+    rows: int
+    yarns: int  # yarns brought in (main and waste)
+    max_float: int  # longest stretch of needles a yarn crossed without a stitch
+    finish: str
+    node_ops: dict[int, tuple[int, int]] = field(default_factory=dict)  # node -> (op1, op2)
+
+    def figures(self) -> dict:
+        return {"nodes": self.nodes, "stitches": self.stitches, "passes": self.passes,
+                "transfers": self.transfers, "max_rack": self.max_rack,
+                "seconds": round(self.seconds, 4), "rows": self.rows, "yarns": self.yarns,
+                "max_float": self.max_float, "finish": self.finish}
+
+
+@dataclass
+class Token:
+    owner: int  # node whose loop this is
+    child: int  # node that will knit through it (NONE for a top node)
+    needle: Needle
+    tucks: int = 0  # turn tucks riding on the same needle
+
+
+@dataclass
+class _Yarn:
+    carrier: str | None = None  # None: no yarn in
+    last: int = NONE  # last node knit
+    forward: bool = True  # travelling in cycle order
+    needle: Needle | None = None
+
+
+def schedule_knitgraph(graph: KnitGraph, profile: MachineProfile, *, finish: str = "bind-off",
+                       progress: Progress = no_progress) -> ScheduleResult:
+    """Schedule ``graph`` for ``profile``; raises ``ScheduleError`` naming the row that cannot
+    be knit (helix, too wide, racking, unsupported structure)."""
+    if finish not in FINISHES:
+        raise ScheduleError(f"unknown finish {finish!r}; choose one of {', '.join(FINISHES)}")
+    t0 = time.perf_counter()
+    s = _Scheduler(graph, profile, finish, progress)
+    s.run()
+    seconds = time.perf_counter() - t0
+    b = s.b
+    return ScheduleResult(b.program, graph.n, b.stitches, count_passes(b.program.instructions),
+                          b.transfers, b.max_rack, seconds, len(s.infos), s.yarns,
+                          max(0, b.max_float), finish, s.node_ops)
+
+
+class _Scheduler:
+    def __init__(self, graph: KnitGraph, profile: MachineProfile, finish: str,
+                 progress: Progress):
+        self.g = graph
+        self.profile = profile
+        self.finish = finish
+        self.progress = progress
+        if finish == "waste" and len(profile.carriers) < 2:
+            raise ScheduleError("the waste-yarn finish needs a second carrier; the profile has "
+                                "only one")
+        self.main = profile.carriers[0]
+        self.waste = profile.carriers[-1] if finish == "waste" else None
+        self.b = Builder(profile, main=self.main, waste=self.waste)
+        self.infos, self.row_of = row_infos(graph)
+        self.parents, self.children = node_degrees(graph)
+        self.tokens: dict[int, Token] = {}
+        self.cycles: dict[int, list[int]] = {}
+        self.cyc_of: dict[int, int] = {}
+        self.by_child: dict[int, list[int]] = {}
+        self.loops: dict[Needle, int] = {}
+        self.mover = MovePlanner(self.b, profile, self.loops)
+        self.yarn = _Yarn()
+        self.yarns = 0
+        self.node_ops: dict[int, tuple[int, int]] = {}
+        self._next = 0
+
+    # -- bookkeeping -------------------------------------------------------------------------
+    def _new_id(self) -> int:
+        self._next += 1
+        return self._next
+
+    def _add_cycle(self, toks: list[int]) -> int:
+        cid = self._new_id()
+        self.cycles[cid] = toks
+        for t in toks:
+            self.cyc_of[t] = cid
+        return cid
+
+    def _drop_cycle(self, cid: int) -> None:
+        for t in self.cycles.pop(cid):
+            self.cyc_of.pop(t, None)
+
+    # -- main loop ---------------------------------------------------------------------------
+    def run(self) -> None:
+        order = yarn_order(self.infos)
+        self.progress("schedule", 0.0, f"{self.g.n} nodes in {len(order)} rows")
+        for k, step in enumerate(order):
+            if step.new_yarn or self.yarn.carrier is None:
+                self._end_yarn()
+                self._start_yarn(self.main)
+            self._row(step.row)
+            if k % max(1, len(order) // 20) == 0:
+                self.progress("schedule", (k + 1) / len(order), f"row {k + 1} of {len(order)}")
+        self._end_yarn()
+        for cid in list(self.cycles):
+            if all(self.tokens[t].child == NONE for t in self.cycles[cid]):
+                self._finish_cycle(cid)
+        if self.cycles:
+            left = sum(len(c) for c in self.cycles.values())
+            raise ScheduleError(f"{left} loops are still live after the last row: their wale "
+                                "children were never knit (the graph is not connected upward)")
+        self.progress("schedule", 1.0, f"{len(self.b.program.instructions)} instructions")
+
+    def _start_yarn(self, carrier: str) -> None:
+        self.b.inhook(carrier)
+        self.yarn = _Yarn(carrier)
+        self.yarns += 1
+
+    def _end_yarn(self) -> None:
+        if self.yarn.carrier is not None:
+            self.b.outhook(self.yarn.carrier)
+            self.yarn = _Yarn()
+
+    # -- one row -----------------------------------------------------------------------------
+    def _row(self, r: int) -> None:
+        info = self.infos[r]
+        where = f"knit-graph row {r}"
+        nodes = info.nodes
+        ptoks = {v: self.by_child.get(v, []) for v in nodes}
+        for v in nodes:
+            if len(ptoks[v]) != len(self.parents[v]):
+                raise ScheduleError(f"{where}: node {v} has {len(self.parents[v])} wale parents "
+                                    f"but {len(ptoks[v])} of their loops are live")
+        with_parents = [v for v in nodes if self.parents[v]]
+        remainders: list[list[int]] = []
+        arc: list[int] = list(range(len(nodes)))  # post-cycle slots of the row's nodes
+        if not with_parents:
+            if not info.closed:
+                raise ScheduleError(f"{where}: an open row with no wale parents (a flat piece "
+                                    "cast on as a sheet); the scheduler knits tubes — close the "
+                                    "row or give it parents")
+            post: list[tuple[str, int]] = [("n", v) for v in nodes]
+        elif len(with_parents) != len(nodes):
+            bare = [v for v in nodes if not self.parents[v]][:5]
+            raise ScheduleError(f"{where}: nodes {bare} have no wale parents while the rest of "
+                                "the row has; casting on in the middle of a row is not supported")
+        else:
+            consumed = {t for v in nodes for t in ptoks[v]}
+            cids = sorted({self.cyc_of[t] for t in consumed})
+            if info.closed:
+                post = [("n", v) for v in self._orient_closed(nodes, ptoks)]
+                for cid in cids:
+                    rest = self._rest(self.cycles[cid], consumed)
+                    if rest:
+                        remainders.append(rest)
+            else:
+                if len(cids) != 1:
+                    raise ScheduleError(f"{where}: a short row whose loops come from "
+                                        f"{len(cids)} separate tubes; it must sit on one tube")
+                post, arc = self._open_post(self.cycles[cids[0]], consumed, nodes, ptoks, where)
+            for cid in cids:
+                self._drop_cycle(cid)
+        targets = self._layout_and_move(r, post, remainders, ptoks, where)
+        self._knit(r, post, arc, targets, info.closed, bool(with_parents))
+        # the row's cycle now holds its nodes' loops
+        toks: list[int] = []
+        for (kind, x), n in zip(post, targets, strict=True):
+            toks.extend(self._emit_tokens(x, n) if kind == "n" else [x])
+        cid = self._add_cycle(toks)
+        self._maybe_finish([cid] + [self.cyc_of[rest[0]] for rest in remainders])
+
+    def _rest(self, cyc: list[int], consumed: set[int]) -> list[int]:
+        """Tokens of a tube the row does not take, in cyclic order from the start of a run."""
+        m = len(cyc)
+        keep = [t not in consumed for t in cyc]
+        if not any(keep):
+            return []
+        start = next((i for i in range(m) if keep[i] and not keep[i - 1]), 0)
+        return [cyc[(start + i) % m] for i in range(m) if keep[(start + i) % m]]
+
+    def _orient_closed(self, nodes: list[int], ptoks: dict[int, list[int]]) -> list[int]:
+        """The row's nodes in the direction its parents' loops run round their tube."""
+        votes = 0
+        for a, b in zip(nodes, nodes[1:] + nodes[:1], strict=True):
+            ta, tb = ptoks[a][-1], ptoks[b][0]
+            ca, cb = self.cyc_of[ta], self.cyc_of[tb]
+            if ca != cb:
+                continue
+            cyc = self.cycles[ca]
+            m = len(cyc)
+            d = (cyc.index(tb) - cyc.index(ta)) % m if m > 1 else 0
+            if d == 0:
+                continue
+            votes += 1 if d <= m // 2 else -1
+        return nodes if votes >= 0 else nodes[::-1]
+
+    def _open_post(self, cyc: list[int], consumed: set[int], nodes: list[int],
+                   ptoks: dict[int, list[int]], where: str
+                   ) -> tuple[list[tuple[str, int]], list[int]]:
+        m = len(cyc)
+        inside = [t in consumed for t in cyc]
+        starts = [i for i in range(m) if inside[i] and not inside[i - 1]]
+        if all(inside):
+            starts = [0]
+        if len(starts) != 1:
+            raise ScheduleError(f"{where}: the short row's parent loops are {len(starts)} "
+                                "separate stretches of their tube; a short row must sit on "
+                                "one stretch")
+        k = sum(inside)
+        s0 = starts[0]
+        arc_toks = [cyc[(s0 + i) % m] for i in range(k)]
+        rest = [cyc[(s0 + k + i) % m] for i in range(m - k)]
+        pos = {t: i for i, t in enumerate(arc_toks)}
+        first = [pos[ptoks[v][0]] for v in nodes]
+        forward = first[0] <= first[-1]
+        ordered = nodes if forward else nodes[::-1]
+        post = [("n", v) for v in ordered] + [("t", t) for t in rest]
+        return post, list(range(len(ordered)))
+
+    # -- layout and transfers ----------------------------------------------------------------
+    def _desired(self, kind: str, x: int, ptoks: dict[int, list[int]]) -> list[Home]:
+        if kind == "t":
+            return [home_of(self.tokens[x].needle)]
+        return [home_of(self.tokens[t].needle) for t in ptoks[x]]
+
+    def _blocked(self, exclude: set[int]) -> set[Home]:
+        return {home_of(t.needle) for tid, t in self.tokens.items() if tid not in exclude}
+
+    def _anchor(self, exclude: set[int], width: int) -> int:
+        others = [home_of(t.needle)[1] for tid, t in self.tokens.items() if tid not in exclude]
+        if not others:
+            return self.profile.needles // 4
+        return max(others) + 2 + (width + 3) // 4
+
+    def _layout_and_move(self, r: int, post: list[tuple[str, int]],
+                         remainders: list[list[int]], ptoks: dict[int, list[int]], where: str
+                         ) -> list[Needle]:
+        """Lay out the row's cycle (and what is left of split tubes), move loops there; returns
+        the needle of every slot of ``post``."""
+        involved = {t for kind, x in post for t in ([x] if kind == "t" else ptoks[x])}
+        involved |= {t for rest in remainders for t in rest}
+        desired = [self._desired(kind, x, ptoks) for kind, x in post]
+        lay = layout_cycle(desired, anchor=self._anchor(involved, len(post)),
+                           needles=self.profile.needles, blocked=self._blocked(involved),
+                           where=where)
+        targets: list[Needle] = []
+        moves: list[tuple[Needle, Needle]] = []
+        stack_ok: set[Needle] = set()
+        own: set[Home] = set(lay.homes)
+        for (kind, x), home in zip(post, lay.homes, strict=True):
+            dst = needle_of(*home)
+            targets.append(dst)
+            if kind == "t":
+                moves.append((self.tokens[x].needle, dst))
+            else:
+                for t in ptoks[x]:
+                    moves.append((self.tokens[t].needle, dst))
+                if len(ptoks[x]) > 1:
+                    stack_ok.add(dst)
+        remainder_targets: list[tuple[int, Needle]] = []
+        for rest in remainders:
+            blocked = self._blocked(involved) | own
+            lay_r = layout_cycle([[home_of(self.tokens[t].needle)] for t in rest],
+                                 anchor=self._anchor(involved, len(rest)),
+                                 needles=self.profile.needles, blocked=blocked, where=where)
+            own |= set(lay_r.homes)
+            for t, home in zip(rest, lay_r.homes, strict=True):
+                moves.append((self.tokens[t].needle, needle_of(*home)))
+                remainder_targets.append((t, needle_of(*home)))
+        if any(s != d for s, d in moves):
+            self.b.comment(f"row {r}: transfers for the new layout")
+        self.mover.run_moves(moves, where, stack_ok)
+        for (kind, x), dst in zip(post, targets, strict=True):
+            for t in ([x] if kind == "t" else ptoks[x]):
+                self.tokens[t].needle = dst
+        for t, dst in remainder_targets:
+            self.tokens[t].needle = dst
+        for rest in remainders:
+            self._add_cycle(rest)
+        return targets
+
+    # -- knitting ----------------------------------------------------------------------------
+    def _direction(self, needle: Needle, forward: bool) -> str:
+        return "+" if (needle.bed == "f") == forward else "-"
+
+    def _slot_of_yarn(self, post: list[tuple[str, int]], targets: list[Needle]) -> int:
+        """Slot the yarn's last stitch leads to (-1 if the yarn has not knit yet)."""
+        y = self.yarn
+        if y.last == NONE:
+            return -1
+        for i, (kind, x) in enumerate(post):
+            if kind == "n" and y.last in self.parents[x]:
+                return i
+            if kind == "t" and self.tokens[x].owner == y.last:
+                return i
+        if y.needle is None:
+            return -1
+        return min(range(len(post)), key=lambda i: (targets[i].bed != y.needle.bed,
+                                                    abs(targets[i].index - y.needle.index)))
+
+    def _knit(self, r: int, post: list[tuple[str, int]], arc: list[int],
+              targets: list[Needle], closed: bool, has_parents: bool) -> None:
+        c = self.yarn.carrier
+        assert c is not None
+        m = len(post)
+        info = self.infos[r]
+        kind_text = "closed" if closed else "short row"
+        yslot = self._slot_of_yarn(post, targets)
+        ops1: dict[int, int] = {}
+        ops2: dict[int, int] = {}
+        if closed:
+            if yslot < 0:
+                start = min(range(m), key=lambda i: (targets[i].bed != "f", targets[i].index))
+            else:
+                start = (yslot + 1) % m if self.yarn.forward else yslot
+            course1 = [(start + i) % m for i in range(m)]
+            course2 = course1
+            fwd1 = fwd2 = True
+        else:
+            k = len(arc)
+            if yslot < 0:
+                fwd1 = True
+            else:
+                d0 = min((yslot - arc[0]) % m, (arc[0] - yslot) % m)
+                d1 = min((yslot - arc[-1]) % m, (arc[-1] - yslot) % m)
+                fwd1 = d0 <= d1
+            course1 = arc if fwd1 else arc[::-1]
+            course2 = course1[::-1]
+            fwd2 = not fwd1
+            del k
+        self.b.comment(f"row {r} ({kind_text}, {len(info.nodes)} nodes): course 1 of 2")
+        if has_parents:
+            for i in course1:
+                v = post[i][1]
+                n = targets[i]
+                ops1[v] = self.b.knit(self._direction(n, fwd1), n, c, node_tag(v, 1))
+                self.loops[n] = 1
+        else:
+            # tuck cast-on on alternate needles, then the others: the yarn zigzags and holds
+            for parity in (0, 1):
+                for j, i in enumerate(course1):
+                    if j % 2 == parity:
+                        v = post[i][1]
+                        n = targets[i]
+                        ops1[v] = self.b.tuck(self._direction(n, fwd1), n, c, node_tag(v, 1))
+                        self.loops[n] = 1
+        for v in ops1:
+            for t in self.by_child.pop(v, []):
+                self.tokens.pop(t)
+        if not closed:
+            self._turn(post, course1[-1], fwd1)
+        self.b.release()
+        self.b.comment(f"row {r} ({kind_text}): course 2 of 2")
+        for i in course2:
+            v = post[i][1]
+            n = targets[i]
+            d = self._direction(n, fwd2)
+            if len(self.children[v]) == 2:
+                park = park_of(n)
+                if self.loops.get(park):
+                    raise ScheduleError(f"knit-graph row {r}: node {v} increases but {park} "
+                                        "(where its first loop goes) is not free")
+                ops2[v] = self.b.split(d, n, park, c, node_tag(v, 2))
+                self.loops[park] = self.loops.pop(n, 0)
+                self.loops[n] = 1
+            else:
+                ops2[v] = self.b.knit(d, n, c, node_tag(v, 2))
+        if not closed:
+            self._turn(post, course2[-1], fwd2)
+        for v in ops1:
+            self.node_ops[v] = (ops1[v], ops2[v])
+        self.yarn.last = post[course2[-1]][1]
+        self.yarn.forward = fwd2
+        self.yarn.needle = targets[course2[-1]]
+
+    def _turn(self, post: list[tuple[str, int]], end: int, forward: bool) -> None:
+        """Tuck on the loop beyond a short row's end (a miss where a tuck could overfill)."""
+        m = len(post)
+        beyond = (end + (1 if forward else -1)) % m
+        kind, x = post[beyond]
+        if kind != "t":
+            return
+        tok = self.tokens[x]
+        n = tok.needle
+        d = self._direction(n, forward)
+        ok = (tok.child != NONE and len(self.parents[tok.child]) == 1
+              and self.loops.get(n, 0) == 1 and self.profile.max_stacked >= 2
+              and not n.index % 2 == (0 if n.bed == "b" else 1))  # not a parked loop
+        if ok:
+            self.b.tuck(d, n, self.yarn.carrier or "", "turn")
+            self.loops[n] += 1
+            tok.tucks += 1
+        else:
+            self.b.miss(d, n, self.yarn.carrier or "")
+
+    def _emit_tokens(self, v: int, n: Needle) -> list[int]:
+        kids = self.children[v]
+        if not kids:
+            tid = self._new_id()
+            self.tokens[tid] = Token(v, NONE, n)
+            return [tid]
+        out = []
+        for j, child in enumerate(kids):
+            tid = self._new_id()
+            self.tokens[tid] = Token(v, child, n if j == 0 else park_of(n))
+            self.by_child.setdefault(child, []).append(tid)
+            out.append(tid)
+        return out
+
+    # -- finishing ---------------------------------------------------------------------------
+    def _maybe_finish(self, cids: list[int]) -> None:
+        for cid in cids:
+            if cid in self.cycles and all(self.tokens[t].child == NONE
+                                          for t in self.cycles[cid]):
+                self._finish_cycle(cid)
+
+    def _finish_cycle(self, cid: int) -> None:
+        toks = self.cycles[cid]
+        mine = self.yarn.carrier is not None and any(
+            self.tokens[t].owner == self.yarn.last for t in toks)
+        if not mine:
+            self._end_yarn()
+        m = len(toks)
+        start = 0
+        if mine:
+            iz = next(i for i, t in enumerate(toks) if self.tokens[t].owner == self.yarn.last)
+            start = (iz + 1) % m if self.yarn.forward else iz
+        else:
+            start = min(range(m), key=lambda i: (self.tokens[toks[i]].needle.bed != "f",
+                                                 self.tokens[toks[i]].needle.index))
+        order = [toks[(start + i) % m] for i in range(m)]
+        needles = [self.tokens[t].needle for t in order]
+        if self.finish == "bind-off":
+            if not mine:
+                self._start_yarn(self.main)
+            self._bind_off(needles)
+        else:
+            self._end_yarn()
+            assert self.waste is not None
+            self._start_yarn(self.waste)
+            self._waste_and_drop(needles)
+        for t in toks:
+            self.tokens.pop(t)
+        self._drop_cycle(cid)
+        self.yarn = _Yarn()
+
+    def _bind_off(self, needles: list[Needle]) -> None:
+        c = self.yarn.carrier
+        assert c is not None
+        self.b.comment(f"bind-off of {len(needles)} loops")
+        for i, n in enumerate(needles):
+            self.b.knit(self._direction(n, True), n, c)
+            self.loops[n] = 1
+            if i + 1 < len(needles):
+                self.mover.run_moves([(n, needles[i + 1])], "bind-off", {needles[i + 1]})
+        last = needles[-1]
+        d = self._direction(last, True)
+        for k in range(TAIL_LOOPS):
+            self.b.knit(d if k % 2 else ("-" if d == "+" else "+"), last, c)
+        self.b.outhook(c)
+        self.b.drop(last)
+        self.loops.pop(last, None)
+
+    def _waste_and_drop(self, needles: list[Needle]) -> None:
+        c = self.yarn.carrier
+        assert c is not None
+        self.b.comment(f"waste yarn over {len(needles)} loops, then drop")
+        for k in range(WASTE_COURSES):
+            for n in needles:
+                self.b.knit(self._direction(n, True), n, c)
+                self.loops[n] = 1
+            if k == 0:
+                self.b.release()
+        self.b.outhook(c)
+        for n in sorted(needles, key=lambda n: (n.bed, n.index)):
+            self.b.drop(n)
+            self.loops.pop(n, None)

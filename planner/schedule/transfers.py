@@ -1,0 +1,188 @@
+"""Transfer planning: move loops to new needles within the racking limit, ≤ max_stacked each.
+
+A move takes the loops of one hook to another hook. Conventions of ``planner.knitout.program``:
+at racking R the back needle ``b n`` faces ``f (n + R)``; a transfer needs an integer R.
+
+* Across the beds (``f n`` -> ``b m``): one transfer at R = n - m if |R| <= limit, otherwise a
+  shift along the source bed first, until the destination is within reach.
+* Along one bed by d needles: through a holding needle on the other side (the facing slider if
+  the profile has sliders, else a free hook of the other bed): ``f n`` -> hold at racking r1,
+  hold -> ``f (n + d)`` at racking r2 with r2 - r1 = d (front) or r1 - r2 = d (back). One round
+  trip moves |d| <= 2·limit needles; longer moves are cut into round trips.
+
+``run_moves`` executes many moves together. Each round it asks every move for its next leg,
+keeps the legs whose landing needle is free (or holds only loops meant to end there, for a
+decrease's stack) and runs those sharing the most common racking (the current racking first)
+as one transfer pass. It never stacks more than ``max_stacked`` loops and raises
+``ScheduleError`` naming the row when the moves block each other.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from planner.knitout.program import Needle
+from planner.profile import MachineProfile
+from planner.schedule.builder import Builder
+from planner.schedule.errors import ScheduleError
+
+
+@dataclass
+class Leg:
+    rack: int
+    src: Needle
+    dst: Needle
+    to_hold: bool = False
+    r2: int = 0  # racking of the return leg (to_hold only)
+    land: Needle | None = None  # where the return leg lands (to_hold only)
+
+
+@dataclass
+class Move:
+    src: Needle
+    dst: Needle
+    at: Needle
+    steps: list[tuple[str, int]] = field(default_factory=list)  # ("shift", d) | ("cross", 0)
+    parked: Leg | None = None  # the leg that parked the loop on a hold
+
+    @property
+    def done(self) -> bool:
+        return not self.steps and self.parked is None and self.at == self.dst
+
+
+def cross_rack(a: Needle, b: Needle) -> int:
+    """Racking that aligns a front and a back needle (either order)."""
+    front, back = (a, b) if a.is_front else (b, a)
+    return front.index - back.index
+
+
+def _shift_racks(d: int, front: bool, limit: int) -> list[tuple[int, int]]:
+    """(r1, r2) pairs that move a loop d needles along its bed, most balanced first."""
+    out = []
+    for r1 in range(-limit, limit + 1):
+        r2 = d + r1 if front else r1 - d
+        if abs(r2) <= limit:
+            out.append((r1, r2))
+    out.sort(key=lambda p: (max(abs(p[0]), abs(p[1])), abs(p[0]), -p[0]))
+    return out
+
+
+def _chunks(d: int, step: int) -> list[int]:
+    n = -(-abs(d) // step)
+    base, extra = divmod(abs(d), n)
+    sign = 1 if d > 0 else -1
+    return [sign * (base + (1 if i < extra else 0)) for i in range(n)]
+
+
+class MovePlanner:
+    """Runs transfer moves on a builder; ``loops`` maps needle -> loops it holds (kept up to
+    date, shared with the caller)."""
+
+    def __init__(self, builder: Builder, profile: MachineProfile, loops: dict[Needle, int]):
+        self.b = builder
+        self.profile = profile
+        self.limit = profile.rack_limit
+        self.loops = loops
+
+    def _plan(self, src: Needle, dst: Needle, where: str) -> Move:
+        move = Move(src, dst, src)
+        at = src.index
+        if src.bed != dst.bed:
+            if abs(cross_rack(src, dst)) > self.limit:
+                # the destination's facing needle at the nearest allowed racking
+                r = self.limit if cross_rack(src, dst) > 0 else -self.limit
+                target = dst.index + r if src.bed == "f" else dst.index - r
+                move.steps += [("shift", c) for c in self._chunks(target - at, src, where)]
+            move.steps.append(("cross", 0))
+        else:
+            move.steps += [("shift", c) for c in self._chunks(dst.index - at, src, where)]
+        return move
+
+    def _chunks(self, d: int, src: Needle, where: str) -> list[int]:
+        if d == 0:
+            return []
+        if self.limit == 0:
+            raise ScheduleError(f"{where}: moving a loop from {src} by {d} needles needs "
+                                "racking, and the machine profile's rack_limit is 0")
+        return _chunks(d, 2 * self.limit)
+
+    def run_moves(self, moves: list[tuple[Needle, Needle]], where: str,
+                  stack_ok: set[Needle] = frozenset()) -> None:
+        """Move the loops of each ``src`` hook to its ``dst`` hook. Sources are distinct;
+        moves may share a destination, and may land on a loop that stays only if the
+        destination is in ``stack_ok`` (a decrease)."""
+        plan = [self._plan(s, d, where) for s, d in moves if s != d]
+        pending = [m for m in plan if not m.done]
+        while pending:
+            ready: dict[int, list[tuple[Move, Leg]]] = {}
+            for m in pending:
+                leg = self._next_leg(m)
+                if leg is not None:
+                    ready.setdefault(leg.rack, []).append((m, leg))
+            progressed = False
+            order = sorted(ready, key=lambda r: (r != self.b.racking, -len(ready[r]), abs(r)))
+            for rack in order:
+                group = sorted(ready[rack], key=lambda ml: (ml[1].src.index, ml[1].src.bed))
+                for m, leg in group:
+                    if self._can_land(m, leg, plan, stack_ok):
+                        self._do(m, leg, where)
+                        progressed = True
+                if progressed:
+                    break
+            if not progressed:
+                stuck = ", ".join(f"{m.at}->{m.dst}" for m in pending[:6])
+                raise ScheduleError(f"{where}: transfers block each other ({stuck}); the "
+                                    "layout needs free needles or a larger rack_limit")
+            pending = [m for m in pending if not m.done]
+
+    def _next_leg(self, m: Move) -> Leg | None:
+        if m.parked is not None:
+            p = m.parked
+            return Leg(p.r2, p.dst, p.land)
+        if not m.steps:
+            return None
+        kind, d = m.steps[0]
+        if kind == "cross":
+            return Leg(cross_rack(m.at, m.dst), m.at, m.dst)
+        land = Needle(m.at.bed, m.at.index + d)
+        sliders = self.profile.sliders
+        for r1, r2 in _shift_racks(d, m.at.bed == "f", self.limit):
+            if m.at.bed == "f":
+                hold = Needle("bs" if sliders else "b", m.at.index - r1)
+            else:
+                hold = Needle("fs" if sliders else "f", m.at.index + r1)
+            if 1 <= hold.index <= self.profile.needles and not self.loops.get(hold):
+                return Leg(r1, m.at, hold, True, r2, land)
+        return None
+
+    def _can_land(self, m: Move, leg: Leg, plan: list[Move], stack_ok: set[Needle]) -> bool:
+        here = self.loops.get(leg.dst, 0)
+        if here == 0:
+            return True
+        if leg.to_hold or leg.dst != m.dst:
+            return False  # holds and intermediate hooks must be empty
+        arrived = sum(1 for o in plan if o is not m and o.at == leg.dst and o.done)
+        waiting = any(o.at == leg.dst and not o.done for o in plan if o is not m)
+        if waiting:
+            return False  # a loop that still has to leave
+        if here > arrived and leg.dst not in stack_ok:
+            return False
+        return here + self.loops.get(leg.src, 0) <= self.profile.max_stacked
+
+    def _do(self, m: Move, leg: Leg, where: str) -> None:
+        self.b.rack(leg.rack)
+        self.b.xfer(leg.src, leg.dst)
+        n = self.loops.pop(leg.src, 0)
+        self.loops[leg.dst] = self.loops.get(leg.dst, 0) + n
+        if self.loops[leg.dst] > self.profile.max_stacked:
+            raise ScheduleError(f"{where}: {self.loops[leg.dst]} loops would stack on "
+                                f"{leg.dst} (max_stacked {self.profile.max_stacked})")
+        if leg.to_hold:
+            m.steps.pop(0)
+            m.parked = leg
+        elif m.parked is not None:
+            m.parked = None
+            m.at = leg.dst
+        else:
+            m.steps.pop(0)
+            m.at = leg.dst
