@@ -12,6 +12,7 @@ import pytest
 from planner import dec
 from planner.constraints import (
     ConstraintConflictError,
+    ConstraintError,
     ConstraintSet,
     FaceIndex,
     LevelSet,
@@ -369,3 +370,22 @@ def test_shared_cylinder_with_the_pipeline_guidance_forms(shared):
     (m_w,) = s.wale.integers.values()
     assert abs(m_w) == round(top.length / Pw)  # ∮ω_w = ± loop length (chords)
     assert s.course.proven_optimal and s.wale.proven_optimal
+
+
+def test_placement_from_the_far_loop_puts_the_stripe_centre_on_the_point():
+    m = cylinder(14, AROUND, height=3.0, jitter=0.3, seed=8)
+    wc, _ = cylinder_forms(m)
+    w = dec.energy_weights(m)
+    P = 0.37
+    q = SurfacePoint(face_id(9, 4), (0.5, 0.2, 0.3))
+    far = StripePlacement(q, from_loop=1, name="far")
+    system = compile_system(m, ConstraintSet((far,)), "course", P)
+    sol = solve_form(m, wc, w, system, P)
+    check_solution(m, system, sol)
+    # measure α(q) from the root loop with a separate row
+    probe = compile_system(m, ConstraintSet((StripePlacement(q, name="probe"),)), "course", P)
+    row = probe.integer_rows[probe.integer_labels.index("probe")]
+    alpha = float((probe.A @ sol.sigma)[row])
+    assert (alpha - P / 4 + P / 2) % P - P / 2 == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(ConstraintError, match="needs boundary_tight = true"):
+        compile_system(m, ConstraintSet((far,), boundary_tight=False), "course", P)

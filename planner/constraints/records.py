@@ -128,7 +128,9 @@ class StripePlacement:
     """Stripe placement (§3.2.4, 4f): ``∫_γ σ = P k + P/4`` with a free integer k, on a path from
     boundary loop ``from_loop`` (the root loop if None) to ``point``, so a stripe centre passes
     through the point. The point may lie inside a singular face (Knöppel interpolant), but not
-    at its barycentre. Course form only (the wale texture is not constant on a boundary)."""
+    at its barycentre. Course form only (the wale texture is not constant on a boundary).
+    From a loop other than the root the offset is ``−P/4``: boundary-tight stripes put that
+    loop at α ≡ P/2, so the point still gets α ≡ P/4 (this needs boundary_tight on)."""
 
     point: SurfacePoint
     from_loop: int | None = None
@@ -140,8 +142,16 @@ class StripePlacement:
             raise sb.error(self.label, "stripe placement applies to the course form only "
                                        "(set form = \"course\")")
         edges, coefs = sb.placement_row(self.point, self.from_loop, self.label)
-        sb.add_row(edges, coefs, sb.period / 4.0, f"{self.label}: ∫γσ = Pk + P/4",
-                   integer=self.label)
+        if self.from_loop is None or self.from_loop == sb.root_loop:
+            sb.add_row(edges, coefs, sb.period / 4.0, f"{self.label}: ∫γσ = Pk + P/4",
+                       integer=self.label)
+        elif not sb.tight:
+            raise sb.error(self.label, f"a placement path from loop {self.from_loop} (not the "
+                                       f"root loop {sb.root_loop}) needs boundary_tight = true, "
+                                       "which fixes that loop's level; or start at the root")
+        else:
+            sb.add_row(edges, coefs, -sb.period / 4.0, f"{self.label}: ∫γσ = Pk − P/4 "
+                       f"(from loop {self.from_loop} at P/2)", integer=self.label)
 
     @property
     def label(self) -> str:

@@ -138,6 +138,7 @@ class SystemBuilder:
         self._face_entries(face_entries)
         self.singular = set(self.free) | set(int(f) for f in np.nonzero(self.face_index)[0])
         self.root_loop = root_loop
+        self.tight = False  # boundary-tight rows present (non-root loops at α ≡ P/2)
         if mesh.loops:
             self.loops((root_loop,), "root_loop")
 
@@ -371,6 +372,8 @@ def compile_system(mesh: Mesh, constraints: ConstraintSet | Sequence[Constraint]
     entries = cset.for_form(form)
     faces = [c for c in entries if isinstance(c, FaceIndex)]
     sb = SystemBuilder(mesh, form, period, faces, cset.root_loop, cset.source)
+    sb.tight = any(isinstance(c, BoundaryTight) and c.root_loop in (None, cset.root_loop)
+                   for c in entries)
     sb.face_rows()
     for c in entries:
         if not isinstance(c, FaceIndex):

@@ -26,7 +26,7 @@ Schema, by example::
 
     [[placement]]              # ∫ from a boundary to the point = Pk + P/4 (course only)
     point = {face = 7, bary = [0.2, 0.3, 0.5]}
-    from_loop = 0              # optional, default the root loop
+    from_loop = 0              # optional, default the root loop (another loop: offset −P/4)
 
     [[alignment]]              # the polyline is a piece of one level set (brush)
     points = [{edge = [3, 4], t = 0.5}, {edge = [4, 15], t = 0.25}]
