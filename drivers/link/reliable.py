@@ -124,7 +124,7 @@ class ReliableLink:
 
     def __init__(self, transport: Transport, *, initiator: bool = True, window: int = 16,
                  max_payload: int = 1024, max_message: int = 1 << 20, fec: str = "auto",
-                 initial_rto: float = 1.0, min_rto: float = 0.02, max_rto: float = 3.0,
+                 initial_rto: float = 1.0, min_rto: float = 0.02, max_rto: float = 1.0,
                  dead_after: float = 15.0,
                  accept_kinds: Container[int] | None = None, poll: float = 0.01,
                  version: tuple[int, int] = PROTOCOL_VERSION, seed: int | None = None):
@@ -594,6 +594,12 @@ class ReliableLink:
         for seq, out in self._out.items():
             if not out.sacked and out.count and out.order < self._delivered_order:
                 self._retransmit(seq)
+        # a repeated acknowledgement that does not move: the oldest frame is missing; resend it
+        # after one round trip instead of waiting for the full timer (window-full stalls)
+        head = self._out.get(self._tx_base)
+        if (head is not None and frame.ack == self._tx_base and head.count and not head.queued
+                and time.monotonic() - head.last_sent > (self._rtt.srtt or self._rtt.rto)):
+            self._retransmit(self._tx_base)
 
     def _on_nak(self) -> None:
         # the damaged frame is the next one sent after the last one known to have arrived
@@ -611,8 +617,8 @@ class ReliableLink:
         # long frames die on a line that loses bytes (FEC cannot repair a deletion): halve the
         # fragment size while most frames need resending, grow it back slowly when clean
         self._loss += ((1.0 if was_lost else 0.0) - self._loss) / 16
-        if self._loss > 0.4 and self._frag > 64:
-            self._frag = max(64, self._frag // 2)
+        if self._loss > 0.4 and self._frag > 32:
+            self._frag = max(32, self._frag // 2)
             self._loss = 0.25
             self._clean_acks = 0
         elif self._loss < 0.1 and self._frag < self.max_payload:
