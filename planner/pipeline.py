@@ -5,8 +5,9 @@
 
 * ``forms.npz`` (``planner.export.forms``), ``report.json`` (``planner.export.report``),
   ``stripes.obj`` + ``stripes.mtl`` + ``stripes_texture.png`` and ``stripes.png``;
-* when the later stages exist in this tree: ``knitgraph.txt`` and ``knitgraph.png`` (tracing,
-  ``planner.trace``), the knittability check, and ``program.k`` (``planner.schedule``).
+* ``knitgraph.txt`` and ``knitgraph.png`` (tracing, ``planner.trace``; S2 traces as it
+  iterates), the knittability check with edge-length statistics, and ``program.k``
+  (``planner.schedule``) when the graph is knittable (``knit=False`` stops after the forms).
 
 Conventions: lengths in millimetres (the mesh after ``scale``). ``course_height`` is the
 spacing of knit-graph rows, the course period ``P_c``; ``wale_width`` the wale period ``P_w``
@@ -19,8 +20,8 @@ the clamped cotan weights of ``planner.dec.energy_weights``.
 
 from __future__ import annotations
 
-import importlib.util
 import time
+import tomllib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
@@ -85,24 +86,7 @@ class PlanResult:
     artefacts: dict[str, Path] = field(default_factory=dict)
     trace: Any = None  # planner.trace.TraceResult when traced
     check: Any = None  # planner.knitgraph.check.CheckReport when checked
-    program: Any = None  # the scheduled program when scheduled
-
-
-def optional(module: str, attr: str) -> Any:
-    """``module.attr`` if that module and name exist in this tree, else None (later stages are
-    wired only when present). Errors inside an existing module propagate."""
-    try:
-        if importlib.util.find_spec(module) is None:
-            return None
-    except ModuleNotFoundError:
-        return None
-    try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        if exc.name and module.startswith(exc.name):
-            return None
-        raise
-    return getattr(mod, attr, None)
+    program: Any = None  # planner.schedule.ScheduleResult (.program) when scheduled
 
 
 class _Stages:
@@ -148,32 +132,43 @@ def plan_mesh(mesh_or_path: Mesh | str | Path, params: PlanParams, out_dir: str 
     with st.stage("guidance", "guidance forms ω_c, ω_w"):
         omega_c, omega_w = guidance_forms(mesh, h)
         weights = energy_weights(mesh)
-    with st.stage("constraints", "compiling constraints"):
-        systems = _compile(mesh, params)
-    solutions = {}
-    for form, omega in (("course", omega_c), ("wale", omega_w)):
-        with st.stage(f"solve {form}", f"{params.strategy.upper()} solve of σ_{form[0]}"):
-            solutions[form] = _solve(mesh, systems[form], omega, weights, params, progress)
-    forms = _forms(mesh, h, solutions, params)
-    for form, sol in solutions.items():
-        P = params.course_height if form == "course" else params.wale_width
-        curl = d1(mesh) @ sol.sigma / P
-        worst, row = _worst_row(systems[form], sol)
-        report.forms[form] = FormReport(
-            period=P, objective=sol.objective, integers=sol.n_integers,
-            integer_values=dict(sol.integers),
-            singular_faces=[int(f) for f in np.nonzero(getattr(forms, f"k_{form}"))[0]],
-            max_residual=worst, max_residual_row=row,
-            integrality=float(np.abs(curl - np.rint(curl)).max()) if len(curl) else 0.0,
-            optimal=bool(sol.proven_optimal),
-            solver={"seconds": sol.seconds, "lower_bound": sol.lower_bound,
-                    "nodes": sol.nodes, "rows": systems[form].n_rows})
+    with st.stage("constraints", "reading and compiling constraints"):
+        cset = _constraint_set(mesh, params)
+        systems = {} if params.strategy == "s2" else _compile(mesh, cset, params)
+    traced = None
+    solved: dict[str, _Solved] = {}
+    if params.strategy == "s1":
+        from planner.solve import solve_form
+
+        for form, omega in (("course", omega_c), ("wale", omega_w)):
+            with st.stage(f"solve {form}", f"S1 solve of σ_{form[0]}"):
+                sys_ = systems[form]
+                sol = solve_form(mesh, omega, weights, sys_, sys_.period, progress=progress)
+                solved[form] = _Solved(sol.sigma, sol.objective, sol.lower_bound,
+                                       bool(sol.proven_optimal), sol.seconds, sol.nodes)
+    else:
+        from planner.s2 import plan_s2
+
+        with st.stage("solve s2", "S2: irregularity placement and helix elimination"):
+            r = plan_s2(mesh, omega_c, omega_w, cset, params.course_height, params.wale_width,
+                        time=h, weights=weights, progress=progress)
+        systems = {"course": r.course_system, "wale": r.wale_system}
+        solved = {"course": _Solved(r.sigma_c, r.objective_c, r.lower_bound_c, False, r.seconds),
+                  "wale": _Solved(r.sigma_w, r.objective_w, r.lower_bound_w, False, r.seconds)}
+        traced = (r.trace, r.check)
+        report.extra["s2"] = {"iterations": [entry.to_dict() for entry in r.log],
+                              "helices_before": r.helices_before,
+                              "helices_after": r.helices_after, "cycles": len(r.cycles)}
+    forms = _forms(mesh, h, solved, params)
+    for form in ("course", "wale"):
+        report.forms[form] = _form_report(mesh, systems[form], solved[form],
+                                          getattr(forms, f"k_{form}"))
     result = PlanResult(out, mesh, forms, report)
     try:
         with st.stage("export", "forms.npz, stripes.obj, stripes.png"):
             _export(result, params)
         if params.knit:
-            _knit_stages(result, params, st, progress)
+            _knit_stages(result, params, st, progress, traced)
     finally:
         report.artefacts = {k: p.name for k, p in result.artefacts.items()}
         write_report(out / "report.json", report)
@@ -181,48 +176,63 @@ def plan_mesh(mesh_or_path: Mesh | str | Path, params: PlanParams, out_dir: str 
     return result
 
 
-def _compile(mesh: Mesh, params: PlanParams) -> dict[str, Any]:
-    from planner.constraints.system import ConstraintSet, compile_system
+@dataclass
+class _Solved:
+    """One solved form, whichever strategy produced it."""
+
+    sigma: np.ndarray
+    objective: float
+    lower_bound: float
+    optimal: bool
+    seconds: float
+    nodes: int = 0
+
+
+def _constraint_set(mesh: Mesh, params: PlanParams) -> Any:
+    """The user's constraints (or none) with the automatic ones; the course texture is rooted
+    on the first start loop unless the file's ``[options] root_loop`` says otherwise."""
+    from dataclasses import replace
+
+    from planner.constraints import ConstraintSet
 
     root = params.start[0]
-    if params.constraints is not None:
-        cset = _read_constraints(params.constraints, mesh, root)
-    else:
-        cset = ConstraintSet(root_loop=root)
+    if params.constraints is None:
+        return ConstraintSet(root_loop=root)
+    from planner.constraints.tomlfile import load_constraints
+
+    cset = load_constraints(params.constraints, mesh)
+    with open(params.constraints, "rb") as fh:  # already parsed once, so this cannot fail
+        given = tomllib.load(fh).get("options", {})
+    return cset if "root_loop" in given else replace(cset, root_loop=root)
+
+
+def _compile(mesh: Mesh, cset: Any, params: PlanParams) -> dict[str, Any]:
+    from planner.constraints import compile_system
+
     return {"course": compile_system(mesh, cset, "course", params.course_height),
             "wale": compile_system(mesh, cset, "wale", params.wale_width)}
 
 
-def _read_constraints(path: str, mesh: Mesh, root: int) -> Any:
-    read_constraints = optional("planner.constraints.tomlfile", "read_constraints")
-    if read_constraints is None:
-        raise InputError(f"{path}: constraints files are not supported by this build yet "
-                         "(planner.constraints.tomlfile.read_constraints is missing)")
-    return read_constraints(path, mesh, root_loop=root)
-
-
-def _solve(mesh: Mesh, system: Any, omega: np.ndarray, weights: np.ndarray,
-           params: PlanParams, progress: Progress) -> Any:
-    """One form's ``planner.solve.FormSolution`` (S1 exact, or the S2 strategy)."""
-    if params.strategy == "s2":
-        solve_s2 = optional("planner.s2", "solve_form_s2")
-        if solve_s2 is None:
-            raise InputError("--strategy s2 is not available in this build (planner.s2 is "
-                             "missing); use s1")
-        return solve_s2(mesh, omega, weights, system, system.period, progress=progress)
-    from planner.solve import solve_form
-
-    return solve_form(mesh, omega, weights, system, system.period, progress=progress)
-
-
-def _worst_row(system: Any, sol: Any) -> tuple[float, str]:
-    """(largest |A σ + C k − b|, its row label)."""
-    k = np.array([sol.integers[lab] for lab in system.integer_labels], dtype=float)
+def _form_report(mesh: Mesh, system: Any, sol: _Solved, k_faces: np.ndarray) -> FormReport:
+    """Residuals of every row with the integers read back from σ (``a·σ − P k = b``)."""
+    P = system.period
+    rows = system.integer_rows
+    k = np.rint((system.A[rows] @ sol.sigma - system.b[rows]) / P) if len(rows) else np.zeros(0)
     r = np.abs(system.residual(sol.sigma, k))
-    if len(r) == 0:
-        return 0.0, ""
-    i = int(np.argmax(r))
-    return float(r[i]), system.row_labels[i]
+    worst = int(np.argmax(r)) if len(r) else 0
+    faces = system.integer_faces
+    values = {lab: int(v) for lab, v, f in zip(system.integer_labels, k, faces, strict=True)
+              if f < 0 or v != 0}  # every path/loop integer; face integers only when non-zero
+    curl = d1(mesh) @ sol.sigma / P
+    return FormReport(
+        period=P, objective=sol.objective, integers=system.n_integers, integer_values=values,
+        singular_faces=[int(f) for f in np.nonzero(k_faces)[0]],
+        max_residual=float(r[worst]) if len(r) else 0.0,
+        max_residual_row=system.row_labels[worst] if len(r) else "",
+        integrality=float(np.abs(curl - np.rint(curl)).max()) if len(curl) else 0.0,
+        optimal=sol.optimal,
+        solver={"seconds": sol.seconds, "lower_bound": sol.lower_bound, "nodes": sol.nodes,
+                "rows": system.n_rows})
 
 
 def _forms(mesh: Mesh, h: np.ndarray, sol: dict[str, Any], params: PlanParams) -> PlanForms:
@@ -271,19 +281,22 @@ def _export(result: PlanResult, params: PlanParams) -> None:
                             "stripes.png for the seam")
 
 
-def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: Progress
-                 ) -> None:
-    """Trace → check → schedule, each only when its module exists in this tree."""
-    report, out, forms = result.report, result.out_dir, result.forms
-    trace_knitgraph = optional("planner.trace", "trace_knitgraph")
-    if trace_knitgraph is None:
-        report.skipped["trace"] = "planner.trace is not in this build"
-        return
+def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: Progress,
+                 traced: tuple[Any, Any] | None) -> None:
+    """Trace (unless S2 already did) → check → schedule → ``program.k``."""
     from planner.knitgraph import write_knitgraph
+    from planner.knitgraph.check import check_knitgraph
+    from planner.knitgraph.render import write_knitgraph_png
+    from planner.knitgraph.stats import edge_stats
+    from planner.trace import trace_knitgraph
 
+    report, out, forms, mesh = result.report, result.out_dir, result.forms, result.mesh
     with st.stage("trace", "tracing level sets into a knit graph"):
-        tr = trace_knitgraph(result.mesh, forms.sigma_course, forms.sigma_wale,
-                             forms.period_course, forms.period_wale, forms.time, progress)
+        if traced is None:
+            tr = trace_knitgraph(mesh, forms.sigma_course, forms.sigma_wale,
+                                 forms.period_course, forms.period_wale, forms.time, progress)
+        else:
+            tr = traced[0]
         result.trace = tr
         write_knitgraph(tr.graph, out / "knitgraph.txt")
         result.artefacts["knitgraph"] = out / "knitgraph.txt"
@@ -291,21 +304,14 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
                                  "wale_polylines": tr.wale_polylines,
                                  "increases": tr.increases, "decreases": tr.decreases,
                                  "warnings": list(tr.warnings)}
-        edge_stats = optional("planner.knitgraph.stats", "edge_stats")
-        if edge_stats is not None:
-            report.extra["edge_stats"] = _as_dict(edge_stats(tr.graph))
-        else:
-            report.skipped["edge_stats"] = "planner.knitgraph.stats is not in this build"
-        write_knitgraph_png = optional("planner.knitgraph.render", "write_knitgraph_png")
-        if params.render and write_knitgraph_png is not None:
-            write_knitgraph_png(tr.graph, out / "knitgraph.png")
+        report.extra["edge_stats"] = edge_stats(tr.graph, forms.period_course,
+                                                forms.period_wale).to_dict()
+        if params.render:
+            write_knitgraph_png(tr.graph, out / "knitgraph.png", mesh=mesh,
+                             node_faces=tr.node_faces)
             result.artefacts["knitgraph_png"] = out / "knitgraph.png"
-        elif params.render:
-            report.skipped["knitgraph_png"] = "planner.knitgraph.render is not in this build"
-    from planner.knitgraph.check import check_knitgraph
-
     with st.stage("check", "knittability and helices"):
-        chk = check_knitgraph(tr.graph, tr.row_ends)
+        chk = check_knitgraph(tr.graph, tr.row_ends) if traced is None else traced[1]
         result.check = chk
         report.extra["check"] = chk.to_dict()
     if not chk.ok:
@@ -313,24 +319,13 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
         raise PlanError("the knit graph is not knittable: " + "; ".join(chk.lines(limit=5))
                         + " (see report.json; helices need level-set or helix-elimination "
                         "constraints, or --strategy s2)")
-    schedule_knitgraph = optional("planner.schedule", "schedule_knitgraph")
-    if schedule_knitgraph is None:
-        report.skipped["schedule"] = "planner.schedule is not in this build"
-        return
+    from planner.knitout import write_knitout
     from planner.profile import load_profile
+    from planner.schedule import schedule_knitgraph
 
     with st.stage("schedule", "scheduling onto the V-bed"):
-        profile = load_profile(params.profile)
-        sched = schedule_knitgraph(tr.graph, profile, out_path=out / "program.k",
-                                   progress=progress)
+        sched = schedule_knitgraph(tr.graph, load_profile(params.profile), progress=progress)
+        write_knitout(sched.program, out / "program.k")
         result.program = sched
-        if (out / "program.k").is_file():
-            result.artefacts["program"] = out / "program.k"
-
-
-def _as_dict(x: Any) -> Any:
-    if hasattr(x, "to_dict"):
-        return x.to_dict()
-    if hasattr(x, "__dataclass_fields__"):
-        return asdict(x)
-    return x
+        result.artefacts["program"] = out / "program.k"
+        report.extra["schedule"] = sched.figures()

@@ -114,14 +114,87 @@ def test_report_json(planned):
     assert rep["artefacts"]["forms"] == "forms.npz"
 
 
-def test_traced_knit_graph_when_the_tracer_exists(planned):
+def test_knit_graph_and_program(planned):
+    from planner.knitgraph import read_knitgraph
+    from planner.knitout import read_knitout
+
     _, out, _, _ = planned
     rep = json.loads((out / "report.json").read_text())
-    if "trace" in rep["skipped"]:
-        pytest.skip("planner.trace is not in this tree")
-    assert (out / "knitgraph.txt").is_file()
+    assert rep["skipped"] == {}
+    assert [s["name"] for s in rep["stages"]][7:] == ["trace", "check", "schedule"]
+    graph = read_knitgraph(out / "knitgraph.txt")
+    assert graph.n == rep["extra"]["trace"]["nodes"] > 0
+    assert rep["extra"]["check"]["ok"] is True and rep["extra"]["check"]["open_rows"] == 0
+    assert rep["extra"]["edge_stats"]["course"]["count"] > 0
+    assert (out / "knitgraph.png").stat().st_size > 0
+    program = read_knitout(out / "program.k")
+    assert len(program.instructions) > 0
+    assert rep["extra"]["schedule"]["nodes"] == graph.n
+
+
+FIG6 = """
+[[face_index]]
+face = {a}
+index = 1
+
+[[face_index]]
+face = {b}
+index = -1
+
+[[level_set]]
+name = "join-pair"
+vertices = [{va}, {vb}]
+"""
+
+
+def test_constraints_file_pair_joined_by_a_level_set(tube, tmp_path, capsys):
+    """The paper's Fig. 6 setting: a +1/−1 course pair at one height on opposite sides of a
+    tube, joined by a level-set path, gives one short row and no helix."""
+    _, obj, mesh = tube
+    a, b = 2 * (6 * 16 + 0), 2 * (6 * 16 + 8)  # faces of ring 6 at angles 0 and π
+    cons = tmp_path / "c.toml"
+    cons.write_text(FIG6.format(a=a, b=b, va=mesh.faces[a][1], vb=mesh.faces[b][0]))
+    out = tmp_path / "out"
+    assert main(["plan", str(obj), "--start", "0", "--end", "1", "--course-height", "2.5",
+                 "--wale-width", "3", "--constraints", str(cons), "--no-render",
+                 "--out", str(out)]) == 0, capsys.readouterr().err
+    rep = json.loads((out / "report.json").read_text())
+    course = rep["forms"]["course"]
+    assert course["singular_faces"] == [a, b]
+    assert course["max_residual"] <= 1e-9 * 2.5
+    with np.load(out / "forms.npz") as f:
+        assert f["k_course"][a] == 1 and f["k_course"][b] == -1
+    assert rep["extra"]["check"]["ok"] is True and rep["extra"]["check"]["open_rows"] == 1
+
+
+def test_constraints_file_root_loop_and_errors(tube, tmp_path, capsys):
+    _, obj, _ = tube
+    base = ["plan", str(obj), "--start", "0", "--end", "1", "--course-height", "2.5",
+            "--wale-width", "3", "--forms-only", "--no-render"]
+    root = tmp_path / "root.toml"
+    root.write_text("[options]\nroot_loop = 1\n")
+    assert main(base + ["--constraints", str(root), "--out", str(tmp_path / "a")]) == 0
+    rep = json.loads((tmp_path / "a" / "report.json").read_text())
+    assert list(rep["forms"]["course"]["integer_values"]) == ["boundary_tight: loop 1→0"]
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[[face_index]]\nface = 99999\nindex = 1\n")
+    assert main(base + ["--constraints", str(bad), "--out", str(tmp_path / "b")]) == 3
+    err = capsys.readouterr().err
+    assert "face_index[0]" in err and "99999" in err
+    assert main(base + ["--constraints", str(tmp_path / "none.toml"), "--out",
+                        str(tmp_path / "c")]) == 3
+
+
+def test_strategy_s2(tube, tmp_path, capsys):
+    _, obj, mesh = tube
+    assert main(["plan", str(obj), "--start", "0", "--end", "1", "--course-height", "2.5",
+                 "--wale-width", "3", "--strategy", "s2", "--no-render",
+                 "--out", str(tmp_path)]) == 0, capsys.readouterr().err
+    rep = json.loads((tmp_path / "report.json").read_text())
+    assert "solve s2" in [s["name"] for s in rep["stages"]]
+    assert rep["extra"]["s2"]["helices_after"] == 0
+    assert rep["forms"]["course"]["integers"] >= mesh.n_faces  # every face index is free
     assert rep["extra"]["check"]["ok"] is True
-    assert rep["extra"]["trace"]["nodes"] > 0
 
 
 def test_plan_mesh_on_a_cap_with_an_end_vertex(tmp_path):
