@@ -25,10 +25,14 @@ Choices the paper leaves open, made here:
   the check reports it) and counted in ``warnings``.
 * **Increases and decreases** come from wale polylines that end at the centre of a wale
   singular face: a wale ending there going up links its last node u to the nearest (3-D
-  distance) wale successor of u's row neighbours that still has a free col_in slot (a
-  decrease); a wale starting there links the nearest wale predecessor of the first node's row
-  neighbours with a free col_out slot to it (an increase). Course polylines ending at a centre
-  are the short-row ends and need no fix-up.
+  distance) wale successor of u's row neighbours (then of the next ones out) that still has a
+  free col_in slot (a decrease); a wale starting there links the nearest wale predecessor of
+  the first node's row neighbours with a free col_out slot to it (an increase). Course
+  polylines ending at a centre are the short-row ends and need no fix-up.
+* **Touches.** Where a wale crosses one course row twice in a row and one of the crossings is
+  downward, it only touches the row and turns back (near wale singularities): no wale edge is
+  made there, and the two sides end as at a singular centre (same fix-up). Two upward
+  crossings of one row are a helix and stay linked, so the check reports it.
 * **Slot order.** Where a node has two col_in or two col_out, slot 0 is the one earlier along
   the row direction.
 """
@@ -49,6 +53,7 @@ from planner.trace.polylines import Polyline, chain_pieces
 from planner.trace.texture import StripeTexture, TraceError, integrate, lifted_values
 
 MERGE_TOL = 1e-7  # × min(P_c, P_w)
+TOUCH = -2  # a wale end made by splitting where the wale touches a row
 
 
 @dataclass
@@ -100,7 +105,7 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     if closed_wales:
         warnings.append(f"{closed_wales} closed wale(s): the wale field winds around itself")
     progress("trace", 0.5, f"{len(lc)} course and {len(lw)} wale polylines; placing nodes")
-    nodes = _nodes(mesh, pc, pw, lc, lw, min(period_c, period_w) * MERGE_TOL)
+    nodes = _nodes(mesh, pc, pw, lc, lw, min(period_c, period_w) * MERGE_TOL, grad)
     graph, faces, bary, n_inc, n_dec, w = _assemble(mesh, nodes, lc, lw)
     warnings += w
     row_of = graph.row_of()
@@ -183,13 +188,15 @@ def _segment_hits(a: np.ndarray, b: np.ndarray) -> list[tuple[int, float, int, f
 
 
 def _nodes(mesh: Mesh, pc: list[Piece], pw: list[Piece], lc: list[Polyline],
-           lw: list[Polyline], tol: float) -> dict[str, np.ndarray]:
+           lw: list[Polyline], tol: float, grad: np.ndarray) -> dict[str, np.ndarray]:
+    """Course ∩ wale points. ``up`` says whether the wale, walked in its direction, crosses
+    the course level upward (along ∇α of the face) at the node."""
     cpoly, cpos, crev = _piece_params(lc, len(pc))
     wpoly, wpos, wrev = _piece_params(lw, len(pw))
     by_face_w: dict[int, list[int]] = {}
     for j, w in enumerate(pw):
         by_face_w.setdefault(w.face, []).append(j)
-    rec: list[tuple[int, np.ndarray, int, float, int, float]] = []
+    rec: list[tuple[int, np.ndarray, int, float, int, float, np.ndarray]] = []
     pairs = [(i, j) for i, c in enumerate(pc) for j in by_face_w.get(c.face, [])]
     simple = [(i, j) for i, j in pairs if len(pc[i].bary) == 2 and len(pw[j].bary) == 2]
     if simple:
@@ -212,8 +219,9 @@ def _nodes(mesh: Mesh, pc: list[Piece], pw: list[Piece], lc: list[Polyline],
             i, j = int(si[n]), int(sj[n])
             tc = cpos[i] + (1.0 - u[n] if crev[i] else u[n])
             tw = wpos[j] + (1.0 - v[n] if wrev[j] else v[n])
+            wd = (b1[n] - b0[n]) * (-1.0 if wrev[j] else 1.0)
             rec.append((pc[i].face, a0[n] + u[n] * (a1[n] - a0[n]), int(cpoly[i]), float(tc),
-                        int(wpoly[j]), float(tw)))
+                        int(wpoly[j]), float(tw), wd))
     for i, j in pairs:
         c, w = pc[i], pw[j]
         if len(c.bary) == 2 and len(w.bary) == 2:
@@ -224,7 +232,8 @@ def _nodes(mesh: Mesh, pc: list[Piece], pw: list[Piece], lc: list[Polyline],
             fw = (sb + v) / (len(w.bary) - 1)
             tc = cpos[i] + (1.0 - fc if crev[i] else fc)
             tw = wpos[j] + (1.0 - fw if wrev[j] else fw)
-            rec.append((c.face, b, int(cpoly[i]), tc, int(wpoly[j]), tw))
+            wd = (w.bary[sb + 1] - w.bary[sb]) * (-1.0 if wrev[j] else 1.0)
+            rec.append((c.face, b, int(cpoly[i]), tc, int(wpoly[j]), tw, wd))
     x = mesh.vertices[mesh.faces]
     kept: list[int] = []
     seen: dict[tuple[int, int], list[int]] = {}
@@ -248,6 +257,8 @@ def _nodes(mesh: Mesh, pc: list[Piece], pw: list[Piece], lc: list[Polyline],
         "cpar": np.array([rec[k][3] for k in kept]),
         "wpoly": np.array([rec[k][4] for k in kept], dtype=np.int64),
         "wpar": np.array([rec[k][5] for k in kept]),
+        "up": np.array([float(rec[k][6] @ x[rec[k][0]] @ grad[rec[k][0]]) > 0 for k in kept],
+                       dtype=bool),
     }
 
 
@@ -264,41 +275,72 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
             seq.append((ids[-1], ids[0]))
         for a, b in seq:
             g.row_out[a], g.row_in[b] = b, a
-    wale_ends: list[tuple[int, int, int]] = []  # (first node, last node, polyline)
+    # (first node, last node, face where the wale is born (or −1), face where it dies)
+    wale_ends: list[tuple[int, int, int, int]] = []
+    touches = 0
     for li, pl in enumerate(lw):
         ids = _sorted_on(nodes["wpoly"], nodes["wpar"], li)
-        seq = list(zip(ids[:-1], ids[1:], strict=True))
-        if pl.closed and len(ids) > 1:
-            seq.append((ids[-1], ids[0]))
-        for a, b in seq:
-            _link(g, a, b)
-        if len(ids):
-            wale_ends.append((ids[0], ids[-1], li))
+        if pl.closed:  # linked round as it is: the row graph turns cyclic and the check says so
+            for a, b in zip(ids, ids[1:] + ids[:1], strict=True):
+                if len(ids) > 1:
+                    _link(g, a, b)
+            continue
+        # split where two consecutive nodes lie on one course polyline and the wale crosses it
+        # downward at one of them: the wale only touches that row and turns back, so it gives
+        # no wale edge there; each side then ends like a wale at a singular centre (TOUCH) and
+        # gets the increase/decrease fix-up below. (Two upward crossings of one row are a
+        # helix and stay linked, so the check reports them.)
+        segs = [[ids[0]]] if ids else []
+        for a, b in zip(ids[:-1], ids[1:], strict=True):
+            if nodes["cpoly"][a] == nodes["cpoly"][b] and not (nodes["up"][a]
+                                                               and nodes["up"][b]):
+                touches += 1
+                segs.append([b])
+            else:
+                _link(g, a, b)
+                segs[-1].append(b)
+        for k, seg in enumerate(segs):
+            born = pl.start_face if k == 0 else TOUCH
+            dies = pl.end_face if k == len(segs) - 1 else TOUCH
+            wale_ends.append((seg[0], seg[-1], born, dies))
+    if touches:
+        warnings.append(f"{touches} wale(s) touch a row and turn back (split there)")
     n_inc = n_dec = 0
-    for first, last, li in wale_ends:
-        pl = lw[li]
-        if pl.end_face >= 0:  # wale dies at a centre going up: a decrease above ``last``
-            cand = [int(v) for nb in (g.row_in[last], g.row_out[last]) if nb != NONE
-                    for v in g.col_out[nb] if v != NONE and v != last
-                    and (g.col_in[v] != NONE).sum() < 2]
+    for first, last, born, dies in wale_ends:
+        if dies != -1:  # wale dies at a centre going up: a decrease above ``last``
+            above = [int(v) for nb in _row_near(g, last) for v in g.col_out[nb]
+                     if v != NONE and v != last]
+            cand = [v for v in above if (g.col_in[v] != NONE).sum() < 2]
             if cand and (g.col_out[last] != NONE).sum() < 2:
                 v = min(cand, key=lambda c: np.linalg.norm(g.positions[c] - g.positions[last]))
                 _link(g, last, v)
                 n_dec += 1
-            else:
-                warnings.append(f"wale ending in face {pl.end_face}: no node to decrease into")
-        if pl.start_face >= 0:  # wale born at a centre: an increase below ``first``
-            cand = [int(u) for nb in (g.row_in[first], g.row_out[first]) if nb != NONE
-                    for u in g.col_in[nb] if u != NONE and u != first
-                    and (g.col_out[u] != NONE).sum() < 2]
+            elif above:  # (no row above: the wale ends at the last row, nothing to join)
+                warnings.append(f"wale ending {_where(dies)}: no node to decrease into")
+        if born != -1:  # wale born at a centre: an increase below ``first``
+            below = [int(u) for nb in _row_near(g, first) for u in g.col_in[nb]
+                     if u != NONE and u != first]
+            cand = [u for u in below if (g.col_out[u] != NONE).sum() < 2]
             if cand and (g.col_in[first] != NONE).sum() < 2:
                 u = min(cand, key=lambda c: np.linalg.norm(g.positions[c] - g.positions[first]))
                 _link(g, u, first)
                 n_inc += 1
-            else:
-                warnings.append(f"wale born in face {pl.start_face}: no node to increase from")
+            elif below:
+                warnings.append(f"wale born {_where(born)}: no node to increase from")
     _order_slots(g)
     return g, nodes["face"], nodes["bary"], n_inc, n_dec, warnings
+
+
+def _row_near(g: KnitGraph, i: int) -> list[int]:
+    """The row neighbours of node i, then the next ones out (when the nearest are taken)."""
+    a, b = int(g.row_in[i]), int(g.row_out[i])
+    near = [n for n in (a, b) if n != NONE]
+    far = [int(g.row_in[a]) if a != NONE else NONE, int(g.row_out[b]) if b != NONE else NONE]
+    return near + [n for n in far if n != NONE and n != i and n not in near]
+
+
+def _where(face: int) -> str:
+    return "where it touches a row" if face == TOUCH else f"in face {face}"
 
 
 def _sorted_on(poly: np.ndarray, par: np.ndarray, li: int) -> list[int]:

@@ -1,0 +1,106 @@
+"""Knit-graph benchmark beside the paper's Table 1 (issue 3): S2 with automatic helix
+elimination on every open mesh in ../shared/meshes.
+
+Prints, per model: V, F, strategy, integer count (course form, as the paper counts), solve seconds (Knöppel start + fixed-integer
+solves + the helix loop, tracing included), S2 iterations, helices before/after, share of knit
+graph edges within 10 % of their target, nodes, objective and lower bound, and the knittability
+verdict. Periods are a fixed multiple of the median edge length (printed), so the number of
+stitches follows the mesh resolution. Run: ``.venv/bin/python benchmarks/knitgraph.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from planner.guidance import guidance_forms  # noqa: E402
+from planner.knitgraph.stats import edge_stats  # noqa: E402
+from planner.mesh.load import load_mesh  # noqa: E402
+from planner.s2 import plan_s2  # noqa: E402
+from planner.timefunction import harmonic_time  # noqa: E402
+
+SHARED = ROOT.parent / "shared" / "meshes"
+PAPER = {  # Table 1: strategy, V, F, integers, seconds
+    "curved-cylinder": ("S2", 54, 96, 97, "< 5"), "hemisphere": ("S2", 224, 384, 385, "40"),
+    "sock": ("S2", 279, 538, 98, "21"), "cactus": ("S2", 391, 736, 738, "35"),
+    "bunny": ("S2", 2669, 5228, 5230, "287"), "cylinder": ("S1", 270, 580, 3, "< 1"),
+}
+# name, file, how to pick the start/end (see _ends)
+MODELS = [
+    ("curved-cylinder", "generated/curved-cylinder-9x6.obj", "loops"),
+    ("cylinder", "generated/cylinder-27x10.obj", "loops"),
+    ("hemisphere", "generated/hemisphere-7x32.obj", "loops"),
+    ("hemisphere-bff", "hemisphere-bff.obj", "vertex"),
+    ("sock", "derived/sock2-tri.obj", "vertex"),
+    ("cactus", "misc-cactus.obj", "cactus"),
+    ("bunny", "derived/bunny-open-base.obj", "vertex"),
+]
+
+
+def _ends(mesh, how):
+    """(start loops, end loops, end vertex)."""
+    loops = mesh.loops
+    if how == "loops":  # start on the longer loop (the hemisphere band starts at the equator)
+        order = sorted(loops, key=lambda lp: -lp.length)
+        return [order[0].id], [lp.id for lp in order[1:]], None
+    if how == "cactus":  # trunk bottom (lowest loop) starts, the two arm tips end
+        order = sorted(loops, key=lambda lp: lp.centroid[np.argmax(np.ptp(mesh.vertices, 0))])
+        return [order[0].id], [lp.id for lp in order[1:]], None
+    start = loops[0]  # one opening: knit from it to the vertex farthest along the surface
+    i, j = mesh.edges.T
+    g = sp.csr_matrix((np.linalg.norm(mesh.vertices[j] - mesh.vertices[i], axis=1), (i, j)),
+                      shape=(mesh.n_vertices,) * 2)
+    dist = dijkstra(g, directed=False, indices=start.vertices, min_only=True)
+    return [start.id], [], int(np.argmax(dist))
+
+
+def run(factor: float, names: set[str] | None, max_iterations: int) -> None:
+    head = (f"{'model':16} {'strat':5} {'V':>5} {'F':>5} {'ints':>6} {'sec':>6} {'it':>3} "
+            f"{'hel0':>4} {'hel':>4} {'<10%':>6} {'crs':>6} {'wal':>6} {'nodes':>6} "
+            f"{'P':>7} {'obj':>9} {'lb':>9} ok   | paper: V F ints sec")
+    print(head)
+    print("-" * len(head))
+    for name, rel, how in MODELS:
+        if names and name not in names:
+            continue
+        mesh = load_mesh(SHARED / rel)
+        start, end, vtx = _ends(mesh, how)
+        h = harmonic_time(mesh, start, end, vtx)
+        oc, ow = guidance_forms(mesh, h)
+        lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
+        P = factor * float(np.median(lengths))
+        t0 = time.perf_counter()
+        res = plan_s2(mesh, oc, ow, None, P, P, time=h, max_iterations=max_iterations)
+        sec = time.perf_counter() - t0
+        st = edge_stats(res.trace.graph, P, P)
+        paper = PAPER.get(name)
+        ref = f"{paper[1]} {paper[2]} {paper[3]} {paper[4]} ({paper[0]})" if paper else "-"
+        print(f"{name:16} {'S2':5} {mesh.n_vertices:5d} {mesh.n_faces:5d} {res.course_system.n_integers:6d} "
+              f"{sec:6.2f} {len(res.log) - 1:3d} {res.helices_before:4d} {res.helices_after:4d} "
+              f"{100 * st.within:5.1f}% {100 * st.course.within:5.1f}% "
+              f"{100 * st.wale.within:5.1f}% {res.trace.graph.n:6d} {P:7.3g} "
+              f"{res.objective:9.4g} {res.lower_bound:9.3g} {'yes' if res.check.ok else 'NO '}"
+              f"  | {ref}", flush=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--factor", type=float, default=2.0,
+                    help="period as a multiple of the median edge length (default 2)")
+    ap.add_argument("--only", nargs="*", help="model names to run")
+    ap.add_argument("--max-iterations", type=int, default=10)
+    args = ap.parse_args()
+    run(args.factor, set(args.only) if args.only else None, args.max_iterations)
+
+
+if __name__ == "__main__":
+    main()
