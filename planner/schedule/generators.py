@@ -1,4 +1,4 @@
-"""Small knit graphs built in code: tubes, tapers, heels, splits and a helix (for tests and
+"""Small knit graphs built in code: tubes, tapers, heels, splits, merges and a helix (for tests and
 benchmarks).
 
 Conventions as in ``planner.knitgraph.graph``: rows run in ``row_out`` order, wale links go up
@@ -162,6 +162,34 @@ def split(around: int, trunk: int, branch: int) -> KnitGraph:
             row = gm.row(k, float(trunk + y), closed=True)
             gm.connect(below, row)
             below = row
+    return gm.graph()
+
+
+def merge(around: int, branch: int, trunk: int) -> KnitGraph:
+    """Two tubes of ``around`` nodes each (``branch`` rows, each cast on) that join into one
+    tube of twice the nodes (``trunk`` rows): the split turned upside down."""
+    gm = GraphMaker()
+    tops = []
+    for side in range(2):
+        below = None
+        for y in range(branch):
+            row = gm.row(around, float(y), closed=True, phase=side * around)
+            if below is not None:
+                gm.connect(below, row)
+            below = row
+        tops.append(below)
+    assert tops[0] is not None and tops[1] is not None
+    k = around
+    # the joined course runs along the first tube, then along the second
+    joined = gm.row(2 * k, float(branch), closed=True, width=2 * k)
+    lower = [tops[0][(i + k // 2) % k] for i in range(k)] + \
+        [tops[1][(i + k // 2) % k] for i in range(k)]
+    gm.connect(lower, joined)
+    below = joined
+    for y in range(1, trunk):
+        row = gm.row(2 * k, float(branch + y), closed=True)
+        gm.connect(below, row)
+        below = row
     return gm.graph()
 
 

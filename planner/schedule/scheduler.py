@@ -22,8 +22,9 @@ node) grouped in cycles (tubes) in yarn order, each laid on the beds by
 3. knit course 1 and course 2: round in a spiral for a closed row; there and back for a short
    row with a tuck (or a miss where a tuck would overfill a needle) on the next needle at each
    turn so no hole opens;
-4. a tube whose loops all belong to top nodes is finished: a chain bind-off by default, or
-   waste yarn then drop.
+4. a tube whose loops all belong to top nodes is finished: a chain bind-off round the tube by
+   default (a small top of at most ``CAP_CLOSE`` loops, a cap, is bound off front and back
+   alternately, which closes it), or waste yarn then drop.
 
 Yarns: the main carrier is the profile's first, brought in with ``inhook`` for each yarn of the
 yarn order, released after its first stitches (always before a transfer), taken out with
@@ -50,6 +51,18 @@ from planner.schedule.transfers import MovePlanner
 FINISHES = ("bind-off", "waste")
 WASTE_COURSES = 6  # courses of waste yarn that hold the last course before the drop
 TAIL_LOOPS = 2  # extra loops after a bind-off chain, so the operator has a tail to secure
+CAP_CLOSE = 8  # a top tube of at most this many loops is a cap: its bind-off closes it
+
+
+def _zigzag(needles: list[Needle]) -> list[Needle]:
+    """Front and back loops alternately, left to right: a bind-off in this order joins the
+    two beds, so the top of a cap closes instead of leaving a ring."""
+    front = sorted((n for n in needles if n.bed == "f"), key=lambda n: n.index)
+    back = sorted((n for n in needles if n.bed == "b"), key=lambda n: n.index)
+    out = []
+    for i in range(max(len(front), len(back))):
+        out += front[i:i + 1] + back[i:i + 1]
+    return out
 
 
 @dataclass
@@ -397,9 +410,10 @@ class _Scheduler:
                 self.loops[n] = 1
         else:
             # tuck cast-on on alternate needles, then the others: the yarn zigzags and holds
-            for parity in (0, 1):
+            # (the second round ends on the last slot, so course 2 follows on round the tube)
+            for parity in (1, 0):
                 for j, i in enumerate(course1):
-                    if j % 2 == parity:
+                    if (m - 1 - j) % 2 == parity:
                         v = post[i][1]
                         n = targets[i]
                         ops1[v] = self.b.tuck(self._direction(n, fwd1), n, c, node_tag(v, 1))
@@ -493,7 +507,9 @@ class _Scheduler:
         if self.finish == "bind-off":
             if not mine:
                 self._start_yarn(self.main)
-            self._bind_off(needles)
+            if m <= CAP_CLOSE:
+                needles = _zigzag(needles)
+            self._bind_off(needles, closing=m <= CAP_CLOSE)
         else:
             self._end_yarn()
             assert self.waste is not None
@@ -504,17 +520,18 @@ class _Scheduler:
         self._drop_cycle(cid)
         self.yarn = _Yarn()
 
-    def _bind_off(self, needles: list[Needle]) -> None:
+    def _bind_off(self, needles: list[Needle], *, closing: bool) -> None:
         c = self.yarn.carrier
         assert c is not None
-        self.b.comment(f"bind-off of {len(needles)} loops")
+        self.b.comment(f"{'closing ' if closing else ''}bind-off of {len(needles)} loops")
         for i, n in enumerate(needles):
-            self.b.knit(self._direction(n, True), n, c)
+            d = "+" if closing else self._direction(n, True)
+            self.b.knit(d, n, c)
             self.loops[n] = 1
             if i + 1 < len(needles):
                 self.mover.run_moves([(n, needles[i + 1])], "bind-off", {needles[i + 1]})
         last = needles[-1]
-        d = self._direction(last, True)
+        d = "+" if closing else self._direction(last, True)
         for k in range(TAIL_LOOPS):
             self.b.knit(d if k % 2 else ("-" if d == "+" else "+"), last, c)
         self.b.outhook(c)

@@ -9,6 +9,9 @@ at racking R the back needle ``b n`` faces ``f (n + R)``; a transfer needs an in
   the profile has sliders, else a free hook of the other bed): ``f n`` -> hold at racking r1,
   hold -> ``f (n + d)`` at racking r2 with r2 - r1 = d (front) or r1 - r2 = d (back). One round
   trip moves |d| <= 2·limit needles; longer moves are cut into round trips.
+* When that quick plan is blocked (no free holding needle, an occupied landing, a far cross),
+  the loop is routed through free needles by a shortest-path search: fewest transfers first,
+  then the gentlest racking (sum of R²).
 
 ``run_moves`` executes many moves together. Each round it asks every move for its next leg,
 keeps the legs whose landing needle is free (or holds only loops meant to end there, for a
@@ -19,6 +22,7 @@ as one transfer pass. It never stacks more than ``max_stacked`` loops and raises
 
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass, field
 
 from planner.knitout.program import Needle
@@ -44,10 +48,12 @@ class Move:
     at: Needle
     steps: list[tuple[str, int]] = field(default_factory=list)  # ("shift", d) | ("cross", 0)
     parked: Leg | None = None  # the leg that parked the loop on a hold
+    path: list[Leg] | None = None  # explicit legs, once the quick plan is blocked
 
     @property
     def done(self) -> bool:
-        return not self.steps and self.parked is None and self.at == self.dst
+        return (not self.steps and self.parked is None and not self.path
+                and self.at == self.dst)
 
 
 def cross_rack(a: Needle, b: Needle) -> int:
@@ -113,10 +119,14 @@ class MovePlanner:
         destination is in ``stack_ok`` (a decrease)."""
         plan = [self._plan(s, d, where) for s, d in moves if s != d]
         pending = [m for m in plan if not m.done]
+        escapes = 4 * len(pending)
         while pending:
             ready: dict[int, list[tuple[Move, Leg]]] = {}
             for m in pending:
                 leg = self._next_leg(m)
+                if leg is None or (leg.dst != m.dst and self.loops.get(leg.dst)):
+                    self._replan(m)
+                    leg = self._next_leg(m)
                 if leg is not None:
                     ready.setdefault(leg.rack, []).append((m, leg))
             progressed = False
@@ -130,12 +140,90 @@ class MovePlanner:
                 if progressed:
                     break
             if not progressed:
-                stuck = ", ".join(f"{m.at}->{m.dst}" for m in pending[:6])
-                raise ScheduleError(f"{where}: transfers block each other ({stuck}); the "
-                                    "layout needs free needles or a larger rack_limit")
+                escapes -= 1
+                if escapes < 0 or not self._escape(pending):
+                    stuck = ", ".join(f"{m.at}->{m.dst}" for m in pending[:6])
+                    kit = "with" if self.profile.sliders else "without"
+                    raise ScheduleError(
+                        f"{where}: the transfers of this course block each other ({stuck}) "
+                        f"at rack_limit {self.limit} {kit} sliders; this course needs "
+                        + ("a larger rack_limit" if self.profile.sliders else
+                           "sliders or a larger rack_limit"))
             pending = [m for m in pending if not m.done]
 
+    def _escape(self, pending: list[Move]) -> bool:
+        """Break a deadlock: step a loop that sits where another must go onto any free
+        needle it can reach (not a destination), then route everything again."""
+        wanted = {m.dst for m in pending}
+        order = sorted(pending, key=lambda m: m.at not in wanted)
+        for m in order:
+            front = m.at.is_front
+            for r in sorted(range(-self.limit, self.limit + 1), key=abs):
+                idx = m.at.index - r if front else m.at.index + r
+                if not 1 <= idx <= self.profile.needles:
+                    continue
+                nxt = Needle("b" if front else "f", idx)
+                if self.loops.get(nxt) or nxt in wanted:
+                    continue
+                m.steps, m.parked, m.path = [], None, [Leg(r, m.at, nxt)]
+                self._do(m, m.path[0], "escape")
+                return True
+        return False
+
+    def _replan(self, m: Move) -> None:
+        """Route the loop through free needles (fewest transfers, then gentlest racking)."""
+        path = self._route(m.at, m.dst)
+        if path is not None:
+            m.steps, m.parked, m.path = [], None, path
+
+    def _route(self, src: Needle, dst: Needle) -> list[Leg] | None:
+        lim = self.limit
+        lo = max(1, min(src.index, dst.index) - 2 * lim - 4)
+        hi = min(self.profile.needles, max(src.index, dst.index) + 2 * lim + 4)
+        sliders = self.profile.sliders
+        best: dict[Needle, int] = {src: 0}
+        prev: dict[Needle, tuple[Needle, int]] = {}
+        heap = [(0, 0, src)]
+        tick = 0
+        while heap:
+            cost, _, at = heapq.heappop(heap)
+            if at == dst:
+                break
+            if cost > best.get(at, cost):
+                continue
+            front = at.is_front
+            beds = ("b", "bs") if front else ("f", "fs")
+            if at.is_slider:
+                beds = ("b",) if front else ("f",)
+            elif not sliders:
+                beds = beds[:1]
+            for r in range(-lim, lim + 1):
+                idx = at.index - r if front else at.index + r
+                if not lo <= idx <= hi:
+                    continue
+                for bed in beds:
+                    nxt = Needle(bed, idx)
+                    if nxt != dst and self.loops.get(nxt):
+                        continue
+                    c = cost + 1000 + r * r
+                    if c < best.get(nxt, 1 << 60):
+                        best[nxt] = c
+                        prev[nxt] = (at, r)
+                        tick += 1
+                        heapq.heappush(heap, (c, tick, nxt))
+        if dst not in prev:
+            return None
+        legs: list[Leg] = []
+        at = dst
+        while at != src:
+            p, r = prev[at]
+            legs.append(Leg(r, p, at))
+            at = p
+        return legs[::-1]
+
     def _next_leg(self, m: Move) -> Leg | None:
+        if m.path:
+            return m.path[0]
         if m.parked is not None:
             p = m.parked
             return Leg(p.r2, p.dst, p.land)
@@ -159,8 +247,8 @@ class MovePlanner:
         here = self.loops.get(leg.dst, 0)
         if here == 0:
             return True
-        if leg.to_hold or leg.dst != m.dst:
-            return False  # holds and intermediate hooks must be empty
+        if leg.to_hold or leg.dst != m.dst or leg.dst.is_slider:
+            return False  # holds and intermediate needles must be empty
         arrived = sum(1 for o in plan if o is not m and o.at == leg.dst and o.done)
         waiting = any(o.at == leg.dst and not o.done for o in plan if o is not m)
         if waiting:
@@ -177,12 +265,13 @@ class MovePlanner:
         if self.loops[leg.dst] > self.profile.max_stacked:
             raise ScheduleError(f"{where}: {self.loops[leg.dst]} loops would stack on "
                                 f"{leg.dst} (max_stacked {self.profile.max_stacked})")
-        if leg.to_hold:
+        if m.path:
+            m.path.pop(0)
+        elif leg.to_hold:
             m.steps.pop(0)
             m.parked = leg
         elif m.parked is not None:
             m.parked = None
-            m.at = leg.dst
         else:
             m.steps.pop(0)
-            m.at = leg.dst
+        m.at = leg.dst
