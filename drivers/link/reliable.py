@@ -572,9 +572,9 @@ class ReliableLink:
         for _ in range(advance):
             out = self._out.pop(self._tx_base, None)
             if out is not None:
-                if out.count == 1:
+                if out.count == 1:  # Karn: only unambiguous frames give samples and order
                     self._rtt.sample(now - out.first_sent)
-                self._delivered_order = max(self._delivered_order, out.order)
+                    self._delivered_order = max(self._delivered_order, out.order)
                 self._adapt_frame_size(out.count > 1)
             self._tx_base = (self._tx_base + 1) % SEQ_MOD
         self._rtt.restore()
@@ -589,7 +589,8 @@ class ReliableLink:
                 out = self._out.get((frame.ack + 1 + i) % SEQ_MOD)
                 if out is not None and not out.sacked and out.count:
                     out.sacked = True
-                    self._delivered_order = max(self._delivered_order, out.order)
+                    if out.count == 1:
+                        self._delivered_order = max(self._delivered_order, out.order)
         # a frame sent before one the peer holds, but not held itself, was lost on the way
         for seq, out in self._out.items():
             if not out.sacked and out.count and out.order < self._delivered_order:

@@ -1,0 +1,200 @@
+"""The same link test over every way in: pty, TCP (socket://), knitsim:// and the pyusb backend.
+
+A device loop echoes every message; the host sends messages of many sizes, disconnects,
+reconnects, reattaches and goes on. Also: exclusive open, port discovery, serial errors.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from dataclasses import dataclass
+
+import pytest
+
+from drivers.link import LinkDisconnected, LinkError, ReliableLink
+from drivers.transports.discovery import find_ports, list_ports
+from drivers.transports.knitsim import Registry
+from drivers.transports.serial_port import open_serial
+from drivers.transports.usb_bulk import open_usb
+from simulators import serial_url
+from simulators.pty_endpoint import PtyEndpoint
+from simulators.tcp_endpoint import TcpEndpoint
+from simulators.usb_backend import SimUsbBackend
+
+
+class EchoDevice:
+    """A device loop: one responder link, reattached to every new transport."""
+
+    def __init__(self):
+        self.link: ReliableLink | None = None
+        self.lock = threading.Lock()
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def attach(self, transport):
+        with self.lock:
+            if self.link is None:
+                self.link = ReliableLink(transport, initiator=False)
+            else:
+                self.link.reattach(transport)
+
+    def _run(self):
+        while not self.stop.is_set():
+            link = self.link
+            if link is None:
+                self.stop.wait(0.01)
+                continue
+            try:
+                msg = link.receive(0.05)
+            except LinkError:
+                self.stop.wait(0.01)
+                continue
+            if msg is not None:
+                try:
+                    link.send(msg.kind, msg.payload[::-1], timeout=5)
+                except LinkError:
+                    pass
+
+    def close(self):
+        self.stop.set()
+        self.thread.join(2)
+        if self.link is not None:
+            self.link.close()
+
+
+@dataclass
+class Way:
+    open: object  # () -> Transport (host side)
+    close: object
+
+
+@pytest.fixture(params=["pty", "tcp", "knitsim", "usb"])
+def way(request):
+    dev = EchoDevice()
+    if request.param == "pty":
+        ep = PtyEndpoint()
+        dev.attach(ep.transport)
+        yield Way(lambda: open_serial(ep.path), ep.close)
+    elif request.param == "tcp":
+        ep = TcpEndpoint()
+        stop = threading.Event()
+
+        def accept_loop():
+            while not stop.is_set():
+                try:
+                    t = ep.accept(0.05)
+                except LinkDisconnected:
+                    return
+                if t is not None:
+                    dev.attach(t)
+
+        th = threading.Thread(target=accept_loop, daemon=True)
+        th.start()
+        yield Way(lambda: open_serial(ep.url), ep.close)
+        stop.set()
+        th.join(2)
+    elif request.param == "knitsim":
+        url = serial_url.register("echo-test", dev.attach)
+        yield Way(lambda: open_serial(url), None)
+        serial_url.unregister("echo-test")
+    else:
+        backend = SimUsbBackend(dev.attach)
+        yield Way(lambda: open_usb(0x1209, 0x4B53, backend=backend), None)
+    dev.close()
+
+
+def _exchange(host, sizes):
+    for i, size in enumerate(sizes):
+        payload = os.urandom(size)
+        host.send(0x40 + i % 8, payload, timeout=10)
+        got = host.receive(10)
+        assert got is not None, f"no echo for message {i} ({size} bytes): {host.stats}"
+        assert got.kind == 0x40 + i % 8 and got.payload == payload[::-1]
+
+
+def test_same_link_test_over_every_transport(way):
+    host = ReliableLink(way.open())
+    try:
+        host.wait_ready(5)
+        _exchange(host, [0, 1, 100, 1024, 1025, 5000, 20_000])
+        host._transport.close()  # the cable is pulled (host side)
+        with pytest.raises(LinkDisconnected):
+            for _ in range(100):
+                host.send(0x40, b"lost?", timeout=1)
+                host.receive(0.05)
+        host.reattach(way.open())
+        while host.receive(0.3) is not None:  # echoes of what crossed before the cut
+            pass
+        _exchange(host, [10, 3000])
+        assert host.stats.syncs >= 2 and host.stats.crc_errors == 0
+    finally:
+        host.close()
+        if way.close:
+            way.close()
+
+
+def test_pty_port_is_opened_exclusively():
+    with PtyEndpoint() as ep:
+        first = open_serial(ep.path)
+        try:
+            with pytest.raises(LinkDisconnected, match="cannot open"):
+                open_serial(ep.path)
+        finally:
+            first.close()
+
+
+def test_knitsim_url_errors_are_clear():
+    with pytest.raises(LinkDisconnected, match="no in-process device named 'ghost'"):
+        open_serial("knitsim://ghost")
+    reg = Registry()
+    with pytest.raises(ValueError, match="without '/'"):
+        reg.register("a/b", lambda t: None)
+    with pytest.raises(LinkError, match="no port given"):
+        open_serial("")
+
+
+def test_tcp_server_gone_is_a_disconnect():
+    ep = TcpEndpoint()
+    host = open_serial(ep.url)
+    dev = ep.accept(2)
+    dev.write(b"abc")
+    got = b""
+    for _ in range(20):
+        got += host.read(10, 0.1)
+    assert got == b"abc"
+    ep.close()
+    with pytest.raises(LinkDisconnected):
+        for _ in range(50):
+            host.read(10, 0.05)
+    host.close()
+
+
+@dataclass
+class FakePort:
+    device: str
+    description: str = ""
+    hwid: str = ""
+    vid: int | None = None
+    pid: int | None = None
+    serial_number: str | None = None
+
+
+def test_port_discovery_uses_the_injected_source():
+    ports = [FakePort("/dev/ttyUSB1", "link box", vid=0x1209, pid=0x4B53),
+             FakePort("/dev/ttyACM0", "printer", vid=0x2341, pid=0x0043)]
+    assert [p.device for p in list_ports(lambda: ports)] == ["/dev/ttyACM0", "/dev/ttyUSB1"]
+    found = find_ports(0x1209, 0x4B53, source=lambda: ports)
+    assert [p.description for p in found] == ["link box"]
+    assert find_ports(0xDEAD, source=lambda: ports) == []
+
+
+def test_usb_open_fails_clearly_when_absent_or_unplugged():
+    backend = SimUsbBackend(lambda t: None)
+    with pytest.raises(LinkDisconnected, match="no USB device 1209:0001"):
+        open_usb(0x1209, 0x0001, backend=backend)
+    t = open_usb(0x1209, 0x4B53, backend=backend)
+    backend.unplug()
+    with pytest.raises(LinkDisconnected, match="unplugged"):
+        t.write(b"x")
