@@ -176,6 +176,49 @@ def _row_pass(row: RowView, profile: MachineProfile) -> Pass:
                 pause=left.get(7) == codes.PAUSE, line=y)
 
 
+def front_bed(p: Pass) -> str:
+    """Bed a front-side transfer leaves from (the slider when L13 says from sliders)."""
+    return "fs" if p.slider == codes.FROM_SLIDERS else "f"
+
+
+def back_bed(p: Pass) -> str:
+    return "bs" if p.slider == codes.FROM_SLIDERS else "b"
+
+
+def to_front(p: Pass) -> str:
+    """Bed a back-to-front transfer lands on (the slider when L13 says to sliders)."""
+    return "fs" if p.slider == codes.TO_SLIDERS else "f"
+
+
+def to_back(p: Pass) -> str:
+    return "bs" if p.slider == codes.TO_SLIDERS else "b"
+
+
+def _undirected_order(p: Pass, prev: Pass | None) -> list[tuple[int, int, bool]]:
+    """(column, colour, back) of a drop, a-miss or transfer row in an order the encoder turns
+    into this same row again: left to right, except that an operation that could not have
+    joined the previous row of the same kind goes first (the encoder joins such rows to the
+    previous one while slots are free)."""
+    order: list[tuple[int, int, bool]] = []
+    for col, colour in sorted(zip(p.slots, p.colours, strict=True)):
+        if colour in (codes.KNIT_FB, codes.TUCK_FB):
+            order += [(col, colour, False), (col, colour, True)]
+        else:
+            order.append((col, colour, colour in (codes.KNIT_B, codes.TUCK_B)))
+    if prev is None or prev.kind != p.kind:
+        return order
+    held = dict(zip(prev.slots, prev.colours, strict=True))
+    quarter = p.racking != math.floor(p.racking)
+    for k, (col, _colour, back) in enumerate(order):
+        if col not in held:
+            continue
+        old = held[col]
+        old_back = old in (codes.KNIT_B, codes.TUCK_B)
+        if not quarter or old in (codes.KNIT_FB, codes.TUCK_FB) or old_back == back:
+            return [order[k]] + order[:k] + order[k + 1:]
+    return order
+
+
 def passes_to_program(passes: list[Pass], position: int,
                       profile: MachineProfile | None = None, *, pause_at_end: bool = False
                       ) -> Program:
@@ -197,7 +240,8 @@ def passes_to_program(passes: list[Pass], position: int,
 
     racking, stitch, xfer_stitch = 0.0, profile.stitch_number, 0
     speed, presser = profile.speed_number, False
-    for p in passes:
+    for i, p in enumerate(passes):
+        prev = passes[i - 1] if i else None
         y = p.line
         if p.pause:
             emit(Instruction("pause", line=y))
@@ -223,7 +267,21 @@ def passes_to_program(passes: list[Pass], position: int,
             emit(Instruction("inhook" if p.hook == codes.HOOK_IN else "in", carriers=cs, line=y))
         shift = math.floor(p.racking)
         d = p.direction
-        if p.kind in (YARN, SPLIT, DROP, AMISS):
+        if p.kind in (DROP, AMISS, XFER):
+            for col, colour, back in _undirected_order(p, prev):
+                front_n = base + col
+                back_n = front_n - shift
+                if p.kind == XFER:
+                    if colour == codes.XFER_F:
+                        src, dst = needle(front_bed(p), front_n), needle(to_back(p), back_n)
+                    else:
+                        src, dst = needle(back_bed(p), back_n), needle(to_front(p), front_n)
+                    emit(make("xfer", None, src, dst, (), None, (), y, ""))
+                else:
+                    n = needle("b", back_n) if back else needle("f", front_n)
+                    emit(make("drop" if p.kind == DROP else "amiss", None, n, None, (), None,
+                              (), y, ""))
+        elif p.kind in (YARN, SPLIT):
             cols, colours = p.slots, p.colours
             if d == "-":
                 cols, colours = cols[::-1], colours[::-1]
@@ -253,25 +311,7 @@ def passes_to_program(passes: list[Pass], position: int,
                                                                           (f_op, False)]
                 for op, back in ops:
                     n = needle("b", back_n) if back else needle("f", front_n)
-                    if p.kind == DROP:
-                        emit(make("drop", None, n, None, (), None, (), y, ""))
-                    elif p.kind == AMISS:
-                        emit(make("amiss", None, n, None, (), None, (), y, ""))
-                    else:
-                        emit(make(op, d, n, None, cs, None, (), y, ""))
-        elif p.kind == XFER:
-            front_bed = "fs" if p.slider == codes.FROM_SLIDERS else "f"
-            back_bed = "bs" if p.slider == codes.FROM_SLIDERS else "b"
-            to_front = "fs" if p.slider == codes.TO_SLIDERS else "f"
-            to_back = "bs" if p.slider == codes.TO_SLIDERS else "b"
-            for col, colour in sorted(zip(p.slots, p.colours, strict=True)):
-                front_n = base + col
-                back_n = front_n - shift
-                if colour == codes.XFER_F:
-                    src, dst = needle(front_bed, front_n), needle(to_back, back_n)
-                else:
-                    src, dst = needle(back_bed, back_n), needle(to_front, front_n)
-                emit(make("xfer", None, src, dst, (), None, (), y, ""))
+                    emit(make(op, d, n, None, cs, None, (), y, ""))
         if cs and p.gripper == code + codes.GRIPPER_OUT:
             emit(Instruction("outhook" if p.hook == codes.HOOK_OUT else "out", carriers=cs,
                              line=y))
