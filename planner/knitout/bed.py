@@ -9,7 +9,7 @@ API::
 
     bed = VirtualBed(profile, source="program.k")
     bed.execute(ins)            # one instruction (``line=`` overrides ins.line in errors)
-    fabric = bed.run(program)   # every instruction, then finish(); progress per ~1 % of work
+    fabric = bed.run(program)   # every instruction, then finish(); progress per ~10 % of work
     fabric = bed.finish()       # end-of-program checks: nothing live, carriers out, hook empty
     bed.racking, bed.carriers_in, bed.hooked, bed.loops_on(needle), bed.live_needles(),
     bed.passes (carriage passes started so far), bed.fabric
@@ -189,7 +189,7 @@ class VirtualBed:
         named by the line they get in ``knitout_text(program)``."""
         lines = instruction_lines(program)
         total = len(program.instructions)
-        step = max(1, total // 100)
+        step = max(1, total // 10)
         for i, ins in enumerate(program.instructions):
             self.execute(ins, line=ins.line or lines[i])
             if i % step == 0:

@@ -172,7 +172,7 @@ class _Scheduler:
                 self._end_yarn()
                 self._start_yarn(self.main)
             self._row(step.row)
-            if k % max(1, len(order) // 20) == 0:
+            if k % max(1, len(order) // 10) == 0:
                 self.progress("schedule", (k + 1) / len(order), f"row {k + 1} of {len(order)}")
         self._end_yarn()
         for cid in list(self.cycles):
