@@ -75,8 +75,10 @@ class DeviceLoop:
 
     def __init__(self, machine: SimulatedMachine, faults: FaultPlan | None = None, *,
                  version: tuple[int, int] = PROTOCOL_VERSION, max_payload: int = 4096,
-                 window: int = 32, poll: float = 0.002):
+                 window: int = 32, poll: float = 0.002,
+                 on_drop: Callable[[], None] | None = None):
         self.machine = machine
+        self.on_drop = on_drop  # called when a connection ends (a pty offers the next one)
         self.faults = faults or FaultPlan()
         if self.faults.yarn_break_at is not None and machine.yarn_break_at is None:
             machine.yarn_break_at = self.faults.yarn_break_at
@@ -189,6 +191,8 @@ class DeviceLoop:
         if self._transport is not None:
             self._transport.close()
         self._transport = None
+        if self.on_drop is not None and self._incoming.empty():
+            self.on_drop()
 
     def _reboot(self) -> None:
         """Power cycle: machine job lost, link state lost (the host sees a RESET)."""
@@ -204,6 +208,8 @@ class DeviceLoop:
         self._link = None
         self._transport = None
         self._identified = False
+        if self.on_drop is not None and self._incoming.empty():
+            self.on_drop()
 
     # -- events ------------------------------------------------------------------------------
     def _tick(self) -> None:

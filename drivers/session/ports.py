@@ -1,12 +1,85 @@
-"""``open_port(url)``: a connect factory for ``MachineSession``, chosen by the URL (placeholder
-until drivers/transports lands)."""
+"""``open_port(url)``: the connect factory a ``MachineSession`` calls for every (re)connection.
+
+URL forms (the transport is chosen by the scheme):
+
+* ``usb://VID:PID`` or ``usb://VID:PID/SERIAL`` (hex ids, e.g. ``usb://1209:4b53``): pyusb bulk
+  endpoints; ``usb_backend`` injects a backend (the simulator's in tests, libusb by default);
+* ``tcp://HOST:PORT``: same as pyserial's ``socket://HOST:PORT`` (a simulator over TCP);
+* ``socket://…``, ``knitsim://NAME`` (an in-process simulator), ``rfc2217://…`` and any other
+  pyserial URL, or a device path (``/dev/ttyUSB0``, a pty such as ``/dev/pts/3``, ``COM3``):
+  pyserial, device paths opened exclusively.
+"""
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
+from typing import Any
 
+from drivers.link.errors import LinkDisconnected
 from drivers.link.transport import Transport
+from planner.errors import InputError
+
+_USB = re.compile(r"^usb://([0-9a-fA-F]{1,4}):([0-9a-fA-F]{1,4})(?:/(.+))?$")
 
 
-def open_port(url: str) -> Callable[[], Transport]:
-    raise NotImplementedError(url)
+class PortError(InputError):
+    """A port URL that names no transport (says which forms are accepted)."""
+
+
+def open_port(url: str, *, usb_backend: Any = None,
+              baudrate: int = 115200) -> Callable[[], Transport]:
+    """A factory opening a fresh transport to ``url`` each time it is called."""
+    url = url.strip()
+    if not url:
+        raise PortError("empty port: give a device path (/dev/ttyUSB0), socket://HOST:PORT, "
+                        "knitsim://NAME or usb://VID:PID")
+    if url.startswith("usb:"):
+        match = _USB.match(url)
+        if match is None:
+            raise PortError(f"bad USB port {url!r}: expected usb://VID:PID or "
+                            "usb://VID:PID/SERIAL with hex ids, e.g. usb://1209:4b53")
+        vid, pid = int(match[1], 16), int(match[2], 16)
+        serial_number = match[3]
+
+        def usb_connect() -> Transport:
+            from drivers.transports.usb_bulk import open_usb
+
+            return open_usb(vid, pid, backend=usb_backend, serial_number=serial_number)
+
+        return usb_connect
+    if url.startswith("tcp://"):
+        url = "socket://" + url[len("tcp://"):]
+
+    def serial_connect() -> Transport:
+        from drivers.transports.serial_port import open_serial
+
+        return _ClosedSafe(open_serial(url, baudrate))
+
+    return serial_connect
+
+
+class _ClosedSafe:
+    """A serial transport whose read/write after a concurrent close raise ``LinkDisconnected``.
+
+    pyserial's ``socket://`` handler sets its socket to None on close, so a reader thread that
+    is inside ``read`` at that moment gets ``AttributeError``; that is a closed port.
+    """
+
+    def __init__(self, inner: Transport):
+        self.inner = inner
+
+    def write(self, data: bytes) -> None:
+        try:
+            self.inner.write(data)
+        except AttributeError as exc:
+            raise LinkDisconnected(f"port closed: {exc}") from None
+
+    def read(self, max_bytes: int, timeout: float) -> bytes:
+        try:
+            return self.inner.read(max_bytes, timeout)
+        except AttributeError as exc:
+            raise LinkDisconnected(f"port closed: {exc}") from None
+
+    def close(self) -> None:
+        self.inner.close()

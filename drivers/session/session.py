@@ -66,6 +66,9 @@ TICKLE = 1.0
 #: Link losses one call may survive in all (each loss has its own ``RetryPolicy`` budget).
 MAX_LOSSES = 64
 _RECOVERABLE = (LinkDisconnected, LinkTimeout)
+_REQUESTS = {m.Hello: "identification", m.UploadBegin: "upload", m.UploadVerify: "verification",
+             m.UploadCommit: "commit", m.Start: "start", m.Pause: "pause", m.Resume: "resume",
+             m.Abort: "abort", m.StatusRequest: "status request", m.Bye: "goodbye"}
 
 
 class MachineSession:
@@ -236,6 +239,10 @@ class MachineSession:
     def _call(self, msg: Any, expect: type) -> Any:
         """Send a request and wait for its reply, handling every other message meanwhile."""
         self._send(msg)
+        return self._await(msg, expect)
+
+    def _await(self, msg: Any, expect: type) -> Any:
+        """Wait for the reply of type ``expect`` to the request ``msg`` (already sent)."""
         deadline = time.monotonic() + self.timeout
         while True:
             got = self._receive(min(0.1, max(0.0, deadline - time.monotonic())))
@@ -247,7 +254,7 @@ class MachineSession:
             if isinstance(got, expect):
                 return got
             if isinstance(got, m.Error) and got.request == msg.KIND:
-                raise self._device_error(got, type(msg).__name__)
+                raise self._device_error(got, msg)
             if isinstance(got, m.Rejected) and got.kind == msg.KIND:
                 raise DeviceError(f"the machine rejected {type(msg).__name__}: {got.text}",
                                   code=got.code)
@@ -260,8 +267,10 @@ class MachineSession:
             self._last_rx = time.monotonic()
         return got
 
-    def _device_error(self, err: m.Error, what: str) -> MachineError:
-        text = f"the machine refused {what}: {err.describe()}"
+    def _device_error(self, err: m.Error, msg: Any) -> MachineError:
+        name = getattr(msg, "name", "")
+        what = _REQUESTS.get(type(msg), type(msg).__name__) + (f" of {name}" if name else "")
+        text = f"the machine refused the {what}: {err.describe()}"
         if group_of(err.code) is ErrorGroup.FILE:
             return FileRejectedError(text, code=err.code)
         return DeviceError(text, code=err.code)
@@ -455,6 +464,7 @@ class MachineSession:
                          f", pass {ev.pass_}, carriers {' '.join(ev.carriers) or '-'}")
 
         unsubscribe = self.subscribe(on_event)
+        started = self.state in (S.KNITTING, S.PAUSED)
         try:
             with self._lock:
                 self._require_link()
@@ -465,8 +475,16 @@ class MachineSession:
                         return JobResult(self._file, st.courses if st else 0)
                     if state is S.FAULT:
                         raise self._fault_error()
+                    if state in (S.IDLE, S.READY) and started:
+                        course = self._status.course if self._status else 0
+                        raise JobFaultError(
+                            f"the job on {self._file} ended without finishing after course "
+                            f"{course}: the machine is {state} (aborted at the machine, or it "
+                            "restarted and lost the job)", code=ErrorCode.ABORTED,
+                            course=course + 1)
                     if state not in (S.KNITTING, S.PAUSED):
                         raise SessionStateError(f"no job is running (the machine is {state})")
+                    started = True
                     if deadline is not None and time.monotonic() >= deadline:
                         raise MachineError(f"the job did not finish within {timeout:g}s "
                                            f"(machine {state})")
@@ -579,6 +597,7 @@ class _Upload:
         chunk = link.payload_limit - m.CHUNK_OVERHEAD
         s._stray_error = None
         pos, since_poll = offset, 0
+        self.polls = 0  # status polls sent whose report has not arrived
         while pos < len(data):
             part = data[pos:pos + chunk]
             s._send(m.UploadChunk(pos, part))
@@ -587,9 +606,14 @@ class _Upload:
             if since_poll >= POLL_BYTES:
                 since_poll = 0
                 s._send(m.StatusRequest())
+                self.polls += 1
             self._drain()
-        # the acknowledged offset, as the machine counts it, before asking for verification
-        rep = s._call(m.StatusRequest(), m.StatusReport)
+        # the acknowledged offset, as the machine counts it, before asking for verification:
+        # the last of the status reports still to come is the answer to this final poll
+        final = m.StatusRequest()
+        s._send(final)
+        for _ in range(self.polls + 1):
+            rep = s._await(final, m.StatusReport)
         s._take_status(rep)
         self._check_stray()
         self._report(rep.upload_offset)
@@ -605,6 +629,7 @@ class _Upload:
             if got is None:
                 return
             if isinstance(got, m.StatusReport):
+                self.polls -= 1
                 s._take_status(got)
                 self._report(got.upload_offset)
             else:

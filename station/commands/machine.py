@@ -57,7 +57,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    session = MachineSession(open_port(port_url(args)))
+    url = port_url(args)
+    session = MachineSession(open_port(url), port=url)
     with session:
         info = session.connect()
         if args.action == "status":

@@ -41,7 +41,8 @@ def run(args: argparse.Namespace) -> int:
     if args.retries < 0:
         raise InputError(f"--retries {args.retries}: must be 0 or more")
     bar = ProgressBar(sys.stderr)
-    session = MachineSession(open_port(port_url(args)), retry=RetryPolicy(attempts=args.retries))
+    url = port_url(args)
+    session = MachineSession(open_port(url), port=url, retry=RetryPolicy(attempts=args.retries))
     with session:
         info = session.connect()
         bar.note(f"connected: {info.model} {info.needles} needles, firmware {info.firmware}")
