@@ -91,6 +91,7 @@ class MachineSession:
         self._sm = StateMachine(self._emit)
         self._lock = threading.RLock()
         self._link: ReliableLink | None = None
+        self._transport: Transport | None = None  # the one the link is on
         self.info: MachineInfo | None = None
         self._status: MachineStatus | None = None
         self._uploading = ""  # name of the upload this session is running
@@ -145,8 +146,13 @@ class MachineSession:
     def _open(self) -> None:
         """One connection attempt: transport, link synchronisation, HELLO, status."""
         self._move(S.CONNECTING, f"opening {self.port or 'port'}")
+        if self._transport is not None:
+            # release the broken port first: an exclusive port cannot be opened twice
+            self._transport.close()
+            self._transport = None
         try:
             transport = self._connect()
+            self._transport = transport
         except MachineError:
             self._move(S.DISCONNECTED, "port did not open")
             raise
@@ -228,6 +234,7 @@ class MachineSession:
         if self._link is not None:
             self._link.close()
         self._link = None
+        self._transport = None
         if self.state is not S.DISCONNECTED:
             self._move(S.DISCONNECTED, "link closed")
 
@@ -303,6 +310,8 @@ class MachineSession:
 
     def _follow(self, device_state: m.DeviceState, reason: str) -> None:
         """Move to the state the device reports (an upload in progress stays ``uploading``)."""
+        if self.state in (S.DISCONNECTED, S.CONNECTING):
+            return  # an event from before this connection: the status report decides
         new = DEVICE_TO_SESSION[device_state]
         if self._uploading and new in (S.IDLE, S.READY, S.FINISHED, S.FAULT, S.UPLOADING):
             new = S.UPLOADING
