@@ -165,6 +165,31 @@ def split(around: int, trunk: int, branch: int) -> KnitGraph:
     return gm.graph()
 
 
+def cactus(around: int, trunk: int, branch: int, top: int) -> KnitGraph:
+    """A trunk of ``around`` nodes (``trunk`` rows) that splits into two branches, each
+    tapering from ``around / 2`` to ``top`` nodes over ``branch`` rows and bound off there."""
+    if around % 2 or top > around // 2 or top < 3:
+        raise ValueError("cactus: around must be even and 3 <= top <= around / 2")
+    gm = GraphMaker()
+    prev: list[int] = []
+    for y in range(trunk):
+        row = gm.row(around, float(y), closed=True)
+        if prev:
+            gm.connect(prev, row)
+        prev = row
+    k = around // 2
+    halves = ([prev[(i - k // 2) % around] for i in range(k)],
+              [prev[(i + k - k // 2) % around] for i in range(k)])
+    for half in halves:
+        below = half
+        for y in range(branch):
+            width = round(k + (top - k) * (y + 1) / branch)
+            row = gm.row(width, float(trunk + y), closed=True)
+            gm.connect(below, row)
+            below = row
+    return gm.graph()
+
+
 def merge(around: int, branch: int, trunk: int) -> KnitGraph:
     """Two tubes of ``around`` nodes each (``branch`` rows, each cast on) that join into one
     tube of twice the nodes (``trunk`` rows): the split turned upside down."""

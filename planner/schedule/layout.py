@@ -134,3 +134,32 @@ def layout_cycle(desired: list[list[Home]], *, anchor: int, needles: int,
     for j, s in enumerate(back):
         homes[s] = ("b", mo + (b - 1 - j))
     return CycleLayout(homes, start, a)
+
+
+def is_laid_out(homes: list[Home]) -> bool:
+    """Whether slots at these homes already form a layout of this module's convention: one
+    front run rising by one needle and one back run falling by one, in slot order, balanced,
+    ends within ``EDGE_SLACK``. (A cycle that passes needs no transfer.)"""
+    m = len(homes)
+    front = [i for i in range(m) if homes[i][0] == "f"]
+    a = len(front)
+    b = m - a
+    if abs(a - b) > 1 or a == 0:
+        return False
+    start = next((i for i in front if homes[i - 1][0] != "f"), front[0]) if b else front[0]
+    if b == 0:
+        start = min(front, key=lambda i: homes[i][1])
+    order = [homes[(start + j) % m] for j in range(m)]
+    fr, bk = order[:a], order[a:]
+    if any(bed != "f" for bed, _ in fr) or any(bed != "b" for bed, _ in bk):
+        return False
+    if any(fr[j + 1][1] != fr[j][1] + 1 for j in range(a - 1)):
+        return False
+    if any(bk[j + 1][1] != bk[j][1] - 1 for j in range(b - 1)):
+        return False
+    if b:
+        left = (2 * bk[-1][1] + 1) - 2 * fr[0][1]
+        right = (2 * bk[0][1] + 1) - 2 * fr[-1][1]
+        if abs(left) > EDGE_SLACK or abs(right) > EDGE_SLACK:
+            return False
+    return True

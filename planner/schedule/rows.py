@@ -13,8 +13,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from planner.knitgraph.check import check_knitgraph
 from planner.knitgraph.graph import NONE, KnitGraph
+from planner.knitgraph.helix import find_helices
 from planner.schedule.errors import HelixError, ScheduleError
 
 
@@ -32,25 +35,64 @@ class RowStep:
     new_yarn: bool  # the yarn of the previous step does not continue into this row
 
 
+def _links_sound(g: KnitGraph, rows: list[list[int]]) -> bool:
+    """Vectorised test of the link and slot rules of ``planner.knitgraph.check`` (mutual links,
+    no self links, distinct col pairs filled from slot 0, slot 0 earlier along the row). When
+    it fails, the full check runs to say what is wrong."""
+    n = g.n
+    idx = np.arange(n)
+    for a, b in ((g.row_out, g.row_in), (g.row_in, g.row_out)):
+        has = a >= 0
+        if (a == idx).any() or (b[a[has]] != idx[has]).any():
+            return False
+    for mine, theirs in ((g.col_out, g.col_in), (g.col_in, g.col_out)):
+        s0, s1 = mine[:, 0], mine[:, 1]
+        if ((s0 < 0) & (s1 >= 0)).any() or ((s0 >= 0) & (s0 == s1)).any():
+            return False
+        src, slot = np.nonzero(mine >= 0)
+        dst = mine[src, slot]
+        if (dst == src).any() or not (theirs[dst] == src[:, None]).any(axis=1).all():
+            return False
+    pos = np.empty(n, dtype=np.int64)
+    row_id = np.empty(n, dtype=np.int64)
+    for r, row in enumerate(rows):
+        pos[row] = np.arange(len(row))
+        row_id[row] = r
+    for arr in (g.col_out, g.col_in):
+        both = np.nonzero((arr >= 0).all(axis=1))[0]
+        a, b = arr[both, 0], arr[both, 1]
+        same = row_id[a] == row_id[b]
+        a, b = a[same], b[same]
+        earlier = (g.row_out[a] == b) | ((g.row_out[b] != a) & (pos[a] < pos[b]))
+        if not earlier.all():
+            return False
+    return True
+
+
 def row_infos(graph: KnitGraph) -> tuple[list[RowInfo], list[int]]:
-    """Rows with their wale neighbours, and the row of every node; refuses unknittable graphs."""
-    report = check_knitgraph(graph)
-    if report.helices:
-        h = report.helices[0]
+    """Rows with their wale neighbours, and the row of every node; refuses unknittable graphs
+    (helices first, with the helix named; then any other rule of ``check_knitgraph``)."""
+    rows = graph.rows()
+    helices = find_helices(graph) if _links_sound(graph, rows) else None
+    if helices is None:
+        report = check_knitgraph(graph)
+        helices = report.helices
+        if not helices and not report.ok:
+            lines = report.lines(limit=3)
+            raise ScheduleError("knit graph is not knittable: " + "; ".join(lines[1:]))
+    if helices:
+        h = helices[0]
         raise HelixError(f"knit graph has a helix, so no course order exists: {h.describe()}. "
                          "Re-plan with helix elimination (the stripes must be helix-free)")
-    if not report.ok:
-        lines = report.lines(limit=3)
-        raise ScheduleError("knit graph is not knittable: " + "; ".join(lines[1:]))
-    rows = graph.rows()
     row_of = [0] * graph.n
     for r, row in enumerate(rows):
         for i in row:
             row_of[i] = r
     infos = [RowInfo(row, len(row) > 1 and graph.row_out[row[-1]] == row[0], set(), set())
              for row in rows]
-    for u, v in graph.wale_edges():
-        ru, rv = row_of[int(u)], row_of[int(v)]
+    w = graph.wale_edges()
+    rw = np.asarray(row_of)[w] if len(w) else np.zeros((0, 2), dtype=np.int64)
+    for ru, rv in set(zip(rw[:, 0].tolist(), rw[:, 1].tolist(), strict=True)):
         infos[rv].parents.add(ru)
         infos[ru].children.add(rv)
     return infos, row_of
@@ -92,6 +134,6 @@ def yarn_order(infos: list[RowInfo]) -> list[RowStep]:
 
 def node_degrees(graph: KnitGraph) -> tuple[list[list[int]], list[list[int]]]:
     """(parents, children) of every node as plain lists (slot order kept)."""
-    parents = [[int(j) for j in graph.col_in[i] if j != NONE] for i in range(graph.n)]
-    children = [[int(j) for j in graph.col_out[i] if j != NONE] for i in range(graph.n)]
+    parents = [[j for j in pair if j != NONE] for pair in graph.col_in.tolist()]
+    children = [[j for j in pair if j != NONE] for pair in graph.col_out.tolist()]
     return parents, children

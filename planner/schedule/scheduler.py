@@ -43,7 +43,7 @@ from planner.profile import MachineProfile
 from planner.progress import Progress, no_progress
 from planner.schedule.builder import Builder, node_tag
 from planner.schedule.errors import ScheduleError
-from planner.schedule.layout import layout_cycle
+from planner.schedule.layout import is_laid_out, layout_cycle
 from planner.schedule.needles import Home, home_of, needle_of, park_of
 from planner.schedule.rows import node_degrees, row_infos, yarn_order
 from planner.schedule.transfers import MovePlanner
@@ -310,9 +310,13 @@ class _Scheduler:
                          ) -> list[Needle]:
         """Lay out the row's cycle (and what is left of split tubes), move loops there; returns
         the needle of every slot of ``post``."""
+        desired = [self._desired(kind, x, ptoks) for kind, x in post]
+        if not remainders and all(len(d) == 1 for d in desired):
+            homes = [d[0] for d in desired]
+            if is_laid_out(homes):
+                return [needle_of(*h) for h in homes]  # nothing moves (most rows)
         involved = {t for kind, x in post for t in ([x] if kind == "t" else ptoks[x])}
         involved |= {t for rest in remainders for t in rest}
-        desired = [self._desired(kind, x, ptoks) for kind, x in post]
         lay = layout_cycle(desired, anchor=self._anchor(involved, len(post)),
                            needles=self.profile.needles, blocked=self._blocked(involved),
                            where=where)
