@@ -124,8 +124,8 @@ class ReliableLink:
 
     def __init__(self, transport: Transport, *, initiator: bool = True, window: int = 16,
                  max_payload: int = 1024, max_message: int = 1 << 20, fec: str = "auto",
-                 initial_rto: float = 1.0, min_rto: float = 0.02, max_rto: float = 1.0,
-                 dead_after: float = 15.0,
+                 initial_rto: float = 1.0, min_rto: float = 0.02, max_rto: float = 3.0,
+                 dead_after: float = 15.0, max_in_flight: int = 6144,
                  accept_kinds: Container[int] | None = None, poll: float = 0.01,
                  version: tuple[int, int] = PROTOCOL_VERSION, seed: int | None = None):
         if not 1 <= window <= MAX_WINDOW:
@@ -138,6 +138,7 @@ class ReliableLink:
         self.window = window
         self.max_payload = max_payload
         self.max_message = max_message
+        self.max_in_flight = max_in_flight
         self._send_lock = threading.Lock()
         self._frag = min(128, max_payload)  # start small, grow while frames arrive whole
         self._loss = 0.0
@@ -208,8 +209,7 @@ class ReliableLink:
             pos = 0
             while True:
                 with self._lock:
-                    self._wait(lambda: self._synced and self._in_flight() < self._send_window(),
-                               timeout, "send (window full)")
+                    self._wait(self._may_send, timeout, "send (window full)")
                     size = min(self._frag, self.payload_limit)
                     piece = bytes(data[pos:pos + size])
                     pos += len(piece)
@@ -332,6 +332,12 @@ class ReliableLink:
         self._nak_cursor = 0
 
     # ------------------------------------------------------------------ helpers (lock held)
+
+    def _may_send(self) -> bool:
+        # frames and bytes in flight are both bounded: bytes queued in a slow line's buffers
+        # would only lengthen the round trip (and the retransmission timer) without speeding up
+        return (self._synced and self._in_flight() < self._send_window()
+                and sum(len(o.payload) for o in self._out.values()) < self.max_in_flight)
 
     def _in_flight(self) -> int:
         return _dist(self._tx_next, self._tx_base)
@@ -511,9 +517,10 @@ class ReliableLink:
         if not self._synced or frame.epoch != self._epoch:
             self._stats.stale += 1
             return
+        base_before = self._tx_base
         self._on_ack(frame.ack)
         if frame.kind in (Control.ACK, Control.NAK):
-            self._on_sack(frame)
+            self._on_sack(frame, stuck=base_before == self._tx_base)
             if frame.kind == Control.NAK:
                 self._stats.naks_received += 1
                 self._on_nak()
@@ -580,7 +587,7 @@ class ReliableLink:
         self._rtt.restore()
         self._cond.notify_all()
 
-    def _on_sack(self, frame: Frame) -> None:
+    def _on_sack(self, frame: Frame, stuck: bool) -> None:
         if len(frame.payload) != 4:
             return
         bits = int.from_bytes(frame.payload, "big")
@@ -598,7 +605,7 @@ class ReliableLink:
         # a repeated acknowledgement that does not move: the oldest frame is missing; resend it
         # after one round trip instead of waiting for the full timer (window-full stalls)
         head = self._out.get(self._tx_base)
-        if (head is not None and frame.ack == self._tx_base and head.count and not head.queued
+        if (head is not None and stuck and head.count and not head.queued
                 and time.monotonic() - head.last_sent > (self._rtt.srtt or self._rtt.rto)):
             self._retransmit(self._tx_base)
 

@@ -34,8 +34,9 @@ class RttEstimator:
     def restore(self) -> None:
         """Undo the backoff once frames get through again, even if no clean sample exists
         (on a lossy line nearly every frame is resent, and Karn's rule then leaves none)."""
-        if self.srtt is not None:
-            self.rto = self._clamp(self.srtt + max(self.granularity, 4 * self.rttvar))
+        if self.srtt is not None:  # halve toward the estimate: the estimate may be stale
+            base = self.srtt + max(self.granularity, 4 * self.rttvar)
+            self.rto = self._clamp(max(base, self.rto / 2))
 
     def backoff(self) -> None:
         self.rto = self._clamp(2 * self.rto)

@@ -28,7 +28,7 @@ class SerialTransport:
     def write(self, data: bytes) -> None:
         try:
             self.port.write(data)
-        except (serial.SerialException, OSError, ValueError) as exc:
+        except (serial.SerialException, OSError, TypeError, ValueError) as exc:  # closed port
             raise LinkDisconnected(f"{self.port.name}: write failed: {exc}") from exc
 
     def read(self, max_bytes: int, timeout: float) -> bytes:
