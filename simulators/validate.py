@@ -57,7 +57,8 @@ def check_container(name: str, data: bytes, profile: MachineProfile) -> None:
 def load_program(name: str, data: bytes, profile: MachineProfile) -> Program:
     """All three steps (done when the file is started): the program, or ``ProgramRejected``."""
     check_container(name, data, profile)
-    program = _knitout(name, data) if data.startswith(b";!knitout-") else _decode_dat(name, data)
+    program = (_knitout(name, data) if data.startswith(b";!knitout-")
+               else _decode_dat(name, data, profile))
     check_options(name, program, profile)
     return program
 
@@ -93,7 +94,7 @@ def check_dat_header(name: str, data: bytes, profile: MachineProfile) -> None:
                               f"{profile.model} bed has {profile.needles}", code=ErrorCode.BAD_SIZE)
 
 
-def _decode_dat(name: str, data: bytes) -> Program:
+def _decode_dat(name: str, data: bytes, profile: MachineProfile) -> Program:
     try:
         from drivers.shima import decode_dat
     except ImportError:
@@ -101,7 +102,7 @@ def _decode_dat(name: str, data: bytes) -> Program:
                               "(drivers.shima); send knitout text instead",
                               code=ErrorCode.BAD_HEADER) from None
     try:
-        return decode_dat(data)
+        return decode_dat(data, profile)
     except KnitStationError as exc:
         code = ErrorCode.BAD_RUN_LENGTH if "run" in str(exc) else ErrorCode.BAD_SIZE
         raise ProgramRejected(f"{name}: {exc}", code=code) from None

@@ -216,3 +216,56 @@ def test_reboot_loses_the_job_but_keeps_files_and_acked_bytes():
     m.reboot()
     assert m.state == "idle" and m.job is None and m.boots == 2
     assert "t.k" in m.files.files and m.begin_upload("part", 100, sha(data)) == 40
+
+
+def test_a_dat_from_the_codec_knits_the_same_fabric_as_its_knitout():
+    from drivers.shima import encode_dat
+
+    program = parse_knitout(tube_program(4, 5))
+    data = encode_dat(program)
+    m = SimulatedMachine()
+    load(m, "tube.dat", data)
+    m.start()
+    events = run_to_end(m)
+    assert isinstance(events[-1], JobDone) and events[-1].courses == 12
+    made = m.fabric()
+    expected = VirtualBed(MachineProfile()).run(program)
+    assert [(lp.kind, lp.parents, lp.carriers) for lp in made.loops] == \
+        [(lp.kind, lp.parents, lp.carriers) for lp in expected.loops]
+    assert made.drops and len(made.drops) == len(expected.drops)
+
+
+def test_a_damaged_dat_is_refused_at_start_with_the_decoders_reason():
+    from drivers.shima import encode_dat
+
+    data = bytearray(encode_dat(parse_knitout(tube_program(3, 3))))
+    data[0x600:0x604] = b"\x05\x00\x05\x00"  # runs of length 0: the pixel data no longer adds up
+    m = SimulatedMachine()
+    load(m, "bad.dat", bytes(data))
+    with pytest.raises(Refused) as info:
+        m.start()
+    assert info.value.code in (E.BAD_RUN_LENGTH, E.BAD_SIZE) and "bad.dat" in str(info.value)
+
+
+START = ";!knitout-2\n;;Carriers: 1 2 3 4 5 6 7 8 9 10\ninhook 3\ntuck + f2 3\ntuck + f4 3\n" \
+        "knit - f4 3\nknit - f2 3\nreleasehook 3\n"  # courses 1 and 2
+
+
+@pytest.mark.parametrize("body, code, words", [
+    ("knit + f2 5\n", E.NO_YARN, "carrier 5 is not in"),
+    ("rack 1\nxfer f2 b2\n", E.TRANSFER_MISALIGNED, "not aligned"),
+    ("rack 5\n", E.RACK_LIMIT, "beyond"),
+    ("tuck + f2 3\ntuck + f4 3\nknit - f4 3\ntuck + f4 3\ntuck - f4 3\n", E.TOO_MANY_LOOPS,
+     "loops on f4"),
+    ("drop f2\n", E.LOOP_DROPPED, "ladder"),
+])
+def test_each_machine_error_stops_the_job_with_course_and_reason(body, code, words):
+    m = SimulatedMachine()
+    load(m, "job.k", (START + body + "knit + f2 3\n").encode())
+    m.start()
+    events = run_to_end(m)
+    fault = events[-1]
+    assert isinstance(fault, JobFault), events
+    assert fault.code == code and words in fault.reason and "job.k:" in fault.reason
+    assert fault.course >= 3 and m.state == "fault"
+    assert [e.course for e in events if isinstance(e, CourseDone)][:2] == [1, 2]
