@@ -159,3 +159,19 @@ def test_execute_without_line_uses_override():
 def test_stitch_and_speed_numbers_checked_against_profile():
     fails("x-stitch-number 200\n", "stitch_range 1..120")
     fails("x-speed-number 16\n", "speed_range 0..15")
+
+
+@pytest.mark.parametrize("body, rule", [
+    ("knit + f2 3\n", "carrier"),
+    ("inhook 3\nknit + f0 3\n", "needle"),
+    ("inhook 3\nknit + fs4 3\n", "slider"),
+    ("rack 5\n", "rack"),
+    ("rack 1\nxfer f2 b2\n", "transfer"),
+    ("inhook 3\ntuck + f2 3\ntuck + f2 3\ntuck + f2 3\n", "stack"),
+    ("inhook 3\nknit + f2 3\nknit + f2 3\nreleasehook 3\ndrop f2\n", "drop"),
+    ("releasehook 3\n", "hook"),
+    ("x-speed-number 16\n", "range"),
+    ("inhook 3\nknit + f2 3\nreleasehook 3\n", "end"),
+])
+def test_errors_carry_the_rule(body, rule):
+    assert fails(body).rule == rule

@@ -59,8 +59,19 @@ from planner.progress import Progress, no_progress
 MAX_PLATED = 2
 
 
+#: ``BedError.rule`` values: which machine rule an instruction broke.
+RULES = ("carrier", "hook", "needle", "slider", "rack", "transfer", "stack", "drop", "range",
+         "direction", "end")
+
+
 class BedError(KnitoutError):
-    """An instruction the machine cannot do (names the knitout line)."""
+    """An instruction the machine cannot do (names the knitout line); ``rule`` is one of
+    ``RULES``, so callers (the simulator's fault codes) need not read the message."""
+
+    def __init__(self, message: str, *, rule: str = "range", line: int | None = None,
+                 path: str | None = None):
+        super().__init__(message, line=line, path=path)
+        self.rule = rule
 
 
 def _pass_kind(ins: Instruction) -> str | None:
@@ -168,8 +179,9 @@ class VirtualBed:
         return sorted(n for n, loops in self._loops.items() if loops)
 
     # -- execution ---------------------------------------------------------------------------
-    def _fail(self, ins: Instruction, message: str) -> BedError:
-        return BedError(f"{ins.op}: {message}", line=self._line or None, path=self.source)
+    def _fail(self, ins: Instruction, message: str, rule: str) -> BedError:
+        return BedError(f"{ins.op}: {message}", rule=rule, line=self._line or None,
+                        path=self.source)
 
     def execute(self, ins: Instruction, line: int | None = None) -> None:
         """Carry out one instruction; raises ``BedError`` if the machine cannot."""
@@ -202,27 +214,28 @@ class VirtualBed:
         if self._hook:
             raise BedError(f"end of program: carriers {' '.join(self._hook)} still on the yarn "
                            "inserting hook; add 'releasehook' after their first stitches",
-                           path=self.source)
+                           rule="end", path=self.source)
         if self._in:
             raise BedError(f"end of program: carriers {' '.join(self._in)} are still in; take "
-                           "them out with 'outhook' (or 'out')", path=self.source)
+                           "them out with 'outhook' (or 'out')", rule="end", path=self.source)
         live = self.live_needles()
         if live:
             shown = " ".join(str(n) for n in live[:8]) + (" …" if len(live) > 8 else "")
             raise BedError(f"end of program: {len(live)} needles still hold loops ({shown}); "
-                           "bind off or drop them after a waste-yarn section", path=self.source)
+                           "bind off or drop them after a waste-yarn section", rule="end",
+                           path=self.source)
         return self.fabric
 
     # -- checks ------------------------------------------------------------------------------
     def _check_needle(self, ins: Instruction, needle: Needle | None) -> Needle:
         if needle is None:
-            raise self._fail(ins, "needs a needle")
+            raise self._fail(ins, "needs a needle", "needle")
         if not (1 <= needle.index <= self.profile.needles):
             raise self._fail(ins, f"needle {needle} is outside the bed (1..{self.profile.needles}"
-                             f" on the {self.profile.model})")
+                             f" on the {self.profile.model})", "needle")
         if needle.is_slider and not self.profile.sliders:
             raise self._fail(ins, f"needle {needle} is a slider and the {self.profile.model} "
-                             "profile has no sliders")
+                             "profile has no sliders", "slider")
         return needle
 
     def _check_carriers(self, ins: Instruction, *, must_be_in: bool) -> tuple[str, ...]:
@@ -230,28 +243,29 @@ class VirtualBed:
         for c in cs:
             if c not in self.profile.carriers:
                 raise self._fail(ins, f"unknown carrier {c!r} (the {self.profile.model} has "
-                                 f"{' '.join(self.profile.carriers)})")
+                                 f"{' '.join(self.profile.carriers)})", "carrier")
         if len(set(cs)) != len(cs):
-            raise self._fail(ins, f"carrier set {' '.join(cs)} names a carrier twice")
+            raise self._fail(ins, f"carrier set {' '.join(cs)} names a carrier twice", "carrier")
         if must_be_in:
             for c in cs:
                 if c not in self._in:
                     raise self._fail(ins, f"carrier {c} is not in; bring it in with "
-                                     f"'inhook {c}' first")
+                                     f"'inhook {c}' first", "carrier")
             if len(cs) > MAX_PLATED:
                 raise self._fail(ins, f"{len(cs)} carriers in one operation; the machine plates "
-                                 f"at most {MAX_PLATED}")
+                                 f"at most {MAX_PLATED}", "carrier")
         return cs
 
     def _check_direction(self, ins: Instruction) -> None:
         if ins.direction not in ("+", "-"):
-            raise self._fail(ins, f"direction must be '+' or '-', got {ins.direction!r}")
+            raise self._fail(ins, f"direction must be '+' or '-', got {ins.direction!r}",
+                             "direction")
 
     def _check_stack(self, ins: Instruction, needle: Needle) -> None:
         n = len(self._loops.get(needle, ()))
         if n > self.profile.max_stacked:
             raise self._fail(ins, f"{n} loops on {needle}; the machine holds at most "
-                             f"{self.profile.max_stacked} per needle")
+                             f"{self.profile.max_stacked} per needle", "stack")
 
     def _form(self, ins: Instruction, needle: Needle, kind: str, parents: tuple[int, ...],
               carriers: tuple[str, ...]) -> int:
@@ -273,26 +287,27 @@ class VirtualBed:
                 raise self._fail(ins, f"{needle} holds a loop (made at line {loop.line} by "
                                  f"carrier {' '.join(loop.carriers)}) that is still being knit; "
                                  "dropping it would ladder the fabric. Take carrier "
-                                 f"{' '.join(still_in)} out first, or transfer the loop")
+                                 f"{' '.join(still_in)} out first, or transfer the loop", "drop")
         if loops:
             self.fabric.drops.append(Drop(needle, tuple(loops), self._op_index, self._line))
 
     def _transfer(self, ins: Instruction, src: Needle, dst: Needle | None) -> None:
         dst = self._check_needle(ins, dst)
         if src.is_slider and dst.is_slider:
-            raise self._fail(ins, f"{src} -> {dst} moves slider to slider; go through a hook")
+            raise self._fail(ins, f"{src} -> {dst} moves slider to slider; go through a hook",
+                             "transfer")
         if src.is_front == dst.is_front:
             raise self._fail(ins, f"{src} -> {dst} stays on one bed; a transfer goes to the "
-                             "opposite bed")
+                             "opposite bed", "transfer")
         r = self.racking
         if r != int(r):
             raise self._fail(ins, f"transfer at fractional racking {r:g}; rack to an integer "
-                             "first")
+                             "first", "transfer")
         front, back = (src, dst) if src.is_front else (dst, src)
         if front.index != back.index + int(r):
             raise self._fail(ins, f"{src} and {dst} are not aligned at racking {int(r)} "
                              f"(b{back.index} faces f{back.index + int(r)}); rack "
-                             f"{front.index - back.index} to transfer between them")
+                             f"{front.index - back.index} to transfer between them", "transfer")
         moved = self._loops.pop(src, [])
         if moved:
             self._loops.setdefault(dst, []).extend(moved)
@@ -303,17 +318,17 @@ class VirtualBed:
     def _op_in(self, ins: Instruction) -> None:
         cs = self._check_carriers(ins, must_be_in=False)
         if not cs:
-            raise self._fail(ins, "needs at least one carrier")
+            raise self._fail(ins, "needs at least one carrier", "carrier")
         for c in cs:
             if c in self._in:
-                raise self._fail(ins, f"carrier {c} is already in")
+                raise self._fail(ins, f"carrier {c} is already in", "carrier")
             self._in[c] = False
 
     def _op_inhook(self, ins: Instruction) -> None:
         if self._hook:
             raise self._fail(ins, f"the yarn inserting hook still holds carriers "
                              f"{' '.join(self._hook)}; 'releasehook {' '.join(self._hook)}' "
-                             "first")
+                             "first", "hook")
         self._op_in(ins)
         self._hook = tuple(ins.carriers)
         self._hook_used = False
@@ -321,47 +336,49 @@ class VirtualBed:
     def _op_releasehook(self, ins: Instruction) -> None:
         cs = self._check_carriers(ins, must_be_in=False)
         if not self._hook:
-            raise self._fail(ins, f"releasehook {' '.join(cs)} without an 'inhook' holding them")
+            raise self._fail(ins, f"releasehook {' '.join(cs)} without an 'inhook' holding them",
+                             "hook")
         if set(cs) != set(self._hook):
-            raise self._fail(ins, f"the hook holds {' '.join(self._hook)}, not {' '.join(cs)}")
+            raise self._fail(ins, f"the hook holds {' '.join(self._hook)}, not {' '.join(cs)}",
+                             "hook")
         if not self._hook_used:
             raise self._fail(ins, f"releasehook before carriers {' '.join(cs)} made a stitch; "
-                             "knit at least one loop first")
+                             "knit at least one loop first", "hook")
         self._hook = ()
 
     def _take_out(self, ins: Instruction) -> None:
         cs = self._check_carriers(ins, must_be_in=False)
         for c in cs:
             if c not in self._in:
-                raise self._fail(ins, f"carrier {c} is not in")
+                raise self._fail(ins, f"carrier {c} is not in", "carrier")
             if not self._in[c]:
-                raise self._fail(ins, f"carrier {c} never made a loop since it came in")
+                raise self._fail(ins, f"carrier {c} never made a loop since it came in", "carrier")
         for c in cs:
             del self._in[c]
 
     def _op_out(self, ins: Instruction) -> None:
         if set(ins.carriers) & set(self._hook):
             raise self._fail(ins, f"carriers {' '.join(self._hook)} are on the hook; "
-                             "'releasehook' them before 'out'")
+                             "'releasehook' them before 'out'", "hook")
         self._take_out(ins)
 
     def _op_outhook(self, ins: Instruction) -> None:
         if self._hook:
             raise self._fail(ins, f"the yarn inserting hook still holds carriers "
-                             f"{' '.join(self._hook)}; 'releasehook' them first")
+                             f"{' '.join(self._hook)}; 'releasehook' them first", "hook")
         self._take_out(ins)
 
     def _op_rack(self, ins: Instruction) -> None:
         r = ins.value
         if not isinstance(r, (int, float)):
-            raise self._fail(ins, f"racking must be a number, got {r!r}")
+            raise self._fail(ins, f"racking must be a number, got {r!r}", "rack")
         if abs(r) > self.profile.rack_limit:
             raise self._fail(ins, f"racking {r:g} is beyond the {self.profile.model} limit of "
-                             f"±{self.profile.rack_limit}")
+                             f"±{self.profile.rack_limit}", "rack")
         frac = r - int(r // 1)
         if frac not in (0.0, 0.25):
             raise self._fail(ins, f"racking {r:g}: only whole pitches or whole + 0.25 (quarter "
-                             "pitch) are possible")
+                             "pitch) are possible", "rack")
         self.racking = float(r)
         self.fabric.max_abs_rack = max(self.fabric.max_abs_rack, abs(self.racking))
 
@@ -373,7 +390,8 @@ class VirtualBed:
         self._check_direction(ins)
         cs = self._check_carriers(ins, must_be_in=True)
         if needle.is_slider:
-            raise self._fail(ins, f"cannot knit on slider {needle}; loops form on hooks only")
+            raise self._fail(ins, f"cannot knit on slider {needle}; loops form on hooks only",
+                             "slider")
         parents = tuple(self._loops.get(needle, ()))
         self._loops[needle] = [self._form(ins, needle, "knit", parents, cs)]
 
@@ -384,7 +402,8 @@ class VirtualBed:
         self._check_direction(ins)
         cs = self._check_carriers(ins, must_be_in=True)
         if needle.is_slider:
-            raise self._fail(ins, f"cannot tuck on slider {needle}; loops form on hooks only")
+            raise self._fail(ins, f"cannot tuck on slider {needle}; loops form on hooks only",
+                             "slider")
         self._loops.setdefault(needle, []).append(self._form(ins, needle, "tuck", (), cs))
         self._check_stack(ins, needle)
 
@@ -396,7 +415,7 @@ class VirtualBed:
         self._check_direction(ins)
         cs = self._check_carriers(ins, must_be_in=True)
         if needle.is_slider:
-            raise self._fail(ins, f"cannot split from slider {needle}")
+            raise self._fail(ins, f"cannot split from slider {needle}", "slider")
         parents = tuple(self._loops.get(needle, ()))
         self._transfer(ins, needle, ins.needle2)
         self.fabric.transfers -= 1  # a split with yarn is a stitch, not a transfer
@@ -426,4 +445,4 @@ class VirtualBed:
         lo, hi = getattr(self.profile, key)
         v = ins.value
         if not isinstance(v, int) or not (lo <= v <= hi):
-            raise self._fail(ins, f"value {v!r} is outside the profile's {key} {lo}..{hi}")
+            raise self._fail(ins, f"value {v!r} is outside the profile's {key} {lo}..{hi}", "range")
