@@ -105,3 +105,19 @@ def test_machine_job_control(sim, tmp_path, capsys):
     assert "machine is ready" in capsys.readouterr().out
     assert main(["machine", "start", "--port", h.url, "--from-course", "115", "--wait"]) == 0
     assert "knitted long.k: 122 courses" in capsys.readouterr().out
+
+
+def test_machine_ports_lists_what_the_os_reports(monkeypatch, capsys):
+    from types import SimpleNamespace
+
+    from station.commands import machine
+
+    fake = [SimpleNamespace(device="/dev/ttyUSB0", description="CP2102 USB to UART",
+                            hwid="USB VID:PID=10C4:EA60", vid=0x10C4, pid=0xEA60,
+                            serial_number="0001")]
+    monkeypatch.setattr(machine, "_os_ports", lambda: fake)
+    assert main(["machine", "ports"]) == 0
+    assert capsys.readouterr().out == "/dev/ttyUSB0\tCP2102 USB to UART [10c4:ea60]\n"
+    monkeypatch.setattr(machine, "_os_ports", lambda: [])
+    assert main(["machine", "ports"]) == 0
+    assert "no serial ports found" in capsys.readouterr().out

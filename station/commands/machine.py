@@ -1,11 +1,12 @@
-"""``knit-station machine status|start|pause|resume|abort --port URL``: talk to the machine.
+"""``knit-station machine status|start|pause|resume|abort|ports --port URL``: the machine.
 
 ``status`` prints what the machine reports (state, model, selected file, course n of N, fault)
 and the link-health counters. ``start`` knits the selected (or named) file, optionally from a
 course, and with ``--wait`` follows it to the end. The port is a URL or device path that
 ``drivers.session.open_port`` understands (``/dev/ttyUSB0``, ``socket://127.0.0.1:7000``,
 ``knitsim://NAME``, ``usb://VID:PID``); without ``--port`` the station config's machine port is
-used. Exit 0 on success, 4 when the machine refuses or cannot be reached.
+used. ``ports`` lists the serial ports the OS knows (ptys and URLs are never listed). Exit 0
+on success, 4 when the machine refuses or cannot be reached.
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     start.add_argument("--from-course", type=int, default=0, metavar="N",
                        help="start at course N (1-based; 0 = the beginning)")
     start.add_argument("--wait", action="store_true", help="follow the job to its end")
+    sub.add_parser("ports", help="list the serial ports this computer has (USB adapters)")
     for action, text in (("pause", "pause the running job"),
                          ("resume", "resume a paused job"),
                          ("abort", "abort the job (the file stays selected)")):
@@ -57,6 +59,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.action == "ports":
+        return _list_ports()
     url = port_url(args)
     session = MachineSession(open_port(url), port=url)
     with session:
@@ -94,3 +98,22 @@ def _print_status(session: MachineSession, info) -> None:
     health = session.stats()
     print("link      " + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
                                     for k, v in health.items()))
+
+
+def _os_ports():
+    """The OS's serial ports (pyserial ``comports``); tests replace this source."""
+    from serial.tools import list_ports
+
+    return list_ports.comports()
+
+
+def _list_ports() -> int:
+    from drivers.transports.discovery import list_ports
+
+    ports = list_ports(_os_ports)
+    if not ports:
+        print("no serial ports found (a simulator: knit-sim --serial or --tcp prints its port)")
+    for p in ports:
+        ids = f" [{p.vid:04x}:{p.pid:04x}]" if p.vid is not None and p.pid is not None else ""
+        print(f"{p.device}\t{p.description or '-'}{ids}")
+    return 0
