@@ -140,7 +140,7 @@ class ReliableLink:
         self.max_message = max_message
         self.max_in_flight = max_in_flight
         self._send_lock = threading.Lock()
-        self._frag = min(128, max_payload)  # start small, grow while frames arrive whole
+        self._frag = min(256, max_payload)  # start small, grow while frames arrive whole
         self._loss = 0.0
         self._clean_acks = 0
         self.fec_mode = fec
@@ -328,6 +328,7 @@ class ReliableLink:
         self._partial = bytearray()
         self._skip_rest = False
         self._order = 0
+        self._progress_at = 0.0
         self._delivered_order = 0
         self._nak_cursor = 0
 
@@ -584,6 +585,7 @@ class ReliableLink:
                     self._delivered_order = max(self._delivered_order, out.order)
                 self._adapt_frame_size(out.count > 1)
             self._tx_base = (self._tx_base + 1) % SEQ_MOD
+        self._progress_at = now
         self._rtt.restore()
         self._cond.notify_all()
 
@@ -596,6 +598,7 @@ class ReliableLink:
                 out = self._out.get((frame.ack + 1 + i) % SEQ_MOD)
                 if out is not None and not out.sacked and out.count:
                     out.sacked = True
+                    self._progress_at = time.monotonic()
                     if out.count == 1:
                         self._delivered_order = max(self._delivered_order, out.order)
         # a frame sent before one the peer holds, but not held itself, was lost on the way
@@ -664,7 +667,9 @@ class ReliableLink:
                     f"({out.count} sends); the machine stopped answering")
                 self._cond.notify_all()
                 return
-            if now - out.last_sent > rto:
+            # like TCP's single timer (RFC 6298 5.3), every acknowledgement that moves restarts
+            # the clock: on a slow line the later frames of a window are still queued
+            if now - max(out.last_sent, self._progress_at) > rto:
                 expired = True
                 self._adapt_frame_size(True)
                 self._enqueue(seq)
