@@ -6,7 +6,8 @@ the knitout text is timed on its own and included in "encode from text".
 
     .venv/bin/python benchmarks/dat.py [--needles 200] [--courses 1500] [--repeat 3]
 
-Targets: encode <= 2 s and <= 150 MB, decode <= 2 s and <= 150 MB.
+Targets: encode <= 2 s and <= 150 MB, decode <= 2 s and <= 150 MB. Wall times on a shared
+machine vary with its load; the CPU figure (process time) is steadier.
 """
 
 from __future__ import annotations
@@ -57,9 +58,10 @@ elif stage == "decode":
     data = open(dat, "rb").read()
     program = decode_dat(data)
 t = time.perf_counter() - t0
+cpu = time.process_time()
 extra = {{"encode_only": time.perf_counter() - t1}} if stage == "encode" else {{}}
 rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-print(json.dumps(dict(seconds=t, rss_mb=rss, ops=len(program.instructions), **extra)))
+print(json.dumps(dict(seconds=t, cpu=cpu, rss_mb=rss, ops=len(program.instructions), **extra)))
 """
 
 
@@ -98,13 +100,14 @@ def main() -> None:
             runs = [run_stage(stage, src, dat) for _ in range(args.repeat)]
             results[stage] = runs
             secs = statistics.median(r["seconds"] for r in runs)
+            cpu = statistics.median(r["cpu"] for r in runs)
             rss = max(r["rss_mb"] for r in runs)
             extra = ""
             if stage == "encode":
                 enc = statistics.median(r["encode_only"] for r in runs)
                 extra = f"  (of which encode_dat {enc:.2f} s)"
-            print(f"{stage:<7} median {secs:6.2f} s over {args.repeat}  max RSS {rss:6.0f} MB"
-                  f"{extra}")
+            print(f"{stage:<7} median {secs:6.2f} s wall, {cpu:5.2f} s CPU (process, incl. "
+                  f"imports) over {args.repeat}  max RSS {rss:4.0f} MB{extra}")
         print(f".dat size: {dat.stat().st_size} bytes")
         enc = statistics.median(r["seconds"] for r in results["encode"])
         dec = statistics.median(r["seconds"] for r in results["decode"])

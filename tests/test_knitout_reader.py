@@ -8,7 +8,7 @@ import pickle
 import pytest
 
 from planner.errors import KnitoutError
-from planner.knitout import Instruction, Needle, knitout_text, parse_knitout
+from planner.knitout import Instruction, Needle, knitout_text, parse_knitout, read_knitout
 from planner.knitout.program import new_instruction
 
 
@@ -92,3 +92,17 @@ def test_every_opcode_of_the_spec_reads():
     program = parse_knitout(";!knitout-2\n;;Carriers: 1\n" + "\n".join(ops) + "\n")
     assert [i.op for i in program.instructions] == [o.split()[0] for o in ops]
     assert knitout_text(program).splitlines()[2:] == ops
+
+
+def test_read_knitout_streams_files_and_names_bad_bytes(tmp_path):
+    good = tmp_path / "p.k"
+    good.write_bytes(b";!knitout-2\r\n;;Carriers: 1\r\nknit + f1 1 ;a\rb\r\n")
+    program = read_knitout(good)
+    assert program.instructions[0].comment == "a\rb"  # only LF ends a line
+    assert program.warnings == ["line 3: CRLF line ends (knitout uses LF); accepted"]
+    bad = tmp_path / "bad.k"
+    bad.write_bytes(b";!knitout-2\nknit + f1 1 ;caf\xe9\n")
+    with pytest.raises(KnitoutError, match=r"bad.k: not UTF-8 text \(byte 28\)"):
+        read_knitout(bad)
+    with pytest.raises(KnitoutError, match="cannot read knitout file"):
+        read_knitout(tmp_path / "missing.k")

@@ -35,7 +35,7 @@ from drivers.shima.errors import DatEncodeError, DatFormatError
 from drivers.shima.formation import Formation, form_passes
 from drivers.shima.layout import Frame, draw, read
 from drivers.shima.passes import Pass
-from planner.knitout.program import Program
+from planner.knitout.program import Program, bulk_records
 from planner.profile import MachineProfile
 
 
@@ -56,7 +56,9 @@ def read_passes(data: bytes, profile: MachineProfile | None = None
 def decode_dat(data: bytes, profile: MachineProfile | None = None) -> Program:
     """The knitout program of a ``.dat`` file (see the module docstring for lines/needles)."""
     frame, passes = read_passes(data, profile)
-    return passes_to_program(passes, frame.position, profile, pause_at_end=frame.pause_at_end)
+    with bulk_records():
+        return passes_to_program(passes, frame.position, profile,
+                                 pause_at_end=frame.pause_at_end)
 
 
 __all__ = [

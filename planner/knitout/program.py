@@ -15,6 +15,9 @@ Conventions (stated once, used by every layer):
 
 from __future__ import annotations
 
+import gc
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 BEDS = ("f", "b", "fs", "bs")
@@ -159,6 +162,19 @@ def new_instruction(op: str, direction: str | None, needle: Needle | None,
     ins = _Builder(op, direction, needle, needle2, carriers, value, values, line, comment)
     ins.__class__ = Instruction
     return ins  # type: ignore[return-value]
+
+
+@contextmanager
+def bulk_records() -> Iterator[None]:
+    """Pause the cyclic garbage collector while hundreds of thousands of (acyclic) records are
+    made: its collections would rescan every record made so far. Restores the previous state."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 @dataclass

@@ -10,24 +10,39 @@ after the first ``;`` (so ``;!source: ...`` lines survive a round trip).
 
 from __future__ import annotations
 
+import io
+import itertools
 import math
+from collections.abc import Iterable
 from pathlib import Path
+from typing import TextIO
 
 from planner.errors import KnitoutError
-from planner.knitout.program import OPCODES, Instruction, Needle, Program, new_instruction
+from planner.knitout.program import (
+    OPCODES,
+    Instruction,
+    Needle,
+    Program,
+    bulk_records,
+    new_instruction,
+)
 
 
 def read_knitout(path: str | Path) -> Program:
-    """Read a ``.k`` file; errors name ``path:line``."""
+    """Read a ``.k`` file (streamed line by line); errors name ``path:line``."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise KnitoutError(f"not UTF-8 text (byte {exc.start}); knitout files are UTF-8",
-                           path=str(p)) from None
+        with p.open(encoding="utf-8", newline="\n") as stream:
+            return _parse_stream(stream, str(p))
+    except UnicodeDecodeError:
+        try:
+            p.read_bytes().decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise KnitoutError(f"not UTF-8 text (byte {exc.start}); knitout files are UTF-8",
+                               path=str(p)) from None
+        raise  # pragma: no cover - the whole file decodes, so the stream did too
     except OSError as exc:
         raise KnitoutError(f"cannot read knitout file: {exc.strerror}", path=str(p)) from None
-    return parse_knitout(text, source=str(p))
 
 
 KNOWN_HEADERS = frozenset({"Carriers", "Machine", "Gauge", "Position", "Width"})
@@ -35,6 +50,7 @@ LATEST_VERSION = 2
 #: Opcodes the fast path reads directly (direction, needle, carriers); others go through
 #: ``_parse_operation``, which also produces every error message.
 _DIRECTED = frozenset({"knit", "tuck", "miss"})
+_OP_NAMES = {op: op for op in OPCODES}
 
 
 def parse_knitout(text: str, source: str | None = None) -> Program:
@@ -43,12 +59,17 @@ def parse_knitout(text: str, source: str | None = None) -> Program:
     Leniencies are recorded in ``Program.warnings`` (CRLF, version newer than 2, unknown or
     repeated headers); header lines in ``Program.header_lines``.
     """
-    lines = text.split("\n")
-    if not lines or not lines[0].rstrip("\r").startswith(";!knitout-"):
+    return _parse_stream(io.StringIO(text, newline="\n"), source)
+
+
+def _parse_stream(stream: TextIO, source: str | None) -> Program:
+    """Parse from a text stream whose lines end in LF (nothing translated)."""
+    magic = stream.readline().rstrip("\n").rstrip("\r")
+    if not magic.startswith(";!knitout-"):
         raise KnitoutError(
             "missing magic line: a knitout file starts with ';!knitout-2'", line=1, path=source
         )
-    magic = lines[0].rstrip("\r").strip()
+    magic = magic.strip()
     try:
         version = int(magic[len(";!knitout-"):])
     except ValueError:
@@ -59,9 +80,12 @@ def parse_knitout(text: str, source: str | None = None) -> Program:
         program.warnings.append(f"line 1: knitout version {version} is newer than "
                                 f"{LATEST_VERSION}; read as version {LATEST_VERSION}")
     lineno = 1
-    for lineno in range(2, len(lines) + 1):
-        line = lines[lineno - 1].rstrip("\r")
+    first_body: list[str] = []
+    for raw in stream:
+        lineno += 1
+        line = raw.rstrip("\n").rstrip("\r")
         if not (line.startswith(";;") and ": " in line):
+            first_body.append(raw)
             break
         name, value = line[2:].split(": ", 1)
         name = name.strip()
@@ -72,35 +96,38 @@ def parse_knitout(text: str, source: str | None = None) -> Program:
             program.warnings.append(f"line {lineno}: unknown header {name!r} kept")
         program.headers[name] = value.strip()
         program.header_lines[name] = lineno
-    else:
-        lineno = len(lines) + 1
-    _parse_body(program, lines, lineno, source)
+    with bulk_records():
+        _parse_body(program, itertools.chain(first_body, stream), lineno, source)
     return program
 
 
-def _parse_body(program: Program, lines: list[str], first: int, source: str | None) -> None:
-    """Operations and comments from line ``first`` (1-based) on; the hot loop of the reader."""
+def _parse_body(program: Program, lines: Iterable[str], first: int, source: str | None
+                ) -> None:
+    """Operations and comments, the first of ``lines`` being line ``first``: the reader's hot
+    loop (knit/tuck/miss are read inline; everything else by ``_parse_operation``)."""
     instructions = program.instructions
     append = instructions.append
     needles: dict[str, Needle] = {}
-    carrier_sets: dict[tuple[str, ...], tuple[str, ...]] = {}
+    carrier_sets: dict[str, tuple[str, ...]] = {}  # carriers as written -> shared tuple
     make = new_instruction
     crlf = 0
-    for lineno in range(first, len(lines) + 1):
-        line = lines[lineno - 1]
-        if line.endswith("\r"):
+    for lineno, line in enumerate(lines, start=first):
+        if line[-1:] == "\n":
+            line = line[:-1]
+        if line[-1:] == "\r":
             line = line[:-1]
             crlf = crlf or lineno
-        if ";" in line:
+        has_comment = ";" in line
+        if has_comment:
             code, _, comment = line.partition(";")
         else:
-            code, comment = line, None
-        words = code.split()
+            code, comment = line, ""
+        words = code.split(None, 3)  # op, direction, needle, the carriers as one string
         if not words:
-            if comment is not None:
+            if has_comment:  # a whole-line comment
                 program.comments.setdefault(len(instructions), []).append(comment)
             continue
-        op = words[0]
+        op = _OP_NAMES.get(words[0], words[0])  # one shared string per opcode
         if op in _DIRECTED and len(words) >= (4 if op == "miss" else 3) and (
                 words[1] == "+" or words[1] == "-"):
             needle = needles.get(words[2])
@@ -108,20 +135,22 @@ def _parse_body(program: Program, lines: list[str], first: int, source: str | No
                 try:
                     needle = needles[words[2]] = Needle.parse(words[2])
                 except ValueError:
-                    append(_parse_operation(words, comment or "", lineno, source))  # raises
+                    append(_parse_operation(code.split(), comment, lineno, source))  # raises
                     continue
-            cs = tuple(words[3:])
-            cs = carrier_sets.setdefault(cs, cs)
-            append(make(op, words[1], needle, None, cs, None, (), lineno, comment or ""))
+            rest = words[3] if len(words) == 4 else ""
+            cs = carrier_sets.get(rest)
+            if cs is None:
+                cs = carrier_sets[rest] = tuple(rest.split())
+            append(make(op, words[1], needle, None, cs, None, (), lineno, comment))
         else:
-            append(_parse_operation(words, comment or "", lineno, source))
+            append(_parse_operation(code.split(), comment, lineno, source))
     if crlf:
         program.warnings.append(f"line {crlf}: CRLF line ends (knitout uses LF); accepted")
 
 
 def _parse_operation(words: list[str], comment: str, lineno: int, source: str | None
                      ) -> Instruction:
-    op, params = words[0], words[1:]
+    op, params = _OP_NAMES.get(words[0], words[0]), words[1:]
 
     def fail(message: str) -> KnitoutError:
         return KnitoutError(f"{op}: {message}", line=lineno, path=source)
