@@ -152,10 +152,10 @@ class DeviceLoop:
     # -- main loop ---------------------------------------------------------------------------
     def _run(self) -> None:
         while not self._stop.is_set():
-            self._take_connection(0.0 if self._link is not None else 0.02)
+            self._take_connection(0.0 if self._transport is not None else 0.02)
             if self._reboot_now:
                 self._reboot()
-            link = self._link
+            link = self._link if self._transport is not None else None
             if link is None:
                 self._tick()
                 time.sleep(self.poll)
