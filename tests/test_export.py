@@ -12,6 +12,7 @@ from planner.export.obj import write_stripes_obj
 from planner.export.render import render_stripes, write_stripes_png
 from planner.export.stripes import face_texture, knoppel_angles, values_at
 from planner.mesh.generate import cylinder
+from planner.mesh.grid import planar_grid
 from planner.mesh.record import build_mesh
 
 
@@ -23,15 +24,7 @@ def _forms(m) -> PlanForms:
 
 
 def _disc(n: int = 7):
-    rng = np.random.default_rng(3)
-    pts = np.array([[x, y, 0.0] for y in range(n) for x in range(n)], dtype=float)
-    pts[:, :2] += rng.uniform(-0.2, 0.2, (n * n, 2))
-    faces = []
-    for y in range(n - 1):
-        for x in range(n - 1):
-            i = y * n + x
-            faces += [(i, i + 1, i + n + 1), (i, i + n + 1, i + n)]
-    return build_mesh(pts, np.array(faces))
+    return planar_grid(n, 0.2, 3)
 
 
 def _angle_form(m, centre, P):

@@ -8,20 +8,12 @@ import pytest
 from planner import dec
 from planner.guidance import face_gradients, guidance_forms, unit_fields
 from planner.mesh.generate import cap, curved_cylinder, cylinder
-from planner.mesh.record import build_mesh
+from planner.mesh.grid import planar_grid
 from planner.timefunction import harmonic_time
 
 
 def _plane(n: int = 6, seed: int = 0):
-    rng = np.random.default_rng(seed)
-    pts = np.array([[x, y, 0.0] for y in range(n) for x in range(n)], dtype=float)
-    pts[:, :2] += rng.uniform(-0.25, 0.25, (n * n, 2))
-    faces = []
-    for y in range(n - 1):
-        for x in range(n - 1):
-            i = y * n + x
-            faces += [(i, i + 1, i + n + 1), (i, i + n + 1, i + n)]
-    return build_mesh(pts, np.array(faces))
+    return planar_grid(n, 0.25, seed)
 
 
 def test_gradient_is_exact_for_linear_functions_on_a_curved_surface():
