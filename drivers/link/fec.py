@@ -5,10 +5,14 @@ alpha = 2; a code word of n <= 255 bytes is the polynomial c(x) = sum c[j] x^(n-
 = highest power); generator g(x) = prod_{i=0}^{15} (x - alpha^i) (first consecutive root 0), so
 ``PARITY`` = 16 check bytes per block repair up to 8 wrong bytes anywhere in it. Data is cut into
 blocks of at most ``DATA_PER_BLOCK`` = 239 bytes, each followed by its 16 check bytes (the last
-block shortened). Decoding: syndromes, Berlekamp-Massey, Chien search, Forney.
+block shortened). Decoding: syndromes, Berlekamp-Massey, Chien search, Forney. The bulk
+arithmetic (parity, syndromes, Chien search) runs in numpy through log / antilog tables:
+a*b = exp(log a + log b); parity = sum_j d_j * (x^(e_j+16) mod g), e_j = bytes after d_j.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 PARITY = 16
 BLOCK = 255
@@ -58,6 +62,40 @@ _GEN = _generator()  # descending powers, _GEN[0] == 1
 _GEN_TABLES = [_mul_table(c) for c in _GEN[1:]]
 _SYN_TABLES = [_mul_table(_EXP[i]) for i in range(PARITY)]
 
+_NEXP = np.array(_EXP, dtype=np.uint8)
+_NLOG = np.array(_LOG, dtype=np.int64)
+
+
+def _remainder_rows() -> np.ndarray:
+    """Row e: coefficients of x^(e+16) mod g(x) (16 bytes, highest power first)."""
+    rows = []
+    for e in range(DATA_PER_BLOCK):
+        rows.append(list(_parity(bytes([1]) + bytes(e))))
+    return np.array(rows, dtype=np.int64)
+
+
+def _np_parity(block: bytes) -> bytes:
+    d = np.frombuffer(block, dtype=np.uint8).astype(np.int64)
+    k = len(d)
+    rows = _REM[k - 1 - np.arange(k)]  # k x 16
+    mask = (d[:, None] != 0) & (rows != 0)
+    prod = _NEXP[(_NLOG[d][:, None] + _NLOG[rows]) % 255]
+    prod = np.where(mask, prod, 0).astype(np.uint8)
+    return np.bitwise_xor.reduce(prod, axis=0).tobytes() if k else bytes(PARITY)
+
+
+_I = np.arange(PARITY, dtype=np.int64)
+
+
+def _np_syndromes(block: bytes | bytearray) -> list[int]:
+    c = np.frombuffer(bytes(block), dtype=np.uint8).astype(np.int64)
+    n = len(c)
+    nz = np.nonzero(c)[0]
+    if len(nz) == 0:
+        return [0] * PARITY
+    powers = (n - 1 - nz)[None, :] * _I[:, None] + _NLOG[c[nz]][None, :]
+    return np.bitwise_xor.reduce(_NEXP[powers % 255], axis=1).tolist()
+
 
 def encoded_size(n: int) -> int:
     """Length of ``encode`` output for ``n`` data bytes."""
@@ -77,13 +115,16 @@ def _parity(block: bytes) -> bytes:
     return bytes(reg)
 
 
+_REM = _remainder_rows()
+
+
 def encode(data: bytes) -> bytes:
     """``data`` with 16 check bytes after every block of up to 239 bytes."""
     out = bytearray()
     for i in range(0, max(len(data), 1), DATA_PER_BLOCK):
         block = data[i:i + DATA_PER_BLOCK]
         out += block
-        out += _parity(block)
+        out += _np_parity(block)
     return bytes(out)
 
 
@@ -99,7 +140,7 @@ def _syndromes(block: bytes) -> list[int]:
 
 def _correct(block: bytearray) -> int | None:
     """Repair ``block`` in place; the number of bytes fixed, or None if beyond repair."""
-    synd = _syndromes(block)
+    synd = _np_syndromes(block)
     if not any(synd):
         return 0
     # Berlekamp-Massey: error locator C (ascending powers, C[0] == 1)
@@ -128,15 +169,12 @@ def _correct(block: bytearray) -> int | None:
         return None
     n_len = len(block)
     # Chien search: position j (power p = n-1-j) is wrong when C(alpha^-p) == 0
-    positions = []
-    for j in range(n_len):
-        p = n_len - 1 - j
-        xinv = _EXP[(255 - p) % 255]
-        acc = 0
-        for coef in reversed(c):
-            acc = gf_mul(acc, xinv) ^ coef
-        if acc == 0:
-            positions.append(j)
+    p = n_len - 1 - np.arange(n_len, dtype=np.int64)
+    acc = np.zeros(n_len, dtype=np.uint8)
+    for k, coef in enumerate(c):  # sum_k C_k * alpha^(-p k)
+        if coef:
+            acc ^= _NEXP[(_LOG[coef] - p * k) % 255]
+    positions = np.nonzero(acc == 0)[0].tolist()
     if len(positions) != big_l:
         return None
     # Forney (first consecutive root 0): e = X * Omega(X^-1) / C'(X^-1)
@@ -158,7 +196,7 @@ def _correct(block: bytearray) -> int | None:
         if den == 0:
             return None
         block[j] ^= gf_mul(x, gf_div(num, den))
-    if any(_syndromes(block)):
+    if any(_np_syndromes(block)):
         return None
     return len(positions)
 

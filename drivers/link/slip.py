@@ -6,27 +6,27 @@ spread it over the rest of the block), which is what lets forward error correcti
 
 from __future__ import annotations
 
+import re
+
 END = 0xC0
 ESC = 0xDB
 ESC_END = 0xDC
 ESC_ESC = 0xDD
-
-_ENCODE = {END: bytes((ESC, ESC_END)), ESC: bytes((ESC, ESC_ESC))}
 
 
 class SlipError(ValueError):
     """An ESC byte followed by something other than ESC_END / ESC_ESC."""
 
 
+_END_B, _ESC_B = bytes((END,)), bytes((ESC,))
+_ESC_PAIR, _END_PAIR = bytes((ESC, ESC_ESC)), bytes((ESC, ESC_END))
+_BAD_ESCAPE = re.compile(rb"\xdb(?![\xdc\xdd])")
+
+
 def slip_encode(body: bytes) -> bytes:
     """``END + stuffed(body) + END``."""
-    if END not in body and ESC not in body:
-        return bytes((END,)) + body + bytes((END,))
-    out = bytearray((END,))
-    for byte in body:
-        out += _ENCODE.get(byte, bytes((byte,)))
-    out.append(END)
-    return bytes(out)
+    # ESC first, so the ESC bytes introduced for END are not escaped again
+    return _END_B + body.replace(_ESC_B, _ESC_PAIR).replace(_END_B, _END_PAIR) + _END_B
 
 
 def slip_decode(stuffed: bytes | bytearray | memoryview, tolerant: bool = False) -> bytes:
@@ -35,6 +35,10 @@ def slip_decode(stuffed: bytes | bytearray | memoryview, tolerant: bool = False)
     data = bytes(stuffed)
     if ESC not in data:
         return data
+    if not _BAD_ESCAPE.search(data):
+        # in a valid stream every ESC starts a pair (a pair's second byte is never ESC), so
+        # replacing pairs is exact
+        return data.replace(_END_PAIR, _END_B).replace(_ESC_PAIR, _ESC_B)
     out = bytearray()
     it = iter(data)
     for byte in it:

@@ -8,11 +8,12 @@ writes (the reliable link does exactly that).
 
 from __future__ import annotations
 
-import random
 import threading
 import time
 from collections import deque
 from typing import Protocol, runtime_checkable
+
+import numpy as np
 
 from drivers.link.errors import LinkDisconnected
 
@@ -141,7 +142,7 @@ class FaultyTransport:
         self.drop_rate = drop_rate
         self.disconnect_every = disconnect_every
         self.direction = direction
-        self._rng = random.Random(seed)
+        self._rng = np.random.default_rng(seed)
         self._lock = threading.Lock()
         self.corrupted = 0
         self.dropped = 0
@@ -151,17 +152,17 @@ class FaultyTransport:
     def _damage(self, data: bytes) -> bytes:
         if not data or (self.corrupt_rate == 0.0 and self.drop_rate == 0.0):
             return data
-        out = bytearray()
-        rnd = self._rng.random
-        for byte in data:
-            if self.drop_rate and rnd() < self.drop_rate:
-                self.dropped += 1
-                continue
-            if self.corrupt_rate and rnd() < self.corrupt_rate:
-                byte ^= self._rng.randrange(1, 256)
-                self.corrupted += 1
-            out.append(byte)
-        return bytes(out)
+        buf = np.frombuffer(data, dtype=np.uint8).copy()
+        if self.drop_rate:
+            keep = self._rng.random(len(buf)) >= self.drop_rate
+            self.dropped += int(len(buf) - keep.sum())
+            buf = buf[keep]
+        if self.corrupt_rate:
+            hit = self._rng.random(len(buf)) < self.corrupt_rate
+            # XOR with 1..255: a corrupted byte always differs from the original
+            buf[hit] ^= self._rng.integers(1, 256, int(hit.sum()), dtype=np.uint8)
+            self.corrupted += int(hit.sum())
+        return buf.tobytes()
 
     def _count(self, n: int) -> int:
         """Count ``n`` bytes; return how many may pass before the planned disconnect."""
