@@ -35,6 +35,7 @@ DROP_COLOURS = frozenset({codes.KNIT_F, codes.KNIT_B, codes.KNIT_FB})
 AMISS_COLOURS = frozenset({codes.TUCK_F, codes.TUCK_B, codes.TUCK_FB})
 XFER_COLOURS = frozenset({codes.XFER_F, codes.XFER_B})
 SPLIT_COLOURS = frozenset({codes.SPLIT_F, codes.SPLIT_B})
+PAIR_COLOURS = frozenset(codes.PAIR_OPS)
 ALLOWED = {YARN: YARN_COLOURS, DROP: DROP_COLOURS, AMISS: AMISS_COLOURS, XFER: XFER_COLOURS,
            SPLIT: SPLIT_COLOURS, MOVE: frozenset({codes.SOFT_MISS})}
 CHOICES = {  # option -> allowed values (besides 0)
@@ -238,6 +239,17 @@ def passes_to_program(passes: list[Pass], position: int,
             n = cache[bed][index] = Needle(bed, index)
         return n
 
+    width = max((max(p.slots) for p in passes), default=0) + 1
+    by_column: dict[tuple[str, int], list[Needle]] = {}
+
+    def columns(bed: str, shift: int) -> list[Needle]:
+        """The needles of bed ``bed`` in columns 0..width-1 at racking shift ``shift``."""
+        found = by_column.get((bed, shift))
+        if found is None:
+            found = by_column[(bed, shift)] = [needle(bed, base + c - shift)
+                                               for c in range(width)]
+        return found
+
     racking, stitch, xfer_stitch = 0.0, profile.stitch_number, 0
     speed, presser = profile.speed_number, False
     for i, p in enumerate(passes):
@@ -285,33 +297,33 @@ def passes_to_program(passes: list[Pass], position: int,
             cols, colours = p.slots, p.colours
             if d == "-":
                 cols, colours = cols[::-1], colours[::-1]
-            front_cache, back_cache = cache["f"], cache["b"]
-            for col, colour in zip(cols, colours, strict=True):
-                front_n = base + col
-                single = codes.SINGLE_OPS.get(colour)
-                if single is not None and p.kind == YARN:  # the common case, kept lean
-                    op, back = single
-                    if back:
-                        n = back_cache.get(front_n - shift) or needle("b", front_n - shift)
+            if p.kind == YARN and PAIR_COLOURS.isdisjoint(colours):  # the common case, lean
+                front_at = columns("f", 0)
+                back_at = columns("b", shift)
+                single_ops = codes.SINGLE_OPS
+                for col, colour in zip(cols, colours, strict=True):
+                    op, back = single_ops[colour]
+                    emit(make(op, d, back_at[col] if back else front_at[col], None, cs, None,
+                              (), y, ""))
+            else:
+                for col, colour in zip(cols, colours, strict=True):
+                    front_n = base + col
+                    single = codes.SINGLE_OPS.get(colour)
+                    back_n = front_n - shift
+                    if p.kind == SPLIT:
+                        f, b = needle("f", front_n), needle("b", back_n)
+                        src, dst = (f, b) if colour == codes.SPLIT_F else (b, f)
+                        emit(make("split", d, src, dst, cs, None, (), y, ""))
+                        continue
+                    if single is not None:
+                        ops = [single]
                     else:
-                        n = front_cache.get(front_n) or needle("f", front_n)
-                    emit(make(op, d, n, None, cs, None, (), y, ""))
-                    continue
-                back_n = front_n - shift
-                if p.kind == SPLIT:
-                    f, b = needle("f", front_n), needle("b", back_n)
-                    src, dst = (f, b) if colour == codes.SPLIT_F else (b, f)
-                    emit(make("split", d, src, dst, cs, None, (), y, ""))
-                    continue
-                if single is not None:
-                    ops = [single]
-                else:
-                    f_op, b_op = codes.PAIR_OPS[colour]
-                    ops = [(f_op, False), (b_op, True)] if d == "+" else [(b_op, True),
-                                                                          (f_op, False)]
-                for op, back in ops:
-                    n = needle("b", back_n) if back else needle("f", front_n)
-                    emit(make(op, d, n, None, cs, None, (), y, ""))
+                        f_op, b_op = codes.PAIR_OPS[colour]
+                        ops = [(f_op, False), (b_op, True)] if d == "+" else [(b_op, True),
+                                                                              (f_op, False)]
+                    for op, back in ops:
+                        n = needle("b", back_n) if back else needle("f", front_n)
+                        emit(make(op, d, n, None, cs, None, (), y, ""))
         if cs and p.gripper == code + codes.GRIPPER_OUT:
             emit(Instruction("outhook" if p.hook == codes.HOOK_OUT else "out", carriers=cs,
                              line=y))
