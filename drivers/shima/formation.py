@@ -488,7 +488,8 @@ class _Former:
         p = Pass(kind, d, self.racking, cs, self.stitch, self.speed, [slot], [colour],
                  gripper=gripper, hook=hook, line=ins.line)
         self._directed(p, ins)
-        self.cur, self.cur_key = p, key
+        # an inhook's first use puts the carriers on the hook: the key's last field says so
+        self.cur, self.cur_key = p, key[:-1] + (self.hook is not None,)
         self.cur_last_pos, self.cur_last_slot = pos, slot
         self.cur_presser = (self.presser_mode, self.hook is not None)
 
