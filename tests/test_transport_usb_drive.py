@@ -78,3 +78,26 @@ def test_bad_name_and_missing_folder_are_input_errors(tmp_path):
         write_to_drive(b"x", tmp_path, "../evil.dat")
     with pytest.raises(InputError, match="not a mounted folder"):
         write_to_drive(b"x", tmp_path / "nope", "a.dat")
+
+
+class _LyingStick(io.BytesIO):
+    """Accepts the writes but stores damaged bytes (a failing flash chip)."""
+
+    def __init__(self, path):
+        super().__init__()
+        self.real = open(path, "xb")
+
+    def write(self, b):
+        return self.real.write(bytes(x ^ 1 for x in b[:10]) + b[10:])
+
+    def fileno(self):
+        return self.real.fileno()
+
+    def close(self):
+        self.real.close()
+
+
+def test_read_back_that_differs_is_an_error(tmp_path):
+    with pytest.raises(DriveError, match="differ"):
+        write_to_drive(os.urandom(5000), tmp_path, "a.dat", opener=_LyingStick)
+    assert not (tmp_path / "a.dat").exists() and stale_temporaries(tmp_path) == []

@@ -1,9 +1,9 @@
 """Export a .dat to a mounted USB memory stick the way the machine reads it.
 
-The file is written under a temporary name in the same folder, flushed and fsync'd, renamed over
-the final name (atomic on one file system), the folder fsync'd, then read back and compared. If
-anything fails, the temporary file is removed and an earlier file of the same name is left as it
-was: the final name never holds half a file.
+The file is written under a temporary name in the same folder, flushed and fsync'd, read back
+and compared, then renamed over the final name (atomic on one file system) and the folder
+fsync'd. If anything fails, the temporary file is removed and an earlier file of the same name
+is left as it was: the final name never holds half a file.
 """
 
 from __future__ import annotations
@@ -49,6 +49,11 @@ def write_to_drive(data: bytes, folder: str | Path, name: str, *, chunk: int = 1
                          f"{min(pos + chunk, len(data))} of {len(data)} bytes")
             fh.flush()
             os.fsync(fh.fileno())
+        back = temp.read_bytes()
+        if back != data:
+            raise DriveError(f"{final}: read back {len(back)} bytes that differ from the "
+                             f"{len(data)} written; nothing was left under that name, the "
+                             f"stick may be failing, try another")
         os.replace(temp, final)
         _fsync_dir(folder)
     except OSError as exc:
@@ -58,10 +63,6 @@ def write_to_drive(data: bytes, folder: str | Path, name: str, *, chunk: int = 1
     except BaseException:
         _remove(temp)
         raise
-    back = final.read_bytes()
-    if back != data:
-        raise DriveError(f"{final}: read back {len(back)} bytes that differ from the "
-                         f"{len(data)} written; the stick may be failing, try another")
     return final
 
 
