@@ -80,10 +80,14 @@ def find_helices(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = None
     for r in np.unique(a[a == b]):
         if sizes[label[r]] == 1:
             groups[int(label[r])] = [int(r)]
+    out: dict[int, list[tuple[int, int, int]]] = {}
+    for (u, v), ru, rv in zip(wale.tolist(), a.tolist(), b.tolist(), strict=True):
+        if label[ru] == label[rv] and int(label[ru]) in groups:
+            out.setdefault(ru, []).append((rv, u, v))
     helices = []
     for comp in sorted(groups, key=lambda c: min(groups[c])):
         members = groups[comp]
-        path = _cycle_in_group(set(members), wale, row_of)
+        path = _cycle_in_group(set(members), out)
         h = Helix(rows=members, wale_path=path, nodes=int(sum(len(rows[r]) for r in members)))
         if row_ends is not None:
             h.birth_faces = sorted({row_ends[r][0] for r in members if row_ends[r][0] >= 0})
@@ -92,14 +96,10 @@ def find_helices(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = None
     return helices
 
 
-def _cycle_in_group(members: set[int], wale: np.ndarray, row_of: np.ndarray
+def _cycle_in_group(members: set[int], out: dict[int, list[tuple[int, int, int]]]
                     ) -> list[tuple[int, int]]:
-    """One directed cycle of rows inside a strongly connected group, as wale edges."""
-    out: dict[int, list[tuple[int, int, int]]] = {}
-    for u, v in wale:
-        ru, rv = int(row_of[u]), int(row_of[v])
-        if ru in members and rv in members:
-            out.setdefault(ru, []).append((rv, int(u), int(v)))
+    """One directed cycle of rows inside a strongly connected group, as wale edges
+    (``out[row]`` lists the arcs ``(row', u, v)`` that stay inside the group)."""
     start = min(members)
     for rv, u, v in out.get(start, []):
         if rv == start:

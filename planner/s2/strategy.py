@@ -46,7 +46,9 @@ from planner.solve import ConstrainedLeastSquares
 from planner.solve.relaxed import fixed_rows
 from planner.trace import TraceResult, trace_knitgraph
 
-NEAREST = 12  # candidate faces per move kind
+NEAREST = 10  # candidate faces per move kind
+CANCEL_AFTER = 2  # from this iteration on, cancelling a helix's ±1 pair comes first
+REPAIRS = 4  # repair moves per helix for cycles left unbalanced
 
 
 class S2Error(KnitStationError):
@@ -194,16 +196,28 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                  f"iteration {it}: {len(rep.helices)} helices, {tr.graph.n} nodes")
         if not rep.helices or it == max_iterations:
             break
+        mover = _Mover(course, kc, sigma_c, obj_c)
         for h in rep.helices:
             if not h.birth_faces or not h.death_faces:
                 entry.actions.append(f"helix through rows {h.rows[:4]}: no singular ends, "
                                      "left as is")
                 continue
             cyc = helix_cycle(mesh, time, h.birth_faces[0], h.death_faces[0])
-            kc, note = _eliminate(course, kc, kw_faces, cyc, cycles, hf, centroid)
-            entry.actions.append(note)
+            if course.faces(mover.k)[[cyc.birth, cyc.death]].tolist().count(0):
+                continue  # an earlier move this iteration already took one of its ends
+            entry.actions += _eliminate(mover, kw_faces, cyc, cycles, hf, centroid,
+                                        it >= CANCEL_AFTER)
             if cyc.separates:
                 cycles.append(cyc)
+        kc = mover.k
+        if cycles:  # global alternative: a Knöppel restart whose guidance respects the cycles
+            restart = _knoppel_restart(mesh, course, cycles, cset.root_loop)
+            kf_new, kf_old = course.faces(restart), course.faces(kc)
+            _, e_new, _ = course.solve(restart)
+            if (_balanced(kf_new, cycles), e_new) < (_balanced(kf_old, cycles), mover.energy):
+                kc = restart
+                entry.actions.append(f"Knöppel restart with {len(cycles)} cycle(s) balanced "
+                                     f"better (energy {e_new:.6g})")
     k_faces = course.faces(kc)
     lb_c = _lower_bound(course, cycles)
     lb_w = _lower_bound(wale, [])
@@ -219,18 +233,96 @@ def _balanced(k_faces: np.ndarray, cycles: list[HelixCycle]) -> int:
     return int(sum(abs(int(k_faces[c.region].sum())) for c in cycles))
 
 
-def _eliminate(course: _Form, kc: np.ndarray, kw_faces: np.ndarray, cyc: HelixCycle,
-               cycles: list[HelixCycle], hf: np.ndarray, centroid: np.ndarray
-               ) -> tuple[np.ndarray, str]:
-    """Best integer move for one helix (module docstring, step 3)."""
-    kf = course.faces(kc)
+class _Mover:
+    """Scores integer moves of the course form on its one factorisation.
+
+    Moving index s from face a to face b changes the face rows' right side by
+    ``Δr = s P (e_b − e_a)``, so ``Δσ = s P (z_b − z_a)`` with ``z_f = W⁻¹Aᵀ S⁻¹ e_f`` (one
+    back-solve per face, cached) and the energy by ``2 W(σ−ω)·Δσ + Δσ·WΔσ``. The accepted
+    state is re-solved with refinement at the next iteration."""
+
+    def __init__(self, course: _Form, kc: np.ndarray, sigma: np.ndarray, energy: float):
+        self.c, self.k, self.sigma, self.energy = course, kc.copy(), sigma.copy(), energy
+        self.z: dict[int, np.ndarray] = {}
+        self.wz: dict[int, np.ndarray] = {}
+        self.gz: dict[int, float] = {}
+
+    def _load(self, faces: set[int]) -> None:
+        need = sorted(f for f in faces if f not in self.z)
+        if not need:
+            return
+        fac = self.c.factor
+        rows = self.c.sys.integer_rows[self.c.col_of_face[need]]
+        E = np.zeros((fac.n_rows, len(need)))
+        E[rows, np.arange(len(need))] = 1.0
+        Z = fac.winv[:, None] * (fac.AT @ fac.lu.solve(E))
+        g = self.c.w * (self.sigma - self.c.omega)
+        for n, f in enumerate(need):
+            self.z[f] = Z[:, n]
+            self.wz[f] = self.c.w * Z[:, n]
+            self.gz[f] = float(g @ Z[:, n])
+
+    def best(self, moves: list[tuple[str, dict[int, int]]], cycles: list[HelixCycle],
+             prefer_cancel: bool = False
+             ) -> tuple[str, dict[int, int], int, float, tuple] | None:
+        """The move with the fewest unbalanced cycles, then (with ``prefer_cancel``) a pair
+        cancellation, then the lowest energy."""
+        kf = self.c.faces(self.k)
+        self._load({f for _, ch in moves for f in ch})
+        regions = np.array([c.region for c in cycles]) if cycles else np.zeros((0, len(kf)), bool)
+        sums = regions.astype(np.int64) @ kf if cycles else np.zeros(0, dtype=np.int64)
+        P = self.c.P
+        out = None
+        for note, change in moves:
+            fs = list(change)
+            dv = [change[f] - int(kf[f]) for f in fs]
+            new_sums = sums.copy()
+            gd = 0.0
+            for f, v in zip(fs, dv, strict=True):
+                if cycles:
+                    new_sums += v * regions[:, f]
+                gd += v * P * self.gz[f]
+            dwd = sum(va * vb * P * P * float(self.z[fa] @ self.wz[fb])
+                      for fa, va in zip(fs, dv, strict=True) for fb, vb in zip(fs, dv, strict=True))
+            first = 0 if prefer_cancel and note.startswith("cancel") else 1
+            key = (int(np.abs(new_sums).sum()), first, self.energy + 2.0 * gd + dwd)
+            if out is None or key < out[4]:
+                out = (note, change, key[0], key[2], key)
+        return out
+
+    def apply(self, change: dict[int, int], energy: float) -> None:
+        kf = self.c.faces(self.k)
+        d = np.zeros_like(self.sigma)
+        for f, v in change.items():
+            d += (v - kf[f]) * self.c.P * self.z[f]
+            self.k[self.c.col_of_face[f]] = v
+        self.sigma += d
+        wd = self.c.w * d
+        for f in self.z:  # keep g·z_f current for the new σ
+            self.gz[f] += float(wd @ self.z[f])
+        self.energy = energy
+
+
+def _nearest(pool: np.ndarray, centroid: np.ndarray, src: int, n: int) -> np.ndarray:
+    if not len(pool):
+        return pool
+    d = np.linalg.norm(centroid[pool] - centroid[src], axis=1)
+    return pool[np.argsort(d)[:n]]
+
+
+def _eliminate(mover: _Mover, kw_faces: np.ndarray, cyc: HelixCycle,
+               cycles: list[HelixCycle], hf: np.ndarray, centroid: np.ndarray,
+               prefer_cancel: bool) -> list[str]:
+    """Best integer move for one helix, then repair moves for unbalanced cycles."""
+    course = mover.c
+    kf = course.faces(mover.k)
     a, b = cyc.birth, cyc.death
     sa, sb = int(kf[a]), int(kf[b])
     movable = (course.col_of_face >= 0) & (kf == 0) & (kw_faces == 0)
     keep = cycles + ([cyc] if cyc.separates else [])
-    cands: list[tuple[str, dict[int, int]]] = []
-    if sa and sa == -sb:
-        cands.append((f"cancel the pair at faces {a}, {b}", {a: 0, b: 0}))
+    moves: list[tuple[str, dict[int, int]]] = []
+    if sa and sa == -sb and course.col_of_face[a] >= 0 and course.col_of_face[b] >= 0:
+        moves.append((f"cancel the pair at faces {a}, {b}", {a: 0, b: 0}))
     width = 0.5 * abs(hf[a] - hf[b]) + 1e-12
     for src, dst_h, s in ((a, hf[b], sa), (b, hf[a], sb)):
         if not s or course.col_of_face[src] < 0:
@@ -238,28 +330,53 @@ def _eliminate(course: _Form, kc: np.ndarray, kw_faces: np.ndarray, cyc: HelixCy
         near_h = np.nonzero(movable & (np.abs(hf - dst_h) <= 0.25 * width))[0]
         across = np.nonzero(movable & (cyc.region != cyc.region[src]))[0]
         for pool in (near_h, across):
-            if not len(pool):
-                continue
-            d = np.linalg.norm(centroid[pool] - centroid[src], axis=1)
-            for f in pool[np.argsort(d)[:NEAREST]]:
-                cands.append((f"move the index {s:+d} from face {src} to face {int(f)}",
+            for f in _nearest(pool, centroid, src, NEAREST):
+                moves.append((f"move the index {s:+d} from face {src} to face {int(f)}",
                               {src: 0, int(f): s}))
-    best: tuple[float, float, str, np.ndarray] | None = None
-    for note, change in cands:
-        k = kc.copy()
-        for f, v in change.items():
-            col = course.col_of_face[f]
-            if col < 0:
-                break
-            k[col] = v
-        else:
-            viol = _balanced(course.faces(k), keep)
-            _, obj, _ = course.solve(k)
-            if best is None or (viol, obj) < (best[0], best[1]):
-                best = (viol, obj, note, k)
-    if best is None:
-        return kc, f"helix between faces {a} and {b}: no integer move available"
-    return best[3], f"{best[2]} (energy {best[1]:.6g}, unbalanced cycles {best[0]})"
+    notes = []
+    pick = mover.best(moves, keep, prefer_cancel)
+    if pick is None:
+        return [f"helix between faces {a} and {b}: no integer move available"]
+    mover.apply(pick[1], pick[3])
+    notes.append(f"{pick[0]} (energy {pick[3]:.6g})")
+    for _ in range(REPAIRS):
+        kf = course.faces(mover.k)
+        bad = [c for c in keep if int(kf[c.region].sum()) != 0]
+        if not bad:
+            break
+        c = bad[0]
+        s = int(np.sign(kf[c.region].sum()))
+        movable = (course.col_of_face >= 0) & (kf == 0) & (kw_faces == 0)
+        moves = []
+        # move an index of the excess sign out of R, or one of the other sign into R
+        for src in np.nonzero((kf == s) & c.region & (course.col_of_face >= 0))[0]:
+            for f in _nearest(np.nonzero(movable & ~c.region)[0], centroid, int(src), 4):
+                moves.append((f"repair: move {s:+d} from face {int(src)} out to face {int(f)}",
+                              {int(src): 0, int(f): s}))
+        for src in np.nonzero((kf == -s) & ~c.region & (course.col_of_face >= 0))[0]:
+            for f in _nearest(np.nonzero(movable & c.region)[0], centroid, int(src), 4):
+                moves.append((f"repair: move {-s:+d} from face {int(src)} in to face {int(f)}",
+                              {int(src): 0, int(f): -s}))
+        pick = mover.best(moves, keep)
+        if pick is None or pick[2] >= _balanced(kf, keep):
+            notes.append("repair: no move balances the cycles further")
+            break
+        mover.apply(pick[1], pick[3])
+        notes.append(f"{pick[0]} (energy {pick[3]:.6g}, unbalanced cycles {pick[2]})")
+    return notes
+
+
+def _knoppel_restart(mesh: Mesh, course: _Form, cycles: list[HelixCycle], root_loop: int
+                     ) -> np.ndarray:
+    """Integers of a Knöppel phase for ω projected onto ``∮_γ ω = 0`` on every cycle (zero
+    holonomy around each cycle, so the phase prefers not to wind there)."""
+    n = mesh.n_edges
+    A = sp.vstack([sp.csr_matrix((c.signs, (np.zeros(len(c.edges), dtype=np.int64), c.edges)),
+                                 shape=(1, n)) for c in cycles]).tocsr()
+    omega, _ = ConstrainedLeastSquares(A, course.w).solve(course.omega, np.zeros(len(cycles)))
+    sigma, _ = stripe_form(mesh, omega, phase_course(mesh, omega, course.P, root_loop), course.P)
+    k = course.integers_from(sigma)
+    return k
 
 
 def _lower_bound(form: _Form, cycles: list[HelixCycle]) -> float:
