@@ -115,11 +115,12 @@ def _exchange(host, sizes):
 
 
 def test_same_link_test_over_every_transport(way):
-    host = ReliableLink(way.open())
+    first = way.open()
+    host = ReliableLink(first)
     try:
         host.wait_ready(5)
         _exchange(host, [0, 1, 100, 1024, 1025, 5000, 20_000])
-        host._transport.close()  # the cable is pulled (host side)
+        first.close()  # the cable is pulled (host side)
         with pytest.raises(LinkDisconnected):
             for _ in range(100):
                 host.send(0x40, b"lost?", timeout=1)
@@ -163,6 +164,8 @@ def test_tcp_server_gone_is_a_disconnect():
     got = b""
     for _ in range(20):
         got += host.read(10, 0.1)
+        if len(got) >= 3:
+            break
     assert got == b"abc"
     ep.close()
     with pytest.raises(LinkDisconnected):

@@ -417,8 +417,8 @@ class ReliableLink:
                 self._fail(gen, exc if isinstance(exc, LinkDisconnected)
                            else LinkDisconnected(str(exc)))
                 return
-            except OSError as exc:
-                self._fail(gen, LinkDisconnected(f"write failed: {exc}"))
+            except Exception as exc:  # noqa: BLE001 - any transport failure ends this stream
+                self._fail(gen, LinkDisconnected(f"write failed: {exc!r}"))
                 return
             with self._lock:
                 self._stats.bytes_out += len(data)
@@ -481,8 +481,8 @@ class ReliableLink:
                 self._fail(gen, exc if isinstance(exc, LinkDisconnected)
                            else LinkDisconnected(str(exc)))
                 return
-            except OSError as exc:
-                self._fail(gen, LinkDisconnected(f"read failed: {exc}"))
+            except Exception as exc:  # noqa: BLE001 - any transport failure ends this stream
+                self._fail(gen, LinkDisconnected(f"read failed: {exc!r}"))
                 return
             with self._lock:
                 if self._gen != gen:

@@ -24,11 +24,15 @@ class SerialTransport:
     def __init__(self, port: Any):
         self.port = port
         self._timeout: float | None = None
+        # a native port counts waiting bytes exactly (FIONREAD); URL handlers such as socket://
+        # only say 0 or 1, so for them the rest is read with a zero timeout (cheap to switch:
+        # their reconfiguration is a no-op, unlike a native port's tcsetattr)
+        self._exact_waiting = isinstance(port, serial.Serial)
 
     def write(self, data: bytes) -> None:
         try:
             self.port.write(data)
-        except (serial.SerialException, OSError, TypeError, ValueError) as exc:  # closed port
+        except (serial.SerialException, OSError, AttributeError, TypeError, ValueError) as exc:
             raise LinkDisconnected(f"{self.port.name}: write failed: {exc}") from exc
 
     def read(self, max_bytes: int, timeout: float) -> bytes:
@@ -37,11 +41,16 @@ class SerialTransport:
                 self.port.timeout = timeout
                 self._timeout = timeout
             first = self.port.read(1)  # waits up to timeout for the first byte only
-            if not first:
-                return b""
-            waiting = min(self.port.in_waiting, max_bytes - 1)
-            return first + (self.port.read(waiting) if waiting > 0 else b"")
-        except (serial.SerialException, OSError, TypeError, ValueError) as exc:
+            if not first or max_bytes <= 1:
+                return first
+            if self._exact_waiting:
+                waiting = min(self.port.in_waiting, max_bytes - 1)
+                return first + (self.port.read(waiting) if waiting > 0 else b"")
+            self.port.timeout = 0
+            self._timeout = 0
+            return first + self.port.read(max_bytes - 1)
+        # a port closed under a blocked read fails in handler-specific ways
+        except (serial.SerialException, OSError, AttributeError, TypeError, ValueError) as exc:
             raise LinkDisconnected(f"{self.port.name}: read failed: {exc}") from exc
 
     def close(self) -> None:
