@@ -9,8 +9,9 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
 1. **Knöppel start** (``knoppel``): a complex phase ψ whose angle follows ω. Its stripe form is
    closed modulo P, so it yields an integer for every face at once, placed where the guidance
    field's curl accumulates (where a rounding of the continuous relaxation would smear it), and
-   it already meets boundary alignment, tight boundaries and wale closure. The other integers
-   (boundary-tight paths, wale closure, user placements) are read off its form.
+   it already meets boundary alignment, tight boundaries and wale closure. The few other
+   integers (boundary-tight paths, wale closure, user placements) are then solved exactly by
+   S1 with the face integers fixed (``solve_form``), at every iteration.
 2. **Continuous solve with all integers fixed**: the system matrix does not depend on the
    integers, so ``ConstrainedLeastSquares`` factorises it once per form and every integer
    assignment costs one refined back-solve.
@@ -42,7 +43,7 @@ from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
 from planner.s2.cycles import HelixCycle, face_time, helix_cycle
 from planner.s2.knoppel import phase_course, phase_wale, stripe_form
-from planner.solve import ConstrainedLeastSquares
+from planner.solve import ConstrainedLeastSquares, solve_form
 from planner.solve.relaxed import fixed_rows
 from planner.trace import TraceResult, trace_knitgraph
 
@@ -124,6 +125,20 @@ class _Form:
         out[has] = k[self.col_of_face[has]]
         return out
 
+    def optimise_rest(self, mesh: Mesh, k: np.ndarray) -> np.ndarray:
+        """k with the face integers kept and the few others (boundary-tight paths, wale
+        closure, user placements) re-solved exactly by S1 (``planner.solve.solve_form``)."""
+        faces = np.nonzero(self.sys.integer_faces >= 0)[0]
+        if len(faces) == self.sys.n_integers:
+            return k
+        fixed = self.sys.fix_integers({int(c): int(k[c]) for c in faces})
+        sol = solve_form(mesh, self.omega, self.w, fixed, self.P)
+        out = k.copy()
+        for c, lab in enumerate(self.sys.integer_labels):
+            if self.sys.integer_faces[c] < 0:
+                out[c] = sol.integers[lab]
+        return out
+
     def solve(self, k: np.ndarray) -> tuple[np.ndarray, float, float]:
         """(σ, objective, max residual) with every integer fixed to k."""
         rhs = self.sys.b - self.sys.C @ k.astype(float)
@@ -175,6 +190,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                           f"({mesh.n_faces}), got shape {start.shape}")
         has = course.col_of_face >= 0
         kc[course.col_of_face[has]] = start[has]
+    kw = wale.optimise_rest(mesh, kw)
     sigma_w, obj_w, res_w = wale.solve(kw)
     kw_faces = wale.faces(kw)
     hf = face_time(mesh, time)
@@ -183,6 +199,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
     log: list[IterationLog] = []
     helices_before = -1
     for it in range(max_iterations + 1):
+        kc = course.optimise_rest(mesh, kc)
         sigma_c, obj_c, res_c = course.solve(kc)
         tr = trace_knitgraph(mesh, sigma_c, sigma_w, period_c, period_w, time=time)
         rep = check_knitgraph(tr.graph, tr.row_ends)
