@@ -67,8 +67,10 @@ def reeb_distances(mesh: Mesh, time: np.ndarray, faces_a: np.ndarray, faces_b: n
     n = mesh.n_faces
     adj = sp.csr_matrix((np.ones(int(same.sum())), (f0[same], f1[same])), shape=(n, n))
     ncomp, comp = connected_components(adj, directed=False)
-    c0, c1 = comp[f0[~same]], comp[f1[~same]]
-    arcs = sp.csr_matrix((np.full(len(c0), width), (c0, c1)), shape=(ncomp, ncomp))
+    pairs = np.unique(np.sort(np.column_stack([comp[f0[~same]], comp[f1[~same]]]), axis=1),
+                      axis=0)  # one arc per pair of components (duplicates would add up)
+    arcs = sp.csr_matrix((np.full(len(pairs), width), (pairs[:, 0], pairs[:, 1])),
+                         shape=(ncomp, ncomp))
     src = np.unique(comp[faces_a])
     dist = dijkstra(arcs, directed=False, indices=src)
     row = {int(c): r for r, c in enumerate(src)}
