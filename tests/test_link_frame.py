@@ -135,3 +135,33 @@ def test_fuzz_damaged_frames_give_errors_or_the_true_frame(payload, hits, use_fe
     for event in dec.feed(bytes(wire)) + dec.feed(bytes([END])):
         if isinstance(event, Frame):  # whatever decodes passed the CRC: the true frame
             assert (event.kind, event.seq, event.payload) == (0x22, 5, payload)
+
+
+def _fec_wire_with_escapes():
+    payload = bytes([END, 1, 2, ESC, 3] * 100)  # many escape pairs on the wire
+    return payload, bytearray(encode_frame(Frame(0x22, 3, 4, payload, fec=True)))
+
+
+def test_fec_repairs_a_damaged_escape_pair_that_shifts_the_body():
+    payload, wire = _fec_wire_with_escapes()
+    for damaged_first in (True, False):
+        w = bytearray(wire)
+        p = w.index(bytes([ESC, 0xDC]), 300)
+        w[p if damaged_first else p + 1] = 0x41  # ESC lost, or its partner changed: +1 byte
+        parsed = parse_frame(bytes(w))
+        assert parsed.status is Status.FRAME and parsed.frame.payload == payload
+    w = bytearray(wire)
+    p = next(i for i in range(400, len(w)) if w[i] == 0x01 and w[i + 1] == 0x02)
+    w[p:p + 2] = bytes([ESC, 0xDC])  # two bytes become an escape pair: one byte short
+    parsed = parse_frame(bytes(w))
+    assert parsed.status is Status.FRAME and parsed.frame.payload == payload
+
+
+def test_shift_repair_gives_up_on_a_plain_frame_and_on_a_lost_byte_run():
+    payload, wire = _fec_wire_with_escapes()
+    del wire[200:230]  # 30 bytes gone: beyond any repair
+    assert parse_frame(bytes(wire)).error is FrameErrorKind.FEC_FAILED
+    plain = bytearray(encode_frame(Frame(0x22, 3, 4, payload)))
+    p = plain.index(bytes([ESC, 0xDC]), 100)
+    plain[p] = 0x41
+    assert parse_frame(bytes(plain)).status is Status.RESYNC

@@ -12,6 +12,8 @@ a*b = exp(log a + log b); parity = sum_j d_j * (x^(e_j+16) mod g), e_j = bytes a
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 PARITY = 16
@@ -215,3 +217,83 @@ def decode(coded: bytes) -> tuple[bytes, int] | None:
         fixed += n
         data += block[:-PARITY]
     return bytes(data), fixed
+
+
+# --- decoding with repair of one-byte shifts ------------------------------------------------
+# A damaged SLIP escape lengthens or shortens the unstuffed body by a byte, which no
+# Reed-Solomon code can undo by itself. The places where that can happen are known: an extra
+# byte sits at an ESC (0xDB) or at an ESC_END / ESC_ESC (0xDC / 0xDD) byte, a missing one next
+# to an END (0xC0) or ESC byte that came out of a pair. So when a block fails, each such place
+# in it is tried: remove (or add) one byte there and decode again; the block's own check bytes
+# and the frame CRC-32 decide.
+
+_EXTRA_AT = (0xDB, 0xDC, 0xDD)
+_MISSING_AFTER = (0xC0, 0xDB)
+MAX_SHIFT_REPAIRS = 4
+
+
+def _block_len(total: int | None, pos: int, available: int) -> int:
+    """Length of the block at ``pos`` when the code word is ``total`` bytes long (None: not
+    known yet, use what is there)."""
+    if total is None:
+        return min(BLOCK, available - pos)
+    return min(BLOCK, total - pos)
+
+
+def _shift_candidates(buf: bytearray, pos: int, blen: int, grow: bool | None):
+    """Buffers with one byte removed (grow False) or added (grow True) at a likely place."""
+    end = min(len(buf), pos + blen + 1)
+    if grow is not True:
+        for p in range(pos, end):
+            if buf[p] in _EXTRA_AT:
+                yield buf[:p] + buf[p + 1:]
+    if grow is not False:
+        for p in range(pos, end):
+            if buf[p] in _MISSING_AFTER:
+                yield buf[:p + 1] + b"\x00" + buf[p + 1:]
+
+
+def decode_with_repair(coded: bytes, total_from_first: Callable[[bytes], int | None]
+                       ) -> tuple[bytes, int, int] | None:
+    """Like ``decode``, also repairing up to ``MAX_SHIFT_REPAIRS`` one-byte shifts.
+
+    ``total_from_first(first_block_data)`` gives the data length the frame header announces
+    (None if it is unusable). Returns ``(data, bytes_corrected, shifts_repaired)`` or None.
+    """
+    buf = bytearray(coded)
+    data = bytearray()
+    fixed = shifts = 0
+    pos = 0
+    total: int | None = None  # code word length once the header is known
+    while total is None or pos < total:
+        blen = _block_len(total, pos, len(buf))
+        if blen <= PARITY:
+            return None
+        block = bytearray(buf[pos:pos + blen])
+        n = _correct(block) if len(block) == blen else None
+        if n is None:
+            if shifts >= MAX_SHIFT_REPAIRS:
+                return None
+            grow = None if total is None else len(buf) < total
+            for candidate in _shift_candidates(buf, pos, blen, grow):
+                clen = _block_len(total, pos, len(candidate))
+                trial = bytearray(candidate[pos:pos + clen])
+                if len(trial) == clen and clen > PARITY:
+                    n = _correct(trial)
+                    if n is not None:
+                        buf, block, blen = candidate, trial, clen
+                        shifts += 1
+                        break
+            if n is None:
+                return None
+        fixed += n
+        data += block[:-PARITY]
+        pos += blen
+        if total is None:
+            size = total_from_first(bytes(data))
+            if size is None:
+                return None
+            total = encoded_size(size)
+    if len(buf) != total:
+        return None
+    return bytes(data), fixed, shifts

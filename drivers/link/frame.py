@@ -95,6 +95,14 @@ def _is_fec(fmt: int) -> bool:
     return bin(fmt ^ FORMAT_FEC).count("1") < bin(fmt ^ FORMAT_PLAIN).count("1")
 
 
+def _announced_size(first: bytes) -> int | None:
+    """Bytes of header + payload + CRC the header at the start of ``first`` announces."""
+    if len(first) < HEADER.size:
+        return None
+    length = HEADER.unpack_from(first)[-1]
+    return HEADER.size + length + CRC.size if length <= 0xFFFF else None
+
+
 def decode_body(body: bytes) -> Frame | FrameErrorKind:
     """Check and split an unstuffed body; an error kind instead of an exception."""
     if len(body) < OVERHEAD:
@@ -103,10 +111,11 @@ def decode_body(body: bytes) -> Frame | FrameErrorKind:
     use_fec = _is_fec(body[0])
     inner = body[1:]
     if use_fec:
-        repaired = fec.decode(inner)
+        repaired = fec.decode_with_repair(inner, _announced_size)
         if repaired is None:
             return FrameErrorKind.FEC_FAILED
-        inner, corrected = repaired
+        inner, corrected, shifts = repaired
+        corrected += shifts
         if len(inner) < OVERHEAD - 1:
             return FrameErrorKind.TRUNCATED
     kind, flags, epoch, seq, ack, length = HEADER.unpack_from(inner)
