@@ -308,27 +308,31 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
     n_inc = n_dec = 0
     for first, last, born, dies in wale_ends:
         if dies != -1:  # wale dies at a centre going up: a decrease above ``last``
-            above = [int(v) for nb in _row_near(g, last) for v in g.col_out[nb]
-                     if v != NONE and v != last]
-            cand = [v for v in above if (g.col_in[v] != NONE).sum() < 2]
-            if cand and (g.col_out[last] != NONE).sum() < 2:
-                v = min(cand, key=lambda c: np.linalg.norm(g.positions[c] - g.positions[last]))
-                _link(g, last, v)
-                n_dec += 1
-            elif above:  # (no row above: the wale ends at the last row, nothing to join)
-                warnings.append(f"wale ending {_where(dies)}: no node to decrease into")
+            n_dec += _join(g, last, up=True, where=_where(dies), warnings=warnings)
         if born != -1:  # wale born at a centre: an increase below ``first``
-            below = [int(u) for nb in _row_near(g, first) for u in g.col_in[nb]
-                     if u != NONE and u != first]
-            cand = [u for u in below if (g.col_out[u] != NONE).sum() < 2]
-            if cand and (g.col_in[first] != NONE).sum() < 2:
-                u = min(cand, key=lambda c: np.linalg.norm(g.positions[c] - g.positions[first]))
-                _link(g, u, first)
-                n_inc += 1
-            elif below:
-                warnings.append(f"wale born {_where(born)}: no node to increase from")
+            n_inc += _join(g, first, up=False, where=_where(born), warnings=warnings)
     _order_slots(g)
     return g, nodes["face"], nodes["bary"], n_inc, n_dec, warnings
+
+
+def _join(g: KnitGraph, u: int, up: bool, where: str, warnings: list[str]) -> int:
+    """Link a wale end u to the nearest wale neighbour (above if ``up``, else below) of its
+    row neighbours that has a free slot; 1 if linked. No neighbour at all means u is in the
+    first or last row, where a wale just starts or ends."""
+    nbr, own = (g.col_out, g.col_in) if up else (g.col_in, g.col_out)
+    near = [int(v) for nb in _row_near(g, u) for v in nbr[nb] if v != NONE and v != u]
+    cand = [v for v in near if (own[v] != NONE).sum() < 2]
+    if cand and (nbr[u] != NONE).sum() < 2:
+        v = min(cand, key=lambda c: np.linalg.norm(g.positions[c] - g.positions[u]))
+        if up:
+            _link(g, u, v)
+        else:
+            _link(g, v, u)
+        return 1
+    if near:
+        what = "decrease into" if up else "increase from"
+        warnings.append(f"wale {'ending' if up else 'born'} {where}: no node to {what}")
+    return 0
 
 
 def _row_near(g: KnitGraph, i: int) -> list[int]:
