@@ -85,3 +85,20 @@ def test_s2_needs_the_time_function(tube):
         plan_s2(mesh, oc, ow, None, PC, PW)
     with pytest.raises(S2Error, match="one integer per face"):
         plan_s2(mesh, oc, ow, None, PC, PW, time=h, start_course_indices=np.zeros(3))
+
+
+def test_s2_on_a_hemisphere_band_decreases_toward_the_pole(shared):
+    from planner.mesh.load import load_mesh
+
+    mesh = load_mesh(shared / "meshes" / "generated" / "hemisphere-7x32.obj")
+    equator = max(mesh.loops, key=lambda lp: lp.length)
+    top = [lp.id for lp in mesh.loops if lp.id != equator.id]
+    h = harmonic_time(mesh, [equator.id], top)
+    oc, ow = guidance_forms(mesh, h)
+    res = plan_s2(mesh, oc, ow, None, 0.11, 0.11, time=h)
+    assert res.check.ok, res.check.lines()
+    g = res.trace.graph
+    assert res.check.decreases > 10 * max(res.check.increases, 1) // 2
+    lengths = [len(r) for r in g.rows()]
+    z = [float(g.positions[r, 2].mean()) for r in g.rows()]
+    assert lengths[int(np.argmin(z))] > 1.5 * lengths[int(np.argmax(z))]  # rows shrink upward
