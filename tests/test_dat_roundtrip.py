@@ -133,19 +133,21 @@ def test_decoded_lines_are_dat_rows(knitout):
     assert min(rows) == 8 and max(rows) == 7 + frame.passes
 
 
-def test_center_position_shifts_needles_to_the_bed():
-    text = tube_in_the_round().replace("Position: Keep", "Position: Center")
-    program = parse_knitout(text)
+def _shifted(sequences: dict, by: int) -> dict:
+    def move(n: Needle) -> Needle:
+        return Needle(n.bed, n.index + by)
+
+    return {move(n): [e[:2] + (tuple(move(m) for m in e[2]),) + e[3:] for e in seq]
+            for n, seq in sequences.items()}
+
+
+def test_center_position_places_the_design_mid_bed():
+    program = parse_knitout(tube_in_the_round().replace("Position: Keep", "Position: Center"))
     data = encode_dat(program)
     decoded = decode_dat(data)
-    shift = (540 - 10 + 1) // 2 + 1 - 1  # round((540 - 10) / 2) = 265: needle 1 lands on 265
-    moved = {Needle(n.bed, n.index + shift - 0): seq for n, seq in
-             needle_sequences(program).items()}
-    got = needle_sequences(decoded)
-    first = min(n.index for n in got)
-    assert first == 265
-    assert {Needle(n.bed, n.index - first + 1) for n in got} == {
-        Needle(n.bed, n.index - shift) for n in moved}
+    # 10 needles on the 540-needle bed: position round((540 - 10) / 2) = 265 for needle 1
+    assert decoded.headers["Position"] == "Keep"
+    assert needle_sequences(decoded) == _shifted(needle_sequences(program), 264)
     assert encode_dat(decoded) == data
 
 
@@ -183,3 +185,16 @@ def test_kickback_when_the_carrier_is_on_the_wrong_side():
     # move (R5 = 2); the kickback took it left, so the second rightward pass is not
     assert [p.carriage_move for p in passes] == [True, False, False, False, False, False]
     assert needle_sequences(decode_dat(data)) == needle_sequences(program)
+
+
+@pytest.mark.parametrize(("position", "code", "first"), [("Left", 1, 1), ("Right", 0, 1),
+                                                         ("Keep", 1, 1)])
+def test_left_right_keep_position_codes(position, code, first):
+    program = parse_knitout(flat_jersey().replace("Position: Keep", f"Position: {position}"))
+    data = encode_dat(program)
+    frame, _ = read_passes(data)
+    assert frame.position == code
+    decoded = decode_dat(data)
+    assert min(n.index for n in needle_sequences(decoded)) == first
+    assert decoded.headers["Position"] == ("Right" if code == 0 else "Keep")
+    assert encode_dat(decoded) == data

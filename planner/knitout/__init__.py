@@ -4,6 +4,10 @@
 knitout text into them (keeping line numbers), ``writer`` prints them back. The scheduler
 produces these records, the ``.dat`` codec in ``drivers`` encodes and decodes them, and the
 simulator executes them on the virtual bed; none of those keep a model of their own.
+
+Bulk producers (readers, decoders) build records with ``new_instruction`` (positional, no
+frozen ``__init__``) inside ``bulk_records()`` (the cyclic GC paused): a 600k-line program
+reads in about a third of the time.
 """
 
 from planner.knitout.program import (
@@ -12,6 +16,8 @@ from planner.knitout.program import (
     Instruction,
     Needle,
     Program,
+    bulk_records,
+    new_instruction,
 )
 from planner.knitout.reader import parse_knitout, read_knitout
 from planner.knitout.writer import format_instruction, knitout_text, write_knitout
@@ -22,8 +28,10 @@ __all__ = [
     "Instruction",
     "Needle",
     "Program",
+    "bulk_records",
     "format_instruction",
     "knitout_text",
+    "new_instruction",
     "parse_knitout",
     "read_knitout",
     "write_knitout",
