@@ -172,7 +172,7 @@ def test_one_percent_byte_loss_both_ways_still_delivers_in_order():
     host = ReliableLink(FaultyTransport(h, drop_rate=0.01, seed=3))
     dev = ReliableLink(d, initiator=False)
     try:
-        data, got = _pump((host, dev), 20, 300)
+        data, got = _pump((host, dev), 40, 700)
         assert got == data
         assert host.stats.frame_payload < 1024  # frames shrank on the lossy line
     finally:

@@ -225,11 +225,13 @@ def decode(coded: bytes) -> tuple[bytes, int] | None:
 # byte sits at an ESC (0xDB) or at an ESC_END / ESC_ESC (0xDC / 0xDD) byte, a missing one next
 # to an END (0xC0) or ESC byte that came out of a pair. So when a block fails, each such place
 # in it is tried: remove (or add) one byte there and decode again; the block's own check bytes
-# and the frame CRC-32 decide.
+# and the frame CRC-32 decide. A byte lost on the line may be anywhere: when the block is short,
+# a byte is also added at every LOST_STEP-th place.
 
 _EXTRA_AT = (0xDB, 0xDC, 0xDD)
 _MISSING_AFTER = (0xC0, 0xDB)
 MAX_SHIFT_REPAIRS = 4
+LOST_STEP = 5
 
 
 def _block_len(total: int | None, pos: int, available: int) -> int:
@@ -251,6 +253,10 @@ def _shift_candidates(buf: bytearray, pos: int, blen: int, grow: bool | None):
         for p in range(pos, end):
             if buf[p] in _MISSING_AFTER:
                 yield buf[:p + 1] + b"\x00" + buf[p + 1:]
+        # a byte lost on the line: an added byte within a few places of the gap leaves only
+        # those few bytes misplaced, which the code repairs, so every LOST_STEP-th place is tried
+        for p in range(pos + LOST_STEP // 2, min(len(buf), pos + blen), LOST_STEP):
+            yield buf[:p] + b"\x00" + buf[p:]
 
 
 def decode_with_repair(coded: bytes, total_from_first: Callable[[bytes], int | None]

@@ -140,7 +140,7 @@ class ReliableLink:
         self.max_message = max_message
         self.max_in_flight = max_in_flight
         self._send_lock = threading.Lock()
-        self._frag = min(256, max_payload)  # start small, grow while frames arrive whole
+        self._frag = min(128, max_payload)  # start small, grow while frames arrive whole
         self._loss = 0.0
         self._clean_acks = 0
         self.fec_mode = fec
