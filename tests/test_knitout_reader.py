@@ -106,3 +106,11 @@ def test_read_knitout_streams_files_and_names_bad_bytes(tmp_path):
         read_knitout(bad)
     with pytest.raises(KnitoutError, match="cannot read knitout file"):
         read_knitout(tmp_path / "missing.k")
+
+
+def test_repeated_lines_keep_their_own_line_and_comment():
+    program = parse_knitout(";!knitout-2\nknit + f1 3\nknit + f1 3 ;second\nknit + f1 3\n")
+    assert [(i.line, i.comment) for i in program.instructions] == [(2, ""), (3, "second"),
+                                                                   (4, "")]
+    assert len({i for i in program.instructions}) == 3  # equal fields but for line/comment
+    assert program.instructions[0].needle is program.instructions[2].needle

@@ -51,6 +51,7 @@ LATEST_VERSION = 2
 #: ``_parse_operation``, which also produces every error message.
 _DIRECTED = frozenset({"knit", "tuck", "miss"})
 _OP_NAMES = {op: op for op in OPCODES}
+_SEEN_LIMIT = 1 << 16  # distinct operation texts remembered by the reader
 
 
 def parse_knitout(text: str, source: str | None = None) -> Program:
@@ -109,6 +110,8 @@ def _parse_body(program: Program, lines: Iterable[str], first: int, source: str 
     append = instructions.append
     needles: dict[str, Needle] = {}
     carrier_sets: dict[str, tuple[str, ...]] = {}  # carriers as written -> shared tuple
+    # knit/tuck/miss text -> (op, direction, needle, carriers): programs repeat their lines
+    seen: dict[str, tuple[str, str, Needle, tuple[str, ...]]] = {}
     make = new_instruction
     crlf = 0
     for lineno, line in enumerate(lines, start=first):
@@ -122,6 +125,10 @@ def _parse_body(program: Program, lines: Iterable[str], first: int, source: str 
             code, _, comment = line.partition(";")
         else:
             code, comment = line, ""
+        hit = seen.get(code)
+        if hit is not None:  # the same operation text as an earlier line: reuse its parse
+            append(make(hit[0], hit[1], hit[2], None, hit[3], None, (), lineno, comment))
+            continue
         words = code.split(None, 3)  # op, direction, needle, the carriers as one string
         if not words:
             if has_comment:  # a whole-line comment
@@ -142,6 +149,8 @@ def _parse_body(program: Program, lines: Iterable[str], first: int, source: str 
             if cs is None:
                 cs = carrier_sets[rest] = tuple(rest.split())
             append(make(op, words[1], needle, None, cs, None, (), lineno, comment))
+            if len(seen) < _SEEN_LIMIT:
+                seen[code] = (op, words[1], needle, cs)
         else:
             append(_parse_operation(code.split(), comment, lineno, source))
     if crlf:
