@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import pytest
 
-from drivers.link import LinkDisconnected, LinkError, ReliableLink
+from drivers.link import LinkDisconnected, LinkError, ReliableLink, Transport
 from drivers.transports.discovery import find_ports, list_ports
 from drivers.transports.knitsim import Registry
 from drivers.transports.serial_port import open_serial
@@ -116,6 +116,7 @@ def _exchange(host, sizes):
 
 def test_same_link_test_over_every_transport(way):
     first = way.open()
+    assert isinstance(first, Transport)
     host = ReliableLink(first)
     try:
         host.wait_ready(5)
@@ -201,3 +202,32 @@ def test_usb_open_fails_clearly_when_absent_or_unplugged():
     backend.unplug()
     with pytest.raises(LinkDisconnected, match="unplugged"):
         t.write(b"x")
+
+
+def test_usb_without_libusb_says_how_to_install_it(monkeypatch):
+    import sys
+
+    import usb.backend.libusb1
+
+    from drivers.transports import usb_bulk
+
+    monkeypatch.setitem(sys.modules, "libusb_package", None)  # import fails
+    monkeypatch.setattr(usb.backend.libusb1, "get_backend", lambda *a, **k: None)
+    with pytest.raises(LinkError, match=r"pip install 'knit-station\[usb\]'"):
+        usb_bulk.open_usb(0x1209, 0x4B53)
+
+
+def test_device_ends_are_transports_and_fail_when_closed():
+    with PtyEndpoint() as ep:
+        assert isinstance(ep.transport, Transport)
+        ep.transport.close()
+        with pytest.raises(LinkDisconnected):
+            ep.transport.read(1, 0.01)
+    with TcpEndpoint() as ep:
+        host = open_serial(ep.url)
+        dev = ep.accept(2)
+        assert isinstance(dev, Transport)
+        host.close()
+        with pytest.raises(LinkDisconnected, match="closed the connection"):
+            for _ in range(50):
+                dev.read(10, 0.05)
