@@ -39,21 +39,17 @@ def test_accepts_the_scheduled_program(taper):
     assert report.wale_links == len(g.wale_edges())
 
 
-def test_a_node_never_knit(taper):
+@pytest.mark.parametrize("node, course, tag, message", [
+    (5, 2, "", "node 5 course 2 is never knit"),
+    (6, 1, "n5/1", "node 5 course 1 is knit twice"),
+    (6, 1, "n999/1", "tag n999/1 names no node"),
+])
+def test_wrong_node_tags(taper, node, course, tag, message):
     g, result = taper
-    op = result.node_ops[5][1]
+    op = result.node_ops[node][course - 1]
     ins = result.program.instructions[op]
-    prog = edited(result.program, op, dataclasses.replace(ins, comment=""))
-    with pytest.raises(FidelityError, match="node 5 course 2 is never knit"):
-        prove_fidelity(g, prog, PROFILE)
-
-
-def test_a_node_knit_twice(taper):
-    g, result = taper
-    op = result.node_ops[6][0]
-    ins = result.program.instructions[op]
-    prog = edited(result.program, op, dataclasses.replace(ins, comment="n5/1"))
-    with pytest.raises(FidelityError, match="node 5 course 1 is knit twice"):
+    prog = edited(result.program, op, dataclasses.replace(ins, comment=tag))
+    with pytest.raises(FidelityError, match=message):
         prove_fidelity(g, prog, PROFILE)
 
 
