@@ -9,6 +9,7 @@ The format facts are in ``../shared/docs/dat-format.md``; the modules follow its
 * ``container``  the raster ↔ bytes (header, palette, run-length rows; ``DatFormatError``)
 * ``decode``     raster rows → passes → knitout instructions
 * ``dump``       a readable listing of a file's rows
+* ``compare``    per-needle / per-carrier operation sequences (what a round trip keeps)
 
 Public API::
 
@@ -17,6 +18,9 @@ Public API::
     dump_dat(data) -> str
     form_passes(program, profile=None, *, source=None, warnings=None) -> Formation
     read_passes(data, profile=None) -> tuple[Frame, list[Pass]]
+
+Formation rules, kickbacks, carriage moves and the carrier/hook rows are described in
+``formation``; what each row kind looks like in ``passes``; the raster coordinates in ``layout``.
 
 ``decode_dat`` returns instructions whose ``line`` is the ``.dat`` row they came from (row 0 is
 the bottom row; pass k is row 7 + k), with ``Position: Keep`` and needle numbers placed where
