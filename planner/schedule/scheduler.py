@@ -528,19 +528,36 @@ class _Scheduler:
         c = self.yarn.carrier
         assert c is not None
         self.b.comment(f"{'closing ' if closing else ''}bind-off of {len(needles)} loops")
+        dirs = ["+" if closing else self._direction(n, True) for n in needles]
+        if not closing:
+            needles = self._alternate_beds(needles)
         for i, n in enumerate(needles):
-            d = "+" if closing else self._direction(n, True)
-            self.b.knit(d, n, c)
+            self.b.knit(dirs[i], n, c)
             self.loops[n] = 1
             if i + 1 < len(needles):
                 self.mover.run_moves([(n, needles[i + 1])], "bind-off", {needles[i + 1]})
         last = needles[-1]
-        d = "+" if closing else self._direction(last, True)
+        d = dirs[-1]
         for k in range(TAIL_LOOPS):
             self.b.knit(d if k % 2 else ("-" if d == "+" else "+"), last, c)
         self.b.outhook(c)
         self.b.drop(last)
         self.loops.pop(last, None)
+
+    def _alternate_beds(self, needles: list[Needle]) -> list[Needle]:
+        """Park every loop whose bed matches its predecessor's on its free facing hook (one
+        transfer pass at racking 0), so each step of the chain is a single transfer across
+        the beds instead of a round trip along one bed."""
+        out = [needles[0]]
+        moves = []
+        for n in needles[1:]:
+            if n.bed == out[-1].bed:
+                moves.append((n, park_of(n)))
+                n = park_of(n)
+            out.append(n)
+        if moves:
+            self.mover.run_moves(moves, "bind-off")
+        return out
 
     def _waste_and_drop(self, needles: list[Needle]) -> None:
         c = self.yarn.carrier
