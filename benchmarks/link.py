@@ -1,5 +1,7 @@
 """Goodput of the reliable link over a pty throttled to a baud rate, clean and with byte
-corruption, as a share of the raw line rate (baud / 10 bytes per second, 8N1).
+corruption (applied at the device end to both directions), as a share of the raw line rate
+(baud / 10 bytes per second, 8N1). Payload: 4 KiB messages host -> device, timed from the first
+send until the last byte is delivered.
 
 Targets (issue 6): >= 90 % with no loss, >= 60 % at 1 % byte corruption.
 Usage: .venv/bin/python benchmarks/link.py [--baud 115200] [--kib 128] [--runs 1]
