@@ -147,6 +147,11 @@ def test_helix_is_refused_quickly():
     assert time.perf_counter() - t0 < 5
 
 
+def test_decrease_needs_two_loops_per_needle():
+    with pytest.raises(ScheduleError, match=r"row \d+: node \d+ is a decrease .* max_stacked is 1"):
+        schedule_knitgraph(gen.taper([12, 12, 10]), MachineProfile(max_stacked=1))
+
+
 def test_tube_too_wide_for_the_bed():
     with pytest.raises(ScheduleError, match=r"row 0: a tube of 30 loops .* 20 needles"):
         schedule_knitgraph(gen.tube(30, 2), MachineProfile(needles=20))

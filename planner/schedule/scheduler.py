@@ -333,6 +333,11 @@ class _Scheduler:
                 for t in ptoks[x]:
                     moves.append((self.tokens[t].needle, dst))
                 if len(ptoks[x]) > 1:
+                    if self.profile.max_stacked < len(ptoks[x]):
+                        raise ScheduleError(
+                            f"{where}: node {x} is a decrease (its {len(ptoks[x])} parent loops "
+                            f"stack on one needle) but the profile's max_stacked is "
+                            f"{self.profile.max_stacked}")
                     stack_ok.add(dst)
         remainder_targets: list[tuple[int, Needle]] = []
         for rest in remainders:
