@@ -89,6 +89,7 @@ class MovePlanner:
         self.profile = profile
         self.limit = profile.rack_limit
         self.loops = loops
+        self._reserved: set[Needle] = set()
 
     def _plan(self, src: Needle, dst: Needle, where: str) -> Move:
         move = Move(src, dst, src)
@@ -121,6 +122,8 @@ class MovePlanner:
         pending = [m for m in plan if not m.done]
         escapes = 4 * len(pending)
         while pending:
+            # a loop on its way never stops on a needle another loop is meant to end on
+            self._reserved = {m.dst for m in pending}
             ready: dict[int, list[tuple[Move, Leg]]] = {}
             for m in pending:
                 leg = self._next_leg(m)
@@ -203,7 +206,7 @@ class MovePlanner:
                     continue
                 for bed in beds:
                     nxt = Needle(bed, idx)
-                    if nxt != dst and self.loops.get(nxt):
+                    if nxt != dst and (self.loops.get(nxt) or nxt in self._reserved):
                         continue
                     c = cost + 1000 + r * r
                     if c < best.get(nxt, 1 << 60):
@@ -239,12 +242,15 @@ class MovePlanner:
                 hold = Needle("bs" if sliders else "b", m.at.index - r1)
             else:
                 hold = Needle("fs" if sliders else "f", m.at.index + r1)
-            if 1 <= hold.index <= self.profile.needles and not self.loops.get(hold):
+            if (1 <= hold.index <= self.profile.needles and not self.loops.get(hold)
+                    and hold not in self._reserved):
                 return Leg(r1, m.at, hold, True, r2, land)
         return None
 
     def _can_land(self, m: Move, leg: Leg, plan: list[Move], stack_ok: set[Needle]) -> bool:
         here = self.loops.get(leg.dst, 0)
+        if leg.dst != m.dst and leg.dst in self._reserved:
+            return False
         if here == 0:
             return True
         if leg.to_hold or leg.dst != m.dst or leg.dst.is_slider:
