@@ -6,7 +6,9 @@ courses, wale closure for wales) plus two course placements, P_c and P_w = 1/20 
 Prints V, F, E, integer count, median of 5 solve seconds (compile excluded; compile seconds
 shown separately), objective and largest residual / P for each form.
 
-    .venv/bin/python benchmarks/solve_s1.py [../shared/meshes]
+    .venv/bin/python -m benchmarks.solve_s1 [../shared/meshes]
+
+(as a module: run as a script, benchmarks/planner.py would shadow the planner package)
 """
 
 from __future__ import annotations
