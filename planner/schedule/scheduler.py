@@ -22,9 +22,8 @@ node) grouped in cycles (tubes) in yarn order, each laid on the beds by
 3. knit course 1 and course 2: round in a spiral for a closed row; there and back for a short
    row with a tuck (or a miss where a tuck would overfill a needle) on the next needle at each
    turn so no hole opens;
-4. a tube whose loops all belong to top nodes is finished: a chain bind-off round the tube by
-   default (a small top of at most ``CAP_CLOSE`` loops, a cap, is bound off front and back
-   alternately, which closes it), or waste yarn then drop.
+4. a tube whose loops all belong to top nodes is finished (``planner.schedule.finish``): a
+   chain bind-off by default (a cap's small top closes), or waste yarn then drop.
 
 Yarns: the main carrier is the profile's first, brought in with ``inhook`` for each yarn of the
 yarn order, released after its first stitches (always before a transfer), taken out with
@@ -43,26 +42,13 @@ from planner.profile import MachineProfile
 from planner.progress import Progress, no_progress
 from planner.schedule.builder import Builder, node_tag
 from planner.schedule.errors import ScheduleError
+from planner.schedule.finish import bind_off, waste_and_drop
 from planner.schedule.layout import is_laid_out, layout_cycle
 from planner.schedule.needles import Home, home_of, needle_of, park_of
 from planner.schedule.rows import node_degrees, row_infos, yarn_order
 from planner.schedule.transfers import MovePlanner
 
 FINISHES = ("bind-off", "waste")
-WASTE_COURSES = 6  # courses of waste yarn that hold the last course before the drop
-TAIL_LOOPS = 2  # extra loops after a bind-off chain, so the operator has a tail to secure
-CAP_CLOSE = 8  # a top tube of at most this many loops is a cap: its bind-off closes it
-
-
-def _zigzag(needles: list[Needle]) -> list[Needle]:
-    """Front and back loops alternately, left to right: a bind-off in this order joins the
-    two beds, so the top of a cap closes instead of leaving a ring."""
-    front = sorted((n for n in needles if n.bed == "f"), key=lambda n: n.index)
-    back = sorted((n for n in needles if n.bed == "b"), key=lambda n: n.index)
-    out = []
-    for i in range(max(len(front), len(back))):
-        out += front[i:i + 1] + back[i:i + 1]
-    return out
 
 
 @dataclass
@@ -399,7 +385,6 @@ class _Scheduler:
             course2 = course1
             fwd1 = fwd2 = True
         else:
-            k = len(arc)
             if yslot < 0:
                 fwd1 = True
             else:
@@ -409,7 +394,6 @@ class _Scheduler:
             course1 = arc if fwd1 else arc[::-1]
             course2 = course1[::-1]
             fwd2 = not fwd1
-            del k
         self.b.comment(f"row {r} ({kind_text}, {len(info.nodes)} nodes): course 1 of 2")
         if has_parents:
             for i in course1:
@@ -516,65 +500,13 @@ class _Scheduler:
         if self.finish == "bind-off":
             if not mine:
                 self._start_yarn(self.main)
-            if m <= CAP_CLOSE:
-                needles = _zigzag(needles)
-            self._bind_off(needles, closing=m <= CAP_CLOSE)
+            bind_off(self.b, self.mover, self.loops, needles, self.main)
         else:
             self._end_yarn()
             assert self.waste is not None
             self._start_yarn(self.waste)
-            self._waste_and_drop(needles)
+            waste_and_drop(self.b, self.loops, needles, self.waste)
         for t in toks:
             self.tokens.pop(t)
         self._drop_cycle(cid)
         self.yarn = _Yarn()
-
-    def _bind_off(self, needles: list[Needle], *, closing: bool) -> None:
-        c = self.yarn.carrier
-        assert c is not None
-        self.b.comment(f"{'closing ' if closing else ''}bind-off of {len(needles)} loops")
-        dirs = ["+" if closing else self._direction(n, True) for n in needles]
-        if not closing:
-            needles = self._alternate_beds(needles)
-        for i, n in enumerate(needles):
-            self.b.knit(dirs[i], n, c)
-            self.loops[n] = 1
-            if i + 1 < len(needles):
-                self.mover.run_moves([(n, needles[i + 1])], "bind-off", {needles[i + 1]})
-        last = needles[-1]
-        d = dirs[-1]
-        for k in range(TAIL_LOOPS):
-            self.b.knit(d if k % 2 else ("-" if d == "+" else "+"), last, c)
-        self.b.outhook(c)
-        self.b.drop(last)
-        self.loops.pop(last, None)
-
-    def _alternate_beds(self, needles: list[Needle]) -> list[Needle]:
-        """Park every loop whose bed matches its predecessor's on its free facing hook (one
-        transfer pass at racking 0), so each step of the chain is a single transfer across
-        the beds instead of a round trip along one bed."""
-        out = [needles[0]]
-        moves = []
-        for n in needles[1:]:
-            if n.bed == out[-1].bed:
-                moves.append((n, park_of(n)))
-                n = park_of(n)
-            out.append(n)
-        if moves:
-            self.mover.run_moves(moves, "bind-off")
-        return out
-
-    def _waste_and_drop(self, needles: list[Needle]) -> None:
-        c = self.yarn.carrier
-        assert c is not None
-        self.b.comment(f"waste yarn over {len(needles)} loops, then drop")
-        for k in range(WASTE_COURSES):
-            for n in needles:
-                self.b.knit(self._direction(n, True), n, c)
-                self.loops[n] = 1
-            if k == 0:
-                self.b.release()
-        self.b.outhook(c)
-        for n in sorted(needles, key=lambda n: (n.bed, n.index)):
-            self.b.drop(n)
-            self.loops.pop(n, None)
