@@ -240,14 +240,16 @@ class _Scheduler:
     def _orient_closed(self, nodes: list[int], ptoks: dict[int, list[int]]) -> list[int]:
         """The row's nodes in the direction its parents' loops run round their tube."""
         votes = 0
+        where: dict[int, int] = {}  # token -> index in its cycle
+        for cid in {self.cyc_of[t] for v in nodes for t in ptoks[v]}:
+            where.update((t, i) for i, t in enumerate(self.cycles[cid]))
         for a, b in zip(nodes, nodes[1:] + nodes[:1], strict=True):
             ta, tb = ptoks[a][-1], ptoks[b][0]
             ca, cb = self.cyc_of[ta], self.cyc_of[tb]
             if ca != cb:
                 continue
-            cyc = self.cycles[ca]
-            m = len(cyc)
-            d = (cyc.index(tb) - cyc.index(ta)) % m if m > 1 else 0
+            m = len(self.cycles[ca])
+            d = (where[tb] - where[ta]) % m if m > 1 else 0
             if d == 0:
                 continue
             votes += 1 if d <= m // 2 else -1
