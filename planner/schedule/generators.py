@@ -205,10 +205,11 @@ def merge(around: int, branch: int, trunk: int) -> KnitGraph:
         tops.append(below)
     assert tops[0] is not None and tops[1] is not None
     k = around
-    # the joined course runs along the first tube, then along the second
+    # the joined course runs along the front of both tubes and back along their backs: the
+    # first half of each tube's row is its front, the second half its back
     joined = gm.row(2 * k, float(branch), closed=True, width=2 * k)
-    lower = [tops[0][(i + k // 2) % k] for i in range(k)] + \
-        [tops[1][(i + k // 2) % k] for i in range(k)]
+    a, b = tops
+    lower = a[:k // 2] + b + a[k // 2:]
     gm.connect(lower, joined)
     below = joined
     for y in range(1, trunk):
