@@ -1,9 +1,10 @@
 """Knit-graph benchmark beside the paper's Table 1 (issue 3): S2 with automatic helix
 elimination on every open mesh in ../shared/meshes.
 
-Prints, per model: V, F, strategy, integer count (course form, as the paper counts), solve seconds (Knöppel start + fixed-integer
-solves + the helix loop, tracing included), S2 iterations, helices before/after, share of knit
-graph edges within 10 % of their target, nodes, objective and lower bound, and the knittability
+Prints, per model: V, F, strategy, integer count (course form, as the paper counts), solve
+seconds (Knöppel start + fixed-integer solves + the helix loop, tracing included), S2
+iterations, helices before/after, share of knit graph edges within 10 % of their target (all,
+course, wale), nodes, objective and lower bound, and the knittability
 verdict. Periods are a fixed multiple of the median edge length (printed), so the number of
 stitches follows the mesh resolution. Run: ``.venv/bin/python benchmarks/knitgraph.py``.
 """
@@ -84,7 +85,8 @@ def run(factor: float, names: set[str] | None, max_iterations: int) -> None:
         st = edge_stats(res.trace.graph, P, P)
         paper = PAPER.get(name)
         ref = f"{paper[1]} {paper[2]} {paper[3]} {paper[4]} ({paper[0]})" if paper else "-"
-        print(f"{name:16} {'S2':5} {mesh.n_vertices:5d} {mesh.n_faces:5d} {res.course_system.n_integers:6d} "
+        ints = res.course_system.n_integers
+        print(f"{name:16} {'S2':5} {mesh.n_vertices:5d} {mesh.n_faces:5d} {ints:6d} "
               f"{sec:6.2f} {len(res.log) - 1:3d} {res.helices_before:4d} {res.helices_after:4d} "
               f"{100 * st.within:5.1f}% {100 * st.course.within:5.1f}% "
               f"{100 * st.wale.within:5.1f}% {res.trace.graph.n:6d} {P:7.3g} "
