@@ -8,7 +8,7 @@ import pytest
 
 from planner.knitgraph import read_knitgraph
 from planner.knitgraph.graph import KnitGraph
-from planner.knitout.bed import VirtualBed, count_passes
+from planner.knitout.bed import PassCounter, VirtualBed, count_passes
 from planner.knitout.fabric import Fabric
 from planner.knitout.reader import parse_knitout
 from planner.knitout.writer import knitout_text
@@ -34,6 +34,11 @@ def scheduled(graph: KnitGraph, profile: MachineProfile | None = None, finish: s
     assert result.passes == fabric.passes == count_passes(program.instructions)
     assert result.transfers == fabric.transfers
     return result, fabric, report
+
+
+def transfer_passes(program) -> int:
+    counter = PassCounter()
+    return sum(1 for ins in program.instructions if counter.feed(ins) and ins.op == "xfer")
 
 
 def node_parents(fabric: Fabric, result: ScheduleResult, v: int) -> set[int]:
@@ -132,6 +137,7 @@ def test_racking_limit_one_still_schedules_a_mild_taper():
     tight, fabric, _ = scheduled(g, MachineProfile(rack_limit=1, sliders=False))
     assert fabric.max_abs_rack <= 1
     assert tight.transfers > wide.transfers  # the loops go the long way round
+    assert transfer_passes(tight.program) > transfer_passes(wide.program)
     scheduled(g, MachineProfile(rack_limit=1))  # with sliders as well
 
 
