@@ -26,8 +26,8 @@ sys.path.insert(0, str(ROOT))
 from planner.knitgraph import read_knitgraph  # noqa: E402
 from planner.knitgraph.graph import KnitGraph  # noqa: E402
 from planner.profile import MachineProfile, load_profile  # noqa: E402
+from planner.schedule import ScheduleError, schedule_knitgraph  # noqa: E402
 from planner.schedule import generators as gen  # noqa: E402
-from planner.schedule import schedule_knitgraph  # noqa: E402
 from planner.schedule.fidelity import check_program, prove_fidelity  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "knitgraphs"
@@ -65,10 +65,14 @@ def main() -> int:
     for name, g in graphs():
         for finish in ("bind-off", "waste"):
             times = []
-            for _ in range(args.repeat):
-                t0 = time.perf_counter()
-                result = schedule_knitgraph(g, profile, finish=finish)
-                times.append(time.perf_counter() - t0)
+            try:
+                for _ in range(args.repeat):
+                    t0 = time.perf_counter()
+                    result = schedule_knitgraph(g, profile, finish=finish)
+                    times.append(time.perf_counter() - t0)
+            except ScheduleError as exc:  # e.g. a planned graph with a helix
+                print(f"{name:<26} {finish:<8} {g.n:>5} refused: {str(exc)[:70]}")
+                continue
             t0 = time.perf_counter()
             fabric = check_program(result.program, profile)
             prove_fidelity(g, result.program, profile, fabric=fabric)

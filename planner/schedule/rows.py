@@ -3,10 +3,11 @@
 Rows are ``KnitGraph.rows()`` (closed cycles = courses in the round, open chains = short rows
 or flat courses). A row can be knit once every row below it (the sources of its wale links) is
 done; the graph must be knittable (``planner.knitgraph.check``), in particular helix-free, so
-such an order exists. The order follows the yarn like AutoKnit's tracer: after a row, go up to
-a row it feeds that is ready (short rows first, so a heel is knit as one stack), otherwise the
-yarn ends and the next yarn starts on the row made ready most recently (so one branch is
-finished before the next is started and few tubes wait on the bed).
+such an order exists (a helix shows as rows that never become ready, and is refused). The
+order follows the yarn like AutoKnit's tracer: after a row, go up to a row it feeds that is
+ready (short rows first, so a heel is knit as one stack), otherwise the yarn ends and the next
+yarn starts on the row made ready most recently (so one branch is finished before the next is
+started and few tubes wait on the bed).
 """
 
 from __future__ import annotations
@@ -73,17 +74,13 @@ def row_infos(graph: KnitGraph) -> tuple[list[RowInfo], list[int]]:
     """Rows with their wale neighbours, and the row of every node; refuses unknittable graphs
     (helices first, with the helix named; then any other rule of ``check_knitgraph``)."""
     rows = graph.rows()
-    helices = find_helices(graph) if _links_sound(graph, rows) else None
-    if helices is None:
+    if not _links_sound(graph, rows):
         report = check_knitgraph(graph)
-        helices = report.helices
-        if not helices and not report.ok:
+        if report.helices:
+            raise _helix_error(graph)
+        if not report.ok:
             lines = report.lines(limit=3)
             raise ScheduleError("knit graph is not knittable: " + "; ".join(lines[1:]))
-    if helices:
-        h = helices[0]
-        raise HelixError(f"knit graph has a helix, so no course order exists: {h.describe()}. "
-                         "Re-plan with helix elimination (the stripes must be helix-free)")
     row_of = [0] * graph.n
     for r, row in enumerate(rows):
         for i in row:
@@ -98,8 +95,17 @@ def row_infos(graph: KnitGraph) -> tuple[list[RowInfo], list[int]]:
     return infos, row_of
 
 
-def yarn_order(infos: list[RowInfo]) -> list[RowStep]:
-    """Every row once, each after its parent rows (see the module docstring)."""
+def _helix_error(graph: KnitGraph) -> HelixError:
+    helices = find_helices(graph)
+    what = helices[0].describe() if helices else "rows wait on each other through wale links"
+    return HelixError(f"knit graph has a helix, so no course order exists: {what}. Re-plan "
+                      "with helix elimination (the stripes must be helix-free)")
+
+
+def yarn_order(infos: list[RowInfo], graph: KnitGraph) -> list[RowStep]:
+    """Every row once, each after its parent rows (see the module docstring). Rows left
+    waiting on each other are a helix (the row digraph has a cycle): refused with the helix
+    named by ``planner.knitgraph.helix``."""
     waiting = [len(info.parents) for info in infos]
     stack = [r for r in range(len(infos) - 1, -1, -1) if waiting[r] == 0]
     done = [False] * len(infos)
@@ -126,9 +132,7 @@ def yarn_order(infos: list[RowInfo]) -> list[RowStep]:
                 stack.append(c)
         last = nxt
     if len(order) != len(infos):
-        stuck = [r for r in range(len(infos)) if not done[r]]
-        raise HelixError(f"rows {stuck[:8]} wait on each other through wale links (a helix); "
-                         "no course order exists")
+        raise _helix_error(graph)
     return order
 
 

@@ -151,7 +151,7 @@ class _Scheduler:
 
     # -- main loop ---------------------------------------------------------------------------
     def run(self) -> None:
-        order = yarn_order(self.infos)
+        order = yarn_order(self.infos, self.g)
         self.progress("schedule", 0.0, f"{self.g.n} nodes in {len(order)} rows")
         for k, step in enumerate(order):
             if step.new_yarn or self.yarn.carrier is None:
