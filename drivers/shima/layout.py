@@ -174,7 +174,7 @@ def read(img: np.ndarray) -> Frame:
     if high.any() or position_low > 99:
         raise DatFormatError("position code rows hold more than two base-100 digits at x=48",
                              row=y_width + 1 if high.any() else y_width)
-    rows = [_row_view(img, y, n) for y in range(5, last)]
+    rows = _row_views(img, 5, last, n)
     for row, fixed in zip(rows[:3], PREAMBLE, strict=True):
         _expect_fixed(row, fixed, n, "fixed start row")
     pause_at_end = False
@@ -196,8 +196,8 @@ def _expect_blank(img: np.ndarray, ys: list[int]) -> None:
                                  row=y)
 
 
-def _row_view(img: np.ndarray, y: int, n: int) -> RowView:
-    row = img[y]
+def _check_row(row: np.ndarray, y: int, n: int) -> None:
+    """Markers, direction codes and margins of one pass or fixed row."""
     for o in range(2, OPTIONS + 1):
         for x in (51 - 2 * o, 58 + n + 2 * o):
             if row[x] != o:
@@ -208,17 +208,45 @@ def _row_view(img: np.ndarray, y: int, n: int) -> RowView:
         raise DatFormatError(f"direction markers L1={row[49]} (x=49) and R1={row[60 + n]} "
                              f"(x={60 + n}) must agree and be 6 (right), 7 (left) or 1 (none)",
                              row=y)
-    for x in (*range(10), *range(50, 54), *range(n + 56, n + 60), *range(100 + n, 110 + n)):
+    for x in _margins(n):
         if row[x]:
             raise DatFormatError(f"pixel x={x} lies in a margin and must be 0, is {row[x]}",
                                  row=y)
-    left = {o: int(row[50 - 2 * o]) for o in range(1, OPTIONS + 1) if row[50 - 2 * o]}
-    right = {o: int(row[59 + n + 2 * o]) for o in range(1, OPTIONS + 1) if row[59 + n + 2 * o]}
-    area = row[NEEDLE_X - 1:NEEDLE_X + n + 1]
-    marks = np.flatnonzero(area == codes.STOP_MARK) - 1
-    area = area[1:-1]
-    columns = np.flatnonzero((area != 0) & (area != codes.STOP_MARK))
-    return RowView(y, int(row[49]), left, right, columns, area[columns], marks)
+
+
+def _margins(n: int) -> list[int]:
+    return [*range(10), *range(50, 54), *range(n + 56, n + 60), *range(100 + n, 110 + n)]
+
+
+def _row_views(img: np.ndarray, first: int, last: int, n: int) -> list[RowView]:
+    """Rows ``first..last-1`` checked at once (numpy); the first bad row is re-checked on its
+    own for the message."""
+    block = img[first:last]
+    options = np.arange(2, OPTIONS + 1)
+    marker_x = np.concatenate([51 - 2 * options, 58 + n + 2 * options])
+    ok = np.all(block[:, marker_x] == np.concatenate([options, options]), axis=1)
+    ok &= block[:, 49] == block[:, 60 + n]
+    ok &= np.isin(block[:, 49], list(codes.CODE_DIRECTION))
+    ok &= ~np.any(block[:, _margins(n)], axis=1)
+    if not ok.all():
+        bad = int(np.flatnonzero(~ok)[0])
+        _check_row(block[bad], first + bad, n)
+    o = np.arange(1, OPTIONS + 1)
+    lefts = block[:, 50 - 2 * o].tolist()
+    rights = block[:, 59 + n + 2 * o].tolist()
+    directions = block[:, 49].tolist()
+    views = []
+    for i in range(last - first):
+        row = block[i]
+        area = row[NEEDLE_X - 1:NEEDLE_X + n + 1]
+        marks = np.flatnonzero(area == codes.STOP_MARK) - 1
+        area = area[1:-1]
+        columns = np.flatnonzero((area != 0) & (area != codes.STOP_MARK))
+        left = {k + 1: v for k, v in enumerate(lefts[i]) if v}
+        right = {k + 1: v for k, v in enumerate(rights[i]) if v}
+        views.append(RowView(first + i, directions[i], left, right, columns, area[columns],
+                             marks))
+    return views
 
 
 def _expect_fixed(row: RowView, fixed: FixedRow, n: int, what: str) -> None:
