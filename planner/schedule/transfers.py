@@ -90,6 +90,7 @@ class MovePlanner:
         self.limit = profile.rack_limit
         self.loops = loops
         self._reserved: set[Needle] = set()
+        self._stepped_aside: Move | None = None
 
     def _plan(self, src: Needle, dst: Needle, where: str) -> Move:
         move = Move(src, dst, src)
@@ -121,11 +122,14 @@ class MovePlanner:
         plan = [self._plan(s, d, where) for s, d in moves if s != d]
         pending = [m for m in plan if not m.done]
         escapes = 4 * len(pending)
+        self._stepped_aside = None
         while pending:
             # a loop on its way never stops on a needle another loop is meant to end on
             self._reserved = {m.dst for m in pending}
             ready: dict[int, list[tuple[Move, Leg]]] = {}
             for m in pending:
+                if m is self._stepped_aside and len(pending) > 1:
+                    continue  # it made room: let the others through first
                 leg = self._next_leg(m)
                 if leg is None or (leg.dst != m.dst and self.loops.get(leg.dst)):
                     self._replan(m)
@@ -141,10 +145,13 @@ class MovePlanner:
                         self._do(m, leg, where)
                         progressed = True
                 if progressed:
+                    self._stepped_aside = None
                     break
             if not progressed:
                 escapes -= 1
-                if escapes < 0 or not self._escape(pending):
+                if self._stepped_aside is not None:
+                    self._stepped_aside = None  # making room did not help: let it move again
+                elif escapes < 0 or not self._escape(pending):
                     stuck = ", ".join(f"{m.at}->{m.dst}" for m in pending[:6])
                     kit = "with" if self.profile.sliders else "without"
                     raise ScheduleError(
@@ -161,15 +168,28 @@ class MovePlanner:
         order = sorted(pending, key=lambda m: m.at not in wanted)
         for m in order:
             front = m.at.is_front
-            for r in sorted(range(-self.limit, self.limit + 1), key=abs):
+            others = [o for o in pending if o is not m]
+            best = None
+            for r in range(-self.limit, self.limit + 1):
                 idx = m.at.index - r if front else m.at.index + r
                 if not 1 <= idx <= self.profile.needles:
                     continue
                 nxt = Needle("b" if front else "f", idx)
                 if self.loops.get(nxt) or nxt in wanted:
                     continue
+                # step aside away from the paths of the others (from their loop to its end)
+                clear = min((0 if min(o.at.index, o.dst.index) <= idx <= max(o.at.index,
+                                                                               o.dst.index)
+                             else min(abs(idx - o.at.index), abs(idx - o.dst.index))
+                             for o in others), default=0)
+                key = (clear, -abs(r))
+                if best is None or key > best[0]:
+                    best = (key, r, nxt)
+            if best is not None:
+                _, r, nxt = best
                 m.steps, m.parked, m.path = [], None, [Leg(r, m.at, nxt)]
                 self._do(m, m.path[0], "escape")
+                self._stepped_aside = m
                 return True
         return False
 
