@@ -99,7 +99,7 @@ def main() -> None:
     ap.add_argument("--factor", type=float, default=2.0,
                     help="period as a multiple of the median edge length (default 2)")
     ap.add_argument("--only", nargs="*", help="model names to run")
-    ap.add_argument("--max-iterations", type=int, default=10)
+    ap.add_argument("--max-iterations", type=int, default=15)
     args = ap.parse_args()
     run(args.factor, set(args.only) if args.only else None, args.max_iterations)
 

@@ -47,7 +47,7 @@ from planner.solve import ConstrainedLeastSquares, solve_form
 from planner.solve.relaxed import fixed_rows
 from planner.trace import TraceResult, trace_knitgraph
 
-NEAREST = 10  # candidate faces per move kind
+NEAREST = 8  # candidate faces per move kind
 CANCEL_AFTER = 2  # from this iteration on, cancelling a helix's ±1 pair comes first
 REPAIRS = 4  # repair moves per helix for cycles left unbalanced
 
@@ -157,7 +157,7 @@ def _with_free_faces(cset: ConstraintSet, n_faces: int) -> ConstraintSet:
 
 def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             constraints: ConstraintSet | None, period_c: float, period_w: float, *,
-            time: np.ndarray | None = None, max_iterations: int = 10,
+            time: np.ndarray | None = None, max_iterations: int = 15,
             weights: np.ndarray | None = None, start_course_indices: np.ndarray | None = None,
             progress: Progress = no_progress) -> S2Result:
     """Solve both forms with S2 and eliminate helices automatically (module docstring).
@@ -227,7 +227,9 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             if cyc.separates:
                 cycles.append(cyc)
         kc = mover.k
-        if cycles:  # global alternative: a Knöppel restart whose guidance respects the cycles
+        if cycles and _balanced(course.faces(kc), cycles):
+            # the greedy moves left a cycle unbalanced: try a global Knöppel restart whose
+            # guidance respects the cycles
             restart = _knoppel_restart(mesh, course, cycles, cset.root_loop)
             kf_new, kf_old = course.faces(restart), course.faces(kc)
             _, e_new, _ = course.solve(restart)

@@ -38,6 +38,8 @@ class Crossings:
     level: np.ndarray  # (X,) level number in the frame of the edge's first vertex
     t: np.ndarray  # (X,) position from edges[e, 0]
     lookup: dict[tuple[int, int], int]
+    start: np.ndarray  # (E,) id of each edge's first crossing (ids run by edge, then level)
+    first: np.ndarray  # (E,) level of each edge's first crossing
 
 
 @dataclass
@@ -62,7 +64,8 @@ def edge_crossings(mesh: Mesh, tex: StripeTexture) -> Crossings:
     b = (tex.value[j] + P * tex.shift)[edge]
     t = (tex.level + level * P - a) / (b - a)
     lookup = {(int(e), int(n)): x for x, (e, n) in enumerate(zip(edge, level, strict=True))}
-    return Crossings(edge, level.astype(np.int64), t, lookup)
+    start = np.cumsum(count) - count
+    return Crossings(edge, level.astype(np.int64), t, lookup, start, lo + 1)
 
 
 def face_pieces(mesh: Mesh, tex: StripeTexture, cross: Crossings) -> list[Piece]:
@@ -74,8 +77,8 @@ def face_pieces(mesh: Mesh, tex: StripeTexture, cross: Crossings) -> list[Piece]
     lift = tex.corner_lift.tolist()
     kf = tex.face_k.tolist()
     ct = cross.t.tolist()
-    pieces: list[Piece] = []
-    for f in range(mesh.n_faces):
+    pieces, rest = _simple_pieces(mesh, tex, cross)
+    for f in rest.tolist():
         ends = []  # (face-local level, boundary parameter s, crossing id)
         Mf = M[f]
         for m in range(3):
@@ -106,6 +109,36 @@ def face_pieces(mesh: Mesh, tex: StripeTexture, cross: Crossings) -> list[Piece]
         else:
             pieces.extend(_singular_pieces(f, k, A[f], ends, tex))
     return pieces
+
+
+def _simple_pieces(mesh: Mesh, tex: StripeTexture, cross: Crossings
+                   ) -> tuple[list[Piece], np.ndarray]:
+    """Pieces of the regular faces crossed by at most one level (vectorised; most faces when
+    P exceeds the edge length) and the ids of the faces left for the general loop."""
+    Mb = lifted_bands(tex, mesh)
+    count = np.abs(np.diff(Mb, axis=1))  # (F, 3) crossings per face edge
+    total = count.sum(axis=1)
+    simple = (tex.face_k == 0) & (count.max(axis=1) <= 1) & (total == 2)
+    rest = np.nonzero(~simple & ((total > 0) | (tex.face_k != 0)))[0]
+    f = np.nonzero(simple)[0]
+    if not len(f):
+        return [], rest
+    has = count[f] == 1
+    ms = np.argsort(~has, axis=1, kind="stable")[:, :2]  # the two crossed edges, in order
+    rows = np.arange(len(f))[:, None]
+    sign = mesh.face_signs[f[:, None], ms]
+    e = mesh.face_edges[f[:, None], ms]
+    n = np.maximum(Mb[f[:, None], ms], Mb[f[:, None], ms + 1])
+    base = np.where(sign > 0, tex.corner_lift[f[:, None], ms], tex.corner_lift[f[:, None],
+                                                                             ms + 1])
+    x = cross.start[e] + (n - base - cross.first[e])
+    t = np.where(sign > 0, cross.t[x], 1.0 - cross.t[x])
+    bary = np.zeros((len(f), 2, 3))
+    bary[rows, [[0, 1]], ms] = 1.0 - t
+    bary[rows, [[0, 1]], (ms + 1) % 3] = t
+    pieces = [Piece(int(ff), (int(a), int(b)), bb)
+              for ff, (a, b), bb in zip(f.tolist(), x.tolist(), bary, strict=True)]
+    return pieces, rest
 
 
 def _bary(s: float) -> np.ndarray:
