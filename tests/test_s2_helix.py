@@ -102,3 +102,5 @@ def test_s2_on_a_hemisphere_band_decreases_toward_the_pole(shared):
     lengths = [len(r) for r in g.rows()]
     z = [float(g.positions[r, 2].mean()) for r in g.rows()]
     assert lengths[int(np.argmin(z))] > 1.5 * lengths[int(np.argmax(z))]  # rows shrink upward
+    # near the wale singularities some wales touch a row and turn back: split, still knittable
+    assert any("touch a row" in w for w in res.trace.warnings)
