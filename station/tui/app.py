@@ -43,7 +43,8 @@ class KnitStationApp(App):
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
 
-    snapshot: reactive[Snapshot] = reactive(Snapshot, always_update=True)
+    # watchers run only when the snapshot differs from the last one (records compare by value)
+    snapshot: reactive[Snapshot] = reactive(Snapshot)
 
     def __init__(self, config: StationConfig, *, worker_factory: WorkerFactory | None = None,
                  plan_run: Callable | None = None, poll_interval: float = 0.25,
@@ -120,6 +121,10 @@ class KnitStationApp(App):
         else:
             self.queue.pause("paused from the UI")
         self.refresh_snapshot()
+
+    def on_unmount(self) -> None:
+        # a thread cannot be cancelled: ask the station worker to stop, or exit would wait
+        self.action_stop_worker()
 
     async def action_quit(self) -> None:
         self.action_stop_worker()

@@ -67,6 +67,15 @@ class QueueScreen(Screen):
         return self.app.snapshot.job(int(key.value))
 
     def show(self, snap: Snapshot) -> None:
+        if snap.jobs != getattr(self, "_shown", None):
+            self._fill(snap)
+        state = f"PAUSED: {snap.pause_reason}" if snap.paused else "running"
+        self.query_one("#queue-state", Label).update(f"Queue {state} - {len(snap.jobs)} job(s)")
+        self.query_one("#pause", Button).label = "Resume queue" if snap.paused else "Pause queue"
+        self._enable()
+
+    def _fill(self, snap: Snapshot) -> None:
+        self._shown = snap.jobs
         table = self.query_one(DataTable)
         keep = self.selected()
         table.clear()
@@ -76,10 +85,6 @@ class QueueScreen(Screen):
                           f"{j.copies_done}/{j.copies}", course, j.reason[:60], key=str(j.id))
         if keep is not None and snap.job(keep.id) is not None:
             table.move_cursor(row=table.get_row_index(str(keep.id)))
-        state = f"PAUSED: {snap.pause_reason}" if snap.paused else "running"
-        self.query_one("#queue-state", Label).update(f"Queue {state} - {len(snap.jobs)} job(s)")
-        self.query_one("#pause", Button).label = "Resume queue" if snap.paused else "Pause queue"
-        self._enable()
 
     def _enable(self) -> None:
         for action, button in (("move", "#up"), ("move", "#down"), ("cancel_job", "#cancel"),
