@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+from test_worker_real import encode_sample_tube
 from textual.widgets import Button, DataTable, Input, Label, SelectionList, Static
 
 from planner.pipeline import PlanParams
@@ -24,7 +25,6 @@ from station.tui.screens.dialogs import AddJobDialog, ConfirmDialog, FilePickerD
 from station.tui.widgets.job_progress import JobProgress
 from station.tui.widgets.machine_panel import MachinePanel, SimulationBanner
 from station.worker import Worker, WorkerOptions
-from test_worker_real import encode_sample_tube
 
 S = JobState
 SIZE = (110, 34)

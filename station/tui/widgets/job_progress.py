@@ -24,7 +24,7 @@ class JobProgress(Vertical):
 
     def compose(self) -> ComposeResult:
         yield Label("no job running", id="job-title")
-        yield ProgressBar(total=None, show_eta=False, id="course-bar")
+        yield ProgressBar(total=1, show_eta=False, id="course-bar")
         yield Label("", id="job-detail")
 
     def on_mount(self) -> None:
@@ -38,7 +38,7 @@ class JobProgress(Vertical):
         st = snap.status
         if job is None:
             title.update("no job running")
-            bar.update(total=None, progress=0)
+            bar.update(total=1, progress=0)  # not the indeterminate (animated) bar when idle
             detail.update("")
             return
         title.update(f"job {job.id} {job.name}: {job.state.value}  "
@@ -57,5 +57,5 @@ class JobProgress(Vertical):
             bar.update(total=100 if frac is not None else None, progress=100 * (frac or 0))
             detail.update(f"planning: {st.get('plan_stage', '')} {st.get('message', '')}")
         else:
-            bar.update(total=None, progress=0)
+            bar.update(total=1, progress=0)
             detail.update(stage or "")
