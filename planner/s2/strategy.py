@@ -18,10 +18,14 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
 3. **Helix loop** (course only; wales have no helices, §4.2): trace, find helices, build for each
    helix the cycle γ between its birth and death faces (``cycles``); by Stokes ``∮_γ σ_c = 0``
    is ``Σ_{f∈R} k_f = 0``. Candidate integer moves — cancel the ±1 pair, move the birth face
-   to the death face's height (or the death face to the birth face's), or across γ — that keep
-   every cycle found so far balanced are scored by that one back-solve each; the cheapest is
-   kept (greedy local search on the integers with one factorisation). Repeat until helix-free
-   or ``max_iterations``.
+   to the death face's height (or the death face to the birth face's), or across γ — are
+   scored exactly on that one factorisation (``_Mover``: ``Δσ = sP(z_b − z_a)`` with cached
+   ``z_f = W⁻¹AᵀS⁻¹e_f``, so a move costs two cached back-solves and a few dot products),
+   ordered by (cycles left unbalanced, [from iteration ``CANCEL_AFTER`` on: cancellations
+   first], energy); repair moves follow while a cycle is unbalanced, and if that fails a
+   Knöppel restart on ω projected to ``∮_γ ω = 0`` is tried. Repeat until helix-free or
+   ``max_iterations``. Cancelling first guarantees progress (each cancellation removes a
+   short row) at the price of fewer short rows and a higher energy; the log shows each move.
 
 Reported: the objective (course + wale) and the **continuous relaxation** as a lower bound
 (every integer real, helix cycles imposed as rows), so the gap is visible.
