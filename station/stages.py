@@ -14,6 +14,7 @@ exception classes with keyword-only constructors do not survive pickling.
 from __future__ import annotations
 
 import multiprocessing as mp
+import signal
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -57,6 +58,10 @@ class PlanStopped(KnitStationError):
 
 
 def _child(stage: PlanStage, request: PlanRequest, conn) -> None:
+    # A forked child inherits the worker's handlers: SIGTERM must kill it (that is how the
+    # parent stops it) and Ctrl-C in the terminal is the parent's to handle.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     def progress(name: str, fraction: float | None, message: str) -> None:
         conn.send(("progress", name, fraction, message))
 
@@ -90,6 +95,7 @@ class ProcessPlanRunner:
             while True:
                 if should_stop():
                     proc.terminate()
+                    proc.join(1.0)
                     raise PlanStopped("planning stopped on request")
                 if parent.poll(self._poll):
                     try:
@@ -106,7 +112,7 @@ class ProcessPlanRunner:
                         raise StageFailed(msg[1], msg[2], msg[3])
         finally:
             parent.close()
-            proc.join(5)
+            proc.join(0 if should_stop() else 5)
             if proc.is_alive():
                 proc.kill()
                 proc.join()

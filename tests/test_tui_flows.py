@@ -152,6 +152,7 @@ async def test_cancelling_a_knitting_job_warns_that_the_machine_stops(tmp_path, 
         assert app.queue.get(job.id).state is S.CANCELLED
 
 
+@pytest.mark.slow  # ~12 s on a loaded machine; the same path runs fast in test_worker_real.py
 async def test_machine_fault_shows_pauses_and_retry_from_the_course(tmp_path, mesh):
     app = make_app(tmp_path, faults=FaultPlan(yarn_break_at=3))
     job = app.queue.add(mesh, name="tube")
