@@ -35,7 +35,6 @@ from drivers.session.errors import (
     JobFaultError,
     MachineGoneError,
     SessionStateError,
-    UploadError,
 )
 from drivers.session.events import (
     JobFinished,
@@ -44,11 +43,12 @@ from drivers.session.events import (
     MachineFault,
     SessionEvent,
     UploadCommitted,
-    UploadProgress,
 )
 from drivers.session.records import JobResult, MachineInfo, MachineStatus, UploadResult
 from drivers.session.retry import RetryPolicy
 from drivers.session.states import SessionState, StateMachine
+from drivers.session.upload import MAX_LOSSES, Upload
+from drivers.session.upload import RECOVERABLE as _RECOVERABLE
 from planner.errors import MachineError
 from planner.progress import Progress, no_progress
 
@@ -59,13 +59,9 @@ D = m.DeviceState
 DEVICE_TO_SESSION = {D.IDLE: S.IDLE, D.UPLOADING: S.UPLOADING, D.READY: S.READY,
                      D.KNITTING: S.KNITTING, D.PAUSED: S.PAUSED, D.FINISHED: S.FINISHED,
                      D.FAULT: S.FAULT}
-#: Bytes of chunks between two asynchronous status polls during an upload (progress reports).
-POLL_BYTES = 64 * 1024
 #: Seconds without any message while waiting for a job before the session asks for status.
 TICKLE = 1.0
-#: Link losses one call may survive in all (each loss has its own ``RetryPolicy`` budget).
-MAX_LOSSES = 64
-_RECOVERABLE = (LinkDisconnected, LinkTimeout)
+#: How an error message names each request.
 _REQUESTS = {m.Hello: "identification", m.UploadBegin: "upload", m.UploadVerify: "verification",
              m.UploadCommit: "commit", m.Start: "start", m.Pause: "pause", m.Resume: "resume",
              m.Abort: "abort", m.StatusRequest: "status request", m.Bye: "goodbye"}
@@ -399,7 +395,7 @@ class MachineSession:
             digest = hashlib.sha256(data).digest()
             self._uploading = name
             self._move(S.UPLOADING, f"sending {name} ({len(data)} bytes)")
-            job = _Upload(self, name, data, digest, progress)
+            job = Upload(self, name, data, digest, progress)
             try:
                 result = job.run()
             except BaseException:
@@ -537,119 +533,3 @@ class MachineSession:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-class _Resync(Exception):
-    """The machine holds fewer bytes than were sent: ask for its offset again."""
-
-
-class _Upload:
-    """One upload: begin → chunks from the device's offset → verify → commit, resumable."""
-
-    def __init__(self, session: MachineSession, name: str, data: bytes, digest: bytes,
-                 progress: Progress):
-        self.s = session
-        self.name = name
-        self.data = data
-        self.digest = digest
-        self.progress = progress
-        self.resumes = 0
-        self.committing = False
-        self.acked = 0
-
-    def run(self) -> UploadResult:
-        s = self.s
-        for _ in range(MAX_LOSSES):
-            try:
-                return self._attempt()
-            except _Resync as exc:
-                log.info("session: upload of %s resynchronised: %s", self.name, exc)
-                continue
-            except _RECOVERABLE as exc:
-                log.info("session: upload of %s interrupted at %d bytes (%s)", self.name,
-                         self.acked, exc)
-                s._reconnect(f"link lost: {exc}")
-                s._move(S.UPLOADING, f"resuming {self.name}")
-                self.resumes += 1
-        raise MachineGoneError(f"the link broke {MAX_LOSSES} times during the upload of "
-                               f"{self.name}")
-
-    def _report(self, offset: int, resumed: bool = False) -> None:
-        self.acked = max(self.acked, offset) if not resumed else offset
-        size = len(self.data)
-        self.s._emit(UploadProgress(time.monotonic(), self.name, offset, size, resumed))
-        self.progress("upload", offset / size if size else 1.0,
-                      f"{self.name} {offset}/{size} bytes"
-                      + (f" (resumed at {offset})" if resumed else ""))
-
-    def _attempt(self) -> UploadResult:
-        s, size = self.s, len(self.data)
-        if not self.committing:
-            ready = s._call(m.UploadBegin(self.name, size, self.digest), m.UploadReady)
-            self._report(ready.offset, resumed=self.resumes > 0)
-            self._send_from(ready.offset)
-            report = s._call(m.UploadVerify(self.name), m.VerifyReport)
-            if report.length != size or report.sha256 != self.digest:
-                raise UploadError(
-                    f"{self.name}: the machine holds {report.length} bytes with SHA-256 "
-                    f"{report.sha256.hex()[:16]}…, the file has {size} bytes with "
-                    f"{self.digest.hex()[:16]}…; send it again under a new name")
-            self._report(size)
-        self.committing = True  # from here a reconnect re-sends the commit, not the data
-        s._call(m.UploadCommit(self.name), m.Ok)
-        return UploadResult(self.name, size, self.digest.hex(), self.resumes)
-
-    def _send_from(self, offset: int) -> None:
-        s, data = self.s, self.data
-        link = s._link
-        assert link is not None
-        chunk = link.payload_limit - m.CHUNK_OVERHEAD
-        s._stray_error = None
-        pos, since_poll = offset, 0
-        self.polls = 0  # status polls sent whose report has not arrived
-        while pos < len(data):
-            part = data[pos:pos + chunk]
-            s._send(m.UploadChunk(pos, part))
-            pos += len(part)
-            since_poll += len(part)
-            if since_poll >= POLL_BYTES:
-                since_poll = 0
-                s._send(m.StatusRequest())
-                self.polls += 1
-            self._drain()
-        # the acknowledged offset, as the machine counts it, before asking for verification:
-        # the last of the status reports still to come is the answer to this final poll
-        final = m.StatusRequest()
-        s._send(final)
-        for _ in range(self.polls + 1):
-            rep = s._await(final, m.StatusReport)
-        s._take_status(rep)
-        self._check_stray()
-        self._report(rep.upload_offset)
-        if rep.upload_offset < len(data):
-            raise _Resync(f"the machine holds {rep.upload_offset} of {len(data)} bytes "
-                                   "after the last chunk; resuming")
-
-    def _drain(self) -> None:
-        """Handle replies and events that arrived (non-blocking): progress from status."""
-        s = self.s
-        while True:
-            got = s._receive(0.0)
-            if got is None:
-                return
-            if isinstance(got, m.StatusReport):
-                self.polls -= 1
-                s._take_status(got)
-                self._report(got.upload_offset)
-            else:
-                s._on_message(got)
-            self._check_stray()
-
-    def _check_stray(self) -> None:
-        err = self.s._stray_error
-        if err is None:
-            return
-        self.s._stray_error = None
-        if err.code == ErrorCode.OFFSET_GAP:
-            raise _Resync(f"the machine lost bytes ({err.text})")
-        raise UploadError(f"{self.name}: the machine refused a chunk: {err.describe()}")
