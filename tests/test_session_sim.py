@@ -192,7 +192,7 @@ def test_machine_gone_mid_job_is_a_clear_error(sim):
         s.session.wait_finished(timeout=30)
     assert time.monotonic() - t0 < 10
     assert "test" in str(info.value) and "connection attempts failed" in str(info.value)
-    assert len(s.of(LinkLost)) == FAST.attempts + 1
+    assert len(s.of(LinkLost)) == FAST.attempts  # one event per reconnect attempt
 
 
 def test_pause_resume_abort(sim):
@@ -230,3 +230,23 @@ def test_start_needs_a_file(sim):
         s.session.start()
     with pytest.raises(SessionStateError, match="call connect"):
         MachineSession(lambda: None).status()
+
+
+def test_a_new_session_resumes_an_upload_an_earlier_one_lost(sim, tmp_path):
+    from drivers.link.transport import FaultyTransport
+
+    s = sim()
+    data = tube_program(40, 400).encode()
+    first = MachineSession(lambda: FaultyTransport(s.device.connect_in_process(),
+                                                   disconnect_every=150_000),
+                           retry=RetryPolicy(attempts=0), timeout=2.0)
+    first.connect()
+    with pytest.raises(MachineGoneError):
+        first.upload("big.k", data)  # every connection dies: the sender gives up
+    first.close()
+    held = len(s.machine.files.partials["big.k"].data)
+    assert 0 < held < len(data)
+    s.session.connect()
+    result = s.session.upload("big.k", data)  # e.g. `knit-station send` run again
+    assert s.of(UploadProgress)[0].offset == held  # it started where the machine was
+    assert (tmp_path / "big.k").read_bytes() == data and result.resumes == 0

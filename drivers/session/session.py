@@ -188,12 +188,13 @@ class MachineSession:
             self.reconnects += 1
         if self.state is not S.DISCONNECTED:
             self._move(S.DISCONNECTED, reason)
-        delays = [0.0] + list(self.retry.delays())
+        # a first connection is tried at once; a lost one only as often as the policy allows
+        delays = ([0.0] if first else []) + list(self.retry.delays())
         last: Exception | None = None
         for attempt, delay in enumerate(delays):
             if delay:
                 self._sleep(delay)
-            if attempt or not first:
+            if not first:
                 self._emit(LinkLost(time.monotonic(), str(last or reason), attempt + 1))
             try:
                 self._open()
@@ -206,9 +207,12 @@ class MachineSession:
                 last = exc
                 log.info("session: connection attempt %d failed: %s", attempt + 1, exc)
         where = self.port or "the port"
-        raise MachineGoneError(
-            f"the machine at {where} is gone: {len(delays)} connection attempts failed "
-            f"(last: {last}); check the cable, the port and that the machine is switched on")
+        tried = f"{len(delays)} connection attempts failed (last: {last})" if delays else \
+            f"the link was lost ({reason}) and the retry policy allows no reconnect"
+        if self.state is not S.DISCONNECTED:
+            self._move(S.DISCONNECTED, "machine gone")
+        raise MachineGoneError(f"the machine at {where} is gone: {tried}; check the cable, "
+                               "the port and that the machine is switched on")
 
     def _robust(self, fn: Callable[[], Any]) -> Any:
         """Run ``fn``; after a link loss reconnect and run it again (bounded)."""
