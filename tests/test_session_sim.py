@@ -248,5 +248,7 @@ def test_a_new_session_resumes_an_upload_an_earlier_one_lost(sim, tmp_path):
     assert 0 < held < len(data)
     s.session.connect()
     result = s.session.upload("big.k", data)  # e.g. `knit-station send` run again
-    assert s.of(UploadProgress)[0].offset == held  # it started where the machine was
+    # it started where the machine was (the device may still have been storing chunks
+    # that had arrived when `held` was read)
+    assert held <= s.of(UploadProgress)[0].offset < len(data)
     assert (tmp_path / "big.k").read_bytes() == data and result.resumes == 0
