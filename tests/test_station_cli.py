@@ -110,3 +110,28 @@ def test_demo_plans_encodes_and_knits_the_bundled_sleeve(tmp_path, capsys):
     assert main(["queue", "--data-root", str(out), "list", "--json"]) == 0
     [job] = json.loads(capsys.readouterr().out)["jobs"]
     assert job["state"] == "done" and job["last_course"] == job["total_courses"] > 0
+
+
+def test_worker_stops_cleanly_on_sigterm_with_exit_130(root, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from station.queue import JobQueue
+
+    proc = subprocess.Popen([sys.executable, "-m", "station.cli", "worker", "--data-root",
+                             str(root)], stdout=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 30
+        while not (root / "queue.sqlite3").exists() or JobQueue(root).machine_status() is None:
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=20)
+    finally:
+        proc.kill()
+    assert proc.returncode == exit_codes.INTERRUPTED
+    assert "worker stopped (signal SIGTERM)" in out
+    _, status = JobQueue(root).machine_status()
+    assert status["stage"] == "stopped"

@@ -136,6 +136,8 @@ class AddJobDialog(ModalScreen[dict | None]):
             yield Input(self.mesh.stem, placeholder="job name", id="name")
             yield Input(",".join(map(str, d.start)), placeholder="start loop ids", id="start")
             yield Input(",".join(map(str, d.end)), placeholder="end loop ids", id="end")
+            yield Input("" if d.end_vertex is None else str(d.end_vertex),
+                        placeholder="or end vertex (a cap with one opening)", id="end-vertex")
             yield Input(f"{d.course_height:g}", placeholder="course height mm", id="course")
             yield Input(f"{d.wale_width:g}", placeholder="wale width mm", id="wale")
             yield Input("1", placeholder="copies", id="copies")
@@ -150,8 +152,10 @@ class AddJobDialog(ModalScreen[dict | None]):
     @on(Button.Pressed, "#add")
     def add(self) -> None:
         try:
+            vertex = self._value("end-vertex")
             params = PlanParams(start=parse_ids(self._value("start"), "start"),
-                                end=parse_ids(self._value("end"), "end"),
+                                end=() if vertex else parse_ids(self._value("end"), "end"),
+                                end_vertex=int(_number(vertex, "end vertex")) if vertex else None,
                                 course_height=_number(self._value("course"), "course height"),
                                 wale_width=_number(self._value("wale"), "wale width"))
             copies = int(_number(self._value("copies"), "copies"))

@@ -59,7 +59,7 @@ class StageProgress(Static):
             bar = "?" * 20 if frac is None else "#" * round(20 * frac) + "." * (20 - round(
                 20 * frac))
             pct = "   " if frac is None else f"{100 * frac:3.0f}%"
-            lines.append(f"{name:<10} [{bar}] {pct} {msg[:40]}")
+            lines.append(f"{name:<12} [{bar}] {pct} {msg[:40]}")
         self.update("\n".join(lines))
 
 
