@@ -98,6 +98,7 @@ class DeviceLoop:
         self._transport: Transport | None = None
         self._identified = False
         self._uploading = ""
+        self._verified: set[str] = set()  # uploads whose VERIFY matched: COMMIT may follow
         self._events: deque[m._Msg] = deque(maxlen=PENDING_EVENTS)
         self._last_state = machine.state
         self._stop = threading.Event()
@@ -305,6 +306,8 @@ class DeviceLoop:
 
     def _begin(self, msg: m.UploadBegin) -> m.UploadReady:
         offset = self.machine.begin_upload(msg.name, msg.size, msg.sha256.hex())
+        if offset == 0:
+            self._verified.discard(msg.name)  # a new upload under that name
         self._uploading = msg.name
         return m.UploadReady(msg.name, offset)
 
@@ -321,18 +324,25 @@ class DeviceLoop:
 
     def _verify(self, msg: m.UploadVerify) -> m.VerifyReport:
         length, digest = self.machine.verify(msg.name)
+        part = self.machine.files.partials.get(msg.name)
+        if part is not None and length == part.size and digest == part.sha256:
+            self._verified.add(msg.name)
         return m.VerifyReport(msg.name, length, bytes.fromhex(digest))
 
     def _commit(self, msg: m.UploadCommit) -> m.Ok:
         part = self.machine.files.partials.get(msg.name)
         done = self.machine.files.files.get(msg.name)
         if part is not None:
+            if msg.name not in self._verified:
+                raise Refused(f"{msg.name}: commit before a successful verify; send "
+                              "UPLOAD_VERIFY first", code=ErrorCode.NOT_VERIFIED)
             digest = part.sha256
         elif done is not None:
             digest = done.sha256  # a repeated commit: idempotent
         else:
             raise Refused(f"{msg.name}: no upload to commit", code=ErrorCode.NO_UPLOAD)
         self.machine.commit(msg.name, digest)
+        self._verified.discard(msg.name)
         if self._uploading == msg.name:
             self._uploading = ""
         return m.Ok(msg.KIND)

@@ -14,6 +14,21 @@ Public API (the station and the CLI use only this)::
         session.status()                        # MachineStatus (course n of N, carriers, fault)
         session.stats()                         # link health: bytes, frames, retransmits, RTT
 
+States (``states.py``; every change logged on ``drivers.session`` and emitted as
+``StateChanged``)::
+
+    disconnected → connecting → identified → idle → uploading → ready → knitting ⇄ paused
+                                                                          → finished / fault
+
+Upload: ``UPLOAD_BEGIN`` (name, size, SHA-256) → the machine's offset → chunks by offset →
+``STATUS`` (its offset) → ``UPLOAD_VERIFY`` (length + SHA-256 must match) → ``UPLOAD_COMMIT``.
+After a lost link the session reconnects (``RetryPolicy``: bounded, exponential backoff),
+identifies again and resumes at the offset the machine holds; a commit whose reply was lost is
+sent again and the machine answers OK without storing twice. Progress: ``UploadProgress``
+(offset the machine acknowledged), ``KnitProgress`` (course n of N, passes, carriers),
+``MachineFault`` (code, reason, course), ``JobFinished``, ``LinkLost`` (per reconnect try).
+``close()`` sends BYE and handles every event before BYE_ACK, so the last one is never lost.
+
 ``open_port(url)`` picks the transport from the URL: ``knitsim://NAME`` (in-process simulator),
 ``socket://HOST:PORT`` (TCP), ``usb://VID:PID`` (pyusb bulk endpoints), anything else a serial
 device path (``/dev/ttyUSB0``, a pty, ``COM3``). States and events: ``states.py``,
