@@ -265,8 +265,16 @@ class SimulatedMachine:
         )
 
     def reboot(self) -> None:
-        """Power cycle: the job and the selection are lost; durable files and acked bytes stay."""
-        self.job, self.fault, self.selected, self.state = None, None, "", "idle"
+        """Power cycle: the job and the selection are lost; durable files and acked bytes stay.
+
+        A job that was running is reported as a REBOOTED fault code (the machine is idle)."""
+        job, running = self.job, self.state in ("knitting", "paused")
+        self.fault = None
+        if running and job is not None:
+            course = job.course + 1
+            self.fault = JobFault(ErrorCode.REBOOTED, f"the machine restarted during course "
+                                  f"{course} of {job.name}; the job was lost", course)
+        self.job, self.selected, self.state = None, "", "idle"
         self.boots += 1
 
     # -- knitting ----------------------------------------------------------------------------

@@ -252,3 +252,18 @@ def test_a_new_session_resumes_an_upload_an_earlier_one_lost(sim, tmp_path):
     # that had arrived when `held` was read)
     assert held <= s.of(UploadProgress)[0].offset < len(data)
     assert (tmp_path / "big.k").read_bytes() == data and result.resumes == 0
+
+
+def test_a_machine_that_restarts_mid_job_reports_the_lost_course(sim):
+    data = tube_program(3, 80).encode()
+    s = sim(speed=100.0, faults=FaultPlan(reboot_at=len(data) + 1500))
+    s.session.connect()
+    s.session.upload("t.k", data)
+    s.session.start()
+    with pytest.raises(JobFaultError) as info:
+        s.session.wait_finished(timeout=20)
+    assert info.value.code == ErrorCode.REBOOTED and s.device.reboots == 1
+    done = [e.course for e in s.of(KnitProgress)]
+    assert 0 < len(done) < 162 and info.value.course == done[-1] + 1
+    assert f"restarted during course {done[-1] + 1}" in str(info.value)
+    assert s.session.state is S.IDLE

@@ -93,6 +93,7 @@ class MachineSession:
         self._uploading = ""  # name of the upload this session is running
         self._fault: MachineFault | None = None
         self._file = ""
+        self._job_course = 0  # last course the machine reported done in the current job
         self.reconnects = 0
         self._last_rx = time.monotonic()
         self._stray_error: m.Error | None = None  # an error reply to a request not waited for
@@ -288,6 +289,7 @@ class MachineSession:
         if isinstance(msg, m.StateEvent):
             self._follow(D(msg.state), "machine reported it")
         elif isinstance(msg, m.ProgressEvent):
+            self._job_course = msg.course
             carriers = tuple(str(c) for c in msg.carriers)
             self._emit(KnitProgress(now, self._file, msg.course, msg.courses, msg.passes,
                                     carriers))
@@ -426,6 +428,7 @@ class MachineSession:
                                         "upload one first or name it")
             self._file = name
             self._fault = None
+            self._job_course = max(0, from_course - 1)
             self._control(m.Start(name, max(1, from_course)), {S.KNITTING, S.FINISHED})
 
     def pause(self) -> None:
@@ -485,12 +488,7 @@ class MachineSession:
                     if state is S.FAULT:
                         raise self._fault_error()
                     if state in (S.IDLE, S.READY) and started:
-                        course = self._status.course if self._status else 0
-                        raise JobFaultError(
-                            f"the job on {self._file} ended without finishing after course "
-                            f"{course}: the machine is {state} (aborted at the machine, or it "
-                            "restarted and lost the job)", code=ErrorCode.ABORTED,
-                            course=course + 1)
+                        raise self._lost_job_error(state)
                     if state not in (S.KNITTING, S.PAUSED):
                         raise SessionStateError(f"no job is running (the machine is {state})")
                     started = True
@@ -507,6 +505,18 @@ class MachineSession:
             self._on_message(got)
         elif time.monotonic() - self._last_rx > TICKLE:
             self._refresh_status()  # tickle: a quiet machine must prove it is alive
+
+    def _lost_job_error(self, state: SessionState) -> JobFaultError:
+        """The job is gone although it never finished: restarted or aborted at the machine."""
+        course = self._job_course + 1
+        if self._status is not None and self._status.fault_code == ErrorCode.REBOOTED:
+            return JobFaultError(f"the machine restarted during course {course} of "
+                                 f"{self._file} and lost the job; restart it from course "
+                                 f"{course} once the fabric is checked",
+                                 code=ErrorCode.REBOOTED, course=course)
+        return JobFaultError(f"the job on {self._file} ended without finishing after course "
+                             f"{course - 1}: the machine is {state} (aborted at the machine)",
+                             code=ErrorCode.ABORTED, course=course)
 
     def _fault_error(self) -> JobFaultError:
         f = self._fault
