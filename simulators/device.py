@@ -26,7 +26,7 @@ from collections.abc import Callable
 from drivers.link import messages as m
 from drivers.link.control import PROTOCOL_VERSION
 from drivers.link.error_codes import ErrorCode
-from drivers.link.errors import LinkError, MessageFormatError
+from drivers.link.errors import LinkError, LinkTimeout, MessageFormatError
 from drivers.link.reliable import ReliableLink
 from drivers.link.transport import FaultyTransport, Transport, transport_pair
 from simulators.faults import FaultPlan
@@ -233,9 +233,12 @@ class DeviceLoop:
     def _device_state(self) -> str:
         return self.machine.state
 
-    def _flush_events(self, link: ReliableLink) -> None:
+    def _flush_events(self, link: ReliableLink, patience: float = 0.05) -> None:
         while self._events:
-            m.send_message(link, self._events[0], timeout=1.0)
+            try:
+                m.send_message(link, self._events[0], timeout=patience)
+            except LinkTimeout:
+                return  # send window full (slow line): the events wait for the next round
             self._events.popleft()
 
     # -- requests ----------------------------------------------------------------------------
@@ -269,7 +272,7 @@ class DeviceLoop:
             reply = m.Error(int(exc.code), kind, str(exc))
         if reply is not None:
             self._note_state()  # a state change caused by the request goes out before its reply
-            self._flush_events(link)
+            self._flush_events(link, patience=2.0)
             self._reply(link, reply)
 
     def _reply(self, link: ReliableLink, msg: m._Msg) -> None:
