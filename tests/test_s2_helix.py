@@ -102,5 +102,11 @@ def test_s2_on_a_hemisphere_band_decreases_toward_the_pole(shared):
     lengths = [len(r) for r in g.rows()]
     z = [float(g.positions[r, 2].mean()) for r in g.rows()]
     assert lengths[int(np.argmin(z))] > 1.5 * lengths[int(np.argmax(z))]  # rows shrink upward
-    # near the wale singularities some wales touch a row and turn back: split, still knittable
-    assert any("touch a row" in w for w in res.trace.warnings)
+    # the refinement moved the wale indices downhill from the Knöppel start
+    raw = plan_s2(mesh, oc, ow, None, 0.11, 0.11, time=h, refine_rounds=0)
+    assert res.wale_refine.moves > 0 and raw.wale_refine is None
+    assert res.objective_w < raw.objective_w
+    # with the raw Knöppel placement some wales touch a row and turn back near the wale
+    # singularities: split there, still knittable
+    assert raw.check.ok, raw.check.lines()
+    assert any("touch a row" in w for w in raw.trace.warnings)

@@ -47,6 +47,7 @@ from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
 from planner.s2.cycles import HelixCycle, face_time, helix_cycle
 from planner.s2.knoppel import phase_course, phase_wale, stripe_form
+from planner.s2.refine import RefineLog, face_neighbours, refine_indices
 from planner.solve import ConstrainedLeastSquares, solve_form
 from planner.solve.relaxed import fixed_rows
 from planner.trace import TraceResult, trace_knitgraph
@@ -98,6 +99,7 @@ class S2Result:
     max_residual: float
     course_system: EqualitySystem
     wale_system: EqualitySystem
+    wale_refine: RefineLog | None = None  # the local refinement of the wale indices
 
     @property
     def objective(self) -> float:
@@ -163,7 +165,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             constraints: ConstraintSet | None, period_c: float, period_w: float, *,
             time: np.ndarray | None = None, max_iterations: int = 15,
             weights: np.ndarray | None = None, start_course_indices: np.ndarray | None = None,
-            progress: Progress = no_progress) -> S2Result:
+            refine_rounds: int = 8, progress: Progress = no_progress) -> S2Result:
     """Solve both forms with S2 and eliminate helices automatically (module docstring).
 
     ``time`` is the time function h (V,) the cycles follow; ``max_iterations`` bounds the
@@ -195,6 +197,13 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         has = course.col_of_face >= 0
         kc[course.col_of_face[has]] = start[has]
     kw = wale.optimise_rest(mesh, kw)
+    refine_log = None
+    if refine_rounds:
+        sigma_w, obj_w, _ = wale.solve(kw)
+        wmover = _Mover(wale, kw, sigma_w, obj_w)
+        movable = (wale.col_of_face >= 0) & (course.faces(kc) == 0)
+        refine_log = refine_indices(wmover, movable, face_neighbours(mesh), refine_rounds)
+        kw = wale.optimise_rest(mesh, wmover.k)
     sigma_w, obj_w, res_w = wale.solve(kw)
     kw_faces = wale.faces(kw)
     hf = face_time(mesh, time)
@@ -248,7 +257,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
     return S2Result(sigma_c, sigma_w, k_faces, kw_faces, tr, rep, log, cycles, obj_c, obj_w,
                     lb_c, lb_w, course.sys.n_integers + wale.sys.n_integers, helices_before,
                     len(rep.helices), _time.perf_counter() - t0, max(res_c, res_w),
-                    course.sys, wale.sys)
+                    course.sys, wale.sys, refine_log)
 
 
 def _balanced(k_faces: np.ndarray, cycles: list[HelixCycle]) -> int:
@@ -257,21 +266,22 @@ def _balanced(k_faces: np.ndarray, cycles: list[HelixCycle]) -> int:
 
 
 class _Mover:
-    """Scores integer moves of the course form on its one factorisation.
+    """Scores integer moves of one form on its one factorisation.
 
     Moving index s from face a to face b changes the face rows' right side by
     ``Δr = s P (e_b − e_a)``, so ``Δσ = s P (z_b − z_a)`` with ``z_f = W⁻¹Aᵀ S⁻¹ e_f`` (one
-    back-solve per face, cached) and the energy by ``2 W(σ−ω)·Δσ + Δσ·WΔσ``. The accepted
-    state is re-solved with refinement at the next iteration."""
+    back-solve per face, cached as a column of ``Z``) and the energy by
+    ``2 W(σ−ω)·Δσ + Δσ·WΔσ``. The accepted state is re-solved with refinement at the next
+    iteration."""
 
-    def __init__(self, course: _Form, kc: np.ndarray, sigma: np.ndarray, energy: float):
-        self.c, self.k, self.sigma, self.energy = course, kc.copy(), sigma.copy(), energy
-        self.z: dict[int, np.ndarray] = {}
-        self.wz: dict[int, np.ndarray] = {}
-        self.gz: dict[int, float] = {}
+    def __init__(self, form: _Form, k: np.ndarray, sigma: np.ndarray, energy: float):
+        self.c, self.k, self.sigma, self.energy = form, k.copy(), sigma.copy(), energy
+        self.col: dict[int, int] = {}  # face → column of Z
+        self.Z = np.zeros((len(sigma), 0))
+        self.gz = np.zeros(0)  # W(σ−ω)·z per column, kept current
 
-    def _load(self, faces: set[int]) -> None:
-        need = sorted(f for f in faces if f not in self.z)
+    def _load(self, faces) -> None:
+        need = sorted(f for f in faces if f not in self.col)
         if not need:
             return
         fac = self.c.factor
@@ -280,10 +290,14 @@ class _Mover:
         E[rows, np.arange(len(need))] = 1.0
         Z = fac.winv[:, None] * (fac.AT @ fac.lu.solve(E))
         g = self.c.w * (self.sigma - self.c.omega)
+        base = self.Z.shape[1]
+        self.Z = np.hstack([self.Z, Z])
+        self.gz = np.concatenate([self.gz, g @ Z])
         for n, f in enumerate(need):
-            self.z[f] = Z[:, n]
-            self.wz[f] = self.c.w * Z[:, n]
-            self.gz[f] = float(g @ Z[:, n])
+            self.col[f] = base + n
+
+    def cols(self, faces) -> np.ndarray:
+        return np.array([self.col[int(f)] for f in faces], dtype=np.int64)
 
     def best(self, moves: list[tuple[str, dict[int, int]]], cycles: list[HelixCycle],
              prefer_cancel: bool = False
@@ -298,31 +312,27 @@ class _Mover:
         out = None
         for note, change in moves:
             fs = list(change)
-            dv = [change[f] - int(kf[f]) for f in fs]
-            new_sums = sums.copy()
-            gd = 0.0
-            for f, v in zip(fs, dv, strict=True):
-                if cycles:
-                    new_sums += v * regions[:, f]
-                gd += v * P * self.gz[f]
-            dwd = sum(va * vb * P * P * float(self.z[fa] @ self.wz[fb])
-                      for fa, va in zip(fs, dv, strict=True) for fb, vb in zip(fs, dv, strict=True))
+            dv = np.array([change[f] - int(kf[f]) for f in fs], dtype=float)
+            new_sums = sums + (regions[:, fs].astype(np.int64) @ dv.astype(np.int64)
+                               if cycles else 0)
+            c = self.cols(fs)
+            d = self.Z[:, c] @ (P * dv)
+            e = self.energy + 2.0 * float(self.gz[c] @ (P * dv)) + float(d @ (self.c.w * d))
             first = 0 if prefer_cancel and note.startswith("cancel") else 1
-            key = (int(np.abs(new_sums).sum()), first, self.energy + 2.0 * gd + dwd)
+            key = (int(np.abs(new_sums).sum()), first, e)
             if out is None or key < out[4]:
                 out = (note, change, key[0], key[2], key)
         return out
 
     def apply(self, change: dict[int, int], energy: float) -> None:
         kf = self.c.faces(self.k)
-        d = np.zeros_like(self.sigma)
-        for f, v in change.items():
-            d += (v - kf[f]) * self.c.P * self.z[f]
-            self.k[self.c.col_of_face[f]] = v
+        fs = list(change)
+        dv = np.array([change[f] - int(kf[f]) for f in fs], dtype=float)
+        d = self.Z[:, self.cols(fs)] @ (self.c.P * dv)
+        for f in fs:
+            self.k[self.c.col_of_face[f]] = change[f]
         self.sigma += d
-        wd = self.c.w * d
-        for f in self.z:  # keep g·z_f current for the new σ
-            self.gz[f] += float(wd @ self.z[f])
+        self.gz += (self.c.w * d) @ self.Z  # keep W(σ−ω)·z_f current for the new σ
         self.energy = energy
 
 
