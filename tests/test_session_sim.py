@@ -267,3 +267,22 @@ def test_a_machine_that_restarts_mid_job_reports_the_lost_course(sim):
     assert 0 < len(done) < 162 and info.value.course == done[-1] + 1
     assert f"restarted during course {done[-1] + 1}" in str(info.value)
     assert s.session.state is S.IDLE
+
+
+def test_status_from_another_thread_while_a_job_is_followed(sim):
+    import threading
+
+    s = sim(speed=200.0)
+    s.session.connect()
+    s.session.upload("t.k", tube_program(3, 40).encode())
+    s.session.start()
+    seen = []
+    waiter = threading.Thread(target=lambda: seen.append(s.session.wait_finished(timeout=20)))
+    waiter.start()
+    courses = []
+    while waiter.is_alive():
+        courses.append(s.session.status().course)  # must not wait for the job to end
+        time.sleep(0.02)
+    waiter.join()
+    assert seen and seen[0].courses == 82
+    assert len(courses) > 3 and courses == sorted(courses)

@@ -478,9 +478,9 @@ class MachineSession:
         unsubscribe = self.subscribe(on_event)
         started = self.state in (S.KNITTING, S.PAUSED)
         try:
-            with self._lock:
-                self._require_link()
-                while True:
+            while True:
+                with self._lock:  # taken per step, so other threads may ask for status
+                    self._require_link()
                     state = self.state
                     if state is S.FINISHED:
                         st = self._status
