@@ -21,7 +21,6 @@ the clamped cotan weights of ``planner.dec.energy_weights``.
 from __future__ import annotations
 
 import time
-import tomllib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
@@ -191,19 +190,12 @@ class _Solved:
 def _constraint_set(mesh: Mesh, params: PlanParams) -> Any:
     """The user's constraints (or none) with the automatic ones; the course texture is rooted
     on the first start loop unless the file's ``[options] root_loop`` says otherwise."""
-    from dataclasses import replace
-
-    from planner.constraints import ConstraintSet
+    from planner.constraints import ConstraintSet, load_constraints
 
     root = params.start[0]
     if params.constraints is None:
         return ConstraintSet(root_loop=root)
-    from planner.constraints.tomlfile import load_constraints
-
-    cset = load_constraints(params.constraints, mesh)
-    with open(params.constraints, "rb") as fh:  # already parsed once, so this cannot fail
-        given = tomllib.load(fh).get("options", {})
-    return cset if "root_loop" in given else replace(cset, root_loop=root)
+    return load_constraints(params.constraints, mesh).rooted_at(root)
 
 
 def _compile(mesh: Mesh, cset: Any, params: PlanParams) -> dict[str, Any]:

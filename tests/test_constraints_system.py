@@ -213,3 +213,11 @@ def test_compile_errors_from_a_file_name_file_and_entry(mesh):
     with pytest.raises(ConstraintError) as err:
         compile_system(mesh, cset, "course", 0.5)
     assert str(err.value).startswith("my.toml: level_set[0] 'j' (course): unknown vertex 10000")
+
+
+def test_root_loop_given_only_when_the_file_sets_it(mesh):
+    chosen = parse_constraints({"options": {"root_loop": 1}}, mesh)
+    assert chosen.root_loop_given and chosen.rooted_at(0).root_loop == 1
+    default = parse_constraints({"options": {"boundary_tight": True}}, mesh)
+    assert not default.root_loop_given and default.rooted_at(1).root_loop == 1
+    assert ConstraintSet().rooted_at(1).root_loop == 1

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner.constraints.points import knoppel_angle
+from planner.constraints.points import knoppel_angle, knoppel_angles
 from planner.dec import d0, d1
 from planner.export import KEYS, FormsFileError, PlanForms, read_forms, write_forms
 from planner.export.obj import write_stripes_obj
 from planner.export.render import render_stripes, write_stripes_png
-from planner.export.stripes import face_texture, knoppel_angles, values_at
+from planner.export.stripes import face_texture, values_at
 from planner.mesh.generate import cylinder
 from planner.mesh.grid import planar_grid
 from planner.mesh.record import build_mesh
@@ -67,10 +67,18 @@ def test_bad_forms_files_are_named(tmp_path):
         read_forms(tmp_path / "d.npz")
 
 
-def test_vectorised_angle_matches_the_scalar_one():
+def test_vectorised_angle_on_rays_edges_and_barycentre():
     rng = np.random.default_rng(5)
-    b = rng.dirichlet([1, 1, 1], size=500)
-    assert np.allclose(knoppel_angles(b), [knoppel_angle(x) for x in b], atol=1e-14)
+    t = rng.random(200)
+    z = np.zeros_like(t)
+    edges = {0: np.c_[1 - t, t, z], 1: np.c_[z, 1 - t, t], 2: np.c_[t, z, 1 - t]}
+    for m, b in edges.items():  # linear along each edge: (m + t) / 3
+        assert np.allclose(knoppel_angles(b), (m + t) / 3, atol=1e-14)
+    rim = np.concatenate(list(edges.values()))
+    c = np.full(3, 1 / 3)
+    rho = rng.uniform(0.05, 1.0, len(rim))[:, None]  # constant on rays from the barycentre
+    assert np.allclose(knoppel_angles(c + rho * (rim - c)), knoppel_angles(rim), atol=1e-12)
+    assert knoppel_angles(c[None])[0] == 0.0 and knoppel_angle(c) == 0.0
 
 
 def test_closed_form_texture_is_the_integrated_function():

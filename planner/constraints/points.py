@@ -92,15 +92,25 @@ def position(mesh: Mesh, p: SurfacePoint) -> np.ndarray:
     return p.b @ mesh.vertices[mesh.faces[p.face]]
 
 
+def knoppel_angles(b: np.ndarray) -> np.ndarray:
+    """Λ(b) ∈ [0, 1) for (n, 3) barycentrics: 0 at corner 0, 1/3 at corner 1, 2/3 at corner 2,
+    linear along edges, constant on rays from the barycentre (0 at the barycentre itself, where
+    any angle is as good). The one implementation of Λ: the constraint rows (``knoppel_angle``)
+    and the stripe pictures (``planner.export.stripes``) both use it."""
+    b = np.asarray(b, dtype=float)
+    bi, bj, bk = b[:, 0], b[:, 1], b[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam_k = (1.0 + (bj - bi) / (1.0 - 3.0 * bk)) / 6.0  # sector opposite corner 2
+        lam_i = (3.0 + (bk - bj) / (1.0 - 3.0 * bi)) / 6.0  # opposite corner 0
+        lam_j = (5.0 + (bi - bk) / (1.0 - 3.0 * bj)) / 6.0  # opposite corner 1
+    out = np.where((bk <= bi) & (bk <= bj), lam_k,
+                   np.where((bi <= bj) & (bi <= bk), lam_i, lam_j))
+    return np.nan_to_num(out, nan=0.0)
+
+
 def knoppel_angle(b: np.ndarray) -> float:
-    """Λ(b) ∈ [0, 1): 0 at corner 0, 1/3 at corner 1, 2/3 at corner 2, linear along edges,
-    constant on rays from the barycentre (undefined at the barycentre itself)."""
-    bi, bj, bk = (float(x) for x in b)
-    if bk <= bi and bk <= bj:
-        return (1.0 + (bj - bi) / (1.0 - 3.0 * bk)) / 6.0
-    if bi <= bj and bi <= bk:
-        return (3.0 + (bk - bj) / (1.0 - 3.0 * bi)) / 6.0
-    return (5.0 + (bi - bk) / (1.0 - 3.0 * bj)) / 6.0
+    """Λ(b) of one point (``knoppel_angles``)."""
+    return float(knoppel_angles(np.asarray(b, dtype=float).reshape(1, 3))[0])
 
 
 def is_barycentre(b: np.ndarray, tol: float = 1e-9) -> bool:

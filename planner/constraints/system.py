@@ -48,7 +48,9 @@ from planner.mesh.record import BoundaryLoop, Mesh
 class ConstraintSet:
     """The user's constraints for both forms plus the automatic ones: boundary alignment and
     boundary-tight paths (course), wale closure (wale), each switchable. ``root_loop`` is the
-    boundary where the course texture is 0 (placement paths start there by default)."""
+    boundary where the course texture is 0 (placement paths start there by default);
+    ``root_loop_given`` says that the constraints file chose it (``[options] root_loop``), so a
+    caller's default (``rooted_at``) must not override it."""
 
     entries: tuple[Constraint, ...] = ()
     root_loop: int = 0
@@ -56,6 +58,11 @@ class ConstraintSet:
     boundary_tight: bool = True
     wale_closure: bool = True
     source: str = ""
+    root_loop_given: bool = False
+
+    def rooted_at(self, loop: int) -> ConstraintSet:
+        """This set rooted on ``loop``, unless the file already chose the root loop."""
+        return self if self.root_loop_given else replace(self, root_loop=loop)
 
     def for_form(self, form: str) -> list[Constraint]:
         out: list[Constraint] = [c for c in self.entries if c.form == form]

@@ -107,7 +107,8 @@ def parse_constraints(data: dict[str, Any], mesh: Mesh, source: str = "constrain
             raise ConstraintError(f"{source}: {kind} must be an array of tables ([[{kind}]])")
         for i, item in enumerate(items):
             entries.append(_entry(kind, i, item, required, optional, mesh, source))
-    return ConstraintSet(tuple(entries), source=source, **opts)
+    return ConstraintSet(tuple(entries), source=source, root_loop_given="root_loop" in opts,
+                         **opts)
 
 
 def _entry(kind: str, i: int, item: Any, required: set[str], optional: set[str], mesh: Mesh,

@@ -8,9 +8,9 @@ b, Knöppel et al.'s interpolant is
 
     ``α(b) = b_0 A_0 + b_1 (A_1 − P k/3) + b_2 (A_2 − 2 P k/3) + P k Λ(b)``,
 
-with ``Λ`` the piecewise angle about the barycentre (0, 1/3, 2/3 at the corners; the scalar
-version is ``planner.constraints.points.knoppel_angle``). For k = 0 it is the linear
-interpolant. The stripe is where ``α mod P ∈ (0, P/2)``, centred on the level P/4.
+with ``Λ`` the piecewise angle about the barycentre (0, 1/3, 2/3 at the corners;
+``planner.constraints.points.knoppel_angles``, the same Λ the constraint rows use). For k = 0
+it is the linear interpolant. The stripe is where ``α mod P ∈ (0, P/2)``, centred on the level P/4.
 
 This is the picture's own light integration (no level choice, no band indices, any mesh size);
 ``planner.trace.texture`` does the tracer's. ``closure`` is the largest edge mismatch
@@ -25,6 +25,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order
 
+from planner.constraints.points import knoppel_angles
 from planner.mesh.record import Mesh
 
 
@@ -72,17 +73,6 @@ def face_texture(mesh: Mesh, sigma: np.ndarray, period: float, root: int = 0) ->
     A[:, 2] = A[:, 1] + s[:, 1]
     k = np.rint(s.sum(axis=1) / period).astype(np.int64)
     return FaceTexture(float(period), A, k, closure)
-
-
-def knoppel_angles(b: np.ndarray) -> np.ndarray:
-    """Vectorised Λ(b) for (n, 3) barycentrics (see the module docstring)."""
-    bi, bj, bk = b[:, 0], b[:, 1], b[:, 2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lam_k = (1.0 + (bj - bi) / (1.0 - 3.0 * bk)) / 6.0
-        lam_i = (3.0 + (bk - bj) / (1.0 - 3.0 * bi)) / 6.0
-        lam_j = (5.0 + (bi - bk) / (1.0 - 3.0 * bj)) / 6.0
-    out = np.where((bk <= bi) & (bk <= bj), lam_k, np.where((bi <= bj) & (bi <= bk), lam_i, lam_j))
-    return np.nan_to_num(out, nan=0.0)  # the barycentre itself: any angle
 
 
 def values_at(tex: FaceTexture, faces: np.ndarray, bary: np.ndarray) -> np.ndarray:
