@@ -9,10 +9,16 @@
   iterates), the knittability check with edge-length statistics, and ``program.k``
   (``planner.schedule``) when the graph is knittable (``knit=False`` stops after the forms).
 
+Solve: S1 (``planner.solve``) with the file's singular faces; S1 with ``auto_pair``
+(``planner.s2.autopair.auto_pair_s1``: singular faces from S2 or Knöppel, paired on the Reeb
+graph of h, joined by level sets, pairs in ``report.json`` ``extra.auto_pair``); or S2.
+
 Conventions: lengths in millimetres (the mesh after ``scale``). ``course_height`` is the
-spacing of knit-graph rows, the course period ``P_c``; ``wale_width`` the wale period ``P_w``
-(the scheduler knits each graph node as two machine courses). The course texture is rooted on
-the first start loop (α ≡ 0 there); boundary alignment σ_c|∂M = 0, boundary-tight paths from the
+spacing of knit-graph rows, the course period ``P_c``; ``wale_width`` the wale period ``P_w``.
+The scheduler knits each graph node as two machine courses (``planner.schedule.scheduler``), so
+one machine course is ``P_c / 2`` tall; ``report.json`` states both under ``"courses"``.
+The course texture is rooted on the first start loop (α ≡ 0 there) unless the constraints file
+sets ``[options] root_loop``; boundary alignment σ_c|∂M = 0, boundary-tight paths from the
 root loop to every other loop (∫ = P_c k + P_c/2) and wale closure (∮ σ_w = P_w k on all loops
 but one) are added automatically. The objective of each form is ``Σ_e w_e (σ_e − ω_e)²`` with
 the clamped cotan weights of ``planner.dec.energy_weights``.
@@ -40,6 +46,8 @@ from planner.progress import Progress, no_progress
 from planner.timefunction import harmonic_time
 
 STRATEGIES = ("s1", "s2")
+MACHINE_COURSES_PER_ROW = 2  # the scheduler knits each knit-graph node twice (two loops)
+PAIR_SOURCES = ("s2", "knoppel")  # where --auto-pair takes its singular triangles from
 INTEGRALITY_TOL = 1e-9  # |d1σ/P − k| allowed in forms.npz
 CLOSURE_TOL = 1e-6  # edge mismatch of the integrated texture, in periods
 
@@ -50,7 +58,14 @@ class PlanError(KnitStationError):
 
 @dataclass(frozen=True)
 class PlanParams:
-    """What ``knit-station plan`` takes besides the mesh and the output folder."""
+    """What ``knit-station plan`` takes besides the mesh and the output folder.
+
+    ``course_height`` is the course period ``P_c``: the spacing of knit-graph rows, not of
+    machine courses. The scheduler knits every node as ``MACHINE_COURSES_PER_ROW`` = 2 machine
+    courses, so a machine course is ``P_c / 2`` tall (for 2 mm courses pass 4 mm).
+    ``wale_width`` is the wale period ``P_w``, one needle's column. ``auto_pair`` (S1 only)
+    takes singular faces from ``pair_source`` and joins them automatically
+    (``planner.s2.autopair``) instead of using the constraints file's alone."""
 
     start: tuple[int, ...]
     end: tuple[int, ...] = ()
@@ -60,6 +75,8 @@ class PlanParams:
     constraints: str | None = None  # TOML constraints file
     scale: float = 1.0  # mesh units → mm
     strategy: str = "s1"
+    auto_pair: bool = False  # S1 only: singular faces from pair_source, paired automatically
+    pair_source: str = "s2"  # "s2" (helix-free S2 first) or "knoppel" (its start only)
     profile: str | None = None  # machine profile TOML for scheduling (None: the default)
     render: bool = True  # write stripes.png / knitgraph.png
     knit: bool = True  # run trace, check and schedule when they exist
@@ -74,6 +91,12 @@ class PlanParams:
         if self.strategy not in STRATEGIES:
             raise InputError(f"plan: unknown strategy {self.strategy!r} (use "
                              f"{' or '.join(STRATEGIES)})")
+        if self.auto_pair and self.strategy != "s1":
+            raise InputError("plan: --auto-pair pairs singular faces for S1; use it with "
+                             "--strategy s1 (S2 places them itself)")
+        if self.pair_source not in PAIR_SOURCES:
+            raise InputError(f"plan: unknown pair source {self.pair_source!r} (use "
+                             f"{' or '.join(PAIR_SOURCES)})")
 
 
 @dataclass
@@ -117,7 +140,7 @@ def plan_mesh(mesh_or_path: Mesh | str | Path, params: PlanParams, out_dir: str 
     ``report.json`` is written whenever the solve finished, also when a later stage fails."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    report = PlanReport(params=asdict(params))
+    report = PlanReport(params=asdict(params), courses=course_convention(params))
     st = _Stages(report, progress)
     with st.stage("load", "reading the mesh"):
         if isinstance(mesh_or_path, Mesh):
@@ -133,10 +156,16 @@ def plan_mesh(mesh_or_path: Mesh | str | Path, params: PlanParams, out_dir: str 
         weights = energy_weights(mesh)
     with st.stage("constraints", "reading and compiling constraints"):
         cset = _constraint_set(mesh, params)
-        systems = {} if params.strategy == "s2" else _compile(mesh, cset, params)
+        systems = {} if params.strategy == "s2" or params.auto_pair else _compile(mesh, cset,
+                                                                                   params)
     traced = None
     solved: dict[str, _Solved] = {}
-    if params.strategy == "s1":
+    if params.auto_pair:
+        with st.stage("solve auto-pair", f"singular faces from {params.pair_source}, paired "
+                      "on the Reeb graph of h, S1"):
+            systems, solved, traced = _auto_pair(mesh, omega_c, omega_w, cset, h, params,
+                                                 report, progress)
+    elif params.strategy == "s1":
         from planner.solve import solve_form
 
         for form, omega in (("course", omega_c), ("wale", omega_w)):
@@ -175,6 +204,15 @@ def plan_mesh(mesh_or_path: Mesh | str | Path, params: PlanParams, out_dir: str 
     return result
 
 
+def course_convention(params: PlanParams) -> dict[str, float | int | str]:
+    """What the periods mean on the machine (``report.json`` ``"courses"``)."""
+    return {"course_period": params.course_height, "wale_period": params.wale_width,
+            "machine_courses_per_row": MACHINE_COURSES_PER_ROW,
+            "machine_course_height": params.course_height / MACHINE_COURSES_PER_ROW,
+            "meaning": "course_period (--course-height) is the knit-graph row spacing; each "
+                       f"row is knit as {MACHINE_COURSES_PER_ROW} machine courses"}
+
+
 @dataclass
 class _Solved:
     """One solved form, whichever strategy produced it."""
@@ -196,6 +234,32 @@ def _constraint_set(mesh: Mesh, params: PlanParams) -> Any:
     if params.constraints is None:
         return ConstraintSet(root_loop=root)
     return load_constraints(params.constraints, mesh).rooted_at(root)
+
+
+def _auto_pair(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray, cset: Any,
+               h: np.ndarray, params: PlanParams, report: PlanReport, progress: Progress
+               ) -> tuple[dict[str, Any], dict[str, _Solved], tuple[Any, Any]]:
+    """``planner.s2.autopair.auto_pair_s1``; its pairs and level-set joins go to
+    ``report.extra["auto_pair"]``, its trace and check are reused by the knit stages."""
+    from planner.constraints import LevelSet
+    from planner.s2.autopair import auto_pair_s1
+
+    r = auto_pair_s1(mesh, omega_c, omega_w, cset, params.course_height, params.wale_width,
+                     time=h, source=params.pair_source, progress=progress)
+    sol = r.solution
+    systems = {"course": sol.course_system, "wale": sol.wale_system}
+    solved = {form: _Solved(fs.sigma, fs.objective, fs.lower_bound, bool(fs.proven_optimal),
+                            fs.seconds, fs.nodes)
+              for form, fs in (("course", sol.course), ("wale", sol.wale))}
+    added = r.constraints.entries[len(cset.entries):]  # auto_pair_s1 appends to the user's
+    report.extra["auto_pair"] = {
+        "source": r.source, "seconds": r.seconds,
+        "pairs": [{"plus": a, "minus": b, "reeb_distance": d}
+                  for (a, b), d in zip(r.pairs, r.reeb_distance, strict=True)],
+        "level_sets": [{"label": c.label, "vertices": list(getattr(c.path, "vertices", ()))}
+                       for c in added if isinstance(c, LevelSet)],
+        "face_indices": len([c for c in added if not isinstance(c, LevelSet)])}
+    return systems, solved, (r.trace, r.check)
 
 
 def _compile(mesh: Mesh, cset: Any, params: PlanParams) -> dict[str, Any]:

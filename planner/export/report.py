@@ -4,6 +4,8 @@ Layout::
 
     {"mesh": {"path", "vertices", "faces", "edges", "loops", "scale"},
      "params": {... the PlanParams ...},
+     "courses": {"course_period", "wale_period", "machine_courses_per_row",
+                 "machine_course_height", "meaning"},  # P_c is the knit-graph row spacing
      "stages": [{"name", "seconds"[, "failed"]}, ...],  # in run order; "failed" = the error
      "seconds_total": float,
      "forms": {"course": {...}, "wale": {...}},      # per form, see FormReport
@@ -47,6 +49,7 @@ class FormReport:
 class PlanReport:
     mesh: dict[str, Any] = field(default_factory=dict)
     params: dict[str, Any] = field(default_factory=dict)
+    courses: dict[str, Any] = field(default_factory=dict)  # what the periods mean on the machine
     stages: list[dict[str, Any]] = field(default_factory=list)
     forms: dict[str, FormReport] = field(default_factory=dict)
     artefacts: dict[str, str] = field(default_factory=dict)

@@ -1,6 +1,6 @@
 """``knit-station plan MESH --start L --end L|--end-vertex V --course-height MM --wale-width MM
---out DIR``: plan a mesh into stripe forms (and, where the stages exist, a knit graph and a
-knitout program).
+[--strategy s1 --auto-pair] --out DIR``: plan a mesh into stripe forms, a knit graph and a
+knitout program.
 
 Writes ``DIR/forms.npz``, ``DIR/report.json``, ``DIR/stripes.obj`` (+ ``.mtl`` and texture),
 ``DIR/stripes.png`` and, when traced and scheduled, ``DIR/knitgraph.txt``, ``knitgraph.png`` and
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 
-from planner.pipeline import STRATEGIES, PlanParams, plan_mesh
+from planner.pipeline import PAIR_SOURCES, STRATEGIES, PlanParams, plan_mesh
 from planner.progress import StderrProgress
 from station import exit_codes
 
@@ -52,15 +52,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     end.add_argument("--end-vertex", type=int, metavar="V",
                      help="the vertex where knitting ends, for a cap with one opening")
     parser.add_argument("--course-height", type=positive, required=True, metavar="MM",
-                        help="row spacing of the knit graph (course period P_c)")
+                        help="row spacing of the knit graph (course period P_c); each row is "
+                             "knit as 2 machine courses, so one machine course is P_c/2 "
+                             "(report.json: courses.machine_course_height)")
     parser.add_argument("--wale-width", type=positive, required=True, metavar="MM",
-                        help="column spacing of the knit graph (wale period P_w)")
+                        help="column spacing of the knit graph (wale period P_w, one needle)")
     parser.add_argument("--constraints", metavar="FILE", help="constraints file (TOML)")
     parser.add_argument("--scale", type=positive, default=1.0, metavar="S",
                         help="multiply mesh coordinates by S to get millimetres (default 1)")
     parser.add_argument("--strategy", choices=STRATEGIES, default="s1",
                         help="s1: given singular faces, solved exactly (default); s2: "
                              "irregularities placed by the solver")
+    parser.add_argument("--auto-pair", action="store_true",
+                        help="with --strategy s1: take singular faces from --pair-source, pair "
+                             "them on the Reeb graph of the time function and join each pair "
+                             "by a level-set constraint (pairs in report.json auto_pair)")
+    parser.add_argument("--pair-source", choices=PAIR_SOURCES, default="s2",
+                        help="where --auto-pair finds singular faces: s2 (helix-free S2 "
+                             "solve, default) or knoppel (its start only, faster)")
     parser.add_argument("--profile", metavar="FILE",
                         help="machine profile (TOML) for scheduling (default SWG091N2)")
     parser.add_argument("--no-render", action="store_true", help="skip the PNG pictures")
@@ -73,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
     params = PlanParams(start=args.start, end=args.end or (), end_vertex=args.end_vertex,
                         course_height=args.course_height, wale_width=args.wale_width,
                         constraints=args.constraints, scale=args.scale, strategy=args.strategy,
+                        auto_pair=args.auto_pair, pair_source=args.pair_source,
                         profile=args.profile, render=not args.no_render,
                         knit=not args.forms_only)
     result = plan_mesh(args.mesh, params, args.out, StderrProgress())
@@ -81,6 +91,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"{form}: objective {fr.objective:.6g}, {fr.integers} integers, "
               f"{len(fr.singular_faces)} singular faces, max residual {fr.max_residual:.2e}"
               + ("" if fr.optimal else " (not proven optimal)"))
+    pairs = r.extra.get("auto_pair")
+    if pairs is not None:
+        print(f"auto-pair ({pairs['source']}): {len(pairs['pairs'])} course pairs, "
+              f"{len(pairs['level_sets'])} level-set joins")
     if result.check is not None:
         print(result.check.lines(limit=0)[0])
     for stage, why in r.skipped.items():
