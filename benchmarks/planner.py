@@ -1,6 +1,8 @@
 """Planner figures: S1 solve time and objective on the shared meshes, and a 100k-face plan.
 
-    .venv/bin/python benchmarks/planner.py [--repeat 5] [--skip-big] [--big-faces 100000]
+    .venv/bin/python -m benchmarks.planner [--repeat 5] [--skip-big] [--big-faces 100000]
+
+(from the repository root; ``python benchmarks/planner.py`` works too.)
 
 Per mesh (``../shared/meshes``): V, F, integer unknowns (course + wale), the S1 solve time of
 both forms (median of ``--repeat`` runs of ``planner.solve.solve_form``, compile excluded; the
@@ -29,7 +31,9 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+# Run as a script, benchmarks/ is first on sys.path and its planner.py shadows the planner
+# package: put the repository root there instead (``python -m benchmarks.<name>`` needs none).
+sys.path[:] = [str(ROOT)] + [p for p in sys.path if Path(p or ".").resolve() != ROOT / "benchmarks"]
 
 MESHES = {
     "cylinder": "generated/cylinder-27x10.obj",
@@ -129,8 +133,9 @@ def main() -> None:
     if args.skip_big:
         return
     with tempfile.TemporaryDirectory() as d:
-        proc = subprocess.run([sys.executable, __file__, "--big-child", d, "--big-faces",
-                               str(args.big_faces)], capture_output=True, text=True)
+        proc = subprocess.run([sys.executable, "-m", "benchmarks.planner", "--big-child", d,
+                               "--big-faces", str(args.big_faces)], capture_output=True,
+                              text=True, cwd=ROOT)
         rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024  # KiB → MiB
     if proc.returncode:
         print(proc.stderr)

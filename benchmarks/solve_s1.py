@@ -8,11 +8,12 @@ shown separately), objective and largest residual / P for each form.
 
     .venv/bin/python -m benchmarks.solve_s1 [../shared/meshes]
 
-(as a module: run as a script, benchmarks/planner.py would shadow the planner package)
+(from the repository root; ``python benchmarks/solve_s1.py`` works too.)
 """
 
 from __future__ import annotations
 
+import argparse
 import statistics
 import sys
 import time
@@ -20,12 +21,22 @@ from pathlib import Path
 
 import numpy as np
 
-from planner import dec
-from planner.constraints import ConstraintSet, StripePlacement, SurfacePoint, compile_system
-from planner.guidance import guidance_forms
-from planner.mesh.load import load_mesh
-from planner.solve import solve_form
-from planner.timefunction import harmonic_time
+ROOT = Path(__file__).resolve().parents[1]
+# Run as a script, benchmarks/ is first on sys.path and its planner.py shadows the planner
+# package: put the repository root there instead (``python -m benchmarks.<name>`` needs none).
+sys.path[:] = [str(ROOT)] + [p for p in sys.path if Path(p or ".").resolve() != ROOT / "benchmarks"]
+
+from planner import dec  # noqa: E402
+from planner.constraints import (  # noqa: E402
+    ConstraintSet,
+    StripePlacement,
+    SurfacePoint,
+    compile_system,
+)
+from planner.guidance import guidance_forms  # noqa: E402
+from planner.mesh.load import load_mesh  # noqa: E402
+from planner.solve import solve_form  # noqa: E402
+from planner.timefunction import harmonic_time  # noqa: E402
 
 MESHES = ["generated/cylinder-27x10.obj", "generated/curved-cylinder-9x6.obj",
           "generated/hemisphere-7x32.obj", "derived/sock2-tri.obj", "misc-cactus.obj",
@@ -69,5 +80,7 @@ def main(root: Path) -> None:
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parents[2]
-         / "shared" / "meshes")
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("meshes", nargs="?", type=Path, default=ROOT.parent / "shared" / "meshes",
+                    help="the shared meshes folder (default ../shared/meshes)")
+    main(ap.parse_args().meshes)
