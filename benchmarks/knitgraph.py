@@ -4,7 +4,9 @@ elimination on every open mesh in ../shared/meshes.
 Prints, per model: V, F, strategy, integer count (course form, as the paper counts), solve
 seconds (Knöppel start + fixed-integer solves + the helix loop, tracing included), S2
 iterations, helices before/after, share of knit graph edges within 10 % of their target (all,
-course, wale), nodes, objective and lower bound, and the knittability
+course, wale; 3-D chords as the issue defines it), the same share with lengths measured along
+the surface (``srf``: all, course, wale; ``TraceResult.surface_lengths``), nodes, objective and
+lower bound, and the knittability
 verdict. Periods are a fixed multiple of the median edge length (printed), so the number of
 stitches follows the mesh resolution. Run: ``.venv/bin/python benchmarks/knitgraph.py``.
 """
@@ -66,7 +68,8 @@ def _ends(mesh, how):
 
 def run(factor: float, names: set[str] | None, max_iterations: int) -> None:
     head = (f"{'model':16} {'strat':5} {'V':>5} {'F':>5} {'ints':>6} {'sec':>6} {'it':>3} "
-            f"{'hel0':>4} {'hel':>4} {'<10%':>6} {'crs':>6} {'wal':>6} {'nodes':>6} "
+            f"{'hel0':>4} {'hel':>4} {'<10%':>6} {'crs':>6} {'wal':>6} {'srf':>6} {'crs':>6} "
+            f"{'wal':>6} {'nodes':>6} "
             f"{'P':>7} {'obj':>9} {'lb':>9} ok   | paper: V F ints sec")
     print(head)
     print("-" * len(head))
@@ -83,13 +86,16 @@ def run(factor: float, names: set[str] | None, max_iterations: int) -> None:
         res = plan_s2(mesh, oc, ow, None, P, P, time=h, max_iterations=max_iterations)
         sec = time.perf_counter() - t0
         st = edge_stats(res.trace.graph, P, P)
+        ss = edge_stats(res.trace.graph, P, P, lengths=res.trace.surface_lengths())
         paper = PAPER.get(name)
         ref = f"{paper[1]} {paper[2]} {paper[3]} {paper[4]} ({paper[0]})" if paper else "-"
         ints = res.course_system.n_integers
         print(f"{name:16} {'S2':5} {mesh.n_vertices:5d} {mesh.n_faces:5d} {ints:6d} "
               f"{sec:6.2f} {len(res.log) - 1:3d} {res.helices_before:4d} {res.helices_after:4d} "
               f"{100 * st.within:5.1f}% {100 * st.course.within:5.1f}% "
-              f"{100 * st.wale.within:5.1f}% {res.trace.graph.n:6d} {P:7.3g} "
+              f"{100 * st.wale.within:5.1f}% {100 * ss.within:5.1f}% "
+              f"{100 * ss.course.within:5.1f}% "
+              f"{100 * ss.wale.within:5.1f}% {res.trace.graph.n:6d} {P:7.3g} "
               f"{res.objective:9.4g} {res.lower_bound:9.3g} {'yes' if res.check.ok else 'NO '}"
               f"  | {ref}", flush=True)
 

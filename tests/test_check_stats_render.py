@@ -83,3 +83,12 @@ def test_render_on_a_mesh(tmp_path):
     cols = _colours(out)
     assert COURSE in cols and SHORT_END not in cols  # closed rows have no ends
     assert any(c[0] == c[1] == c[2] and 150 < c[0] < 250 for c in cols)  # grey shaded faces
+
+
+def test_given_lengths_replace_the_chords_and_must_match_the_edges():
+    g = grid()
+    ce, we = g.course_edges(), g.wale_edges()
+    st = edge_stats(g, 0.3, 0.2, lengths=(np.full(len(ce), 0.2), np.full(len(we), 0.5)))
+    assert st.course.within == 1.0 and st.wale.within == 0.0
+    with pytest.raises(ValueError, match="course and .* wale values"):
+        edge_stats(g, 0.3, 0.2, lengths=(np.zeros(1), np.zeros(len(we))))

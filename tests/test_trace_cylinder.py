@@ -84,3 +84,26 @@ def test_bad_form_shapes_and_periods():
     bad[3] = np.nan
     with pytest.raises(TraceError, match="non-finite values \\(edge 3\\)"):
         trace_knitgraph(mesh, ok, bad, 0.3, 0.3)
+
+
+def test_surface_lengths_follow_the_polygon_and_never_undercut_chords():
+    around, radius = 8, 1.0
+    mesh = cylinder(rings=10, around=around, radius=radius, height=2.0)
+    pc, pw = 0.3, 0.7
+    sc, sw, n_rows, n_cols = exact_forms(mesh, 2.0, radius, pc, pw)
+    res = trace_knitgraph(mesh, sc, sw, pc, pw, time=mesh.vertices[:, 2])
+    g = res.graph
+    lc, lw = res.surface_lengths()
+    ce, we = g.course_edges(), g.wale_edges()
+    chord_c = np.linalg.norm(g.positions[ce[:, 1]] - g.positions[ce[:, 0]], axis=1)
+    chord_w = np.linalg.norm(g.positions[we[:, 1]] - g.positions[we[:, 0]], axis=1)
+    assert (lc >= chord_c - 1e-12).all() and (lw >= chord_w - 1e-12).all()
+    assert (lc > chord_c + 1e-3).any()  # rows bend over the prism's vertical edges
+    # each closed row runs round the octagon: its course edges add up to the perimeter
+    perimeter = around * 2 * radius * np.sin(np.pi / around)
+    row_of = g.row_of()
+    for r in range(n_rows):
+        assert abs(lc[row_of[ce[:, 0]] == r].sum() - perimeter) < 1e-9
+    # wales are straight on the prism's flat sides: along the surface = chord = row spacing,
+    # rows lie H / (K + ½) apart (``exact_forms``, n_rows = K + 1)
+    assert np.allclose(lw, chord_w) and np.allclose(lw, 2.0 / (n_rows - 0.5), rtol=1e-9)

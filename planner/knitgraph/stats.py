@@ -1,8 +1,12 @@
 """Edge-length statistics of a knit graph against the stripe periods (paper §5, supp. §4).
 
 A course edge joins neighbours along a row, so its target length is the wale period ``P_w``;
-a wale edge joins consecutive rows, so its target is the course period ``P_c``. Lengths are 3-D
-chords between node positions. "Within 10 %" means ``|L / target − 1| ≤ 0.1``. Histograms are
+a wale edge joins consecutive rows, so its target is the course period ``P_c``. By default
+lengths are 3-D chords between node positions (what the issue asks for); a caller with the
+tracer's arc lengths may pass lengths measured along the surface instead
+(``TraceResult.surface_lengths``), which do not cut the corners where a row bends over a mesh
+edge (at periods near the mesh edge length chords run up to ~13 % short there).
+"Within 10 %" means ``|L / target − 1| ≤ 0.1``. Histograms are
 of ``L / target`` over ``HIST_EDGES`` (the last bin also counts everything beyond).
 """
 
@@ -69,7 +73,14 @@ def _stats(lengths: np.ndarray, target: float) -> LengthStats:
                        [int(c) for c in hist])
 
 
-def edge_stats(graph: KnitGraph, period_c: float, period_w: float) -> EdgeStats:
-    """Course edges against ``period_w``, wale edges against ``period_c``."""
-    return EdgeStats(_stats(_lengths(graph, graph.course_edges()), period_w),
-                     _stats(_lengths(graph, graph.wale_edges()), period_c))
+def edge_stats(graph: KnitGraph, period_c: float, period_w: float,
+               lengths: tuple[np.ndarray, np.ndarray] | None = None) -> EdgeStats:
+    """Course edges against ``period_w``, wale edges against ``period_c``. ``lengths`` =
+    (course, wale) replaces the chords, in the order of ``course_edges()`` / ``wale_edges()``."""
+    ce, we = graph.course_edges(), graph.wale_edges()
+    lc, lw = (_lengths(graph, ce), _lengths(graph, we)) if lengths is None else lengths
+    if len(lc) != len(ce) or len(lw) != len(we):
+        raise ValueError(f"lengths must hold {len(ce)} course and {len(we)} wale values, got "
+                         f"{len(lc)} and {len(lw)}")
+    return EdgeStats(_stats(np.asarray(lc, float), period_w), _stats(np.asarray(lw, float),
+                                                                     period_c))

@@ -197,7 +197,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         has = course.col_of_face >= 0
         kc[course.col_of_face[has]] = start[has]
     kw = wale.optimise_rest(mesh, kw)
-    refine_log = None
+    kw_raw, refine_log = kw, None
     if refine_rounds:
         sigma_w, obj_w, _ = wale.solve(kw)
         wmover = _Mover(wale, kw, sigma_w, obj_w)
@@ -211,6 +211,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
     cycles: list[HelixCycle] = []
     log: list[IterationLog] = []
     helices_before = -1
+    visited = {course.faces(kc).tobytes()}
     for it in range(max_iterations + 1):
         kc = course.optimise_rest(mesh, kc)
         sigma_c, obj_c, res_c = course.solve(kc)
@@ -226,19 +227,44 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                  f"iteration {it}: {len(rep.helices)} helices, {tr.graph.n} nodes")
         if not rep.helices or it == max_iterations:
             break
-        mover = _Mover(course, kc, sigma_c, obj_c)
-        for h in rep.helices:
-            if not h.birth_faces or not h.death_faces:
-                entry.actions.append(f"helix through rows {h.rows[:4]}: no singular ends, "
-                                     "left as is")
-                continue
-            cyc = helix_cycle(mesh, time, h.birth_faces[0], h.death_faces[0])
-            if course.faces(mover.k)[[cyc.birth, cyc.death]].tolist().count(0):
-                continue  # an earlier move this iteration already took one of its ends
-            entry.actions += _eliminate(mover, kw_faces, cyc, cycles, hf, centroid,
-                                        it >= CANCEL_AFTER)
-            if cyc.separates:
-                cycles.append(cyc)
+        if refine_log is not None and any(not h.birth_faces or not h.death_faces
+                                          for h in rep.helices):
+            # a helix with no course singular ends comes from the wales, which no course move
+            # changes: undo the wale refinement (back to the Knöppel placement) and re-trace
+            kw, refine_log = kw_raw, None
+            sigma_w, obj_w, res_w = wale.solve(kw)
+            kw_faces = wale.faces(kw)
+            entry.actions.append("a helix has no course singular ends: wale refinement undone")
+            continue
+        start_k, n_cycles = kc.copy(), len(cycles)
+        for force in (False, True):
+            # force: a state met before (the moves undid each other) is left by cancelling
+            # the helices' pairs first, before keeping the cycles balanced
+            mover = _Mover(course, start_k, sigma_c, obj_c)
+            del cycles[n_cycles:]
+            notes = ["forced: cancel pairs first (the moves led back to an earlier state)"
+                     ] if force else []
+            for h in rep.helices:
+                if not h.birth_faces or not h.death_faces:
+                    notes.append(f"helix through rows {h.rows[:4]}: no singular ends, "
+                                 "left as is")
+                    continue
+                cyc = helix_cycle(mesh, time, h.birth_faces[0], h.death_faces[0])
+                if course.faces(mover.k)[[cyc.birth, cyc.death]].tolist().count(0):
+                    continue  # an earlier move this iteration already took one of its ends
+                before = mover.k.copy()
+                notes += _eliminate(mover, kw_faces, cyc, cycles, hf, centroid,
+                                    it >= CANCEL_AFTER, force)
+                if not force and np.array_equal(before, mover.k):
+                    # the move and its repairs undid each other: cancel the pair instead
+                    notes += _eliminate(mover, kw_faces, cyc, cycles, hf, centroid, True, True)
+                if cyc.separates:
+                    cycles.append(cyc)
+            state = course.faces(mover.k).tobytes()
+            if state not in visited:
+                break
+        visited.add(state)
+        entry.actions += notes
         kc = mover.k
         if cycles and _balanced(course.faces(kc), cycles):
             # the greedy moves left a cycle unbalanced: try a global Knöppel restart whose
@@ -300,10 +326,10 @@ class _Mover:
         return np.array([self.col[int(f)] for f in faces], dtype=np.int64)
 
     def best(self, moves: list[tuple[str, dict[int, int]]], cycles: list[HelixCycle],
-             prefer_cancel: bool = False
+             prefer_cancel: bool = False, force: bool = False
              ) -> tuple[str, dict[int, int], int, float, tuple] | None:
         """The move with the fewest unbalanced cycles, then (with ``prefer_cancel``) a pair
-        cancellation, then the lowest energy."""
+        cancellation, then the lowest energy; with ``force`` a cancellation comes first."""
         kf = self.c.faces(self.k)
         self._load({f for _, ch in moves for f in ch})
         regions = np.array([c.region for c in cycles]) if cycles else np.zeros((0, len(kf)), bool)
@@ -319,9 +345,10 @@ class _Mover:
             d = self.Z[:, c] @ (P * dv)
             e = self.energy + 2.0 * float(self.gz[c] @ (P * dv)) + float(d @ (self.c.w * d))
             first = 0 if prefer_cancel and note.startswith("cancel") else 1
-            key = (int(np.abs(new_sums).sum()), first, e)
+            unbalanced = int(np.abs(new_sums).sum())
+            key = (first, unbalanced, e) if force else (unbalanced, first, e)
             if out is None or key < out[4]:
-                out = (note, change, key[0], key[2], key)
+                out = (note, change, unbalanced, e, key)
         return out
 
     def apply(self, change: dict[int, int], energy: float) -> None:
@@ -345,7 +372,7 @@ def _nearest(pool: np.ndarray, centroid: np.ndarray, src: int, n: int) -> np.nda
 
 def _eliminate(mover: _Mover, kw_faces: np.ndarray, cyc: HelixCycle,
                cycles: list[HelixCycle], hf: np.ndarray, centroid: np.ndarray,
-               prefer_cancel: bool) -> list[str]:
+               prefer_cancel: bool, force: bool = False) -> list[str]:
     """Best integer move for one helix, then repair moves for unbalanced cycles."""
     course = mover.c
     kf = course.faces(mover.k)
@@ -367,7 +394,7 @@ def _eliminate(mover: _Mover, kw_faces: np.ndarray, cyc: HelixCycle,
                 moves.append((f"move the index {s:+d} from face {src} to face {int(f)}",
                               {src: 0, int(f): s}))
     notes = []
-    pick = mover.best(moves, keep, prefer_cancel)
+    pick = mover.best(moves, keep, prefer_cancel or force, force)
     if pick is None:
         return [f"helix between faces {a} and {b}: no integer move available"]
     mover.apply(pick[1], pick[3])

@@ -48,6 +48,7 @@ from planner.knitgraph.check import earlier_along_row
 from planner.knitgraph.graph import NONE, KnitGraph
 from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
+from planner.trace.arclength import along, node_arcs
 from planner.trace.curves import Piece, edge_crossings, face_pieces
 from planner.trace.polylines import Polyline, chain_pieces
 from planner.trace.texture import StripeTexture, TraceError, integrate, lifted_values
@@ -71,6 +72,29 @@ class TraceResult:
     increases: int
     decreases: int
     warnings: list[str] = field(default_factory=list)
+    course_arc: np.ndarray | None = None  # (n,) arc length of each node along its course line
+    wale_arc: np.ndarray | None = None  # (n,) ... along its wale polyline
+    node_course_line: np.ndarray | None = None  # (n,) course polyline of each node
+    node_wale_line: np.ndarray | None = None  # (n,) wale polyline of each node
+    course_line_lengths: np.ndarray | None = None
+    wale_line_lengths: np.ndarray | None = None
+    course_line_closed: np.ndarray | None = None
+    wale_line_closed: np.ndarray | None = None
+
+    def surface_lengths(self) -> tuple[np.ndarray, np.ndarray]:
+        """(course, wale) edge lengths along the surface, in the order of
+        ``graph.course_edges()`` / ``graph.wale_edges()`` (``arclength``). A wale edge whose
+        ends lie on different wale polylines (the link of an increase or decrease) keeps its
+        3-D chord."""
+        g = self.graph
+        ce, we = g.course_edges(), g.wale_edges()
+        lc = along(self.course_arc, self.node_course_line, self.course_line_lengths,
+                   self.course_line_closed, ce)
+        lw = along(self.wale_arc, self.node_wale_line, self.wale_line_lengths,
+                   self.wale_line_closed, we)
+        chord = np.linalg.norm(g.positions[we[:, 1]] - g.positions[we[:, 0]], axis=1) \
+            if len(we) else np.zeros(0)
+        return lc, np.where(np.isnan(lw), chord, lw)
 
 
 def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period_c: float,
@@ -120,10 +144,14 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
         down = int(np.sum(pos_t[we[:, 1]] < pos_t[we[:, 0]])) if len(we) else 0
         if down:
             warnings.append(f"{down} of {len(we)} wale edges go down in time")
+    arc_c, len_c = node_arcs(mesh, pc, lc, nodes["cpoly"], nodes["cpar"])
+    arc_w, len_w = node_arcs(mesh, pw, lw, nodes["wpoly"], nodes["wpar"])
     progress("trace", 1.0, f"{graph.n} nodes")
     return TraceResult(graph, faces, bary, tex_c, tex_w, np.nonzero(tex_c.face_k)[0],
                        np.nonzero(tex_w.face_k)[0], row_ends, len(lc), len(lw), n_inc, n_dec,
-                       warnings)
+                       warnings, arc_c, arc_w, nodes["cpoly"], nodes["wpoly"], len_c, len_w,
+                       np.array([pl.closed for pl in lc], dtype=bool),
+                       np.array([pl.closed for pl in lw], dtype=bool))
 
 
 def _root_vertex(mesh: Mesh, time: np.ndarray | None) -> int:
