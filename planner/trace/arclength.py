@@ -24,29 +24,42 @@ def node_arcs(mesh: Mesh, pieces: list[Piece], lines: list[Polyline], poly: np.n
               par: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(arc length of every node along its polyline (n,), length of every polyline (L,))."""
     x = mesh.vertices[mesh.faces]
-    cum: list[np.ndarray] = []  # per piece: cumulative length along its own point list
-    for p in pieces:
-        pts = p.bary @ x[p.face]
-        cum.append(np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0),
-                                                                   axis=1))]))
-    starts: list[np.ndarray] = []  # per polyline: arc length where each part begins
-    totals = np.zeros(len(lines))
-    for li, pl in enumerate(lines):
-        lens = np.array([cum[p][-1] for p, _ in pl.parts])
-        starts.append(np.concatenate([[0.0], np.cumsum(lens)]))
-        totals[li] = starts[-1][-1]
-    arc = np.zeros(len(poly))
-    for n, (li, t) in enumerate(zip(poly, par, strict=True)):
-        pl = lines[int(li)]
-        k = min(int(np.floor(t)), len(pl.parts) - 1)
-        u = t - k
-        p, rev = pl.parts[k]
-        c = cum[p]
-        m = len(c) - 1
-        own = (1.0 - u) if rev else u  # fraction in the piece's own point order
-        s = float(np.interp(own * m, np.arange(m + 1), c))
-        arc[n] = starts[int(li)][k] + (c[-1] - s if rev else s)
-    return arc, totals
+    n_p = len(pieces)
+    plen = np.zeros(n_p)
+    two = np.array([len(p.bary) == 2 for p in pieces], dtype=bool)
+    if two.any():  # straight pieces (regular faces), vectorised
+        idx = np.nonzero(two)[0]
+        f = np.array([pieces[i].face for i in idx])
+        b = np.array([pieces[i].bary for i in idx])  # (m, 2, 3)
+        plen[idx] = np.linalg.norm(np.einsum("mi,mij->mj", b[:, 1] - b[:, 0], x[f]), axis=1)
+    cum: dict[int, np.ndarray] = {}  # curved pieces: cumulative length along their points
+    for i in np.nonzero(~two)[0]:
+        pts = pieces[i].bary @ x[pieces[i].face]
+        cum[int(i)] = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0),
+                                                                      axis=1))])
+        plen[i] = cum[int(i)][-1]
+    # flat list of (polyline, part): piece, reversed, arc length where the part begins
+    counts = np.array([len(pl.parts) for pl in lines], dtype=np.int64)
+    offset = np.concatenate([[0], np.cumsum(counts)])
+    piece = np.array([p for pl in lines for p, _ in pl.parts], dtype=np.int64)
+    rev = np.array([r for pl in lines for _, r in pl.parts], dtype=bool)
+    lens = plen[piece] if len(piece) else np.zeros(0)
+    csum = np.concatenate([[0.0], np.cumsum(lens)])
+    begin = csum[:-1] - np.repeat(csum[offset[:-1]], counts)
+    totals = csum[offset[1:]] - csum[offset[:-1]]
+    if len(poly) == 0:
+        return np.zeros(0), totals
+    poly = np.asarray(poly, dtype=np.int64)
+    k = np.minimum(np.floor(par).astype(np.int64), counts[poly] - 1)
+    u = np.asarray(par, float) - k
+    flat = offset[poly] + k
+    pc, rv = piece[flat], rev[flat]
+    own = np.where(rv, 1.0 - u, u)  # fraction in the piece's own point order
+    s = own * plen[pc]
+    for n in np.nonzero(~two[pc])[0]:  # curved pieces: by point index
+        c = cum[int(pc[n])]
+        s[n] = float(np.interp(own[n] * (len(c) - 1), np.arange(len(c)), c))
+    return begin[flat] + np.where(rv, plen[pc] - s, s), totals
 
 
 def along(arc: np.ndarray, poly: np.ndarray, totals: np.ndarray, closed: np.ndarray,
