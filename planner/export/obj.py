@@ -44,8 +44,9 @@ def write_stripes_obj(path: str | Path, mesh: Mesh, course: FaceTexture, wale: F
     v = (wale.corners / wale.period).reshape(-1)
     lines = [f"# stripes: u = course value / P_c = {course.period:g}, "
              f"v = wale value / P_w = {wale.period:g}", f"mtllib {mtl.name}", "o stripes"]
-    lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in mesh.vertices]
-    lines += [f"vt {a:.9g} {b:.9g}" for a, b in zip(u, v, strict=True)]
+    # Python floats (tolist) format several times faster than numpy scalars
+    lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in mesh.vertices.tolist()]
+    lines += [f"vt {a:.9g} {b:.9g}" for a, b in zip(u.tolist(), v.tolist(), strict=True)]
     lines.append("usemtl stripes")
     F = mesh.faces + 1
     t = np.arange(1, 3 * mesh.n_faces + 1).reshape(-1, 3)
