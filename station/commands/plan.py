@@ -56,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "knit as 2 machine courses, so one machine course is P_c/2 "
                              "(report.json: courses.machine_course_height)")
     parser.add_argument("--wale-width", type=positive, required=True, metavar="MM",
-                        help="column spacing of the knit graph (wale period P_w, one needle)")
+                        help="column spacing of the knit graph (wale period P_w, one stitch)")
     parser.add_argument("--constraints", metavar="FILE", help="constraints file (TOML)")
     parser.add_argument("--scale", type=positive, default=1.0, metavar="S",
                         help="multiply mesh coordinates by S to get millimetres (default 1)")
@@ -66,7 +66,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--auto-pair", action="store_true",
                         help="with --strategy s1: take singular faces from --pair-source, pair "
                              "them on the Reeb graph of the time function and join each pair "
-                             "by a level-set constraint (pairs in report.json auto_pair)")
+                             "by a level-set constraint (pairs in report.json extra.auto_pair)")
     parser.add_argument("--pair-source", choices=PAIR_SOURCES, default="s2",
                         help="where --auto-pair finds singular faces: s2 (helix-free S2 "
                              "solve, default) or knoppel (its start only, faster)")
