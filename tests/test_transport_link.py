@@ -105,11 +105,16 @@ def way(request):
     dev.close()
 
 
+PROBE = 0x30  # messages sent around the cut: some cross, and their echoes may come late
+
+
 def _exchange(host, sizes):
     for i, size in enumerate(sizes):
         payload = os.urandom(size)
         host.send(0x40 + i % 8, payload, timeout=10)
         got = host.receive(10)
+        while got is not None and got.kind == PROBE:
+            got = host.receive(10)
         assert got is not None, f"no echo for message {i} ({size} bytes): {host.stats}"
         assert got.kind == 0x40 + i % 8 and got.payload == payload[::-1]
 
@@ -124,17 +129,92 @@ def test_same_link_test_over_every_transport(way):
         first.close()  # the cable is pulled (host side)
         with pytest.raises(LinkDisconnected):
             for _ in range(100):
-                host.send(0x40, b"lost?", timeout=1)
+                host.send(PROBE, b"lost?", timeout=1)
                 host.receive(0.05)
+        host.detach()  # no thread waits on the old port now: it can be opened again at once
         host.reattach(way.open())
-        while host.receive(0.3) is not None:  # echoes of what crossed before the cut
-            pass
         _exchange(host, [10, 3000])
         assert host.stats.syncs >= 2 and host.stats.crc_errors == 0
     finally:
         host.close()
         if way.close:
             way.close()
+
+
+def test_detach_releases_an_exclusive_port_at_once():
+    with PtyEndpoint() as ep:
+        dev = ReliableLink(ep.transport, initiator=False)
+        host = ReliableLink(open_serial(ep.path))
+        try:
+            host.wait_ready(5)
+            for _ in range(5):
+                host.detach()
+                with pytest.raises(LinkDisconnected, match="detached"):
+                    host.send(0x40, b"x", timeout=1)
+                assert host.reattach(open_serial(ep.path)) is True  # the lock was released
+                host.send(0x40, b"ping", timeout=5)
+                got = dev.receive(5)
+                assert got is not None and got.payload == b"ping"
+            host.detach()
+            host.detach()  # twice is harmless
+        finally:
+            host.close()
+            dev.close()
+
+
+class _ClosedUnderUs:
+    """A port object failing like pyserial's handlers when another thread closed them."""
+
+    name = "socket://closed"
+
+    def __init__(self, error: type[Exception]):
+        self.error = error
+        self.timeout = 0.0
+
+    def read(self, n):
+        raise self.error("'NoneType' object has no attribute 'recv'")
+
+    def write(self, data):
+        raise self.error("'NoneType' object has no attribute 'sendall'")
+
+    def close(self):
+        raise self.error("'NoneType' object has no attribute 'shutdown'")
+
+
+@pytest.mark.parametrize("error", [AttributeError, TypeError])
+def test_serial_transport_turns_a_concurrent_close_into_a_disconnect(error):
+    from drivers.transports.serial_port import SerialTransport
+
+    t = SerialTransport(_ClosedUnderUs(error))
+    with pytest.raises(LinkDisconnected, match="read failed"):
+        t.read(10, 0.01)
+    with pytest.raises(LinkDisconnected, match="write failed"):
+        t.write(b"x")
+    t.close()  # closed already: nothing to report
+
+
+def test_socket_port_closed_by_another_thread_only_disconnects():
+    with TcpEndpoint() as ep:
+        host = open_serial(ep.url)
+        ep.accept(2)
+        errors: list[BaseException] = []
+        reading = threading.Event()
+
+        def reader():
+            try:
+                while True:
+                    reading.set()
+                    host.read(10, 0.01)
+            except BaseException as exc:  # noqa: BLE001 - the test inspects what came out
+                errors.append(exc)
+
+        th = threading.Thread(target=reader)
+        th.start()
+        reading.wait(2)
+        host.close()
+        th.join(5)
+        assert not th.is_alive() and len(errors) == 1
+        assert isinstance(errors[0], LinkDisconnected), repr(errors[0])
 
 
 def test_pty_port_is_opened_exclusively():

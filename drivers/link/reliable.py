@@ -250,13 +250,26 @@ class ReliableLink:
         with self._lock:
             if self._closed:
                 raise LinkDisconnected("reattach on a closed link")
-        self._detach()
+        self._detach()  # a no-op after ``detach()``
         self._attach(transport)
         if not self.initiator:
             return None
         self.wait_ready(timeout)
         with self._lock:
             return self._last_decision == Decision.CONTINUE
+
+    def detach(self) -> None:
+        """Stop the reader and writer and close the transport; the link keeps its state.
+
+        Call it after a disconnect and before opening the port again: once it returns no thread
+        of this link waits on the old transport (an exclusively locked serial port stays locked
+        while a thread still waits on it, and its descriptor number could go to the next open).
+        Until ``reattach`` every call raises ``LinkDisconnected``; messages in flight survive.
+        """
+        with self._lock:
+            if self._closed:
+                return
+        self._detach()
 
     def close(self) -> None:
         """Stop the threads (after writing what is queued) and close the transport."""
@@ -307,17 +320,27 @@ class ReliableLink:
 
     def _detach(self) -> None:
         with self._lock:
+            if not self._threads:
+                return  # already detached
             self._gen += 1
+            if self._broken is None and not self._closed:
+                self._broken = LinkDisconnected("the link is detached from its transport; "
+                                                "reattach it to a new one to continue")
             self._cond.notify_all()
             transport = self._transport
-            threads = self._threads
+            threads = [t for t in self._threads if t is not threading.current_thread()]
+            self._threads = []
+        # the threads stop first (the reader after its current read of at most ``poll``
+        # seconds, the writer at once unless a write blocks), then the transport closes
+        deadline = time.monotonic() + max(0.5, 20 * self.poll)
+        for t in threads:
+            t.join(max(0.0, deadline - time.monotonic()))
         try:
             transport.close()
         except Exception:  # noqa: BLE001 - a broken transport may fail to close; it is gone
             pass
-        for t in threads:
-            if t is not threading.current_thread():
-                t.join(timeout=2.0)
+        for t in threads:  # a thread blocked in the transport returns once it is closed
+            t.join(timeout=2.0)
 
     def _reset_sequences(self) -> None:
         self._tx_base = 0

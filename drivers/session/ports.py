@@ -16,7 +16,6 @@ import re
 from collections.abc import Callable
 from typing import Any
 
-from drivers.link.errors import LinkDisconnected
 from drivers.link.transport import Transport
 from planner.errors import InputError
 
@@ -54,32 +53,7 @@ def open_port(url: str, *, usb_backend: Any = None,
     def serial_connect() -> Transport:
         from drivers.transports.serial_port import open_serial
 
-        return _ClosedSafe(open_serial(url, baudrate))
+        return open_serial(url, baudrate)
 
     return serial_connect
 
-
-class _ClosedSafe:
-    """A serial transport whose read/write after a concurrent close raise ``LinkDisconnected``.
-
-    pyserial's ``socket://`` handler sets its socket to None on close, so a reader thread that
-    is inside ``read`` at that moment gets ``AttributeError``; that is a closed port.
-    """
-
-    def __init__(self, inner: Transport):
-        self.inner = inner
-
-    def write(self, data: bytes) -> None:
-        try:
-            self.inner.write(data)
-        except AttributeError as exc:
-            raise LinkDisconnected(f"port closed: {exc}") from None
-
-    def read(self, max_bytes: int, timeout: float) -> bytes:
-        try:
-            return self.inner.read(max_bytes, timeout)
-        except AttributeError as exc:
-            raise LinkDisconnected(f"port closed: {exc}") from None
-
-    def close(self) -> None:
-        self.inner.close()

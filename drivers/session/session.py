@@ -143,10 +143,13 @@ class MachineSession:
     def _open(self) -> None:
         """One connection attempt: transport, link synchronisation, HELLO, status."""
         self._move(S.CONNECTING, f"opening {self.port or 'port'}")
-        if self._transport is not None:
-            # release the broken port first: an exclusive port cannot be opened twice
+        if self._link is not None:
+            # release the broken port first: an exclusive port cannot be opened twice, and it
+            # stays locked while the link's reader still waits on it
+            self._link.detach()
+        elif self._transport is not None:
             self._transport.close()
-            self._transport = None
+        self._transport = None
         try:
             transport = self._connect()
             self._transport = transport

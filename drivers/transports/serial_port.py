@@ -18,8 +18,15 @@ from drivers.transports import knitsim
 knitsim.install()
 
 
+# how a port closed by another thread fails inside pyserial: native ports raise OSError /
+# SerialException, ``socket://`` sets its socket to None (AttributeError) and native ports
+# their fd (TypeError in select); all of them mean the same thing: the port is gone
+_CLOSED_PORT_ERRORS = (serial.SerialException, OSError, AttributeError, TypeError, ValueError)
+
+
 class SerialTransport:
-    """Adapts an open ``serial.Serial`` (or URL handler object) to ``Transport``."""
+    """Adapts an open ``serial.Serial`` (or URL handler object) to ``Transport``; every failure
+    of a closed or broken port, however pyserial reports it, is ``LinkDisconnected``."""
 
     def __init__(self, port: Any):
         self.port = port
@@ -32,7 +39,7 @@ class SerialTransport:
     def write(self, data: bytes) -> None:
         try:
             self.port.write(data)
-        except (serial.SerialException, OSError, AttributeError, TypeError, ValueError) as exc:
+        except _CLOSED_PORT_ERRORS as exc:
             raise LinkDisconnected(f"{self.port.name}: write failed: {exc}") from exc
 
     def read(self, max_bytes: int, timeout: float) -> bytes:
@@ -49,15 +56,14 @@ class SerialTransport:
             self.port.timeout = 0
             self._timeout = 0
             return first + self.port.read(max_bytes - 1)
-        # a port closed under a blocked read fails in handler-specific ways
-        except (serial.SerialException, OSError, AttributeError, TypeError, ValueError) as exc:
+        except _CLOSED_PORT_ERRORS as exc:
             raise LinkDisconnected(f"{self.port.name}: read failed: {exc}") from exc
 
     def close(self) -> None:
         try:
             self.port.close()
-        except (serial.SerialException, OSError):
-            pass
+        except _CLOSED_PORT_ERRORS:
+            pass  # closing twice, or under another thread's call: closed either way
 
 
 def open_serial(port: str, baudrate: int = 115200, *, exclusive: bool = True,
