@@ -163,13 +163,16 @@ def test_tube_too_wide_for_the_bed():
         schedule_knitgraph(gen.tube(30, 2), MachineProfile(needles=20))
 
 
-def test_flat_open_row_is_refused():
+def test_flat_open_rows_are_cast_on_as_a_sheet():
+    # an open row with no wale parents is cast on there and back; the rows above follow
     gm = gen.GraphMaker()
     a = gm.row(6, 0.0, closed=False)
     b = gm.row(6, 1.0, closed=False)
     gm.connect(a, b)
-    with pytest.raises(ScheduleError, match="open row with no wale parents"):
-        schedule_knitgraph(gm.graph(), MachineProfile())
+    g = gm.graph()
+    result, fabric, report = scheduled(g)
+    assert report.course_links == 10 and report.wale_links == 6
+    assert fabric.max_abs_rack <= 4
 
 
 def test_bad_finish_and_waste_without_second_carrier():

@@ -194,17 +194,12 @@ class _Scheduler:
         remainders: list[list[int]] = []
         arc: list[int] = list(range(len(nodes)))  # post-cycle slots of the row's nodes
         if not with_parents:
-            if not info.closed:
-                raise ScheduleError(f"{where}: an open row with no wale parents (a flat piece "
-                                    "cast on as a sheet); the scheduler knits tubes — close the "
-                                    "row or give it parents")
+            # a cast-on: a tube when the row is closed, a sheet (or a lone node) when open
             post: list[tuple[str, int]] = [("n", v) for v in nodes]
-        elif len(with_parents) != len(nodes):
-            bare = [v for v in nodes if not self.parents[v]][:5]
-            raise ScheduleError(f"{where}: nodes {bare} have no wale parents while the rest of "
-                                "the row has; casting on in the middle of a row is not supported")
         else:
-            consumed = {t for v in nodes for t in ptoks[v]}
+            # nodes without wale parents in a row that has them are cast on in place (a tuck
+            # on an empty needle) as the row passes: the planner makes them where a wale starts
+            consumed = {t for v in with_parents for t in ptoks[v]}
             cids = sorted({self.cyc_of[t] for t in consumed})
             if info.closed:
                 post = [("n", v) for v in self._orient_closed(nodes, ptoks)]
@@ -243,7 +238,8 @@ class _Scheduler:
         where: dict[int, int] = {}  # token -> index in its cycle
         for cid in {self.cyc_of[t] for v in nodes for t in ptoks[v]}:
             where.update((t, i) for i, t in enumerate(self.cycles[cid]))
-        for a, b in zip(nodes, nodes[1:] + nodes[:1], strict=True):
+        held = [v for v in nodes if ptoks[v]]  # cast-on nodes carry no direction
+        for a, b in zip(held, held[1:] + held[:1], strict=True):
             ta, tb = ptoks[a][-1], ptoks[b][0]
             ca, cb = self.cyc_of[ta], self.cyc_of[tb]
             if ca != cb:
@@ -258,25 +254,52 @@ class _Scheduler:
     def _open_post(self, cyc: list[int], consumed: set[int], nodes: list[int],
                    ptoks: dict[int, list[int]], where: str
                    ) -> tuple[list[tuple[str, int]], list[int]]:
+        """The tube's cycle with the short row's nodes in place of their parents' loops, and
+        the slots of the row. The parent loops are usually one stretch of the tube; at a split
+        the planner may run a short row across the crotch, over several stretches (the yarn
+        then floats from one stretch to the next). The walk round the tube starts where the row's
+        order agrees best with its parents' order; wales that still cross are kept (the
+        transfers move the loops past each other)."""
         m = len(cyc)
         inside = [t in consumed for t in cyc]
-        starts = [i for i in range(m) if inside[i] and not inside[i - 1]]
-        if all(inside):
-            starts = [0]
-        if len(starts) != 1:
-            raise ScheduleError(f"{where}: the short row's parent loops are {len(starts)} "
-                                "separate stretches of their tube; a short row must sit on "
-                                "one stretch")
-        k = sum(inside)
-        s0 = starts[0]
-        arc_toks = [cyc[(s0 + i) % m] for i in range(k)]
-        rest = [cyc[(s0 + k + i) % m] for i in range(m - k)]
-        pos = {t: i for i, t in enumerate(arc_toks)}
-        first = [pos[ptoks[v][0]] for v in nodes]
-        forward = first[0] <= first[-1]
+        starts = [i for i in range(m) if inside[i] and not inside[i - 1]] or list(range(m))
+        held = [v for v in nodes if ptoks[v]]
+        best: tuple[int, int, bool] | None = None  # (inversions, s0, forward)
+        for s0 in starts:  # the walk starts at the stretch the row starts (or ends) on
+            pos = {cyc[(s0 + i) % m]: i for i in range(m)}
+            first = [pos[ptoks[v][0]] for v in held]
+            for fwd in (True, False):
+                seq = first if fwd else first[::-1]
+                inv = sum(1 for x, y in zip(seq, seq[1:], strict=False) if y < x)
+                if best is None or inv < best[0]:
+                    best = (inv, s0, fwd)
+        assert best is not None
+        _, s0, forward = best
+        walk = [cyc[(s0 + i) % m] for i in range(m)]
         ordered = nodes if forward else nodes[::-1]
-        post = [("n", v) for v in ordered] + [("t", t) for t in rest]
-        return post, list(range(len(ordered)))
+        # wales that cross (a node left of a neighbour whose parent is on its left) are kept:
+        # the node joins the stretch reached so far and the transfers cross the loops over
+        stretch: dict[int, int] = {}  # consumed token -> index of its stretch along the walk
+        k = -1
+        for i, t in enumerate(walk):
+            if t in consumed:
+                if i == 0 or walk[i - 1] not in consumed:
+                    k += 1
+                stretch[t] = k
+        group: dict[int, int] = {}  # node -> stretch it replaces (cast-on nodes join the last)
+        last = -1
+        for v in ordered:
+            if ptoks[v]:
+                last = max(last, stretch[ptoks[v][0]])
+            group[v] = max(last, 0)
+        post: list[tuple[str, int]] = []
+        for i, t in enumerate(walk):
+            if t not in consumed:
+                post.append(("t", t))
+            elif i == 0 or walk[i - 1] not in consumed:
+                post += [("n", v) for v in ordered if group[v] == stretch[t]]
+        arc = [i for i, (kind, _) in enumerate(post) if kind == "n"]
+        return post, arc
 
     # -- layout and transfers ----------------------------------------------------------------
     def _desired(self, kind: str, x: int, ptoks: dict[int, list[int]]) -> list[Home]:
@@ -401,9 +424,10 @@ class _Scheduler:
             for i in course1:
                 v = post[i][1]
                 n = targets[i]
-                ops1[v] = self.b.knit(self._direction(n, fwd1), n, c, node_tag(v, 1))
+                stitch = self.b.knit if self.parents[v] else self.b.tuck  # cast on in place
+                ops1[v] = stitch(self._direction(n, fwd1), n, c, node_tag(v, 1))
                 self.loops[n] = 1
-        else:
+        elif closed:
             # tuck cast-on on alternate needles, then the others: the yarn zigzags and holds
             # (the second round ends on the last slot, so course 2 follows on round the tube)
             for parity in (1, 0):
@@ -413,6 +437,18 @@ class _Scheduler:
                         n = targets[i]
                         ops1[v] = self.b.tuck(self._direction(n, fwd1), n, c, node_tag(v, 1))
                         self.loops[n] = 1
+        else:
+            # an open cast-on (a sheet, or a lone node the planner started a wale at): tucks
+            # on alternate slots there, the others back, then course 2 there again
+            back = course1[1::2][::-1]
+            for seq, fwd in ((course1[::2], fwd1), (back, not fwd1)):
+                for i in seq:
+                    v = post[i][1]
+                    n = targets[i]
+                    ops1[v] = self.b.tuck(self._direction(n, fwd), n, c, node_tag(v, 1))
+                    self.loops[n] = 1
+            if back:
+                course2, fwd2 = course1, fwd1
         for v in ops1:
             for t in self.by_child.pop(v, []):
                 self.tokens.pop(t)
