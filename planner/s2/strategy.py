@@ -312,9 +312,14 @@ class _Mover:
             return
         fac = self.c.factor
         rows = self.c.sys.integer_rows[self.c.col_of_face[need]]
-        E = np.zeros((fac.n_rows, len(need)))
-        E[rows, np.arange(len(need))] = 1.0
-        Z = fac.winv[:, None] * (fac.AT @ fac.lu.solve(E))
+        # one right side at a time: SuperLU's many-column solve was ~15× slower here
+        Y = np.empty((fac.n_rows, len(need)))
+        e = np.zeros(fac.n_rows)
+        for n, r in enumerate(rows):
+            e[r] = 1.0
+            Y[:, n] = fac.lu.solve(e)
+            e[r] = 0.0
+        Z = fac.winv[:, None] * (fac.AT @ Y)
         g = self.c.w * (self.sigma - self.c.omega)
         base = self.Z.shape[1]
         self.Z = np.hstack([self.Z, Z])
