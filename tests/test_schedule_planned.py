@@ -1,0 +1,147 @@
+"""Structures the real planners make (s2 on the shared meshes) that hand-made tubes lack.
+
+A lone node with no wale parents that a later course takes in; a node without parents in the
+middle of a row; a short row across the crotch of a split, over two stretches of its tube (these
+three were refused before); a short row whose wales cross (an increase's two children on either
+side of a neighbour's, as s2 traced the sock's heel). Small generated versions, and the planned
+graphs themselves (``tests/data/schedule-*.txt``, written by ``knit-station plan --strategy s2``
+at the period in the name). Every program passes the virtual-bed check and the fidelity proof.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from planner.knitgraph import read_knitgraph
+from planner.knitgraph.check import check_knitgraph
+from planner.knitgraph.graph import KnitGraph
+from planner.knitout.bed import VirtualBed
+from planner.profile import MachineProfile
+from planner.schedule import ScheduleResult, schedule_knitgraph
+from planner.schedule.fidelity import FidelityReport, prove_fidelity
+from planner.schedule.generators import GraphMaker
+
+DATA = Path(__file__).parent / "data"
+
+
+def proved(g: KnitGraph, profile: MachineProfile | None = None, finish: str = "bind-off"
+           ) -> tuple[ScheduleResult, FidelityReport]:
+    profile = profile or MachineProfile()
+    assert check_knitgraph(g).ok
+    result = schedule_knitgraph(g, profile, finish=finish)
+    fabric = VirtualBed(profile).run(result.program)
+    report = prove_fidelity(g, result.program, profile, fabric=fabric)
+    assert report.wale_links == len(g.wale_edges())
+    assert report.course_links == len(g.course_edges())
+    assert fabric.max_abs_rack <= profile.rack_limit
+    return result, report
+
+
+def _tube_rows(gm: GraphMaker, width: int, count: int, y0: float = 0.0) -> list[list[int]]:
+    rows = [gm.row(width, y0, closed=True)]
+    for k in range(1, count):
+        rows.append(gm.row(width, y0 + k, closed=True))
+        gm.connect(rows[-2], rows[-1])
+    return rows
+
+
+def lone_node_taken_in() -> KnitGraph:
+    """A one-node open row without parents; the next course takes its loop in (a merge)."""
+    gm = GraphMaker()
+    below = _tube_rows(gm, 8, 2)[-1]
+    lone = gm.row(1, 1.5, closed=False)
+    row = gm.row(9, 2.0, closed=True)
+    for i in range(4):
+        gm.wale(below[i], row[i])
+    gm.wale(lone[0], row[4])
+    for i in range(4, 8):
+        gm.wale(below[i], row[i + 1])
+    top = gm.row(9, 3.0, closed=True)
+    gm.connect(row, top)
+    return gm.graph()
+
+
+def made_in_the_row() -> KnitGraph:
+    """A closed row with one node that has no wale parent (a wale starts there), and a short row
+    that ends on such a node."""
+    gm = GraphMaker()
+    below = _tube_rows(gm, 8, 2)[-1]
+    row = gm.row(9, 2.0, closed=True)
+    for i in range(4):
+        gm.wale(below[i], row[i])
+    for i in range(4, 8):
+        gm.wale(below[i], row[i + 1])  # row[4] has no parent
+    short = gm.row(4, 3.0, closed=False)
+    for j in range(3):
+        gm.wale(row[2 + j], short[j])  # short[3] has no parent
+    top = gm.row(10, 4.0, closed=True)
+    for i in range(2):
+        gm.wale(row[i], top[i])
+    for j in range(4):
+        gm.wale(short[j], top[2 + j])
+    for i in range(5, 9):
+        gm.wale(row[i], top[i + 1])
+    return gm.graph()
+
+
+def crotch_short_row() -> KnitGraph:
+    """A two-node short row whose nodes sit on opposite sides of the tube (where a split's
+    crotch is), then a course in the round over all of it."""
+    gm = GraphMaker()
+    below = _tube_rows(gm, 12, 2)[-1]
+    short = gm.row(2, 2.0, closed=False)
+    gm.wale(below[8], short[0])
+    gm.wale(below[2], short[1])
+    top = gm.row(12, 3.0, closed=True)
+    for i in range(12):
+        gm.wale(short[0] if i == 8 else short[1] if i == 2 else below[i], top[i])
+    return gm.graph()
+
+
+def crossing_short_row() -> KnitGraph:
+    """A short row whose first node comes from the increase at parent 3 while its second comes
+    from parent 2: the two wales cross (as s2 traced the sock's heel)."""
+    gm = GraphMaker()
+    below = _tube_rows(gm, 10, 2)[-1]
+    short = gm.row(5, 2.0, closed=False)
+    gm.wale(below[3], short[0])
+    gm.wale(below[2], short[1])
+    gm.wale(below[3], short[2])
+    gm.wale(below[4], short[3])
+    gm.wale(below[5], short[4])
+    top = gm.row(11, 3.0, closed=True)
+    for i in range(2):
+        gm.wale(below[i], top[i])
+    for j in range(5):
+        gm.wale(short[j], top[2 + j])
+    for i in range(6, 10):
+        gm.wale(below[i], top[i + 1])
+    return gm.graph()
+
+
+@pytest.mark.parametrize("make", [lone_node_taken_in, made_in_the_row, crotch_short_row,
+                                  crossing_short_row])
+@pytest.mark.parametrize("finish", ["bind-off", "waste"])
+def test_planner_structures(make, finish):
+    g = make()
+    proved(g, finish=finish)
+    proved(g, MachineProfile(rack_limit=2, sliders=False), finish=finish)
+
+
+def test_parentless_nodes_are_tucked_on_empty_needles():
+    g = made_in_the_row()
+    result, _ = proved(g)
+    bare = [v for v in range(g.n) if (g.col_in[v] < 0).all()]
+    ins = result.program.instructions
+    for v in bare:
+        first = ins[result.node_ops[v][0]]
+        assert first.op == "tuck", (v, first)
+
+
+@pytest.mark.parametrize("name", ["cactus-p040", "cactus-p045", "cactus-p050", "sock-p035"])
+def test_planned_graphs(name):
+    g = read_knitgraph(DATA / f"schedule-{name}.txt")
+    result, _ = proved(g)
+    assert result.max_rack <= 4
