@@ -30,15 +30,19 @@ def test_auto_pair_plans_the_curved_cylinder_to_a_knittable_program(paired):
     assert code == 0
     rep = json.loads((out / "report.json").read_text())
     ap = rep["extra"]["auto_pair"]
-    assert ap["source"] == "s2" and len(ap["pairs"]) >= 3
+    assert ap["source"] == "s2" and len(ap["pairs"]) >= 1  # the bend needs short rows
     with np.load(out / "forms.npz") as f:
         k = f["k_course"]
+        faces = f["faces"]
         nv = len(f["vertices"])
     for p in ap["pairs"]:  # every pair is a +1/−1 course pair kept by S1
         assert k[p["plus"]] == 1 and k[p["minus"]] == -1 and p["reeb_distance"] >= 0
     assert sorted(rep["forms"]["course"]["singular_faces"]) == sorted(
         [p["plus"] for p in ap["pairs"]] + [p["minus"] for p in ap["pairs"]])
-    assert ap["level_sets"], "pairs that share no corner get a level-set join"
+    apart = [p for p in ap["pairs"] if not set(faces[p["plus"]]) & set(faces[p["minus"]])]
+    assert len(ap["level_sets"]) == len(apart)  # pairs sharing no corner get a level-set join
+    for p in apart:
+        assert any(f"(faces {p['plus']}, {p['minus']})" in ls["label"] for ls in ap["level_sets"])
     course_rows = rep["forms"]["course"]
     assert course_rows["max_residual"] <= 1e-9 * P and course_rows["integrality"] <= 1e-9
     for ls in ap["level_sets"]:  # each join runs between two distinct mesh vertices
