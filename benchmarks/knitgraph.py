@@ -2,7 +2,8 @@
 elimination on every open mesh in ../shared/meshes.
 
 Prints, per model: V, F, strategy, integer count (course form, as the paper counts), solve
-seconds (Knöppel start + fixed-integer solves + the helix loop, tracing included), S2
+seconds (Knöppel start + wale refinement + fixed-integer solves + the helix loop, tracing
+included; the median of ``--repeat`` runs), S2
 iterations, helices before/after, share of knit graph edges within 10 % of their target (all,
 course, wale; 3-D chords as the issue defines it), the same share with lengths measured along
 the surface (``srf``: all, course, wale; ``TraceResult.surface_lengths``), nodes, objective and
@@ -66,7 +67,7 @@ def _ends(mesh, how):
     return [start.id], [], int(np.argmax(dist))
 
 
-def run(factor: float, names: set[str] | None, max_iterations: int) -> None:
+def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int = 1) -> None:
     head = (f"{'model':16} {'strat':5} {'V':>5} {'F':>5} {'ints':>6} {'sec':>6} {'it':>3} "
             f"{'hel0':>4} {'hel':>4} {'<10%':>6} {'crs':>6} {'wal':>6} {'srf':>6} {'crs':>6} "
             f"{'wal':>6} {'nodes':>6} "
@@ -82,9 +83,12 @@ def run(factor: float, names: set[str] | None, max_iterations: int) -> None:
         oc, ow = guidance_forms(mesh, h)
         lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
         P = factor * float(np.median(lengths))
-        t0 = time.perf_counter()
-        res = plan_s2(mesh, oc, ow, None, P, P, time=h, max_iterations=max_iterations)
-        sec = time.perf_counter() - t0
+        times = []
+        for _ in range(repeat):  # the S2 run is deterministic: only its time varies
+            t0 = time.perf_counter()
+            res = plan_s2(mesh, oc, ow, None, P, P, time=h, max_iterations=max_iterations)
+            times.append(time.perf_counter() - t0)
+        sec = float(np.median(times))
         st = edge_stats(res.trace.graph, P, P)
         ss = edge_stats(res.trace.graph, P, P, lengths=res.trace.surface_lengths())
         paper = PAPER.get(name)
@@ -106,8 +110,10 @@ def main() -> None:
                     help="period as a multiple of the median edge length (default 2)")
     ap.add_argument("--only", nargs="*", help="model names to run")
     ap.add_argument("--max-iterations", type=int, default=15)
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs per model; sec is their median (default 1)")
     args = ap.parse_args()
-    run(args.factor, set(args.only) if args.only else None, args.max_iterations)
+    run(args.factor, set(args.only) if args.only else None, args.max_iterations, args.repeat)
 
 
 if __name__ == "__main__":

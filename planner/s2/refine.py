@@ -6,7 +6,9 @@ it leaves clusters (several decreases crowding one height, so the wales converge
 and adjacent ±1 dipoles that only distort the field. Each round here scores, for every singular
 face f with index s, the moves "index s from f to a face g sharing an edge with f" and, where
 such a g holds −s, "cancel the pair", exactly on the mover's factorisation
-(``Δσ = sP(z_g − z_f)``, see ``strategy._Mover``). It then applies the best improving move per
+(``Δσ = sP(z_g − z_f)``, see ``strategy._Mover``), after pruning the moves whose linear
+energy term shows they cannot gain and keeping the ``KEEP`` best by that term (``_prune``).
+It then applies the best improving move per
 face, in order of gain, skipping moves that touch a face within ``SPACING`` rings of an already
 moved one (so the batch's pairwise interaction is small); the batch is kept only if its exact
 energy is lower, else the single best move is applied. Rounds repeat until no move gains more
@@ -25,6 +27,7 @@ import scipy.sparse as sp
 from planner.mesh.record import Mesh
 
 MIN_GAIN = 1e-4  # relative energy decrease below which a move is not worth making
+KEEP = 3  # candidate moves per singular face that get exact scores (3 edge neighbours: all)
 SPACING = 2  # face rings kept between the faces moved in one batch
 
 
@@ -75,6 +78,9 @@ def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int =
                     cand.append((int(f), int(g), s))
         if not cand:
             break
+        cand = _prune(mover, cand, P)
+        if not cand:
+            break
         mover._load({f for a, b, _ in cand for f in (a, b)})
         gains = -_deltas(mover, np.array(cand, dtype=np.int64), P)
         order = np.argsort(-gains)
@@ -109,6 +115,27 @@ def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int =
         moves_done += len(batch)
         cancels += sum(1 for n in batch if kf[cand[n][1]] == -cand[n][2])
     return RefineLog(done_rounds, moves_done, cancels, e0, mover.energy)
+
+
+def _prune(mover, cand: list[tuple[int, int, int]], P: float) -> list[tuple[int, int, int]]:
+    """Keep, per source face, the ``KEEP`` moves with the largest linear gain, and only those
+    whose linear term is negative. The energy change is ``2sP(λ_b − λ_a) + q`` with
+    ``λ = S⁻¹A(σ − ω)`` on the face rows (= W(σ−ω)·z_f, one back-solve for every face) and
+    ``q = |Δσ|²_W ≥ 0``, so a move with a non-negative linear term cannot gain: dropping it is
+    exact; ranking the rest by the linear term spares the back-solves of the others."""
+    form = mover.c
+    fac = form.factor
+    lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
+    row = form.sys.integer_rows[form.col_of_face[np.array([b for _, b, _ in cand])]]
+    rows_a = form.sys.integer_rows[form.col_of_face[np.array([a for a, _, _ in cand])]]
+    s = np.array([c[2] for c in cand], dtype=float)
+    lin = 2.0 * s * P * (lam[row] - lam[rows_a])
+    best: dict[int, list[tuple[float, int]]] = {}
+    for n, (a, _, _) in enumerate(cand):
+        if lin[n] < 0:
+            best.setdefault(a, []).append((float(lin[n]), n))
+    keep = sorted(n for lst in best.values() for _, n in sorted(lst)[:KEEP])
+    return [cand[n] for n in keep]
 
 
 def _deltas(mover, cand: np.ndarray, P: float) -> np.ndarray:

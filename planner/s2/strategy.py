@@ -12,6 +12,13 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
    it already meets boundary alignment, tight boundaries and wale closure. The few other
    integers (boundary-tight paths, wale closure, user placements) are then solved exactly by
    S1 with the face integers fixed (``solve_form``), at every iteration.
+1b. **Wale refinement** (``refine``, ``refine_rounds`` rounds, 0 to skip): the Knöppel wale
+   indices crowd several decreases at one height (the wales converge between them: course
+   edges 10–20 % short over several periods) and leave ±1 dipoles; greedy downhill moves of
+   single indices to edge-adjacent faces, and dipole cancellations, scored exactly on the
+   wale factorisation, spread them out. If the course loop meets a helix with no course
+   singular ends (a wale that comes back to its row, which no course move can fix), the
+   refinement is undone and the loop continues on the Knöppel wales.
 2. **Continuous solve with all integers fixed**: the system matrix does not depend on the
    integers, so ``ConstrainedLeastSquares`` factorises it once per form and every integer
    assignment costs one refined back-solve.
@@ -24,7 +31,9 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
    ordered by (cycles left unbalanced, [from iteration ``CANCEL_AFTER`` on: cancellations
    first], energy); repair moves follow while a cycle is unbalanced, and if that fails a
    Knöppel restart on ω projected to ``∮_γ ω = 0`` is tried. Repeat until helix-free or
-   ``max_iterations``. Cancelling first guarantees progress (each cancellation removes a
+   ``max_iterations``. When a move and its repairs undo each other, or an iteration returns
+   to a state met before, that helix's pair is cancelled first ("forced" in the log), so
+   the loop cannot cycle. Cancelling first guarantees progress (each cancellation removes a
    short row) at the price of fewer short rows and a higher energy; the log shows each move.
 
 Reported: the objective (course + wale) and the **continuous relaxation** as a lower bound
@@ -303,8 +312,22 @@ class _Mover:
     def __init__(self, form: _Form, k: np.ndarray, sigma: np.ndarray, energy: float):
         self.c, self.k, self.sigma, self.energy = form, k.copy(), sigma.copy(), energy
         self.col: dict[int, int] = {}  # face → column of Z
-        self.Z = np.zeros((len(sigma), 0))
-        self.gz = np.zeros(0)  # W(σ−ω)·z per column, kept current
+        self._Z = np.zeros((len(sigma), 0))  # storage, grown by doubling; Z is its used part
+        self._gz = np.zeros(0)
+        self.m = 0
+
+    @property
+    def Z(self) -> np.ndarray:
+        return self._Z[:, :self.m]
+
+    @property
+    def gz(self) -> np.ndarray:
+        """W(σ−ω)·z per column, kept current."""
+        return self._gz[:self.m]
+
+    @gz.setter
+    def gz(self, value: np.ndarray) -> None:
+        self._gz[:self.m] = value
 
     def _load(self, faces) -> None:
         need = sorted(f for f in faces if f not in self.col)
@@ -321,9 +344,16 @@ class _Mover:
             e[r] = 0.0
         Z = fac.winv[:, None] * (fac.AT @ Y)
         g = self.c.w * (self.sigma - self.c.omega)
-        base = self.Z.shape[1]
-        self.Z = np.hstack([self.Z, Z])
-        self.gz = np.concatenate([self.gz, g @ Z])
+        base, self.m = self.m, self.m + len(need)
+        if self.m > self._Z.shape[1]:
+            cap = max(self.m, 2 * self._Z.shape[1])
+            Zn = np.zeros((self._Z.shape[0], cap))
+            Zn[:, :base] = self._Z[:, :base]
+            gn = np.zeros(cap)
+            gn[:base] = self._gz[:base]
+            self._Z, self._gz = Zn, gn
+        self._Z[:, base:self.m] = Z
+        self._gz[base:self.m] = g @ Z
         for n, f in enumerate(need):
             self.col[f] = base + n
 
