@@ -123,15 +123,18 @@ class MovePlanner:
         pending = [m for m in plan if not m.done]
         escapes = 4 * len(pending)
         self._stepped_aside = None
+        relaxed = False
         while pending:
-            # a loop on its way never stops on a needle another loop is meant to end on
-            self._reserved = {m.dst for m in pending}
+            # a loop on its way never stops on a needle another loop is meant to end on,
+            # except for one round when that rule alone blocks every move (see below)
+            self._reserved = set() if relaxed else {m.dst for m in pending}
             ready: dict[int, list[tuple[Move, Leg]]] = {}
             for m in pending:
                 if m is self._stepped_aside and len(pending) > 1:
                     continue  # it made room: let the others through first
                 leg = self._next_leg(m)
-                if leg is None or (leg.dst != m.dst and self.loops.get(leg.dst)):
+                if leg is None or (leg.dst != m.dst and (self.loops.get(leg.dst)
+                                                         or leg.dst in self._reserved)):
                     self._replan(m)
                     leg = self._next_leg(m)
                 if leg is not None:
@@ -146,9 +149,16 @@ class MovePlanner:
                         progressed = True
                 if progressed:
                     self._stepped_aside = None
+                    relaxed = False
                     break
             if not progressed:
                 escapes -= 1
+                if not relaxed and escapes >= 0:
+                    # a loop may need to pass over the destination of one it waits for (a
+                    # cycle of reservations): lift them for a round before stepping aside
+                    relaxed = True
+                    continue
+                relaxed = False
                 if self._stepped_aside is not None:
                     self._stepped_aside = None  # making room did not help: let it move again
                 elif escapes < 0 or not self._escape(pending):
