@@ -16,8 +16,12 @@ at racking R the back needle ``b n`` faces ``f (n + R)``; a transfer needs an in
 ``run_moves`` executes many moves together. Each round it asks every move for its next leg,
 keeps the legs whose landing needle is free (or holds only loops meant to end there, for a
 decrease's stack) and runs those sharing the most common racking (the current racking first)
-as one transfer pass. It never stacks more than ``max_stacked`` loops and raises
-``ScheduleError`` naming the row when the moves block each other.
+as one transfer pass. When no leg can run: first one round in which loops may pass over other
+loops' destinations (a cycle of such waits), then, in turn, a moving loop steps aside onto a
+free needle or a loop that stays (beside a stuck one) steps aside and becomes a move back home;
+each waits a round so the others pass. It never stacks more than ``max_stacked`` loops and
+raises ``ScheduleError`` naming the row and the stuck loops when none of that untangles them
+(a bounded number of tries, so no hang).
 """
 
 from __future__ import annotations
@@ -91,6 +95,7 @@ class MovePlanner:
         self.loops = loops
         self._reserved: set[Needle] = set()
         self._stepped_aside: Move | None = None
+        self._nudges = 0
 
     def _plan(self, src: Needle, dst: Needle, where: str) -> Move:
         move = Move(src, dst, src)
@@ -124,6 +129,7 @@ class MovePlanner:
         escapes = 4 * len(pending)
         self._stepped_aside = None
         relaxed = False
+        stalls = 0
         while pending:
             # a loop on its way never stops on a needle another loop is meant to end on,
             # except for one round when that rule alone blocks every move (see below)
@@ -161,17 +167,59 @@ class MovePlanner:
                 relaxed = False
                 if self._stepped_aside is not None:
                     self._stepped_aside = None  # making room did not help: let it move again
-                elif escapes < 0 or not self._escape(pending):
-                    stuck = ", ".join(f"{m.at}->{m.dst}" for m in pending[:6])
-                    kit = "with" if self.profile.sliders else "without"
-                    raise ScheduleError(
-                        f"{where}: the transfers of this course block each other ({stuck}) "
-                        f"at rack_limit {self.limit} {kit} sliders; this course needs "
-                        + ("a larger rack_limit" if self.profile.sliders else
-                           "sliders or a larger rack_limit"))
-            pending = [m for m in pending if not m.done]
+                    continue
+                # stepping a moving loop aside and nudging a loop that stays take turns
+                stalls += 1
+                tries = (self._escape, self._nudge) if stalls % 2 else (self._nudge, self._escape)
+                if escapes < 0 or not any(t(pending, plan, stack_ok) for t in tries):
+                    raise self._deadlock(pending, where)
+            pending = [m for m in plan if not m.done]
 
-    def _escape(self, pending: list[Move]) -> bool:
+    def _deadlock(self, pending: list[Move], where: str) -> ScheduleError:
+        stuck = ", ".join(f"{m.at}->{m.dst}" for m in pending[:6])
+        kit = "with" if self.profile.sliders else "without"
+        cure = "a larger rack_limit" if self.profile.sliders else "sliders or a larger rack_limit"
+        return ScheduleError(
+            f"{where}: the transfers of this course block each other ({stuck}; "
+            f"{len(pending)} loops still to move) at rack_limit {self.limit} {kit} sliders, "
+            f"and stepping loops aside onto free needles did not untangle them; this course "
+            f"needs {cure}")
+
+    def _nudge(self, pending: list[Move], plan: list[Move], stack_ok: set[Needle]) -> bool:
+        """Break a deadlock that no moving loop can: a loop that stays, on a needle a stuck
+        loop needs to pass through, steps onto a free needle and becomes a move back home."""
+        wanted = {m.dst for m in pending}
+        busy = {m.at for m in pending} | set(stack_ok)
+        options: list[tuple[Needle, Needle, int]] = []
+        for m in pending:
+            front = m.at.is_front
+            for r in sorted(range(-self.limit, self.limit + 1), key=abs):
+                idx = m.at.index - r if front else m.at.index + r
+                blocker = Needle("b" if front else "f", idx)
+                if not self.loops.get(blocker) or blocker in busy:
+                    continue
+                for r2 in sorted(range(-self.limit, self.limit + 1), key=abs):
+                    j = idx - r2 if blocker.is_front else idx + r2
+                    free = Needle("b" if blocker.is_front else "f", j)
+                    if (1 <= j <= self.profile.needles and not self.loops.get(free)
+                            and free not in wanted and free != m.at):
+                        options.append((blocker, free, r2))
+                        break
+        if not options:
+            return False
+        # each nudge of one deadlock tries the next blocker, so a useless one is not repeated
+        blocker, free, r2 = options[self._nudges % len(options)]
+        self._nudges += 1
+        home = Move(blocker, blocker, blocker)
+        home.path = [Leg(r2, blocker, free)]
+        self._do(home, home.path[0], "escape")
+        plan.append(home)
+        pending.append(home)
+        self._stepped_aside = home  # it waits until the others pass
+        return True
+
+    def _escape(self, pending: list[Move], plan: list[Move] | None = None,
+                stack_ok: set[Needle] | None = None) -> bool:
         """Break a deadlock: step a loop that sits where another must go onto any free
         needle it can reach (not a destination), then route everything again."""
         wanted = {m.dst for m in pending}
