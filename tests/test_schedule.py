@@ -106,12 +106,13 @@ def test_one_to_two_split():
     bed = VirtualBed(MachineProfile())
     for ins in result.program.instructions[:op_a + 1]:
         bed.execute(ins)
-    live = {n.index for n in bed.live_needles() if n.bed == "f"}
-    waiting_b = {result.program.instructions[result.node_ops[int(g.col_in[v][0])][1]]
-                 .needle.index for v in rows[row_b]}
-    mine = live - waiting_b
-    assert mine and waiting_b & live
-    assert max(mine) < min(waiting_b & live) or min(mine) > max(waiting_b & live)
+    # two tubes of 8 loops (4 per bed), side by side with an empty logical needle between
+    # them on each bed (layout.TUBE_GAP), so the branches are not knit together
+    for side in ("f", "b"):
+        idx = sorted(n.index for n in bed.live_needles() if n.bed == side)
+        assert len(idx) == 8
+        gaps = [b - a for a, b in zip(idx, idx[1:], strict=False)]
+        assert sorted(gaps)[-1] >= 4 and sorted(gaps)[:-1] == [2] * 6, (side, idx)
 
 
 def test_two_to_one_merge():

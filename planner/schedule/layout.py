@@ -11,7 +11,8 @@ Each slot comes with the homes (bed, logical) of the loops that will be on it (n
 on). The layout keeps as many loops in place as it can: the run split maximises the loops
 already on their run's bed, and the offsets L and M are the values most loops already agree on
 (each loop that agrees costs no transfer), among those that keep the edges aligned, stay on the
-bed and do not overlap ``blocked`` homes of other tubes.
+bed and keep ``TUBE_GAP`` empty needles from the ``blocked`` homes of other tubes (so two tubes
+side by side, after a split, are not knit together).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from planner.schedule.errors import ScheduleError
 from planner.schedule.needles import Home
 
 EDGE_SLACK = 3  # needles by which the front and back ends of a tube may differ
+TUBE_GAP = 1  # empty logical needles kept between a tube and the others on the same bed
 
 
 @dataclass
@@ -81,10 +83,11 @@ def layout_cycle(desired: list[list[Home]], *, anchor: int, needles: int,
             return False
         if b and (mo < 0 or mo + b - 1 > max_q):
             return False
+        g = TUBE_GAP
         for bed, x in blocked:
-            if bed == "f" and lo <= x <= lo + a - 1:
+            if bed == "f" and lo - g <= x <= lo + a - 1 + g:
                 return False
-            if bed == "b" and b and mo <= x <= mo + b - 1:
+            if bed == "b" and b and mo - g <= x <= mo + b - 1 + g:
                 return False
         return True
 
