@@ -80,24 +80,29 @@ class MachineStatus:
     fault_reason: str = ""
 
 
-#: Words of the virtual bed's messages -> the machine-fault code reported for them.
-_BED_FAULTS = (
+#: ``BedError.rule`` -> the machine-fault code reported for it.
+_RULE_FAULTS = {
+    "transfer": ErrorCode.TRANSFER_MISALIGNED,
+    "rack": ErrorCode.RACK_LIMIT,
+    "stack": ErrorCode.TOO_MANY_LOOPS,
+    "drop": ErrorCode.LOOP_DROPPED,
+}
+#: Rules that hold several kinds of error: words of the message -> code.
+_WORD_FAULTS = (
     ("is not in", ErrorCode.NO_YARN),
-    ("not aligned", ErrorCode.TRANSFER_MISALIGNED),
-    ("stays on one bed", ErrorCode.TRANSFER_MISALIGNED),
     ("slider to slider", ErrorCode.TRANSFER_MISALIGNED),
-    ("fractional racking", ErrorCode.TRANSFER_MISALIGNED),
-    ("racking", ErrorCode.RACK_LIMIT),
-    ("holds at most", ErrorCode.TOO_MANY_LOOPS),
-    ("ladder", ErrorCode.LOOP_DROPPED),
     ("outside the bed", ErrorCode.WIDER_THAN_BED),
 )
 
 
 def fault_code(exc: Exception) -> ErrorCode:
-    """The protocol code for a virtual-bed error (``OPTION_RANGE`` for the rarer rules)."""
+    """The protocol code for a virtual-bed error; ``MACHINE_RULE`` for the rules outside the
+    named classes (hook, direction, slider, carrier handling ...)."""
+    code = _RULE_FAULTS.get(getattr(exc, "rule", ""))
+    if code is not None:
+        return code
     text = str(exc)
-    return next((code for words, code in _BED_FAULTS if words in text), ErrorCode.OPTION_RANGE)
+    return next((code for words, code in _WORD_FAULTS if words in text), ErrorCode.MACHINE_RULE)
 
 
 class KnitJob:

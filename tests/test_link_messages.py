@@ -124,3 +124,18 @@ def test_send_and_receive_message_helpers_over_a_link():
     finally:
         host.close()
         dev.close()
+
+
+def test_protocol_document_lists_every_error_code_in_its_group():
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "drivers" / "PROTOCOL.md").read_text()
+    table = doc[doc.index("## 6. Error codes"):doc.index("## 7.")]
+    rows = {int(line.split("|")[1].split()[0], 16): line for line in table.splitlines()
+            if line.startswith("| 0x")}
+    listed = {int(word, 16) for line in rows.values() for word in line.split()
+              if word.startswith("0x0") and len(word) == 6}
+    assert listed == {int(code) for code in ErrorCode}
+    for code in ErrorCode:
+        assert f"0x{int(code):04X}" in rows[group_of(code)]
+    assert group_of(ErrorCode.MACHINE_RULE) is ErrorGroup.MACHINE

@@ -258,6 +258,8 @@ START = ";!knitout-2\n;;Carriers: 1 2 3 4 5 6 7 8 9 10\ninhook 3\ntuck + f2 3\nt
     ("tuck + f2 3\ntuck + f4 3\nknit - f4 3\ntuck + f4 3\ntuck - f4 3\n", E.TOO_MANY_LOOPS,
      "loops on f4"),
     ("drop f2\n", E.LOOP_DROPPED, "ladder"),
+    ("releasehook 3\n", E.MACHINE_RULE, "releasehook 3 without an 'inhook'"),
+    ("knit + fs2 3\n", E.MACHINE_RULE, "slider"),
 ])
 def test_each_machine_error_stops_the_job_with_course_and_reason(body, code, words):
     m = SimulatedMachine()

@@ -49,6 +49,7 @@ class ErrorCode(enum.IntEnum):
     YARN_BREAK = 0x0406
     STALLED = 0x0407
     REBOOTED = 0x0408
+    MACHINE_RULE = 0x0409
     # operator / state
     WRONG_STATE = 0x0501
     ABORTED = 0x0502
@@ -83,6 +84,8 @@ DESCRIPTIONS: dict[ErrorCode, str] = {
     ErrorCode.YARN_BREAK: "yarn broke",
     ErrorCode.STALLED: "machine stopped responding mid-job",
     ErrorCode.REBOOTED: "machine restarted; volatile state lost",
+    ErrorCode.MACHINE_RULE: "instruction the machine cannot do (another bed rule; the reason "
+                            "names it)",
     ErrorCode.WRONG_STATE: "request not allowed in the machine's current state",
     ErrorCode.ABORTED: "job aborted by the operator",
     ErrorCode.BAD_START_COURSE: "start course outside 1..number of courses",
