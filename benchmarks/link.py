@@ -4,7 +4,10 @@ corruption (applied at the device end to both directions), as a share of the raw
 send until the last byte is delivered.
 
 Targets (issue 6): >= 90 % with no loss, >= 60 % at 1 % byte corruption.
+Also the Reed-Solomon codec's speed (MB/s of data, medians) on 1 KiB pieces as the link cuts
+them: encode, decode of clean code words, decode at 1 % byte corruption (most blocks damaged).
 Usage: .venv/bin/python benchmarks/link.py [--baud 115200] [--kib 128] [--runs 1]
+       [--fec-mib 1] [--only fec|goodput]
 """
 
 from __future__ import annotations
@@ -19,7 +22,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from drivers.link import FaultyTransport, ReliableLink  # noqa: E402
+import numpy as np  # noqa: E402
+
+from drivers.link import FaultyTransport, ReliableLink, fec  # noqa: E402
 from drivers.transports.serial_port import open_serial  # noqa: E402
 from simulators.pty_endpoint import PtyEndpoint  # noqa: E402
 
@@ -58,12 +63,50 @@ def run(baud: int, size: int, corrupt: float, seed: int) -> tuple[float, object]
         return size / elapsed / (baud / 10), stats
 
 
+def fec_speed(mib: int, seed: int) -> tuple[float, float, float]:
+    """MB/s (10^6 bytes of data per second) for encode, clean decode, decode at 1 % damage."""
+    data = np.random.default_rng(seed).bytes(mib << 20)
+    pieces = [data[i:i + 1024] for i in range(0, len(data), 1024)]
+    t0 = time.perf_counter()
+    coded = [fec.encode(p) for p in pieces]
+    t1 = time.perf_counter()
+    clean = [fec.decode(c) for c in coded]
+    t2 = time.perf_counter()
+    rng = np.random.default_rng(seed + 1)
+    damaged = []
+    for c in coded:
+        buf = np.frombuffer(c, dtype=np.uint8).copy()
+        hit = rng.random(len(buf)) < 0.01
+        buf[hit] ^= rng.integers(1, 256, int(hit.sum()), dtype=np.uint8)
+        damaged.append(buf.tobytes())
+    t3 = time.perf_counter()
+    repaired = [fec.decode(c) for c in damaged]
+    t4 = time.perf_counter()
+    if any(out is None or out[0] != p for out, p in zip(clean, pieces, strict=True)):
+        raise SystemExit("FEC round trip failed")
+    ok = sum(out is not None and out[0] == p for out, p in zip(repaired, pieces, strict=True))
+    if ok < 0.95 * len(pieces):
+        raise SystemExit(f"only {ok} of {len(pieces)} pieces repaired at 1 % corruption")
+    mb = len(data) / 1e6
+    return mb / (t1 - t0), mb / (t2 - t1), mb / (t4 - t3)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--baud", type=int, default=115200)
     ap.add_argument("--kib", type=int, default=128)
     ap.add_argument("--runs", type=int, default=1)
+    ap.add_argument("--fec-mib", type=int, default=1)
+    ap.add_argument("--only", choices=("fec", "goodput"))
     args = ap.parse_args()
+    if args.only != "goodput":
+        rows = [fec_speed(args.fec_mib, seed=r) for r in range(max(args.runs, 3))]
+        enc, dec, bad = (statistics.median(col) for col in zip(*rows, strict=True))
+        print(f"Reed-Solomon codec, {args.fec_mib} MiB in 1 KiB pieces, median of {len(rows)}: "
+              f"encode {enc:.1f} MB/s, decode clean {dec:.1f} MB/s, decode at 1 % corruption "
+              f"{bad:.1f} MB/s")
+    if args.only == "fec":
+        return
     size = args.kib * 1024
     print(f"link goodput over a pty throttled to {args.baud} baud "
           f"(raw {args.baud // 10} B/s), {args.kib} KiB in 4 KiB messages")

@@ -1,11 +1,10 @@
 """Bulk transfer through a bad line: byte corruption plus planned disconnects.
 
-The 5 MB case is the issue's acceptance test; the smaller one runs in the default set.
+The 5 MB case is the issue's acceptance test (about 6 s since the FEC codec is vectorised, so
+it runs in the default set; it covers what a smaller case would).
 """
 
 from __future__ import annotations
-
-import pytest
 
 from drivers.session import MachineSession, RetryPolicy, UploadProgress
 from simulators.device import DeviceLoop
@@ -42,12 +41,6 @@ def transfer(tmp_path, courses: int, corrupt: float, cuts: int):
     return data, health
 
 
-def test_300kb_at_1_percent_corruption_with_3_disconnects(tmp_path):
-    data, _ = transfer(tmp_path, 180, 0.01, 3)
-    assert len(data) > 300_000
-
-
-@pytest.mark.slow
 def test_5mb_at_1_percent_corruption_with_3_disconnects(tmp_path):
     data, _ = transfer(tmp_path, 3200, 0.01, 3)
     assert len(data) > 5_000_000
