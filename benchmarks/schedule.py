@@ -4,9 +4,10 @@ For each knit graph: nodes, machine stitches, carriage passes, transfers, max |r
 seconds (median of 5 runs, scheduling only), and the seconds of the virtual-bed check plus the
 fidelity proof (one run; every program is checked and proved, a failure stops the script).
 Graphs: ``../shared/knitgraphs/{sock-cut,elbow}.txt`` (AutoKnit measured them), every
-``*.txt`` under ``benchmarks/knitgraphs/`` and every ``out/**/knitgraph.txt`` the ``plan``
-command wrote, and a generated 3178-node branching tube (``generators.cactus``) beside
-AutoKnit's 3182-node graph. Both finishes are run: ``bind-off`` (the default, which AutoKnit
+``*.txt`` under ``benchmarks/knitgraphs/``, the s2-planned meshes kept as test data
+(``tests/data/schedule-*.txt``), every ``out/**/knitgraph.txt`` the ``plan`` command wrote,
+and a generated 3178-node branching tube (``generators.cactus``) beside AutoKnit's 3182-node
+graph. Both finishes are run: ``bind-off`` (the default, which AutoKnit
 does not have) and ``waste`` (waste yarn then drop, what AutoKnit's programs end with).
 
 Run: ``.venv/bin/python benchmarks/schedule.py [--profile FILE] [--repeat 5]``.
@@ -43,6 +44,8 @@ def graphs() -> list[tuple[str, KnitGraph]]:
     out = [(name, read_knitgraph(SHARED / f"{name}.txt")) for name in ("sock-cut", "elbow")]
     for path in sorted((ROOT / "benchmarks" / "knitgraphs").glob("*.txt")):
         out.append((path.stem, read_knitgraph(path)))
+    for path in sorted((ROOT / "tests" / "data").glob("schedule-*.txt")):  # s2-planned meshes
+        out.append((path.stem.removeprefix("schedule-") + " (s2)", read_knitgraph(path)))
     for path in sorted((ROOT / "out").glob("**/knitgraph.txt")):
         out.append((str(path.parent.relative_to(ROOT / "out")), read_knitgraph(path)))
     out.append(("cactus-3178 (generated)", gen.cactus(64, 28, 24, 26)))
