@@ -100,3 +100,27 @@ def test_wale_pair_makes_one_increase_and_one_decrease():
     assert abs(z[inc] - 0.86) < 0.3 and abs(z[dec] - 2.14) < 0.3  # at the +1 and −1 faces
     lengths = sorted({len(r) for r in g.rows()})
     assert lengths == [31, 32]  # one more column between the pair
+
+
+def test_precomputed_wale_levels_give_the_same_graph_and_must_match():
+    from planner.trace import TraceError, wale_levels
+
+    mesh = cylinder(rings=20, around=30, radius=1, height=2, jitter=0.3, seed=4)
+    h = harmonic_time(mesh, [0], [1])
+    oc, ow = guidance_forms(mesh, h)
+    c = mesh.vertices[mesh.faces].mean(axis=1)
+    a = int(np.argmin((c[:, 2] - 0.7) ** 2 + c[:, 1] ** 2 + (c[:, 0] - 1) ** 2))
+    b = int(np.argmin((c[:, 2] - 1.4) ** 2 + c[:, 1] ** 2 + (c[:, 0] + 1) ** 2))
+    cset = ConstraintSet((FaceIndex(a, 1, "wale"), FaceIndex(b, -1, "wale")))
+    s1 = solve_s1(mesh, oc, ow, cset, 0.25, 0.22)
+    levels = wale_levels(mesh, s1.wale.sigma, 0.22, h)
+    for _ in range(2):  # the cached polylines are not changed by a trace
+        cached = trace_knitgraph(mesh, s1.course.sigma, s1.wale.sigma, 0.25, 0.22, time=h,
+                                 wale=levels)
+        fresh = trace_knitgraph(mesh, s1.course.sigma, s1.wale.sigma, 0.25, 0.22, time=h)
+        for name in ("positions", "row_in", "row_out", "col_in", "col_out"):
+            assert np.array_equal(getattr(cached.graph, name), getattr(fresh.graph, name))
+    assert cached.increases == fresh.increases == 1 and cached.decreases == 1
+    with pytest.raises(TraceError, match="another wale form"):
+        trace_knitgraph(mesh, s1.course.sigma, s1.wale.sigma * 1.01, 0.25, 0.22, time=h,
+                        wale=levels)

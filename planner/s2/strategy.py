@@ -59,7 +59,7 @@ from planner.s2.knoppel import phase_course, phase_wale, stripe_form
 from planner.s2.refine import RefineLog, face_neighbours, refine_indices
 from planner.solve import ConstrainedLeastSquares, solve_form
 from planner.solve.relaxed import fixed_rows
-from planner.trace import TraceResult, trace_knitgraph
+from planner.trace import TraceResult, trace_knitgraph, wale_levels
 
 NEAREST = 8  # candidate faces per move kind
 CANCEL_AFTER = 2  # from this iteration on, cancelling a helix's ±1 pair comes first
@@ -221,10 +221,15 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
     log: list[IterationLog] = []
     helices_before = -1
     visited = {course.faces(kc).tobytes()}
+    levels = None  # wale levels, traced once per wale form
     for it in range(max_iterations + 1):
         kc = course.optimise_rest(mesh, kc)
         sigma_c, obj_c, res_c = course.solve(kc)
-        tr = trace_knitgraph(mesh, sigma_c, sigma_w, period_c, period_w, time=time)
+        if levels is None or levels.sigma_w is not sigma_w:
+            levels = wale_levels(mesh, sigma_w, period_w, time)
+            levels.sigma_w = sigma_w  # identity marks which σ_w these levels belong to
+        tr = trace_knitgraph(mesh, sigma_c, sigma_w, period_c, period_w, time=time,
+                             wale=levels)
         rep = check_knitgraph(tr.graph, tr.row_ends)
         if helices_before < 0:
             helices_before = len(rep.helices)

@@ -97,22 +97,52 @@ class TraceResult:
         return lc, np.where(np.isnan(lw), chord, lw)
 
 
+@dataclass
+class WaleLevels:
+    """The wale form's texture, face pieces and polylines: they do not depend on the course
+    form, so a caller that re-traces with new courses only (S2's helix loop) computes them
+    once (``wale_levels``) and passes them to ``trace_knitgraph``."""
+
+    sigma_w: np.ndarray
+    texture: StripeTexture
+    pieces: list[Piece]
+    lines: list[Polyline]
+
+
+def wale_levels(mesh: Mesh, sigma_w: np.ndarray, period_w: float,
+                time: np.ndarray | None = None) -> WaleLevels:
+    tex_w = integrate(mesh, sigma_w, period_w, period_w / 4.0, _root_vertex(mesh, time),
+                      "wale form")
+    xw = edge_crossings(mesh, tex_w)
+    pw = face_pieces(mesh, tex_w, xw)
+    return WaleLevels(np.array(sigma_w, dtype=float), tex_w, pw, chain_pieces(pw, len(xw.t)))
+
+
 def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period_c: float,
                     period_w: float, time: np.ndarray | None = None,
-                    progress: Progress = no_progress) -> TraceResult:
-    """Trace the knit graph of the stripe forms ``sigma_c`` (courses) and ``sigma_w`` (wales)."""
+                    progress: Progress = no_progress,
+                    wale: WaleLevels | None = None) -> TraceResult:
+    """Trace the knit graph of the stripe forms ``sigma_c`` (courses) and ``sigma_w`` (wales).
+    ``wale``: the precomputed ``wale_levels`` of this ``sigma_w`` (checked), else computed."""
     root = _root_vertex(mesh, time)
     progress("trace", 0.0, f"integrating forms from vertex {root}")
     tex_c = integrate(mesh, sigma_c, period_c, period_c / 4.0, root, "course form")
-    tex_w = integrate(mesh, sigma_w, period_w, period_w / 4.0, root, "wale form")
+    if wale is None:
+        wale = wale_levels(mesh, sigma_w, period_w, time)
+    elif (wale.texture.period != period_w or wale.texture.root != root
+          or not np.array_equal(wale.sigma_w, sigma_w)):
+        raise TraceError("the precomputed wale levels belong to another wale form, period or "
+                         "root vertex")
+    tex_w, pw = wale.texture, wale.pieces
+    lw = [Polyline(list(pl.parts), pl.closed, pl.start_face, pl.end_face) for pl in wale.lines]
     both = np.nonzero((tex_c.face_k != 0) & (tex_w.face_k != 0))[0]
     warnings = []
     if len(both):
         warnings.append(f"{len(both)} face(s) singular in both forms (e.g. face {both[0]})")
     progress("trace", 0.2, "level curves")
-    xc, xw = edge_crossings(mesh, tex_c), edge_crossings(mesh, tex_w)
-    pc, pw = face_pieces(mesh, tex_c, xc), face_pieces(mesh, tex_w, xw)
-    lc, lw = chain_pieces(pc, len(xc.t)), chain_pieces(pw, len(xw.t))
+    xc = edge_crossings(mesh, tex_c)
+    pc = face_pieces(mesh, tex_c, xc)
+    lc = chain_pieces(pc, len(xc.t))
     normals, _ = face_normals(mesh)
     grad = _face_gradients(mesh, lifted_values(tex_c, mesh)[:, :3], normals)
     regular = tex_c.face_k == 0
