@@ -180,7 +180,8 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
     ``time`` is the time function h (V,) the cycles follow; ``max_iterations`` bounds the
     trace / eliminate / re-solve loop (the log says whether it ended helix-free).
     ``start_course_indices`` (F,) replaces the Knöppel start of the course face indices (to
-    start from a given, e.g. helical, placement)."""
+    start from a given, e.g. helical, placement). ``refine_rounds`` bounds the downhill
+    refinement of the wale indices (``refine``; 0 keeps the Knöppel wales)."""
     if time is None:
         raise S2Error("S2 needs the time function h (time=...) to place helix-elimination "
                       "cycles along its isocontours")
