@@ -22,6 +22,7 @@ from planner.profile import MachineProfile
 from planner.schedule import ScheduleResult, schedule_knitgraph
 from planner.schedule.fidelity import FidelityReport, prove_fidelity
 from planner.schedule.generators import GraphMaker
+from planner.schedule.scheduler import MAX_FLOAT
 
 DATA = Path(__file__).parent / "data"
 
@@ -145,3 +146,29 @@ def test_planned_graphs(name):
     g = read_knitgraph(DATA / f"schedule-{name}.txt")
     result, _ = proved(g)
     assert result.max_rack <= 4
+    # a row that starts far from the yarn gets a new yarn instead of a long float
+    assert result.max_float <= MAX_FLOAT
+
+
+def far_short_row(around: int = 40, start: int = 12, length: int = 6) -> KnitGraph:
+    """A tube whose short rows sit half way round from where the course in the round ends."""
+    gm = GraphMaker()
+    below = _tube_rows(gm, around, 2)[-1]
+    top = list(below)
+    for k in range(2):
+        short = gm.row(length, 2.0 + k, closed=False)
+        for j, v in enumerate(short):
+            gm.wale(top[start + j], v)
+            top[start + j] = v
+    row = gm.row(around, 4.0, closed=True)
+    gm.connect(top, row)
+    return gm.graph()
+
+
+def test_far_short_row_gets_a_new_yarn_not_a_float():
+    g = far_short_row()
+    result, _ = proved(g)
+    assert result.max_float <= MAX_FLOAT
+    assert result.yarns == 2
+    text = "\n".join(c for cs in result.program.comments.values() for c in cs)
+    assert "needles from the yarn: new yarn" in text

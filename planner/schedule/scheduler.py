@@ -26,7 +26,9 @@ node) grouped in cycles (tubes) in yarn order, each laid on the beds by
    chain bind-off by default (a cap's small top closes), or waste yarn then drop.
 
 Yarns: the main carrier is the profile's first, brought in with ``inhook`` for each yarn of the
-yarn order, released after its first stitches (always before a transfer), taken out with
+yarn order (and again when a row starts more than ``MAX_FLOAT`` needles from the yarn, e.g. a
+short row on the far side of the tube, so no long float forms), released after its first
+stitches (always before a transfer), taken out with
 ``outhook``. The waste yarn, for the waste finish, is the last carrier.
 """
 
@@ -49,6 +51,7 @@ from planner.schedule.rows import node_degrees, row_infos, yarn_order
 from planner.schedule.transfers import MovePlanner
 
 FINISHES = ("bind-off", "waste")
+MAX_FLOAT = 16  # needles the yarn may float to a row's first stitch; farther, a new yarn starts
 
 
 @dataclass
@@ -419,6 +422,15 @@ class _Scheduler:
             course1 = arc if fwd1 else arc[::-1]
             course2 = course1[::-1]
             fwd2 = not fwd1
+        first = targets[course1[0]]
+        y = self.yarn.needle
+        if y is not None and abs(first.index - y.index) > MAX_FLOAT:
+            # the row starts far from where the yarn is: a fresh yarn rather than a long float
+            self.b.comment(f"row {r} starts {abs(first.index - y.index)} needles from the "
+                           "yarn: new yarn")
+            self._end_yarn()
+            self._start_yarn(self.main)
+            c = self.main
         self.b.comment(f"row {r} ({kind_text}, {len(info.nodes)} nodes): course 1 of 2")
         if has_parents:
             for i in course1:
