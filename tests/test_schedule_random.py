@@ -60,3 +60,15 @@ def test_random_tube(seed):
             report = prove_fidelity(g, result.program, profile, fabric=fabric)
             assert report.wale_links == len(g.wale_edges())
             assert fabric.max_abs_rack <= profile.rack_limit
+
+
+@pytest.mark.parametrize("seed", [0, 1, 3, 12, 14, 26, 28, 60])
+def test_random_tube_rack_1_without_sliders(seed):
+    # courses whose transfers blocked each other at rack 1 without sliders (loops waiting on
+    # each other's destinations, a loop that stays in the way): now untangled
+    g = random_tube(seed)
+    profile = MachineProfile(rack_limit=1, sliders=False)
+    result = schedule_knitgraph(g, profile)
+    fabric = VirtualBed(profile).run(result.program)
+    prove_fidelity(g, result.program, profile, fabric=fabric)
+    assert fabric.max_abs_rack <= 1
