@@ -16,7 +16,9 @@ node) grouped in cycles (tubes) in yarn order, each laid on the beds by
 
 1. build the cycle the row leaves: a closed row replaces its parents' loops (a whole tube, or
    one branch of a tube that splits, or two tubes that merge); a short row (open chain)
-   replaces an arc of its tube;
+   replaces an arc of its tube (or, across a split's crotch, several arcs it visits in turn);
+   nodes without wale parents are cast on where they are (tucks on empty needles): a whole
+   row as a tube or a sheet, or single nodes where the planner starts a wale;
 2. lay that cycle out near the present loops and move every loop that must move (decreases
    stack here) with ``planner.schedule.transfers``, within the racking limit;
 3. knit course 1 and course 2: round in a spiral for a closed row; there and back for a short
