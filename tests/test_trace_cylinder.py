@@ -107,3 +107,23 @@ def test_surface_lengths_follow_the_polygon_and_never_undercut_chords():
     # wales are straight on the prism's flat sides: along the surface = chord = row spacing,
     # rows lie H / (K + ½) apart (``exact_forms``, n_rows = K + 1)
     assert np.allclose(lw, chord_w) and np.allclose(lw, 2.0 / (n_rows - 0.5), rtol=1e-9)
+
+
+def test_choose_level_on_dense_values_takes_the_widest_gap():
+    from planner.trace.texture import LEVEL_MARGIN, MIN_CLEARANCE, choose_level
+
+    rng = np.random.default_rng(3)
+    value = rng.uniform(0.0, 1.0, 200_000)  # ~4000 values inside the ±1 % window
+    level = choose_level(value, 1.0, 0.25)
+    clearance = np.min(np.abs(np.mod(value - level + 0.5, 1.0) - 0.5))
+    assert abs(level - 0.25) <= 0.01 + 1e-12
+    assert MIN_CLEARANCE <= clearance < LEVEL_MARGIN  # dense: the margin is impossible here
+
+
+def test_choose_level_keeps_the_margin_when_it_can():
+    from planner.trace.texture import LEVEL_MARGIN, choose_level
+
+    value = np.array([0.25, 0.2500001, 0.7])
+    level = choose_level(value, 1.0, 0.25)
+    assert np.min(np.abs(np.mod(value - level + 0.5, 1.0) - 0.5)) >= LEVEL_MARGIN - 1e-15
+    assert abs(level - 0.25) < 2 * LEVEL_MARGIN

@@ -12,7 +12,8 @@ Level sets ``α ≡ level (mod P)`` are handled with integers only: vertex v lie
 ``corner_lift[f, m]`` periods (0 for corner 0), and a level numbered n crosses an edge iff n lies
 in the half-open range between the two (lifted) band indices of its ends. A vertex exactly on a
 level counts as above it; ``choose_level`` nudges the level by at most 1 % of P so that no vertex
-is within ``LEVEL_MARGIN · P`` of one, so crossings never sit on vertices.
+is within ``LEVEL_MARGIN · P`` of one (on meshes too dense for that, the widest gap, at least
+``MIN_CLEARANCE · P``), so crossings never sit on vertices.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from planner.errors import KnitStationError
 from planner.mesh.record import Mesh
 
 LEVEL_MARGIN = 1e-4
+MIN_CLEARANCE = 1e-6  # × P: the least clearance accepted on dense meshes (see choose_level)
 RESIDUAL_TOL = 1e-6  # × P, on every edge and every face
 
 
@@ -67,8 +69,9 @@ def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float
     if len(order) != nv:
         raise TraceError(f"{name}: the mesh is not connected ({nv - len(order)} vertices are "
                          f"not reachable from vertex {root})")
-    child = order[1:]
-    parent = pred[child]
+    # scipy returns int32 ids: widen before the edge-key products (they overflow past ~46k V)
+    child = order[1:].astype(np.int64)
+    parent = pred[child].astype(np.int64)
     keys = mesh.edges[:, 0] * (nv + 1) + mesh.edges[:, 1]
     tree_e = np.searchsorted(keys, np.minimum(parent, child) * (nv + 1)
                              + np.maximum(parent, child))
@@ -104,16 +107,33 @@ def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float
 
 
 def choose_level(value: np.ndarray, period: float, nominal: float) -> float:
-    """The level nearest ``nominal`` (within 1 % of P) with no vertex closer than
-    ``LEVEL_MARGIN · P``."""
-    for step in range(0, 201):
-        for sign in (1, -1):
-            level = np.mod(nominal + sign * step * 5e-5 * period, period)
-            frac = np.mod((value - level) / period, 1.0)
-            if np.min(np.minimum(frac, 1.0 - frac), initial=1.0) >= LEVEL_MARGIN:
-                return float(level)
-    raise TraceError("cannot find a level offset that avoids every vertex (the mesh has more "
-                     "vertices than the level search resolves)")
+    """A level within 1 % of P from ``nominal`` that stays clear of every vertex value.
+
+    Prefers the clearance ``LEVEL_MARGIN · P`` at the level nearest ``nominal``; on dense meshes,
+    where vertex values are closer together than that, it takes the middle of the widest gap
+    between vertex values in the window (clearance ≥ ``MIN_CLEARANCE · P``, far above rounding).
+    """
+    window = 0.01
+    frac = np.mod((np.asarray(value) - nominal) / period + 0.5, 1.0) - 0.5  # in [-0.5, 0.5)
+    near = np.sort(frac[np.abs(frac) <= window + LEVEL_MARGIN])
+    pts = np.concatenate([[-window - LEVEL_MARGIN], near, [window + LEVEL_MARGIN]])
+    lo, hi = pts[:-1], pts[1:]
+    half = 0.5 * (hi - lo)
+    mid = 0.5 * (hi + lo)
+    # the offset nearest 0 inside each gap that keeps LEVEL_MARGIN from both sides
+    a, b = lo + LEVEL_MARGIN, hi - LEVEL_MARGIN
+    ok = (a <= b) & (b >= -window) & (a <= window)
+    if ok.any():
+        offs = np.clip(0.0, np.maximum(a[ok], -window), np.minimum(b[ok], window))
+        best = float(offs[np.argmin(np.abs(offs))])
+        return float(np.mod(nominal + best * period, period))
+    inside = (mid >= -window) & (mid <= window)
+    if inside.any() and half[inside].max() >= MIN_CLEARANCE:
+        k = np.flatnonzero(inside)[np.argmax(half[inside])]
+        return float(np.mod(nominal + mid[k] * period, period))
+    raise TraceError("cannot find a level offset that avoids every vertex: vertex values are "
+                     f"closer than {MIN_CLEARANCE:g} P everywhere within 1 % of P of the "
+                     "nominal level (a degenerate form)")
 
 
 def lifted_values(tex: StripeTexture, mesh: Mesh) -> np.ndarray:
