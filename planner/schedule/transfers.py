@@ -21,7 +21,8 @@ loops' destinations (a cycle of such waits), then, in turn, a moving loop steps 
 free needle or a loop that stays (beside a stuck one) steps aside and becomes a move back home;
 each waits a round so the others pass. It never stacks more than ``max_stacked`` loops and
 raises ``ScheduleError`` naming the row and the stuck loops when none of that untangles them
-(a bounded number of tries, so no hang).
+(a bounded number of tries and of rounds, so no hang even when loops keep making way for
+each other in a circle).
 """
 
 from __future__ import annotations
@@ -130,7 +131,12 @@ class MovePlanner:
         self._stepped_aside = None
         relaxed = False
         stalls = 0
+        rounds = 0
+        max_rounds = 40 * (len(pending) + 4) * (2 * self.limit + 1)  # loops that go round
         while pending:
+            rounds += 1
+            if rounds > max_rounds:
+                raise self._deadlock(pending, where)
             # a loop on its way never stops on a needle another loop is meant to end on,
             # except for one round when that rule alone blocks every move (see below)
             self._reserved = set() if relaxed else {m.dst for m in pending}
