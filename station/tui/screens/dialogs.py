@@ -10,11 +10,12 @@ from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
 from textual.screen import ModalScreen
-from textual.widgets import Button, DirectoryTree, Input, Label
+from textual.widgets import Button, Checkbox, DirectoryTree, Input, Label, Select
 
 from planner.errors import InputError
-from planner.pipeline import PlanParams
+from planner.pipeline import PAIR_SOURCES, STRATEGIES, PlanParams
 from station.jobs import Job
+from station.tui.widgets.param_fields import ParamField, loop_ids, positive_number
 
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off")
 
@@ -27,6 +28,9 @@ ModalScreen Horizontal.buttons Button { margin-left: 2; }
 ModalScreen .error { color: $error; }
 ModalScreen Input { margin-bottom: 1; }
 ModalScreen DirectoryTree { height: 14; }
+ModalScreen .choice { height: auto; }
+ModalScreen .choice > Label { width: 20; padding: 0 1 0 0; }
+ModalScreen .choice > Select { width: 1fr; }
 """
 
 
@@ -104,20 +108,6 @@ class FilePickerDialog(ModalScreen[Path | None]):
         self.dismiss(None)
 
 
-def parse_ids(text: str, what: str) -> tuple[int, ...]:
-    try:
-        return tuple(int(t) for t in text.replace(" ", "").split(",") if t)
-    except ValueError:
-        raise InputError(f"{what}: {text!r} is not a list of loop ids like 0 or 0,2") from None
-
-
-def _number(text: str, what: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise InputError(f"{what}: {text!r} is not a number") from None
-
-
 class AddJobDialog(ModalScreen[dict | None]):
     """Mesh, name, copies and plan parameters of a new job; dismisses with ``queue.add`` kwargs."""
 
@@ -131,34 +121,70 @@ class AddJobDialog(ModalScreen[dict | None]):
 
     def compose(self) -> ComposeResult:
         d = self.defaults
+
+        def ids(what: str, empty: bool = False):
+            return lambda text: loop_ids(text, what, allow_empty=empty)
+
+        def count(text: str) -> None:
+            if not text.isdigit() or int(text) < 1:
+                raise InputError(f"copies: {text or '(empty)'!r} must be a whole number, 1 or more")
+
         with Vertical():
             yield Label(f"Add a job for {self.mesh}")
-            yield Input(self.mesh.stem, placeholder="job name", id="name")
-            yield Input(",".join(map(str, d.start)), placeholder="start loop ids", id="start")
-            yield Input(",".join(map(str, d.end)), placeholder="end loop ids", id="end")
-            yield Input("" if d.end_vertex is None else str(d.end_vertex),
-                        placeholder="or end vertex (a cap with one opening)", id="end-vertex")
-            yield Input(f"{d.course_height:g}", placeholder="course height mm", id="course")
-            yield Input(f"{d.wale_width:g}", placeholder="wale width mm", id="wale")
-            yield Input("1", placeholder="copies", id="copies")
+            yield ParamField("Job name", self.mesh.stem, field_id="name", check=lambda t: None)
+            yield ParamField("Start loops", ",".join(map(str, d.start)), field_id="start",
+                             check=ids("start loops"), placeholder="loop ids, e.g. 0 or 0,2")
+            yield ParamField("End loops", ",".join(map(str, d.end)), field_id="end",
+                             check=ids("end loops", True), placeholder="loop ids, e.g. 1")
+            yield ParamField("End vertex", "" if d.end_vertex is None else str(d.end_vertex),
+                             field_id="end-vertex", check=self._vertex,
+                             placeholder="instead of end loops (a cap)")
+            yield ParamField("Course height (mm)", f"{d.course_height:g}", field_id="course",
+                             check=lambda t: positive_number(t, "Course height (mm)"))
+            yield ParamField("Wale width (mm)", f"{d.wale_width:g}", field_id="wale",
+                             check=lambda t: positive_number(t, "Wale width (mm)"))
+            yield ParamField("Copies", "1", field_id="copies", check=count)
+            with Horizontal(classes="choice"):
+                yield Label("Strategy")
+                yield Select([(s.upper(), s) for s in STRATEGIES], value=d.strategy,
+                             allow_blank=False, id="strategy", compact=True)
+            yield Checkbox("Auto-pair singular faces (S1)", d.auto_pair, id="auto-pair",
+                           compact=True)
+            with Horizontal(classes="choice"):
+                yield Label("Pair source")
+                yield Select([(s, s) for s in PAIR_SOURCES], value=d.pair_source,
+                             allow_blank=False, id="pair-source",
+                                 compact=True)
             yield Label("", id="error", classes="error")
             with Horizontal(classes="buttons"):
                 yield Button("Cancel", id="cancel")
                 yield Button("Add", id="add", variant="primary")
+
+    @staticmethod
+    def _vertex(text: str) -> None:
+        if text and not text.isdigit():
+            raise InputError(f"end vertex: {text!r} must be a vertex index, 0 or more")
 
     def _value(self, wid: str) -> str:
         return self.query_one(f"#{wid}", Input).value.strip()
 
     @on(Button.Pressed, "#add")
     def add(self) -> None:
+        problems = [m for f in self.query(ParamField) if (m := f.validate_value())]
         try:
+            if problems:
+                raise InputError(problems[0])
             vertex = self._value("end-vertex")
-            params = PlanParams(start=parse_ids(self._value("start"), "start"),
-                                end=() if vertex else parse_ids(self._value("end"), "end"),
-                                end_vertex=int(_number(vertex, "end vertex")) if vertex else None,
-                                course_height=_number(self._value("course"), "course height"),
-                                wale_width=_number(self._value("wale"), "wale width"))
-            copies = int(_number(self._value("copies"), "copies"))
+            params = PlanParams(start=loop_ids(self._value("start"), "start loops"),
+                                end=() if vertex else loop_ids(self._value("end"), "end loops",
+                                                               allow_empty=True),
+                                end_vertex=int(vertex) if vertex else None,
+                                course_height=float(self._value("course")),
+                                wale_width=float(self._value("wale")),
+                                strategy=str(self.query_one("#strategy", Select).value),
+                                auto_pair=self.query_one("#auto-pair", Checkbox).value,
+                                pair_source=str(self.query_one("#pair-source", Select).value))
+            copies = int(self._value("copies"))
         except InputError as exc:
             self.query_one("#error", Label).update(str(exc))
             return

@@ -16,14 +16,25 @@ from textual import on, work
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical, VerticalScroll
 from textual.screen import Screen
-from textual.widgets import Button, Footer, Header, Input, Label, SelectionList, Static
+from textual.widgets import (
+    Button,
+    Checkbox,
+    Footer,
+    Header,
+    Input,
+    Label,
+    Select,
+    SelectionList,
+    Static,
+)
 
-from planner.errors import KnitStationError
+from planner.errors import InputError, KnitStationError
 from planner.knitgraph import read_knitgraph
 from planner.mesh.facts import mesh_facts
 from planner.mesh.load import load_mesh
-from planner.pipeline import PlanParams
+from planner.pipeline import PAIR_SOURCES, STRATEGIES, PlanParams
 from station.tui.screens.dialogs import FilePickerDialog
+from station.tui.widgets.param_fields import ParamField, positive_number
 from station.tui.widgets.preview import (
     PlanPreview,
     graph_raster,
@@ -64,12 +75,20 @@ class StageProgress(Static):
 
 
 class PlannerScreen(Screen):
+    NUMBERS = (("Course height (mm)", "4", "course"), ("Wale width (mm)", "4", "wale"),
+               ("Scale (mesh -> mm)", "1", "scale"))
+    facts: dict | None = None
     DEFAULT_CSS = """
     PlannerScreen #planner-left { width: 48; }
     PlannerScreen #planner-right { width: 1fr; }
     PlannerScreen SelectionList { height: auto; max-height: 6; }
     PlannerScreen .row { height: auto; }
     PlannerScreen .row Input { width: 1fr; }
+    PlannerScreen .choice { height: auto; }
+    PlannerScreen .choice > Label { width: 20; padding: 0 1 0 0; }
+    PlannerScreen .choice > Select { width: 1fr; }
+    PlannerScreen .loops-error { color: $error; display: none; }
+    PlannerScreen .loops-error.-shown { display: block; }
     PlannerScreen #png { padding: 0 1; }
     """
 
@@ -81,14 +100,26 @@ class PlannerScreen(Screen):
                     yield Input(placeholder="mesh file", id="mesh")
                     yield Button("Browse", id="browse")
                 yield Static("no mesh loaded", id="facts")
-                yield Label("Start loops")
+                yield Label("Start loops (knitting begins here)")
                 yield SelectionList[int](id="start")
-                yield Label("End loops")
+                yield Label("", id="start-error", classes="loops-error")
+                yield Label("End loops (knitting ends here)")
                 yield SelectionList[int](id="end")
-                with Horizontal(classes="row"):
-                    yield Input("4", placeholder="course mm", id="course")
-                    yield Input("4", placeholder="wale mm", id="wale")
-                    yield Input("1", placeholder="scale", id="scale")
+                yield Label("", id="end-error", classes="loops-error")
+                for label, value, wid in self.NUMBERS:
+                    yield ParamField(label, value, field_id=wid,
+                                     check=lambda text, what=label: positive_number(text, what))
+                with Horizontal(classes="choice"):
+                    yield Label("Strategy")
+                    yield Select([(s.upper(), s) for s in STRATEGIES], value="s1",
+                                 allow_blank=False, id="strategy", compact=True)
+                yield Checkbox("Auto-pair singular faces (S1)", id="auto-pair", compact=True)
+                with Horizontal(classes="choice"):
+                    yield Label("Pair source")
+                    yield Select([(s, s) for s in PAIR_SOURCES], value="s2",
+                                 allow_blank=False, id="pair-source",
+                                 compact=True)
+                yield Label("", id="choice-error", classes="loops-error")
                 with Horizontal(classes="row"):
                     yield Button("Run planner", id="run", variant="primary", disabled=True)
                     yield Button("Queue it", id="queue-it", disabled=True)
@@ -151,18 +182,57 @@ class PlannerScreen(Screen):
 
     # -- planning -----------------------------------------------------------------------------
 
-    def params(self) -> PlanParams:
-        def num(wid: str) -> float:
-            text = self.query_one(f"#{wid}", Input).value.strip()
-            try:
-                return float(text)
-            except ValueError:
-                raise KnitStationError(f"{wid}: {text!r} is not a number") from None
+    def _loops(self, wid: str, known: set[int]) -> tuple[int, ...]:
+        ids = tuple(self.query_one(f"#{wid}", SelectionList).selected)
+        what = "start loops" if wid == "start" else "end loops"
+        if not ids:
+            raise InputError(f"{what}: choose at least one boundary loop")
+        missing = [i for i in ids if i not in known]
+        if missing:
+            raise InputError(f"{what}: no loop {', '.join(map(str, missing))} on this mesh")
+        return ids
 
-        return PlanParams(start=tuple(self.query_one("#start", SelectionList).selected),
-                          end=tuple(self.query_one("#end", SelectionList).selected),
-                          course_height=num("course"), wale_width=num("wale"),
-                          scale=num("scale"))
+    def _show(self, wid: str, message: str) -> None:
+        label = self.query_one(f"#{wid}", Label)
+        label.update(message)
+        label.set_class(bool(message), "-shown")
+
+    def params(self) -> PlanParams:
+        """The parameters as typed; every bad field shows its message and the first one is
+        raised (an InputError) so nothing runs on a bad value."""
+        errors: list[str] = []
+        for field in self.query(ParamField):
+            if message := field.validate_value():
+                errors.append(message)
+        known = {lp["id"] for lp in (self.facts or {}).get("loops", [])}
+        loops: dict[str, tuple[int, ...]] = {}
+        for wid in ("start", "end"):
+            try:
+                loops[wid] = self._loops(wid, known)
+                self._show(f"{wid}-error", "")
+            except InputError as exc:
+                self._show(f"{wid}-error", str(exc))
+                errors.append(str(exc))
+        if not errors and set(loops["start"]) & set(loops["end"]):
+            both = sorted(set(loops["start"]) & set(loops["end"]))
+            message = f"end loops: loop {', '.join(map(str, both))} is also a start loop"
+            self._show("end-error", message)
+            errors.append(message)
+        strategy = self.query_one("#strategy", Select).value
+        auto_pair = self.query_one("#auto-pair", Checkbox).value
+        message = ("auto-pair: pairs singular faces for S1; choose strategy S1 or untick it"
+                   if auto_pair and strategy != "s1" else "")
+        self._show("choice-error", message)
+        if message:
+            errors.append(message)
+        if errors:
+            raise InputError(errors[0])
+        num = {wid: float(self.query_one(f"#{wid}", Input).value) for _l, _v, wid in
+               self.NUMBERS}
+        return PlanParams(start=loops["start"], end=loops["end"], course_height=num["course"],
+                          wale_width=num["wale"], scale=num["scale"], strategy=str(strategy),
+                          auto_pair=bool(auto_pair),
+                          pair_source=str(self.query_one("#pair-source", Select).value))
 
     @on(Button.Pressed, "#run")
     def run_planner(self) -> None:
