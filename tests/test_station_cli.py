@@ -9,7 +9,12 @@ import pytest
 from drivers.shima import decode_dat
 from station import exit_codes
 from station.cli import main
+from station.config import StationConfig
 from station.data import DEMO_MESH
+from station.queue import JobQueue
+from station.session_link import open_machine
+from station.stages import InlinePlanRunner, plan_job
+from station.worker import Worker, WorkerOptions
 
 
 @pytest.fixture
@@ -135,3 +140,49 @@ def test_worker_stops_cleanly_on_sigterm_with_exit_130(root, tmp_path):
     assert "worker stopped (signal SIGTERM)" in out
     _, status = JobQueue(root).machine_status()
     assert status["stage"] == "stopped"
+
+
+@pytest.mark.integration
+def test_queued_auto_pair_job_is_planned_with_auto_pair_and_knits(root, capsys):
+    assert q(root, "add", str(DEMO_MESH), "--name", "paired", "--auto-pair",
+             "--pair-source", "s2") == 0
+    capsys.readouterr()
+    assert q(root, "list", "--json") == 0
+    [job] = json.loads(capsys.readouterr().out)["jobs"]
+    assert job["params"]["auto_pair"] is True and job["params"]["pair_source"] == "s2"
+    seen = []
+
+    def plan(request, progress):
+        seen.append(request.params)
+        return plan_job(request, progress)
+
+    cfg = StationConfig(data_root=root, sim_speed=0)
+    with JobQueue(root) as queue:
+        worker = Worker(queue, plan=plan, runner=InlinePlanRunner(),
+                        connect=lambda: open_machine(cfg),
+                        options=WorkerOptions(exit_when_empty=True, poll_seconds=0.01,
+                                              status_interval=0.0))
+        assert worker.run().done == [1]
+        folder = queue.folder(queue.get(1))
+    [params] = seen
+    assert params.auto_pair and params.pair_source == "s2" and params.strategy == "s1"
+    report = json.loads((folder / "report.json").read_text())
+    pairs = report["extra"]["auto_pair"]
+    assert pairs["source"] == "s2" and len(pairs["pairs"]) > 0  # the plan really auto-paired
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--auto-pair", "--strategy", "s2"], "use it with --strategy s1"),
+])
+def test_queue_add_refuses_auto_pair_without_s1(root, mesh, capsys, args, message):
+    assert q(root, "add", str(mesh), *args) == exit_codes.BAD_INPUT
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+    assert q(root, "list", "--json") == 0
+    assert json.loads(capsys.readouterr().out)["jobs"] == []  # nothing was queued
+
+
+def test_queue_add_pair_source_must_be_known(root, mesh):
+    with pytest.raises(SystemExit) as info:
+        q(root, "add", str(mesh), "--auto-pair", "--pair-source", "magic")
+    assert info.value.code == 2

@@ -10,7 +10,16 @@ from pathlib import Path
 
 import pytest
 from test_worker_real import encode_sample_tube
-from textual.widgets import Button, DataTable, Input, Label, SelectionList, Static
+from textual.widgets import (
+    Button,
+    Checkbox,
+    DataTable,
+    Input,
+    Label,
+    Select,
+    SelectionList,
+    Static,
+)
 
 from planner.pipeline import PlanParams
 from simulators.faults import FaultPlan
@@ -259,3 +268,30 @@ async def test_job_progress_widget_draws_knitting_status(tmp_path, mesh):
         assert text_of(app.screen.query_one("#job-detail", Label)) == \
             "course 12 of 48   ETA 0:01:15"
         assert app.screen.query_one("#course-bar").progress == 12
+
+
+async def test_add_job_dialog_carries_auto_pair_and_shows_bad_values(tmp_path, mesh):
+    app = make_app(tmp_path)
+    async with app.run_test(size=SIZE) as pilot:
+        await pilot.press("2", "a")
+        app.screen.query_one("#path", Input).value = str(mesh)
+        await pilot.click("#choose")
+        await pilot.pause()
+        dialog = app.screen
+        assert isinstance(dialog, AddJobDialog)
+        dialog.query_one("#course", Input).value = "0"
+        await pilot.pause()
+        assert "Course height (mm): 0 must be a positive number" in text_of(
+            dialog.query_one("#course-error", Label))
+        await pilot.click("#add")
+        await pilot.pause()
+        assert app.queue.jobs() == [] and "Course height" in text_of(
+            dialog.query_one("#error", Label))
+        dialog.query_one("#course", Input).value = "3"
+        dialog.query_one("#auto-pair", Checkbox).value = True
+        dialog.query_one("#pair-source", Select).value = "knoppel"
+        await pilot.click("#add")
+        await pilot.pause()
+        [job] = app.queue.jobs()
+        assert job.params.auto_pair and job.params.pair_source == "knoppel"
+        assert job.params.course_height == 3.0 and job.params.strategy == "s1"

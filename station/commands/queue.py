@@ -14,7 +14,7 @@ import json
 import time
 from dataclasses import asdict
 
-from planner.pipeline import STRATEGIES, PlanParams
+from planner.pipeline import PAIR_SOURCES, STRATEGIES, PlanParams
 from station import exit_codes
 from station.commands.plan import loop_list, positive
 from station.config import add_config_arguments, config_from_args
@@ -42,13 +42,20 @@ def add_plan_arguments(p: argparse.ArgumentParser) -> None:
                    help="multiply mesh coordinates by S to get mm (default 1)")
     p.add_argument("--constraints", metavar="FILE", help="constraints file (copied into the job)")
     p.add_argument("--strategy", choices=STRATEGIES, default="s1", help="planner strategy")
+    p.add_argument("--auto-pair", action="store_true",
+                   help="with --strategy s1: take singular faces from --pair-source and pair "
+                        "them automatically (as knit-station plan --auto-pair)")
+    p.add_argument("--pair-source", choices=PAIR_SOURCES, default="s2",
+                   help="where --auto-pair finds singular faces: s2 (helix-free S2 first) or "
+                        "knoppel (default s2)")
 
 
 def params_from_args(args: argparse.Namespace) -> PlanParams:
     end = args.end if args.end is not None else (() if args.end_vertex is not None else (1,))
     return PlanParams(start=args.start, end=end, end_vertex=args.end_vertex,
                       course_height=args.course_height, wale_width=args.wale_width,
-                      scale=args.scale, constraints=args.constraints, strategy=args.strategy)
+                      scale=args.scale, constraints=args.constraints, strategy=args.strategy,
+                      auto_pair=args.auto_pair, pair_source=args.pair_source)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
