@@ -21,11 +21,11 @@ TOML layout (all keys optional; unknown keys are an error, so a typo is not sile
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 from planner.errors import ProfileError
+from planner.tomlio import read_toml
 
 SWG_CARRIERS = tuple(str(c) for c in range(1, 11))
 
@@ -111,11 +111,5 @@ def load_profile(path: str | Path | None) -> MachineProfile:
     """Read a profile TOML file; ``None`` gives the default SWG091N2 profile."""
     if path is None:
         return MachineProfile()
-    p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ProfileError(f"{p}: cannot read machine profile: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ProfileError(f"{p}: not valid TOML: {exc}") from None
-    return profile_from_dict(data, source=str(p))
+    return profile_from_dict(read_toml(path, ProfileError, "machine profile"),
+                             source=str(Path(path)))

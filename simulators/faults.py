@@ -19,11 +19,11 @@ TOML layout (every key optional; unknown keys are an error)::
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
 
 from planner.errors import InputError
+from planner.tomlio import read_toml
 
 
 class FaultConfigError(InputError):
@@ -83,14 +83,8 @@ def faults_from_dict(data: dict, source: str = "faults") -> FaultPlan:
 
 
 def load_faults(path: str | Path) -> FaultPlan:
-    p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise FaultConfigError(f"{p}: cannot read fault file: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise FaultConfigError(f"{p}: not valid TOML: {exc}") from None
-    return faults_from_dict(data, source=str(p))
+    return faults_from_dict(read_toml(path, FaultConfigError, "fault file"),
+                            source=str(Path(path)))
 
 
 def with_overrides(plan: FaultPlan, **overrides: object) -> FaultPlan:

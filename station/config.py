@@ -21,11 +21,11 @@ defaults below. ``$KNIT_STATION_HOME`` overrides the default data root.
 from __future__ import annotations
 
 import os
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 from planner.errors import InputError
+from planner.tomlio import read_toml
 
 
 class ConfigError(InputError):
@@ -123,13 +123,7 @@ def load_config(path: str | Path | None = None) -> StationConfig:
         if explicit:
             raise ConfigError(f"{p}: no such config file")
         return config_from_dict({}, "defaults")
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read config: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: not valid TOML: {exc}") from None
-    return config_from_dict(data, str(p))
+    return config_from_dict(read_toml(p, ConfigError, "config"), str(p))
 
 
 def add_config_arguments(parser) -> None:

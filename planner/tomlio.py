@@ -1,0 +1,29 @@
+"""Read a TOML file into a dict, with the one error wording every reader shares.
+
+``read_toml(path, ProfileError, "machine profile")`` names the file first, then either
+``cannot read machine profile: <reason>`` (missing, a directory, no permission, not UTF-8) or
+``not valid TOML: <parser message with line and column>``, raised as the caller's error class
+so each area keeps its own exit code.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+from planner.errors import KnitStationError
+
+
+def read_toml(path: str | Path, error_cls: type[KnitStationError], what: str) -> dict:
+    """The parsed table of ``path``; raises ``error_cls`` with the file and reason named."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise error_cls(f"{p}: cannot read {what}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise error_cls(f"{p}: cannot read {what}: not UTF-8 text (byte {exc.start})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error_cls(f"{p}: not valid TOML: {exc}") from None
