@@ -9,9 +9,14 @@ for the operator. Interrupted jobs are never resumed automatically: the operator
 Per job: ``queued -> planning`` (the stage runs in a child process) ``-> planned``; then wait
 for the machine to be idle, ``-> transferring`` (retried up to ``transfer_retries`` times)
 ``-> ready -> knitting`` (the last confirmed course is written back as it goes) ``-> done``, or
-``-> planned`` again for the next copy. A machine fault fails the job with its course and
-pauses the queue. Every step is a compare-and-set in the queue, so an operator's cancel from
-another process is noticed at the next step (and stops knitting at the next course).
+``-> planned`` again for the next copy. While a job knits, the next queued job is planned
+ahead in a background thread (its own child process, ``WorkerOptions.plan_ahead``): it is
+claimed by the same ``queued -> planning`` compare-and-set, so it is planned once, and the loop
+waits for that plan before choosing its next job, so queue order holds. A kill -9 leaves it
+``planning``, which start-up recovery turns into ``interrupted`` like any held job. A machine
+fault fails the job with its course and pauses the queue. Every step is a compare-and-set in
+the queue, so an operator's cancel from another process is noticed at the next step (and stops
+knitting at the next course).
 
 ``request_stop`` (called from SIGTERM/SIGINT handlers) stops at the next safe point: planning
 is killed and the job goes back to ``queued``; a transfer is abandoned (``planned``); knitting
@@ -50,6 +55,7 @@ class WorkerOptions:
     unattended: bool = False
     exit_when_empty: bool = False  # return once nothing is runnable (demo, scripts, tests)
     status_interval: float = 0.25  # at most this often a progress write to the database
+    plan_ahead: bool = True  # plan the next queued job while the current one knits
 
 
 @dataclass
@@ -84,6 +90,9 @@ class Worker:
         self._lock_file = None
         self._status: dict = {"pid": os.getpid(), "job": None, "stage": "starting"}
         self._last_publish = 0.0
+        self._ahead: threading.Thread | None = None  # planning the next job while one knits
+        self._ahead_ended: list[tuple[int, JobState]] = []  # (job id, end) for the summary
+        self._ahead_status: dict | None = None  # its progress, merged into the status
 
     # -- control ------------------------------------------------------------------------------
 
@@ -140,6 +149,9 @@ class Worker:
             self._loop(summary)
             summary.paused = self.queue.pause_reason if self.queue.paused else ""
         finally:
+            if self._ahead is not None and self._ahead.is_alive():
+                self.request_stop("worker stopping")  # kills the look-ahead planning child
+            self._join_ahead(summary)
             self._set_status(stage="stopped", job=None, force=True)
             if self._link is not None:
                 try:
@@ -152,6 +164,7 @@ class Worker:
 
     def _loop(self, summary: WorkerSummary) -> None:
         while True:
+            self._join_ahead(summary)  # the next job's plan first, so queue order holds
             if self._stop.is_set():
                 summary.stopped = self._stop_reason
                 summary.signalled = True
@@ -183,21 +196,64 @@ class Worker:
 
     # -- planning -----------------------------------------------------------------------------
 
-    def _plan_job(self, job: Job) -> JobState:
+    def _start_ahead(self, current: Job) -> None:
+        """Plan the first queued job (not ``current``) in a thread while ``current`` knits."""
+        if not self.options.plan_ahead or self._stop.is_set() or self.queue.paused:
+            return
+        nxt = next((j for j in self.queue.jobs((S.QUEUED,)) if j.id != current.id), None)
+        if nxt is None:
+            return
+
+        def plan() -> None:
+            try:
+                end = self._plan_job(nxt, ahead=True)
+            except JobStateError as exc:  # cancelled or taken between the look and the claim
+                self.queue.log("worker", f"job {nxt.id}: not planned ahead: {exc}",
+                               job_id=nxt.id)
+                return
+            except Exception as exc:  # noqa: BLE001 - a thread must not die silently
+                self.queue.log("worker", f"job {nxt.id}: planning ahead failed: {exc!r}",
+                               level="error", job_id=nxt.id)
+                return
+            finally:
+                self._ahead_status = None
+            self._ahead_ended.append((nxt.id, end))
+
+        self._ahead = threading.Thread(target=plan, name=f"plan-ahead-{nxt.id}", daemon=True)
+        self._ahead.start()
+
+    def _join_ahead(self, summary: WorkerSummary) -> None:
+        if self._ahead is not None:
+            self._ahead.join()
+            self._ahead = None
+        while self._ahead_ended:
+            job_id, end = self._ahead_ended.pop(0)
+            if end is S.FAILED:
+                summary.failed.append(job_id)
+
+    def _plan_job(self, job: Job, ahead: bool = False) -> JobState:
+        """Plan ``job``; ``ahead``: in the look-ahead thread, so the status and the console
+        stay the knitting job's and this plan's progress goes to ``status["plan_ahead"]``."""
         job = self.queue.transition(job.id, S.PLANNING, f"planning (worker {os.getpid()})",
                                     expect=S.QUEUED)
         folder = self.queue.folder(job)
         request = PlanRequest(folder=folder, mesh=folder / job.mesh, params=job.params,
                               profile=folder / job.profile if job.profile else None,
                               job_name=job.name)
-        self._set_status(stage="planning", job=job, force=True)
-        self.queue.log("worker", f"job {job.id} {job.name}: planning", job_id=job.id)
+        if not ahead:
+            self._set_status(stage="planning", job=job, force=True)
+        self.queue.log("worker", f"job {job.id} {job.name}: planning"
+                       + (" ahead, while another job knits" if ahead else ""), job_id=job.id)
         last_stage = [""]
 
         def progress(stage: str, fraction: float | None, message: str) -> None:
             if stage != last_stage[0]:
                 last_stage[0] = stage
                 self.queue.log("planner", f"job {job.id}: {stage}: {message}", job_id=job.id)
+            if ahead:
+                self._ahead_status = {"job": {"id": job.id, "name": job.name},
+                                      "plan_stage": stage, "fraction": fraction}
+                return
             self._set_status(stage="planning", job=job, plan_stage=stage, fraction=fraction,
                              message=message)
             self._progress(stage, fraction, message)
@@ -287,6 +343,7 @@ class Worker:
         job = self.queue.transition(job.id, S.KNITTING, f"knitting from course {start}"
                                     if start else "knitting", expect=S.READY,
                                     last_course=start)
+        self._start_ahead(job)
         return self._follow(link, job, name)
 
     def _transfer(self, link: MachineLink, job: Job, name: str, data: bytes) -> None:
@@ -397,6 +454,9 @@ class Worker:
         now = self._clock()
         status = {"pid": os.getpid(), "stage": stage, "paused": self.queue.paused,
                   "job": None if job is None else {"id": job.id, "name": job.name}, **extra}
+        ahead = self._ahead_status
+        if ahead is not None:
+            status["plan_ahead"] = ahead
         link = link or self._link
         if link is not None:
             snap: LinkSnapshot = link.snapshot()

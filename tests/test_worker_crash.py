@@ -10,6 +10,7 @@ import sys
 import textwrap
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 from test_worker_flow import ScriptedLink, make_worker
@@ -30,19 +31,23 @@ _WORKER = textwrap.dedent("""
     from station.stages import ProcessPlanRunner
     from station.worker import Worker, WorkerOptions
     root, stage = Path(sys.argv[1]), sys.argv[2]
-    os.environ["KS_TEST_PLAN_DELAY"] = "60" if stage == "planning" else "0"
+    ahead = stage == "planning-ahead"  # first knits while second is planned ahead
+    os.environ["KS_TEST_PLAN_DELAY"] = "60" if stage in ("planning", "planning-ahead") else "0"
+    if ahead:
+        os.environ["KS_TEST_PLAN_DELAY_ONLY"] = "second"
     link = ScriptedLink(root / "knits.log", upload_delay=60 if stage == "transferring" else 0,
-                        course_delay=60 if stage == "knitting" else 0)
+                        course_delay=60 if stage in ("knitting", "planning-ahead") else 0)
     if stage == "planned":
         link.state = "knitting"  # machine busy: the worker waits with the job planned
     Worker(JobQueue(root), plan=recorded_plan, connect=lambda: link,
            runner=ProcessPlanRunner(start_method="fork"),
-           options=WorkerOptions(poll_seconds=0.01, unattended=True)).run()
+           options=WorkerOptions(poll_seconds=0.01, unattended=True, plan_ahead=ahead)).run()
 """)
 
 
-@pytest.mark.parametrize("stage", ["planning", "planned", "transferring", "knitting"])
-def test_kill_9_at_each_stage(tmp_path, stage):
+def kill_worker_when(tmp_path, stage, reached) -> tuple[Path, int, int]:
+    """Queue jobs first and second, start the worker script, kill -9 it (and its planning
+    child) once ``reached(queue, first, second)`` holds; returns (root, first id, second id)."""
     root = tmp_path / "data"
     mesh = tmp_path / "m.obj"
     mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
@@ -56,8 +61,7 @@ def test_kill_9_at_each_stage(tmp_path, stage):
     try:
         with JobQueue(root) as q:
             deadline = time.monotonic() + 30
-            target = S(stage)
-            while q.get(first.id).state is not target:
+            while not reached(q, first.id, second.id):
                 assert proc.poll() is None, "worker exited early"
                 assert time.monotonic() < deadline, f"never reached {stage}"
                 time.sleep(0.02)
@@ -68,6 +72,14 @@ def test_kill_9_at_each_stage(tmp_path, stage):
     deadline = time.monotonic() + 10  # a forked child shares the lock until it is reaped
     while data_root_lock_holder(root) is not None and time.monotonic() < deadline:
         time.sleep(0.02)
+    return root, first.id, second.id
+
+
+@pytest.mark.parametrize("stage", ["planning", "planned", "transferring", "knitting"])
+def test_kill_9_at_each_stage(tmp_path, stage):
+    root, first_id, second_id = kill_worker_when(
+        tmp_path, stage, lambda q, a, b: q.get(a).state is S(stage))
+    first, second = SimpleNamespace(id=first_id), SimpleNamespace(id=second_id)
 
     with JobQueue(root) as q:
         link = ScriptedLink(tmp_path / "knits.log")
@@ -90,3 +102,26 @@ def test_kill_9_at_each_stage(tmp_path, stage):
     plans = (root / "plans.log").read_text().split()
     assert sorted(plans) == ["first", "second"]  # each planned once (a killed plan left no mark)
     assert not (root / "knits.log").exists()  # the killed worker's link never finished a job
+
+
+def test_kill_9_while_the_next_job_is_planned_ahead(tmp_path):
+    """first knits, second is planning in the look-ahead thread: both are held, both become
+    interrupted, and after retry each is knitted once: first from its kept .dat, second planned
+    again from scratch (the killed plan left no mark), so each was planned exactly once."""
+    root, first, second = kill_worker_when(
+        tmp_path, "planning-ahead",
+        lambda q, a, b: q.get(a).state is S.KNITTING and q.get(b).state is S.PLANNING)
+    with JobQueue(root) as q:
+        link = ScriptedLink(tmp_path / "knits.log")
+        summary = make_worker(q, link).run()
+        assert sorted(summary.recovered) == [first, second] and summary.done == []
+        assert "was knitting" in q.get(first).reason and "was planning" in q.get(second).reason
+        assert (root / "plans.log").read_text().split() == ["first"]  # second's plan was killed
+        for job_id in (first, second):
+            q.retry(job_id)
+        q.resume()
+        summary = make_worker(q, link).run()
+        assert summary.done == [first, second]
+    knitted = sorted(filter(None, (tmp_path / "knits.log").read_text().split("\n")))
+    assert knitted == [f"knitted job{first:05d}.dat", f"knitted job{second:05d}.dat"]
+    assert (root / "plans.log").read_text().split() == ["first", "second"]

@@ -24,7 +24,9 @@ COURSES = 5
 
 def recorded_plan(request, progress):
     """Stand-in plan stage: writes a .dat-named file and notes the call in plans.log."""
-    delay = float(os.environ.get("KS_TEST_PLAN_DELAY", "0"))
+    only = os.environ.get("KS_TEST_PLAN_DELAY_ONLY")  # delay just this job's plan
+    delay = float(os.environ.get("KS_TEST_PLAN_DELAY", "0")) if only in (None,
+                                                                        request.job_name) else 0
     progress("plan", 0.0, "start")
     time.sleep(delay)
     if "bad" in request.job_name:
@@ -259,3 +261,56 @@ def test_start_up_recovery_pauses_unless_unattended(q, mesh, tmp_path):
     summary = make_worker(q, ScriptedLink(tmp_path / "k"), unattended=True).run()
     assert summary.done == [waiting.id]
     assert q.get(crashed.id).state is S.INTERRUPTED  # never resumed without the operator
+
+
+def test_next_job_is_planned_while_the_current_one_knits_and_only_once(q, mesh, tmp_path):
+    link = ScriptedLink(tmp_path / "knits.log", course_delay=0.05)
+    a, b, c = q.add(mesh, name="a"), q.add(mesh, name="b"), q.add(mesh, name="c")
+    summary = make_worker(q, link).run()
+    assert summary.done == [a.id, b.id, c.id] and summary.failed == []
+
+    def at(job_id, state):
+        return next(h.at for h in q.history(job_id) if h.new is state)
+
+    # b was planned while a knitted, c while b knitted: planning overlapped knitting
+    assert at(a.id, S.KNITTING) <= at(b.id, S.PLANNING) <= at(b.id, S.PLANNED) <= at(a.id,
+                                                                                    S.DONE)
+    assert at(b.id, S.KNITTING) <= at(c.id, S.PLANNED) <= at(b.id, S.DONE)
+    assert (tmp_path / "data" / "plans.log").read_text().split() == ["a", "b", "c"]
+    assert link.uploads == [f"job{j.id:05d}.dat" for j in (a, b, c)]  # queue order kept
+    for job in (b, c):
+        assert [h.new.value for h in q.history(job.id)] == [
+            "queued", "planning", "planned", "transferring", "ready", "knitting", "done"]
+
+
+def test_without_plan_ahead_planning_waits_for_the_knitting(q, mesh, tmp_path):
+    link = ScriptedLink(tmp_path / "knits.log")
+    a, b = q.add(mesh, name="a"), q.add(mesh, name="b")
+    make_worker(q, link, plan_ahead=False).run()
+    b_planning = next(h.at for h in q.history(b.id) if h.new is S.PLANNING)
+    assert b_planning >= next(h.at for h in q.history(a.id) if h.new is S.DONE)
+
+
+def test_a_failing_plan_ahead_fails_that_job_and_the_current_one_still_knits(q, mesh,
+                                                                              tmp_path):
+    link = ScriptedLink(tmp_path / "knits.log", course_delay=0.02)
+    a, bad = q.add(mesh, name="a"), q.add(mesh, name="bad-ahead")
+    summary = make_worker(q, link).run()
+    assert summary.done == [a.id] and summary.failed == [bad.id]
+    assert q.get(bad.id).state is S.FAILED and "stand-in refuses" in q.get(bad.id).reason
+    assert next(h.at for h in q.history(bad.id) if h.new is S.FAILED) <= next(
+        h.at for h in q.history(a.id) if h.new is S.DONE)
+
+
+def test_a_job_cancelled_before_its_plan_ahead_is_not_planned(q, mesh, tmp_path):
+    a, b = q.add(mesh, name="a"), q.add(mesh, name="b")
+
+    class CancelOnUpload(ScriptedLink):
+        def upload(self, name, data, on_progress):
+            q.cancel(b.id)  # the operator cancels b while a goes to the machine
+            return super().upload(name, data, on_progress)
+
+    link = CancelOnUpload(tmp_path / "knits.log")
+    summary = make_worker(q, link).run()
+    assert summary.done == [a.id] and q.get(b.id).state is S.CANCELLED
+    assert (tmp_path / "data" / "plans.log").read_text().split() == ["a"]

@@ -77,7 +77,10 @@ def test_yarn_break_fails_the_job_at_its_course_pauses_and_resumes_from_it(tmp_p
         assert summary.failed == [job.id] and failed.state is S.FAILED
         assert failed.last_course == 4 and "course 4" in failed.reason
         assert q.paused and "course 4" in q.pause_reason
-        assert q.get(waiting.id).state is S.QUEUED  # the queue stopped behind the fault
+        # the queue stopped behind the fault: waiting was planned ahead while job knitted, but
+        # never went to the machine
+        assert q.get(waiting.id).state is S.PLANNED
+        assert S.TRANSFERRING not in [h.new for h in q.history(waiting.id)]
         q.retry(job.id, from_course=4)
         q.resume()
         summary = run_worker(q)
