@@ -175,7 +175,9 @@ async def test_machine_fault_shows_pauses_and_retry_from_the_course(tmp_path, me
         assert str(app.screen.query_one("#toggle-pause", Button).label) == "Resume queue"
         await pilot.press("2")
         assert "PAUSED" in text_of(app.screen.query_one("#queue-state", Label))
-        assert app.queue.get(other.id).state is S.QUEUED
+        # planned ahead while tube knitted, but held back from the machine by the pause
+        assert app.queue.get(other.id).state is S.PLANNED
+        assert S.TRANSFERRING not in [h.new for h in app.queue.history(other.id)]
         await pilot.press("r")
         assert isinstance(app.screen, RetryDialog)
         assert app.screen.query_one("#course", Input).value == "3"
