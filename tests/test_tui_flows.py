@@ -31,6 +31,7 @@ from station.session_link import open_machine
 from station.stages import InlinePlanRunner
 from station.tui.app import KnitStationApp
 from station.tui.screens.dialogs import AddJobDialog, ConfirmDialog, FilePickerDialog, RetryDialog
+from station.tui.snapshot import Snapshot
 from station.tui.widgets.job_progress import JobProgress
 from station.tui.widgets.machine_panel import MachinePanel, SimulationBanner
 from station.worker import Worker, WorkerOptions
@@ -261,7 +262,6 @@ async def test_job_progress_widget_draws_knitting_status(tmp_path, mesh):
     for s in (S.PLANNING, S.PLANNED, S.TRANSFERRING, S.READY, S.KNITTING):
         app.queue.transition(job.id, s, "test")
     async with app.run_test(size=SIZE) as pilot:
-        from station.tui.snapshot import Snapshot
         snap = Snapshot(jobs=tuple(app.queue.jobs()), worker_pid=1,
                         status={"stage": "knitting", "job": {"id": job.id},
                                 "course": 12, "courses": 48, "eta": 75.0})
@@ -297,3 +297,16 @@ async def test_add_job_dialog_carries_auto_pair_and_shows_bad_values(tmp_path, m
         [job] = app.queue.jobs()
         assert job.params.auto_pair and job.params.pair_source == "knoppel"
         assert job.params.course_height == 3.0 and job.params.strategy == "s1"
+
+
+async def test_machine_panel_shows_the_job_planned_ahead(tmp_path):
+    app = make_app(tmp_path)
+    async with app.run_test(size=SIZE):
+        panel = app.screen.query_one(MachinePanel)
+        status = {"stage": "knitting", "job": {"id": 1, "name": "a"},
+                  "plan_ahead": {"job": {"id": 2, "name": "sock"}, "plan_stage": "trace",
+                                 "fraction": 0.5}}
+        panel.show(Snapshot(worker_pid=123, status=status), "sim")
+        assert "next     planning job 2 sock: trace 50%" in text_of(panel)
+        panel.show(Snapshot(worker_pid=None, status=status), "sim")  # a stale status
+        assert "planning job" not in text_of(panel)

@@ -43,4 +43,10 @@ class MachinePanel(Static):
         if link.get("model"):
             lines.append(f"machine  {link['model']}  firmware {link.get('firmware', '?')}")
         lines += [f"worker   {worker}", f"queue    {queue}"]
+        ahead = snap.status.get("plan_ahead") if snap.worker_pid is not None else None
+        if ahead:  # the worker plans the next job while this one knits
+            job, frac = ahead.get("job") or {}, ahead.get("fraction")
+            pct = "" if frac is None else f" {100 * frac:.0f}%"
+            lines.append(f"next     planning job {job.get('id', '?')} {job.get('name', '')}: "
+                         f"{ahead.get('plan_stage', '')}{pct}")
         self.update("\n".join(lines))
