@@ -56,6 +56,13 @@ class PlanError(KnitStationError):
     """The plan ran but its result cannot be used (not integral, not knittable)."""
 
 
+class NotKnittableError(PlanError):
+    """The traced knit graph fails the knittability check (e.g. a helix). The cure lies in the
+    user's choices (constraints, periods, strategy), so it exits like bad input."""
+
+    exit_code = 3
+
+
 @dataclass(frozen=True)
 class PlanParams:
     """What ``knit-station plan`` takes besides the mesh and the output folder.
@@ -372,9 +379,14 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
         report.extra["check"] = chk.to_dict()
     if not chk.ok:
         report.skipped["schedule"] = "the knit graph is not knittable"
-        raise PlanError("the knit graph is not knittable: " + "; ".join(chk.lines(limit=5))
-                        + " (see report.json; helices need level-set or helix-elimination "
-                        "constraints, or --strategy s2)")
+        if params.strategy == "s2":
+            hint = ("S2 stopped with helices left: try a coarser --course-height/--wale-width, "
+                    "another --end loop or vertex, or add helix-elimination constraints")
+        else:
+            hint = ("helices need level-set or helix-elimination constraints, --auto-pair, or "
+                    "--strategy s2")
+        raise NotKnittableError("the knit graph is not knittable: " + "; ".join(chk.lines(limit=5))
+                        + f" (see report.json; {hint})")
     from planner.knitout import write_knitout
     from planner.profile import load_profile
     from planner.schedule import schedule_knitgraph

@@ -262,3 +262,23 @@ def test_cli_mesh_json(tube, capsys):
         assert lp["centroid"] == pytest.approx(list(2 * ref.centroid))
     assert main(["mesh", str(obj)]) == 0
     assert "loop 1:" in capsys.readouterr().out
+
+
+def test_helical_plan_is_refused_with_a_hint_for_the_strategy(tube, tmp_path, capsys):
+    """An offset +1/−1 course pair with nothing joining it (paper Fig. 6 left) traces to a
+    helix: S1 is refused (exit 3) naming the helix and pointing at the ways out."""
+    _, obj, mesh = tube
+    a, b = 2 * (3 * 16 + 0), 2 * (9 * 16 + 8)  # ring 3 at angle 0, ring 9 at angle π
+    cons = tmp_path / "c.toml"
+    cons.write_text(FIG6.split("[[level_set]]")[0].format(a=a, b=b))
+    out = tmp_path / "out"
+    code = main(["plan", str(obj), "--start", "0", "--end", "1", "--course-height", "2.5",
+                 "--wale-width", "3", "--constraints", str(cons), "--no-render",
+                 "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 3, err
+    assert "not knittable" in err and "helix" in err
+    assert "--strategy s2" in err and "--auto-pair" in err
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["extra"]["check"]["ok"] is False
+    assert not (out / "program.k").exists()
