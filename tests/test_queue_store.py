@@ -20,19 +20,6 @@ ROOT = Path(__file__).resolve().parents[1]
 S = JobState
 
 
-@pytest.fixture
-def mesh(tmp_path) -> Path:
-    p = tmp_path / "tube.obj"
-    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
-    return p
-
-
-@pytest.fixture
-def q(tmp_path):
-    with JobQueue(tmp_path / "data") as queue:
-        yield queue
-
-
 def test_add_copies_mesh_into_its_own_folder(q, mesh):
     job = q.add(mesh, name="sleeve", copies=2)
     assert job.state is S.QUEUED and job.copies == 2 and job.folder == f"{job.id:05d}-sleeve"

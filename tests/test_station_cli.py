@@ -22,13 +22,6 @@ def root(tmp_path):
     return tmp_path / "data"
 
 
-@pytest.fixture
-def mesh(tmp_path):
-    p = tmp_path / "tube.obj"
-    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
-    return p
-
-
 def q(root, *args):
     return main(["queue", "--data-root", str(root), *args])
 

@@ -6,7 +6,6 @@ screen mesh facts, log screen."""
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import pytest
 from test_worker_real import encode_sample_tube
@@ -38,13 +37,6 @@ from station.worker import Worker, WorkerOptions
 
 S = JobState
 SIZE = (110, 34)
-
-
-@pytest.fixture
-def mesh(tmp_path) -> Path:
-    p = tmp_path / "tube.obj"
-    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
-    return p
 
 
 def make_app(tmp_path, faults: FaultPlan | None = None, sim_speed: float = 0.0):

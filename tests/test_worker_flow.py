@@ -95,19 +95,6 @@ class ScriptedLink:
         pass
 
 
-@pytest.fixture
-def mesh(tmp_path) -> Path:
-    p = tmp_path / "m.obj"
-    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
-    return p
-
-
-@pytest.fixture
-def q(tmp_path):
-    with JobQueue(tmp_path / "data") as queue:
-        yield queue
-
-
 def make_worker(q, link, **opts):
     opts.setdefault("exit_when_empty", True)
     opts.setdefault("poll_seconds", 0.01)

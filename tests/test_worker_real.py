@@ -7,8 +7,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
-
 from drivers.shima import encode_dat
 from planner.knitout import parse_knitout
 from planner.profile import MachineProfile
@@ -33,13 +31,6 @@ def encode_sample_tube(request, progress):
     (request.folder / "program.dat").write_bytes(encode_dat(program, MachineProfile()))
     return PlanOutcome(artefacts={"program": "program.k", "dat": "program.dat"},
                        total_courses=course_count(split_passes(program)))
-
-
-@pytest.fixture
-def mesh(tmp_path) -> Path:
-    p = tmp_path / "m.obj"
-    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
-    return p
 
 
 def run_worker(q: JobQueue, faults: FaultPlan | None = None, store: Path | None = None):
