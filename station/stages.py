@@ -13,8 +13,11 @@ exception classes with keyword-only constructors do not survive pickling.
 
 from __future__ import annotations
 
+import ctypes
 import multiprocessing as mp
+import os
 import signal
+import sys
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -57,11 +60,30 @@ class PlanStopped(KnitStationError):
     """Planning was stopped on request before it finished (nothing was kept)."""
 
 
-def _child(stage: PlanStage, request: PlanRequest, conn) -> None:
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """A worker killed with SIGKILL cannot stop its planning child, which would go on writing
+    into a job folder the next worker has marked interrupted: on Linux ask the kernel to kill
+    this process when its parent dies, and exit if that already happened."""
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass  # no prctl in this libc: the parent-pid check below still catches a dead parent
+    if os.getppid() != parent_pid:
+        os._exit(1)
+
+
+def _child(stage: PlanStage, request: PlanRequest, conn, parent_pid: int | None = None
+           ) -> None:
     # A forked child inherits the worker's handlers: SIGTERM must kill it (that is how the
     # parent stops it) and Ctrl-C in the terminal is the parent's to handle.
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if parent_pid is not None:
+        _die_with_parent(parent_pid)
     def progress(name: str, fraction: float | None, message: str) -> None:
         conn.send(("progress", name, fraction, message))
 
@@ -87,7 +109,8 @@ class ProcessPlanRunner:
     def run(self, stage: PlanStage, request: PlanRequest, progress: Progress,
             should_stop: Callable[[], bool]) -> PlanOutcome:
         parent, child = self._ctx.Pipe(duplex=False)
-        proc = self._ctx.Process(target=_child, args=(stage, request, child), daemon=True,
+        proc = self._ctx.Process(target=_child, args=(stage, request, child, os.getpid()),
+                                 daemon=True,
                                  name="knit-station-plan")
         proc.start()
         child.close()
