@@ -1,0 +1,387 @@
+"""Relaxed knit-graph embedding: every node slides along its own course row (AutoKnit-style even
+sampling of each row) while the topology stays the traced one.
+
+Why: the traced rows carry the right number of stitches almost everywhere, but near an increase
+or decrease the wale level sets bend round the dislocation, so the course ∩ wale intersections
+are unevenly spaced along the row. The scheduler uses the topology only; the positions are an
+embedding, and a better one is a row sampled evenly.
+
+Conventions and choices:
+
+* **What moves.** Only positions: node i moves along its course polyline (the level set
+  ``α ≡ level (mod P_c)`` that the tracer put it on, ``TraceResult.node_course_line``), so it
+  stays on the surface and on its row's level set. Its coordinate is the arc length ``s_i``
+  along the polyline in the polyline's walking direction (``TraceResult.course_arc``, measured
+  as in ``arclength``: chords of each face piece's points). Links, ids, rows and slots are not
+  touched. Wale polylines are not followed: a relaxed node generally leaves its wale level set.
+* **Units.** The solve runs in units of the wale period ``P_w`` (the target of a course edge);
+  every figure reported (``slide``, ``max_slide``, ``mean_slide``) is in units of ``P_w``.
+* **Objective** (linear least squares in the arc positions, re-linearised ``iterations`` times
+  for the wale term, whose geometry depends on the positions):
+  - *even spacing* (weight ``course_weight``): every course edge (a, b) wants
+    ``s_b − s_a = g_row``. A closed row keeps its length L and its N nodes, so ``g = L / N``
+    (its closing edge wraps: ``s_first + L − s_last``). An open row (ending at short-row ends,
+    i.e. singular-face centres, or at the boundary) keeps its traced span from first to last
+    node: ``g = span / (N − 1)``; its end nodes are free to move like the others.
+  - *short wale edges* (weight ``wale_weight``): for a wale edge u → v the lateral offset
+    ``(x_v − x_u)·t`` along the mean unit row tangent ``t`` of u and v wants to be 0 (the
+    child sits above its parent; a decrease child sits between its two parents).
+  - *anchor* (weight ``anchor_weight``): ``s_i − s_i⁰`` wants 0 (fixes the free rotation of
+    closed rows and keeps the solve well posed).
+* **Hard constraints**, kept on every row by a per-row step back towards the previous iterate
+  (each row's constraints involve only its own nodes and hold at the traced positions, so the
+  largest step t ∈ [0, 1] that keeps them exists and is found in closed form):
+  order along the row (every gap stays ≥ ``min(its traced gap, min_gap · P_w)``, the closing
+  gap of a closed row included, so no node passes its neighbour) and, on open rows, the
+  polyline's ends (``s ≥ min(s⁰_first, end_margin · P_w)`` and the mirror at the far end).
+  ``rows_limited`` counts the rows whose step had to be shortened.
+* **Positions** are read back exactly on the polyline: the face piece segment holding arc s,
+  its face, the barycentric coordinates interpolated on that segment (so ≥ 0 up to rounding)
+  and the 3-D point; closed rows take s mod L.
+
+The course polylines are rebuilt from ``TraceResult.course`` with the tracer's own functions
+(``curves``, ``polylines``), which are deterministic; each polyline's orientation is recovered
+by matching the traced node positions, and a mismatch raises ``RelaxError`` (no silent guess).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import spsolve
+
+from planner.errors import KnitStationError
+from planner.knitgraph.graph import NONE, KnitGraph
+from planner.mesh.record import Mesh
+from planner.trace.curves import edge_crossings, face_pieces
+from planner.trace.polylines import chain_pieces
+from planner.trace.tracer import TraceResult
+
+MATCH_TOL = 1e-6  # × P_w: a traced node must lie this close to its rebuilt polyline
+
+
+class RelaxError(KnitStationError):
+    """The trace cannot be relaxed (its course polylines do not match its nodes)."""
+
+
+@dataclass
+class RelaxedEmbedding:
+    """Relaxed positions of a traced knit graph (same node ids and links)."""
+
+    positions: np.ndarray  # (n, 3)
+    node_faces: np.ndarray  # (n,) face holding each relaxed node
+    node_bary: np.ndarray  # (n, 3) barycentric coordinates in that face
+    course_arc: np.ndarray  # (n,) arc length along the course polyline (walking direction)
+    slide: np.ndarray  # (n,) |s − s⁰| / P_w
+    rows_limited: int  # rows whose step was shortened to keep order or ends
+    iterations: int
+    seconds: float
+
+    @property
+    def max_slide(self) -> float:
+        return float(self.slide.max()) if len(self.slide) else 0.0
+
+    @property
+    def mean_slide(self) -> float:
+        return float(self.slide.mean()) if len(self.slide) else 0.0
+
+    def graph(self, traced: KnitGraph) -> KnitGraph:
+        """``traced`` with the relaxed positions (links copied, not shared)."""
+        return KnitGraph(self.positions.copy(), traced.row_in.copy(), traced.row_out.copy(),
+                         traced.col_in.copy(), traced.col_out.copy())
+
+    def to_dict(self) -> dict:
+        return {"max_slide_P": self.max_slide, "mean_slide_P": self.mean_slide,
+                "moved_over_0.1P": int(np.sum(self.slide > 0.1)),
+                "rows_limited": self.rows_limited, "iterations": self.iterations,
+                "seconds": self.seconds}
+
+
+@dataclass
+class _Curves:
+    """Segments of all course polylines in walking order, concatenated polyline by polyline."""
+
+    face: np.ndarray  # (S,) face of each segment
+    b0: np.ndarray  # (S, 3) barycentric start
+    b1: np.ndarray  # (S, 3) barycentric end
+    p0: np.ndarray  # (S, 3) 3-D start
+    p1: np.ndarray  # (S, 3)
+    start: np.ndarray  # (S,) arc where the segment starts, along its polyline
+    length: np.ndarray  # (S,)
+    first: np.ndarray  # (L + 1,) first segment of each polyline
+    total: np.ndarray  # (L,) polyline length
+    base: np.ndarray  # (L,) running arc where each polyline starts (all polylines in a row)
+    flip: np.ndarray  # (L,) bool: the tracer walks this polyline the other way
+
+    def at(self, line: np.ndarray, s: np.ndarray
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(face, bary, 3-D point, unit tangent) at the tracer's arc ``s`` (within [0, L]) on
+        polylines ``line``, the tangent in the tracer's walking direction."""
+        f = self.flip[line]
+        face, b, p, tan = self.at_rebuilt(line, np.where(f, self.total[line] - s, s))
+        return face, b, p, np.where(f[:, None], -tan, tan)
+
+    def at_rebuilt(self, line: np.ndarray, s: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """As ``at`` for arcs in the rebuilt polylines' own walking direction."""
+        lo, hi = self.first[line], self.first[line + 1] - 1
+        # arcs restart at 0 on every polyline: search the global running arc instead
+        gstart = self.start + self.base[np.repeat(np.arange(len(self.total)),
+                                                  np.diff(self.first))]
+        j = np.searchsorted(gstart, self.base[line] + s, side="right") - 1
+        j = np.clip(j, lo, hi)
+        t = np.clip((s - self.start[j]) / np.maximum(self.length[j], 1e-300), 0.0, 1.0)
+        b = self.b0[j] + t[:, None] * (self.b1[j] - self.b0[j])
+        p = self.p0[j] + t[:, None] * (self.p1[j] - self.p0[j])
+        d = self.p1[j] - self.p0[j]
+        tan = d / np.maximum(np.linalg.norm(d, axis=1), 1e-300)[:, None]
+        return self.face[j], b, p, tan
+
+
+def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float, *,
+               course_weight: float = 1.0, wale_weight: float = 0.3,
+               anchor_weight: float = 0.05, iterations: int = 3, min_gap: float = 0.05,
+               end_margin: float = 0.01) -> RelaxedEmbedding:
+    """Slide every node along its course polyline (module docstring); ``period_c`` is only
+    checked, the spacing target comes from the rows themselves and ``period_w`` sets units."""
+    t0 = time.perf_counter()
+    for name, v in (("period_c", period_c), ("period_w", period_w)):
+        if not (np.isfinite(v) and v > 0):
+            raise RelaxError(f"relax: {name} = {v!r} must be a positive length")
+    if trace.course_arc is None or trace.node_course_line is None:
+        raise RelaxError("relax: the trace carries no course arc lengths (course_arc)")
+    g = trace.graph
+    n = g.n
+    if n == 0:
+        return RelaxedEmbedding(np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros((0, 3)),
+                                np.zeros(0), np.zeros(0), 0, 0, time.perf_counter() - t0)
+    P = float(period_w)
+    line = np.asarray(trace.node_course_line, dtype=np.int64)
+    closed = np.asarray(trace.course_line_closed, dtype=bool)
+    curves = _course_curves(mesh, trace)
+    L = curves.total
+    _orient(curves, trace, line, P)
+    arc = np.asarray(trace.course_arc, dtype=float)
+    rows = _rows_by_arc(g, line, arc)
+    s0 = arc / P  # unknowns in units of P_w
+    Lp = L / P
+    A_spacing, b_spacing, gaps = _spacing_terms(rows, line, closed, Lp, s0, n)
+    lower, upper = _bounds(rows, line, closed, Lp, s0, end_margin)
+    we = g.wale_edges()
+    offsets = _split_offsets(g, we)
+    s = s0.copy()
+    limited = np.zeros(len(rows), dtype=bool)
+    for _ in range(iterations):
+        _, _, p, tan = curves.at(line, _wrap(s, line, closed, Lp) * P)
+        A_w, b_w = _wale_terms(we, p / P, tan, s, n, offsets)
+        A = sp.vstack([course_weight * A_spacing, wale_weight * A_w,
+                       anchor_weight * sp.identity(n, format="csr")]).tocsr()
+        b = np.concatenate([course_weight * b_spacing, wale_weight * b_w,
+                            anchor_weight * s0])
+        target = spsolve((A.T @ A).tocsc(), A.T @ b)  # SPD: the anchor rows give ≥ w² I
+        s, lim = _step(rows, closed[[line[r[0]] for r in rows]], Lp, s, target, gaps, min_gap,
+                       lower, upper, line)
+        limited |= lim
+    face, bary, pos, _ = curves.at(line, _wrap(s, line, closed, Lp) * P)
+    moved = np.abs(s - s0)
+    around = closed[line]  # on a closed row the slide is the shorter way round
+    moved[around] = np.minimum(np.mod(moved[around], Lp[line][around]),
+                               Lp[line][around] - np.mod(moved[around], Lp[line][around]))
+    return RelaxedEmbedding(pos, face, bary, _wrap(s, line, closed, Lp) * P, moved,
+                            int(limited.sum()), iterations, time.perf_counter() - t0)
+
+
+def _course_curves(mesh: Mesh, trace: TraceResult) -> _Curves:
+    """The tracer's course polylines rebuilt from its texture, as segment tables."""
+    tex = trace.course
+    cross = edge_crossings(mesh, tex)
+    pieces = face_pieces(mesh, tex, cross)
+    lines = chain_pieces(pieces, len(cross.t))
+    if len(lines) != trace.course_polylines:
+        raise RelaxError(f"relax: rebuilt {len(lines)} course polylines, the trace has "
+                         f"{trace.course_polylines}")
+    parts = [(p, r) for pl in lines for p, r in pl.parts]
+    pts = [pieces[p].bary[::-1] if r else pieces[p].bary for p, r in parts]
+    faces = np.array([pieces[p].face for p, _ in parts], dtype=np.int64)
+    k = np.array([len(b) for b in pts], dtype=np.int64)
+    allb = np.concatenate(pts) if pts else np.zeros((0, 3))
+    pf = np.repeat(faces, k)
+    x = mesh.vertices[mesh.faces]
+    allp = np.einsum("pi,pij->pj", allb, x[pf])
+    # segments: consecutive points inside one part (a part's last point starts no segment)
+    last = np.cumsum(k) - 1
+    keep = np.ones(len(allb), dtype=bool)
+    keep[last] = False
+    i0 = np.nonzero(keep)[0]
+    seg_len = np.linalg.norm(allp[i0 + 1] - allp[i0], axis=1)
+    segs_per_part = k - 1
+    segs_per_line = np.add.reduceat(segs_per_part, _part_offsets(lines)[:-1]) \
+        if len(lines) else np.zeros(0, dtype=np.int64)
+    first = np.concatenate([[0], np.cumsum(segs_per_line)]).astype(np.int64)
+    csum = np.concatenate([[0.0], np.cumsum(seg_len)])
+    start = csum[:-1] - np.repeat(csum[first[:-1]], segs_per_line)
+    total = csum[first[1:]] - csum[first[:-1]]
+    if trace.course_line_lengths is not None and not np.allclose(
+            total, trace.course_line_lengths, rtol=1e-9, atol=1e-12):
+        raise RelaxError("relax: the rebuilt course polylines differ in length from the trace")
+    return _Curves(np.repeat(faces, segs_per_part), allb[i0], allb[i0 + 1], allp[i0],
+                   allp[i0 + 1], start, seg_len, first, total, csum[first[:-1]],
+                   np.zeros(len(lines), dtype=bool))
+
+
+def _part_offsets(lines) -> np.ndarray:
+    return np.concatenate([[0], np.cumsum([len(pl.parts) for pl in lines])]).astype(np.int64)
+
+
+def _orient(curves: _Curves, trace: TraceResult, line: np.ndarray, P: float) -> None:
+    """Set ``curves.flip``: the tracer may have reversed a polyline (its arc is then L − the
+    rebuilt arc); pick, per polyline, the reading that puts the nodes where they are."""
+    arc = np.asarray(trace.course_arc, dtype=float)
+    L = curves.total[line]
+    pos = trace.graph.positions
+    err = []
+    for cand in (arc, L - arc):
+        _, _, p, _ = curves.at_rebuilt(line, np.clip(cand, 0.0, L))
+        err.append(np.linalg.norm(p - pos, axis=1))
+    n_lines = len(curves.total)
+    fwd = np.bincount(line, err[0], minlength=n_lines)
+    rev = np.bincount(line, err[1], minlength=n_lines)
+    flip = rev < fwd
+    worst = np.where(flip[line], err[1], err[0])
+    if worst.max() > MATCH_TOL * P:
+        i = int(np.argmax(worst))
+        raise RelaxError(f"relax: node {i} lies {worst[i]:.3g} from its rebuilt course "
+                         f"polyline {line[i]} (tolerance {MATCH_TOL} P_w)")
+    curves.flip = flip
+
+
+def _rows_by_arc(g: KnitGraph, line: np.ndarray, arc: np.ndarray) -> list[np.ndarray]:
+    """Node ids of every course polyline in arc order; checked against the row links."""
+    order = np.lexsort((arc, line))
+    cuts = np.nonzero(np.diff(line[order]))[0] + 1
+    rows = np.split(order, cuts)
+    for r in rows:
+        if len(r) > 1 and not np.array_equal(g.row_out[r[:-1]], r[1:]):
+            raise RelaxError(f"relax: the nodes of course polyline {line[r[0]]} are not linked "
+                             "in arc order")
+    return rows
+
+
+def _spacing_terms(rows, line, closed, Lp, s0, n):
+    """Rows of (s_b − s_a = g) and the traced gaps (closing gap last on closed rows)."""
+    ri, ci, vals, rhs, gaps = [], [], [], [], []
+    k = 0
+    for r in rows:
+        m = len(r)
+        lid = line[r[0]]
+        if m < 2:
+            gaps.append(np.zeros(0))
+            continue
+        a, b = r[:-1], r[1:]
+        gap = s0[b] - s0[a]
+        if closed[lid]:
+            target = Lp[lid] / m
+            a, b = np.append(a, r[-1]), np.append(b, r[0])
+            wrap = np.zeros(m)
+            wrap[-1] = Lp[lid]
+            gap = np.append(gap, s0[r[0]] + Lp[lid] - s0[r[-1]])
+        else:
+            target = (s0[r[-1]] - s0[r[0]]) / (m - 1)
+            wrap = np.zeros(m - 1)
+        e = len(a)
+        ri += [np.arange(k, k + e)] * 2
+        ci += [b, a]
+        vals += [np.ones(e), -np.ones(e)]
+        rhs.append(target - wrap)
+        gaps.append(gap)
+        k += e
+    if k == 0:
+        return sp.csr_matrix((0, n)), np.zeros(0), gaps
+    A = sp.csr_matrix((np.concatenate(vals), (np.concatenate(ri), np.concatenate(ci))),
+                      shape=(k, n))
+    return A, np.concatenate(rhs), gaps
+
+
+def _split_offsets(g: KnitGraph, we: np.ndarray) -> np.ndarray:
+    """Target lateral offset (units of P_w) of every wale edge u → v: 0, except at an increase
+    (u has two col_out: slot 0 sits half a stitch before u, slot 1 half after) and a decrease
+    (v has two col_in: v sits half a stitch after its slot-0 parent, before its slot-1)."""
+    if len(we) == 0:
+        return np.zeros(0)
+    u, v = we[:, 0], we[:, 1]
+    two_out = (g.col_out[u] != NONE).all(axis=1)
+    two_in = (g.col_in[v] != NONE).all(axis=1)
+    half = 0.5
+    d = np.where(two_out, np.where(g.col_out[u, 0] == v, -half, half), 0.0)
+    d += np.where(two_in, np.where(g.col_in[v, 0] == u, half, -half), 0.0)
+    return d
+
+
+def _wale_terms(we: np.ndarray, p: np.ndarray, tan: np.ndarray, s: np.ndarray, n: int,
+                offsets: np.ndarray):
+    """Linearised lateral offsets of the wale edges at the current positions p (units of P),
+    wanting ``offsets``."""
+    if len(we) == 0:
+        return sp.csr_matrix((0, n)), np.zeros(0)
+    u, v = we[:, 0], we[:, 1]
+    t = tan[u] + tan[v]
+    t /= np.maximum(np.linalg.norm(t, axis=1), 1e-300)[:, None]
+    d = np.einsum("ij,ij->i", p[v] - p[u], t)
+    cu, cv = np.einsum("ij,ij->i", tan[u], t), np.einsum("ij,ij->i", tan[v], t)
+    m = len(we)
+    A = sp.csr_matrix((np.concatenate([cv, -cu]), (np.tile(np.arange(m), 2),
+                                                   np.concatenate([v, u]))), shape=(m, n))
+    return A, offsets - d + cv * s[v] - cu * s[u]  # d + cv δv − cu δu = offset
+
+
+def _bounds(rows, line, closed, Lp, s0, end_margin):
+    """Per row (lower bound of the first node, upper bound of the last); ±inf on closed rows."""
+    lo, hi = [], []
+    for r in rows:
+        lid = line[r[0]]
+        if closed[lid]:
+            lo.append(-np.inf)
+            hi.append(np.inf)
+        else:
+            lo.append(min(s0[r[0]], end_margin))
+            hi.append(max(s0[r[-1]], Lp[lid] - end_margin))
+    return np.array(lo), np.array(hi)
+
+
+def _step(rows, row_closed, Lp, s, target, gaps0, min_gap, lower, upper, line):
+    """Move each row from s towards target as far as (≤ 1) its order and ends allow."""
+    out = s.copy()
+    limited = np.zeros(len(rows), dtype=bool)
+    for k, r in enumerate(rows):
+        d = target[r] - s[r]
+        t = 1.0
+        lim = []
+        if len(r) > 1:
+            cur = np.diff(s[r])
+            new = np.diff(target[r])
+            if row_closed[k]:
+                L = Lp[line[r[0]]]
+                cur = np.append(cur, s[r[0]] + L - s[r[-1]])
+                new = np.append(new, target[r[0]] + L - target[r[-1]])
+            floor = np.minimum(gaps0[k], min_gap)
+            bad = new < floor
+            if bad.any():
+                lim.append(np.min((cur[bad] - floor[bad]) / (cur[bad] - new[bad])))
+        if target[r[0]] < lower[k]:
+            lim.append((s[r[0]] - lower[k]) / (s[r[0]] - target[r[0]]))
+        if target[r[-1]] > upper[k]:
+            lim.append((upper[k] - s[r[-1]]) / (target[r[-1]] - s[r[-1]]))
+        if lim:
+            t = float(np.clip(min(lim), 0.0, 1.0))
+            limited[k] = t < 1.0
+        out[r] = s[r] + t * d
+    return out, limited
+
+
+def _wrap(s: np.ndarray, line: np.ndarray, closed: np.ndarray, Lp: np.ndarray) -> np.ndarray:
+    """Arc in [0, L]: closed rows modulo their length, open rows clipped (rounding only)."""
+    L = Lp[line]
+    return np.where(closed[line], np.mod(s, L), np.clip(s, 0.0, L))
