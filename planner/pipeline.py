@@ -6,8 +6,12 @@
 * ``forms.npz`` (``planner.export.forms``), ``report.json`` (``planner.export.report``),
   ``stripes.obj`` + ``stripes.mtl`` + ``stripes_texture.png`` and ``stripes.png``;
 * ``knitgraph.txt`` and ``knitgraph.png`` (tracing, ``planner.trace``; S2 traces as it
-  iterates), the knittability check with edge-length statistics, and ``program.k``
-  (``planner.schedule``) when the graph is knittable (``knit=False`` stops after the forms).
+  iterates; then, unless ``relax=False``, every node slides along its course row for even
+  stitch spacing, ``planner.trace.relax``, and those positions are written), the knittability
+  check with edge-length statistics (``report.json`` ``extra.edge_stats`` of the written
+  positions, ``extra.edge_stats_level_set`` of the raw traced ones, ``extra.relax`` the moves
+  in units of P_w), and ``program.k`` (``planner.schedule``) when the graph is knittable
+  (``knit=False`` stops after the forms).
 
 Solve: S1 (``planner.solve``) with the file's singular faces; S1 with ``auto_pair``
 (``planner.s2.autopair.auto_pair_s1``: singular faces from S2 or Knöppel, paired on the Reeb
@@ -72,7 +76,9 @@ class PlanParams:
     courses, so a machine course is ``P_c / 2`` tall (for 2 mm courses pass 4 mm).
     ``wale_width`` is the wale period ``P_w``, one needle's column. ``auto_pair`` (S1 only)
     takes singular faces from ``pair_source`` and joins them automatically
-    (``planner.s2.autopair``) instead of using the constraints file's alone."""
+    (``planner.s2.autopair``) instead of using the constraints file's alone. ``relax`` writes
+    the relaxed embedding (``planner.trace.relax``: every node slid along its course row so
+    stitches are evenly spaced; topology unchanged) instead of the raw level-set positions."""
 
     start: tuple[int, ...]
     end: tuple[int, ...] = ()
@@ -87,6 +93,7 @@ class PlanParams:
     profile: str | None = None  # machine profile TOML for scheduling (None: the default)
     render: bool = True  # write stripes.png / knitgraph.png
     knit: bool = True  # run trace, check and schedule when they exist
+    relax: bool = True  # slide nodes along their rows for even spacing (planner.trace.relax)
 
     def __post_init__(self) -> None:
         for key in ("course_height", "wale_width", "scale"):
@@ -114,6 +121,8 @@ class PlanResult:
     report: PlanReport
     artefacts: dict[str, Path] = field(default_factory=dict)
     trace: Any = None  # planner.trace.TraceResult when traced
+    relaxed: Any = None  # planner.trace.relax.RelaxedEmbedding when relaxed
+    graph: Any = None  # the knit graph written (relaxed positions unless params.relax is off)
     check: Any = None  # planner.knitgraph.check.CheckReport when checked
     program: Any = None  # planner.schedule.ScheduleResult (.program) when scheduled
 
@@ -361,17 +370,29 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
         else:
             tr = traced[0]
         result.trace = tr
-        write_knitgraph(tr.graph, out / "knitgraph.txt")
-        result.artefacts["knitgraph"] = out / "knitgraph.txt"
         report.extra["trace"] = {"nodes": tr.graph.n, "course_polylines": tr.course_polylines,
                                  "wale_polylines": tr.wale_polylines,
                                  "increases": tr.increases, "decreases": tr.decreases,
                                  "warnings": list(tr.warnings)}
-        report.extra["edge_stats"] = edge_stats(tr.graph, forms.period_course,
+        graph, faces = tr.graph, tr.node_faces
+        if params.relax:  # inside the trace stage: the positions it writes are the relaxed ones
+            from planner.trace.relax import relax_rows
+
+            rel = relax_rows(mesh, tr, forms.period_course, forms.period_wale)
+            result.relaxed = rel
+            graph, faces = rel.graph(tr.graph), rel.node_faces
+            report.extra["relax"] = {"enabled": True, **rel.to_dict()}
+        else:
+            report.extra["relax"] = {"enabled": False}
+        result.graph = graph
+        write_knitgraph(graph, out / "knitgraph.txt")
+        result.artefacts["knitgraph"] = out / "knitgraph.txt"
+        report.extra["edge_stats"] = edge_stats(graph, forms.period_course,
                                                 forms.period_wale).to_dict()
+        report.extra["edge_stats_level_set"] = edge_stats(tr.graph, forms.period_course,
+                                                          forms.period_wale).to_dict()
         if params.render:
-            write_knitgraph_png(tr.graph, out / "knitgraph.png", mesh=mesh,
-                             node_faces=tr.node_faces)
+            write_knitgraph_png(graph, out / "knitgraph.png", mesh=mesh, node_faces=faces)
             result.artefacts["knitgraph_png"] = out / "knitgraph.png"
     with st.stage("check", "knittability and helices"):
         chk = check_knitgraph(tr.graph, tr.row_ends) if traced is None else traced[1]
@@ -392,7 +413,7 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
     from planner.schedule import schedule_knitgraph
 
     with st.stage("schedule", "scheduling onto the V-bed"):
-        sched = schedule_knitgraph(tr.graph, load_profile(params.profile), progress=progress)
+        sched = schedule_knitgraph(graph, load_profile(params.profile), progress=progress)
         write_knitout(sched.program, out / "program.k")
         result.program = sched
         result.artefacts["program"] = out / "program.k"

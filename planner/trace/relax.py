@@ -20,9 +20,12 @@ Conventions and choices:
   for the wale term, whose geometry depends on the positions):
   - *even spacing* (weight ``course_weight``): every course edge (a, b) wants
     ``s_b − s_a = g_row``. A closed row keeps its length L and its N nodes, so ``g = L / N``
-    (its closing edge wraps: ``s_first + L − s_last``). An open row (ending at short-row ends,
-    i.e. singular-face centres, or at the boundary) keeps its traced span from first to last
-    node: ``g = span / (N − 1)``; its end nodes are free to move like the others.
+    (its closing edge wraps: ``s_first + L − s_last``). An open row (its polyline ends at
+    short-row ends, i.e. singular-face centres, or at the boundary) has no length to keep:
+    its polyline runs past the first and last stitch to a centre or a border, so its gaps want
+    the stitch width, ``g = P_w`` (= 1); its end nodes float, held by the anchor, the wale
+    term and the polyline's ends. (Keeping the traced span instead, ``g = span / (N − 1)``,
+    gave 0.5–1.2 points fewer course edges within 10 % on sock, cactus and bunny.)
   - *short wale edges* (weight ``wale_weight``): for a wale edge u → v the lateral offset
     ``(x_v − x_u)·t`` along the mean unit row tangent ``t`` of u and v wants to be 0 (the
     child sits above its parent; a decrease child sits between its two parents).
@@ -39,9 +42,12 @@ Conventions and choices:
   its face, the barycentric coordinates interpolated on that segment (so ≥ 0 up to rounding)
   and the 3-D point; closed rows take s mod L.
 
-The course polylines are rebuilt from ``TraceResult.course`` with the tracer's own functions
-(``curves``, ``polylines``), which are deterministic; each polyline's orientation is recovered
-by matching the traced node positions, and a mismatch raises ``RelaxError`` (no silent guess).
+``TraceResult`` carries the arcs but not the polylines' geometry, so the course polylines are
+rebuilt from ``TraceResult.course`` with the tracer's own functions (``curves``,
+``polylines``). Each traced polyline is matched to a rebuilt one through the face segment
+nearest to one of its nodes (closed flag and length must agree), its direction is the reading
+(arc or L − arc) that puts its nodes where the tracer put them, and any node further than
+``MATCH_TOL`` P_w from that point raises ``RelaxError`` (no silent guess).
 """
 
 from __future__ import annotations
@@ -114,6 +120,7 @@ class _Curves:
     first: np.ndarray  # (L + 1,) first segment of each polyline
     total: np.ndarray  # (L,) polyline length
     base: np.ndarray  # (L,) running arc where each polyline starts (all polylines in a row)
+    closed: np.ndarray  # (L,) bool
     flip: np.ndarray  # (L,) bool: the tracer walks this polyline the other way
 
     def at(self, line: np.ndarray, s: np.ndarray
@@ -159,10 +166,9 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
         return RelaxedEmbedding(np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros((0, 3)),
                                 np.zeros(0), np.zeros(0), 0, 0, time.perf_counter() - t0)
     P = float(period_w)
-    line = np.asarray(trace.node_course_line, dtype=np.int64)
-    closed = np.asarray(trace.course_line_closed, dtype=bool)
-    curves = _course_curves(mesh, trace)
-    L = curves.total
+    curves = _course_curves(mesh, trace.course)
+    line = _match(curves, trace, P)  # rebuilt polyline of every node
+    closed, L = curves.closed, curves.total
     _orient(curves, trace, line, P)
     arc = np.asarray(trace.course_arc, dtype=float)
     rows = _rows_by_arc(g, line, arc)
@@ -194,46 +200,74 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
                             int(limited.sum()), iterations, time.perf_counter() - t0)
 
 
-def _course_curves(mesh: Mesh, trace: TraceResult) -> _Curves:
-    """The tracer's course polylines rebuilt from its texture, as segment tables."""
-    tex = trace.course
+def _course_curves(mesh: Mesh, tex) -> _Curves:
+    """The course polylines of texture ``tex`` rebuilt with the tracer's functions, as
+    segment tables."""
     cross = edge_crossings(mesh, tex)
     pieces = face_pieces(mesh, tex, cross)
     lines = chain_pieces(pieces, len(cross.t))
-    if len(lines) != trace.course_polylines:
-        raise RelaxError(f"relax: rebuilt {len(lines)} course polylines, the trace has "
-                         f"{trace.course_polylines}")
     parts = [(p, r) for pl in lines for p, r in pl.parts]
     pts = [pieces[p].bary[::-1] if r else pieces[p].bary for p, r in parts]
     faces = np.array([pieces[p].face for p, _ in parts], dtype=np.int64)
     k = np.array([len(b) for b in pts], dtype=np.int64)
     allb = np.concatenate(pts) if pts else np.zeros((0, 3))
-    pf = np.repeat(faces, k)
     x = mesh.vertices[mesh.faces]
-    allp = np.einsum("pi,pij->pj", allb, x[pf])
+    allp = np.einsum("pi,pij->pj", allb, x[np.repeat(faces, k)])
     # segments: consecutive points inside one part (a part's last point starts no segment)
-    last = np.cumsum(k) - 1
     keep = np.ones(len(allb), dtype=bool)
-    keep[last] = False
+    keep[np.cumsum(k) - 1] = False
     i0 = np.nonzero(keep)[0]
     seg_len = np.linalg.norm(allp[i0 + 1] - allp[i0], axis=1)
     segs_per_part = k - 1
-    segs_per_line = np.add.reduceat(segs_per_part, _part_offsets(lines)[:-1]) \
-        if len(lines) else np.zeros(0, dtype=np.int64)
+    part_off = np.concatenate([[0], np.cumsum([len(pl.parts) for pl in lines])]).astype(int)
+    segs_per_line = np.add.reduceat(segs_per_part, part_off[:-1]) if len(lines) else \
+        np.zeros(0, dtype=np.int64)
     first = np.concatenate([[0], np.cumsum(segs_per_line)]).astype(np.int64)
     csum = np.concatenate([[0.0], np.cumsum(seg_len)])
     start = csum[:-1] - np.repeat(csum[first[:-1]], segs_per_line)
     total = csum[first[1:]] - csum[first[:-1]]
-    if trace.course_line_lengths is not None and not np.allclose(
-            total, trace.course_line_lengths, rtol=1e-9, atol=1e-12):
-        raise RelaxError("relax: the rebuilt course polylines differ in length from the trace")
     return _Curves(np.repeat(faces, segs_per_part), allb[i0], allb[i0 + 1], allp[i0],
                    allp[i0 + 1], start, seg_len, first, total, csum[first[:-1]],
+                   np.array([pl.closed for pl in lines], dtype=bool),
                    np.zeros(len(lines), dtype=bool))
 
 
-def _part_offsets(lines) -> np.ndarray:
-    return np.concatenate([[0], np.cumsum([len(pl.parts) for pl in lines])]).astype(np.int64)
+def _match(curves: _Curves, trace: TraceResult, P: float) -> np.ndarray:
+    """(n,) rebuilt polyline of every node: the one whose segment in the node's face passes
+    nearest to one node of each traced polyline (so the result does not rest on both lists
+    having the same order); closed flags and lengths must agree."""
+    tline = np.asarray(trace.node_course_line, dtype=np.int64)
+    pos = trace.graph.positions
+    faces = np.asarray(trace.node_faces, dtype=np.int64)
+    seg_line = np.repeat(np.arange(len(curves.total)), np.diff(curves.first))
+    by_face = np.argsort(curves.face, kind="stable")
+    sorted_faces = curves.face[by_face]
+    mapping = np.full(int(tline.max()) + 1, -1, dtype=np.int64)
+    reps = np.unique(tline, return_index=True)[1]
+    for i in reps.tolist():
+        a, b = np.searchsorted(sorted_faces, [faces[i], faces[i] + 1])
+        segs = by_face[a:b]
+        if not len(segs):
+            raise RelaxError(f"relax: no course polyline passes through face {faces[i]} of "
+                             f"node {i}")
+        d = curves.p1[segs] - curves.p0[segs]
+        t = np.clip(np.einsum("ij,ij->i", pos[i] - curves.p0[segs], d)
+                    / np.maximum(np.einsum("ij,ij->i", d, d), 1e-300), 0.0, 1.0)
+        gap = np.linalg.norm(curves.p0[segs] + t[:, None] * d - pos[i], axis=1)
+        mapping[tline[i]] = seg_line[segs[int(np.argmin(gap))]]
+    used = np.unique(tline)
+    m = mapping[used]
+    if len(np.unique(m)) != len(m):
+        raise RelaxError("relax: two traced course polylines match one rebuilt polyline")
+    if trace.course_line_closed is not None and not np.array_equal(
+            curves.closed[m], np.asarray(trace.course_line_closed, dtype=bool)[used]):
+        raise RelaxError("relax: a rebuilt course polyline is closed where the traced one is "
+                         "open (or the reverse)")
+    if trace.course_line_lengths is not None and not np.allclose(
+            curves.total[m], np.asarray(trace.course_line_lengths)[used], rtol=1e-9,
+            atol=1e-9 * P):
+        raise RelaxError("relax: the rebuilt course polylines differ in length from the trace")
+    return mapping[tline]
 
 
 def _orient(curves: _Curves, trace: TraceResult, line: np.ndarray, P: float) -> None:
@@ -289,7 +323,7 @@ def _spacing_terms(rows, line, closed, Lp, s0, n):
             wrap[-1] = Lp[lid]
             gap = np.append(gap, s0[r[0]] + Lp[lid] - s0[r[-1]])
         else:
-            target = (s0[r[-1]] - s0[r[0]]) / (m - 1)
+            target = 1.0  # the stitch width P_w
             wrap = np.zeros(m - 1)
         e = len(a)
         ri += [np.arange(k, k + e)] * 2

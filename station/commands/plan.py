@@ -4,7 +4,9 @@ knitout program.
 
 Writes ``DIR/forms.npz``, ``DIR/report.json``, ``DIR/stripes.obj`` (+ ``.mtl`` and texture),
 ``DIR/stripes.png`` and, when traced and scheduled, ``DIR/knitgraph.txt``, ``knitgraph.png`` and
-``program.k``. Progress per stage goes to stderr; the last stdout line names the folder.
+``program.k``. The knit graph's positions are relaxed (each node slid along its row for even
+stitch spacing, ``planner.trace.relax``) unless ``--no-relax`` writes the raw level-set ones.
+Progress per stage goes to stderr; the last stdout line names the folder.
 Loop ids come from ``knit-station mesh MESH``.
 """
 
@@ -73,6 +75,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", metavar="FILE",
                         help="machine profile (TOML) for scheduling (default SWG091N2)")
     parser.add_argument("--no-render", action="store_true", help="skip the PNG pictures")
+    parser.add_argument("--no-relax", action="store_true",
+                        help="write the raw level-set node positions instead of the relaxed "
+                             "ones (each node slid along its row for even stitch spacing)")
     parser.add_argument("--forms-only", action="store_true",
                         help="stop after the stripe forms (no tracing or scheduling)")
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
@@ -84,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
                         constraints=args.constraints, scale=args.scale, strategy=args.strategy,
                         auto_pair=args.auto_pair, pair_source=args.pair_source,
                         profile=args.profile, render=not args.no_render,
-                        knit=not args.forms_only)
+                        knit=not args.forms_only, relax=not args.no_relax)
     result = plan_mesh(args.mesh, params, args.out, StderrProgress())
     r = result.report
     for form, fr in r.forms.items():
