@@ -6,8 +6,10 @@ seconds (Knöppel start + wale refinement + fixed-integer solves + the helix loo
 included; the median of ``--repeat`` runs), S2
 iterations, helices before/after, share of knit graph edges within 10 % of their target (all,
 course, wale; 3-D chords as the issue defines it), the same share with lengths measured along
-the surface (``srf``: all, course, wale; ``TraceResult.surface_lengths``), nodes, objective and
-lower bound, and the knittability
+the surface (``srf``: all, course, wale; ``TraceResult.surface_lengths``), the same share of
+3-D chords after the relaxed embedding (``rlx``: all, course, wale; ``planner.trace.relax``,
+what ``plan`` writes) with its largest slide along a row (``slide``, in P) and seconds, nodes,
+objective and lower bound, and the knittability
 verdict. Periods are a fixed multiple of the median edge length (printed), so the number of
 stitches follows the mesh resolution. Run: ``.venv/bin/python benchmarks/knitgraph.py``.
 """
@@ -31,6 +33,7 @@ from planner.knitgraph.stats import edge_stats  # noqa: E402
 from planner.mesh.load import load_mesh  # noqa: E402
 from planner.s2 import plan_s2  # noqa: E402
 from planner.timefunction import harmonic_time  # noqa: E402
+from planner.trace.relax import relax_rows  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "meshes"
 PAPER = {  # Table 1: strategy, V, F, integers, seconds
@@ -70,7 +73,7 @@ def _ends(mesh, how):
 def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int = 1) -> None:
     head = (f"{'model':16} {'strat':5} {'V':>5} {'F':>5} {'ints':>6} {'sec':>6} {'it':>3} "
             f"{'hel0':>4} {'hel':>4} {'<10%':>6} {'crs':>6} {'wal':>6} {'srf':>6} {'crs':>6} "
-            f"{'wal':>6} {'nodes':>6} "
+            f"{'wal':>6} {'rlx':>6} {'crs':>6} {'wal':>6} {'slide':>5} {'rsec':>5} {'nodes':>6} "
             f"{'P':>7} {'obj':>9} {'lb':>9} ok   | paper: V F ints sec")
     print(head)
     print("-" * len(head))
@@ -91,6 +94,8 @@ def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int 
         sec = float(np.median(times))
         st = edge_stats(res.trace.graph, P, P)
         ss = edge_stats(res.trace.graph, P, P, lengths=res.trace.surface_lengths())
+        rel = relax_rows(mesh, res.trace, P, P)
+        sr = edge_stats(rel.graph(res.trace.graph), P, P)
         paper = PAPER.get(name)
         ref = f"{paper[1]} {paper[2]} {paper[3]} {paper[4]} ({paper[0]})" if paper else "-"
         ints = res.course_system.n_integers
@@ -99,7 +104,9 @@ def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int 
               f"{100 * st.within:5.1f}% {100 * st.course.within:5.1f}% "
               f"{100 * st.wale.within:5.1f}% {100 * ss.within:5.1f}% "
               f"{100 * ss.course.within:5.1f}% "
-              f"{100 * ss.wale.within:5.1f}% {res.trace.graph.n:6d} {P:7.3g} "
+              f"{100 * ss.wale.within:5.1f}% {100 * sr.within:5.1f}% "
+              f"{100 * sr.course.within:5.1f}% {100 * sr.wale.within:5.1f}% "
+              f"{rel.max_slide:5.2f} {rel.seconds:5.2f} {res.trace.graph.n:6d} {P:7.3g} "
               f"{res.objective:9.4g} {res.lower_bound:9.3g} {'yes' if res.check.ok else 'NO '}"
               f"  | {ref}", flush=True)
 
