@@ -39,7 +39,7 @@ def face_time(mesh: Mesh, time: np.ndarray) -> np.ndarray:
     return np.asarray(time, dtype=float)[mesh.faces].mean(axis=1)
 
 
-def _face_adjacency(mesh: Mesh) -> sp.csr_matrix:
+def face_adjacency(mesh: Mesh) -> sp.csr_matrix:
     ef = mesh.edge_faces
     inner = (ef >= 0).all(axis=1)
     a, b = ef[inner, 0], ef[inner, 1]
@@ -53,12 +53,19 @@ def helix_cycle(mesh: Mesh, time: np.ndarray, birth: int, death: int) -> HelixCy
     level = 0.5 * (hf[lo] + hf[hi])
     below = hf < level
     below[lo] = True
-    adj = _face_adjacency(mesh)
+    adj = face_adjacency(mesh)
     keep = np.nonzero(below)[0]
     sub = adj[keep][:, keep]
     _, lab = connected_components(sub, directed=False)
     region = np.zeros(mesh.n_faces, dtype=bool)
     region[keep[lab == lab[np.searchsorted(keep, lo)]]] = True
+    return region_cycle(mesh, region, float(level), birth, death)
+
+
+def region_cycle(mesh: Mesh, region: np.ndarray, level: float, birth: int = -1,
+                 death: int = -1) -> HelixCycle:
+    """The cycle ``γ = ∂R ∖ ∂M`` of a face region R, in R's induced orientation (birth and
+    death −1 for a cycle that no helix asked for, e.g. a band border)."""
     ef = mesh.edge_faces
     inner = (ef >= 0).all(axis=1)
     left_in = np.where(ef[:, 0] >= 0, region[np.maximum(ef[:, 0], 0)], False)
@@ -67,8 +74,9 @@ def helix_cycle(mesh: Mesh, time: np.ndarray, birth: int, death: int) -> HelixCy
     edges = np.nonzero(border)[0]
     # the left face runs i→j: γ follows R's induced orientation, so +1 where R is on the left
     signs = np.where(left_in[edges], 1.0, -1.0)
+    separates = birth >= 0 and death >= 0 and bool(region[birth] != region[death])
     return HelixCycle(region, edges, signs, _loops(mesh, edges, signs), float(level), birth,
-                      death, bool(region[birth] != region[death]))
+                      death, separates)
 
 
 def _loops(mesh: Mesh, edges: np.ndarray, signs: np.ndarray) -> list[list[int]]:

@@ -54,9 +54,11 @@ from planner.errors import KnitStationError
 from planner.knitgraph.check import CheckReport, check_knitgraph
 from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
+from planner.s2.bands import BandLog, arc_height, balance_bands, band_cycles
 from planner.s2.cycles import HelixCycle, face_time, helix_cycle
 from planner.s2.knoppel import phase_course, phase_wale, stripe_form
 from planner.s2.refine import RefineLog, face_neighbours, refine_indices
+from planner.s2.restore import RestoreLog, restore_pairs
 from planner.solve import ConstrainedLeastSquares, solve_form
 from planner.solve.relaxed import fixed_rows
 from planner.trace import TraceResult, trace_knitgraph, wale_levels
@@ -64,6 +66,7 @@ from planner.trace import TraceResult, trace_knitgraph, wale_levels
 NEAREST = 8  # candidate faces per move kind
 CANCEL_AFTER = 2  # from this iteration on, cancelling a helix's ±1 pair comes first
 REPAIRS = 4  # repair moves per helix for cycles left unbalanced
+STALL = 3  # iterations without fewer helices after which cancellations come first (forced)
 
 
 class S2Error(KnitStationError):
@@ -109,6 +112,8 @@ class S2Result:
     course_system: EqualitySystem
     wale_system: EqualitySystem
     wale_refine: RefineLog | None = None  # the local refinement of the wale indices
+    bands: BandLog | None = None  # the proactive band balancing (``bands``), None if off
+    restore: RestoreLog | None = None  # re-insertion of cancelled pairs (``restore``)
 
     @property
     def objective(self) -> float:
@@ -174,14 +179,18 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             constraints: ConstraintSet | None, period_c: float, period_w: float, *,
             time: np.ndarray | None = None, max_iterations: int = 15,
             weights: np.ndarray | None = None, start_course_indices: np.ndarray | None = None,
-            refine_rounds: int = 8, progress: Progress = no_progress) -> S2Result:
+            refine_rounds: int = 8, band_width: float | None = None, restore_rounds: int = 4,
+            progress: Progress = no_progress) -> S2Result:
     """Solve both forms with S2 and eliminate helices automatically (module docstring).
 
     ``time`` is the time function h (V,) the cycles follow; ``max_iterations`` bounds the
     trace / eliminate / re-solve loop (the log says whether it ended helix-free).
     ``start_course_indices`` (F,) replaces the Knöppel start of the course face indices (to
     start from a given, e.g. helical, placement). ``refine_rounds`` bounds the downhill
-    refinement of the wale indices (``refine``; 0 keeps the Knöppel wales)."""
+    refinement of the wale indices (``refine``; 0 keeps the Knöppel wales). ``band_width``
+    (periods) spaces the proactive band cycles (``bands``; None: no bands, only the reactive
+    helix cycles). ``restore_rounds`` bounds the traces spent re-inserting cancelled pairs once
+    helix-free (``restore``; 0 to skip)."""
     if time is None:
         raise S2Error("S2 needs the time function h (time=...) to place helix-elimination "
                       "cycles along its isocontours")
@@ -219,11 +228,29 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
     hf = face_time(mesh, time)
     centroid = mesh.vertices[mesh.faces].mean(axis=1)
     cycles: list[HelixCycle] = []
+    band_log, band_notes, removed_bands = None, [], []
+    if band_width is not None:
+        progress("s2", 0.08, "balancing the band cycles")
+        u = arc_height(mesh, omega_c, w, time)
+        cycles = band_cycles(mesh, u, period_c, band_width)
+        kc = course.optimise_rest(mesh, kc)
+        sigma_c, obj_c, _ = course.solve(kc)
+        bmover = _Mover(course, kc, sigma_c, obj_c)
+        band_log = balance_bands(bmover, cycles, kw_faces == 0, centroid, face_time(mesh, u))
+        kc, removed_bands = bmover.k, bmover.removed
+        band_notes.append(
+            f"bands: {band_log.bands} cycles, unbalanced {band_log.unbalanced_before} → "
+            f"{band_log.unbalanced_after} by {band_log.moves} moves and "
+            f"{band_log.cancellations} cancellations (energy {band_log.energy_before:.6g} → "
+            f"{band_log.energy_after:.6g})")
     log: list[IterationLog] = []
     helices_before = -1
     visited = {course.faces(kc).tobytes()}
     levels = None  # wale levels, traced once per wale form
-    for it in range(max_iterations + 1):
+    removed = list(removed_bands)  # pairs the loop cancelled (``restore`` tries them)
+
+    def trace(kc):
+        nonlocal levels
         kc = course.optimise_rest(mesh, kc)
         sigma_c, obj_c, res_c = course.solve(kc)
         if levels is None or levels.sigma_w is not sigma_w:
@@ -231,12 +258,17 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             levels.sigma_w = sigma_w  # identity marks which σ_w these levels belong to
         tr = trace_knitgraph(mesh, sigma_c, sigma_w, period_c, period_w, time=time,
                              wale=levels)
-        rep = check_knitgraph(tr.graph, tr.row_ends)
+        return kc, sigma_c, obj_c, res_c, tr, check_knitgraph(tr.graph, tr.row_ends)
+
+    for it in range(max_iterations + 1):
+        kc, sigma_c, obj_c, res_c, tr, rep = trace(kc)
         if helices_before < 0:
             helices_before = len(rep.helices)
         entry = IterationLog(it, len(rep.helices), len(tr.course_singular),
                              len(tr.wale_singular), tr.graph.n, obj_c + obj_w,
                              _time.perf_counter() - t0)
+        if it == 0:
+            entry.actions += band_notes
         log.append(entry)
         progress("s2", min(0.95, 0.1 + 0.85 * it / max(max_iterations, 1)),
                  f"iteration {it}: {len(rep.helices)} helices, {tr.graph.n} nodes")
@@ -252,7 +284,12 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             entry.actions.append("a helix has no course singular ends: wale refinement undone")
             continue
         start_k, n_cycles = kc.copy(), len(cycles)
-        for force in (False, True):
+        stalled = it >= CANCEL_AFTER + STALL and all(
+            e.helices >= entry.helices for e in log[-1 - STALL:-1])
+        if stalled:
+            entry.actions.append(f"stalled: no fewer helices in {STALL} iterations, "
+                                 "cancel pairs first")
+        for force in ((True,) if stalled else (False, True)):
             # force: a state met before (the moves undid each other) is left by cancelling
             # the helices' pairs first, before keeping the cycles balanced
             mover = _Mover(course, start_k, sigma_c, obj_c)
@@ -281,6 +318,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         visited.add(state)
         entry.actions += notes
         kc = mover.k
+        removed += mover.removed
         if cycles and _balanced(course.faces(kc), cycles):
             # the greedy moves left a cycle unbalanced: try a global Knöppel restart whose
             # guidance respects the cycles
@@ -291,14 +329,44 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                 kc = restart
                 entry.actions.append(f"Knöppel restart with {len(cycles)} cycle(s) balanced "
                                      f"better (energy {e_new:.6g})")
+    restore_log = None
+    if restore_rounds and removed and not rep.helices:
+        progress("s2", 0.96, f"re-inserting up to {len(removed)} cancelled pairs")
+        state = {}
+
+        def verify(k):
+            out = trace(k)
+            state["out"] = out
+            entry = IterationLog(len(log), len(out[5].helices), len(out[4].course_singular),
+                                 len(out[4].wale_singular), out[4].graph.n, out[2] + obj_w,
+                                 _time.perf_counter() - t0)
+            entry.actions.append(f"restore: {int(np.abs(course.faces(k)).sum())} course "
+                                 f"singular faces after re-inserting cancelled pairs")
+            log.append(entry)
+            return {f for h in out[5].helices for f in h.birth_faces + h.death_faces}
+
+        rmover = _Mover(course, kc, sigma_c, obj_c)
+        held = [c for c in cycles if int(course.faces(kc)[c.region].sum()) == 0]
+        restore_log = restore_pairs(rmover, removed, kw_faces == 0, verify, restore_rounds,
+                                    held, centroid)
+        if restore_log.restored:
+            kc, sigma_c, obj_c, res_c, tr, rep = state["out"]
+            log[-1].actions.append(f"restore: kept {restore_log.restored} of "
+                                   f"{restore_log.candidates} pairs (energy "
+                                   f"{restore_log.energy_before:.6g} → "
+                                   f"{restore_log.energy_after:.6g})")
+        elif restore_log.rounds:
+            log[-1].actions.append("restore: no helix-free re-insertion found, the last "
+                                   "helix-free state is kept")
     k_faces = course.faces(kc)
+    cycles = [c for c in cycles if int(k_faces[c.region].sum()) == 0]  # those that hold
     lb_c = _lower_bound(course, cycles)
     lb_w = _lower_bound(wale, [])
     progress("s2", 1.0, f"{len(rep.helices)} helices left after {len(log) - 1} iterations")
     return S2Result(sigma_c, sigma_w, k_faces, kw_faces, tr, rep, log, cycles, obj_c, obj_w,
                     lb_c, lb_w, course.sys.n_integers + wale.sys.n_integers, helices_before,
                     len(rep.helices), _time.perf_counter() - t0, max(res_c, res_w),
-                    course.sys, wale.sys, refine_log)
+                    course.sys, wale.sys, refine_log, band_log, restore_log)
 
 
 def _balanced(k_faces: np.ndarray, cycles: list[HelixCycle]) -> int:
@@ -317,6 +385,7 @@ class _Mover:
 
     def __init__(self, form: _Form, k: np.ndarray, sigma: np.ndarray, energy: float):
         self.c, self.k, self.sigma, self.energy = form, k.copy(), sigma.copy(), energy
+        self.removed: list[dict[int, int]] = []  # pure removals (cancellations) applied
         self.col: dict[int, int] = {}  # face → column of Z
         self._Z = np.zeros((len(sigma), 0))  # storage, grown by doubling; Z is its used part
         self._gz = np.zeros(0)
@@ -392,9 +461,19 @@ class _Mover:
                 out = (note, change, unbalanced, e, key)
         return out
 
+    def snapshot(self) -> tuple[np.ndarray, np.ndarray, float]:
+        return self.k.copy(), self.sigma.copy(), self.energy
+
+    def restore(self, snap: tuple[np.ndarray, np.ndarray, float]) -> None:
+        """Back to a ``snapshot`` (W(σ−ω)·z recomputed for every cached column)."""
+        self.k, self.sigma, self.energy = snap[0].copy(), snap[1].copy(), snap[2]
+        self.gz = (self.c.w * (self.sigma - self.c.omega)) @ self.Z
+
     def apply(self, change: dict[int, int], energy: float) -> None:
         kf = self.c.faces(self.k)
         fs = list(change)
+        if all(v == 0 for v in change.values()):
+            self.removed.append({f: int(kf[f]) for f in fs})
         dv = np.array([change[f] - int(kf[f]) for f in fs], dtype=float)
         d = self.Z[:, self.cols(fs)] @ (self.c.P * dv)
         for f in fs:
@@ -424,6 +503,18 @@ def _eliminate(mover: _Mover, kw_faces: np.ndarray, cyc: HelixCycle,
     moves: list[tuple[str, dict[int, int]]] = []
     if sa and sa == -sb and course.col_of_face[a] >= 0 and course.col_of_face[b] >= 0:
         moves.append((f"cancel the pair at faces {a}, {b}", {a: 0, b: 0}))
+    if prefer_cancel or force:
+        # an end with its nearest opposite index: a cancellation exists even when the
+        # helix's ends have one sign (the loop's progress must not hinge on a ±1 pair)
+        for src, s in ((a, sa), (b, sb)):
+            if not s or course.col_of_face[src] < 0:
+                continue
+            opp = np.nonzero((kf * s < 0) & (course.col_of_face >= 0))[0]
+            for g in _nearest(opp, centroid, src, NEAREST // 2):
+                if int(g) not in (a, b):
+                    moves.append((f"cancel the pair at faces {src}, {int(g)}",
+                                  {src: int(kf[src]) - int(np.sign(s)),
+                                   int(g): int(kf[g]) + int(np.sign(s))}))
     width = 0.5 * abs(hf[a] - hf[b]) + 1e-12
     for src, dst_h, s in ((a, hf[b], sa), (b, hf[a], sb)):
         if not s or course.col_of_face[src] < 0:

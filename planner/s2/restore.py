@@ -1,0 +1,124 @@
+"""Re-inserting cancelled ±1 pairs once S2's helix loop is helix-free (short rows back).
+
+The helix loop's guaranteed-progress move is the cancellation of a ±1 course pair: it removes
+a short row, and the repairs that keep the helix cycles balanced cancel more. Many of those
+pairs were not what made the helix (a helix's birth and death faces are often the ends of two
+different pairs, and a cycle along an isocontour of h cuts every pair straddling its level),
+so once the pattern is helix-free S2 tries them again:
+
+1. **Candidates**: every pair the loop cancelled (``removed``, as ``{face: old index}``) whose
+   faces are all still 0 and may hold an index (``movable``), as it was or with one end
+   moved to one of the ``near`` faces closest to it that lie in the other end's *cell* (the
+   same side of every balanced helix cycle): a pair inside one cell keeps every cycle
+   balanced, so the helix that cycle stands for cannot come back; the variant of lowest
+   energy that keeps the cycles balanced is the pair's candidate.
+2. **Energy first**: each candidate's exact energy change on the current state is scored on
+   the caller's mover (``strategy._Mover``); in order of gain, a candidate is re-inserted when
+   its exact change *given the ones already re-inserted* lowers the energy (interactions are
+   exact: the mover keeps σ current).
+3. **Verified by a trace** (``verify``: k → the birth and death faces of every helix, empty
+   when helix-free). If helices appear, the re-inserted pairs with a face among their ends
+   and, for every end, the re-inserted pair nearest to it (so each helix costs at least one
+   pair) are excluded and step 2 is redone
+   from the helix-free state, for at most ``rounds`` traces. If no round is helix-free the
+   mover is put back to the helix-free state it started from.
+
+The result is never helical (the last accepted state passed the trace) and never higher in
+energy than the helix-free state it starts from.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+ACCEPT = 1e-9  # relative energy decrease a re-insertion must bring
+
+
+@dataclass
+class RestoreLog:
+    candidates: int  # cancelled pairs that could come back
+    restored: int  # pairs re-inserted in the accepted state
+    rounds: int  # traces spent verifying
+    energy_before: float
+    energy_after: float
+
+
+def restore_pairs(mover, removed: list[dict[int, int]], movable: np.ndarray,
+                  verify: Callable[[np.ndarray], set[int]], rounds: int = 3,
+                  cycles: list | None = None, centroid: np.ndarray | None = None,
+                  near: int = 8) -> RestoreLog:
+    """Re-insert cancelled pairs that lower the energy without making a helix (module
+    docstring). ``mover`` (a ``strategy._Mover`` at a helix-free state) is changed in place."""
+    form = mover.c
+    saved = mover.snapshot()
+    e0 = mover.energy
+    kf = form.faces(mover.k)
+    free = (form.col_of_face >= 0) & movable
+    cands, seen = [], set()
+    for ch in removed:
+        fs = [int(f) for f in ch]
+        if any(kf[f] != 0 or not free[f] or f in seen for f in fs):
+            continue
+        seen.update(fs)
+        cands.append({f: int(ch[f]) for f in fs})
+    log = RestoreLog(len(cands), 0, 0, e0, e0)
+    if not cands:
+        return log
+    cycles = cycles or []
+    # the cell of a face: which cycle regions hold it; a pair inside one cell keeps every
+    # cycle balanced, so each pair is also tried with one end moved into the other's cell
+    cell = (np.array([c.region for c in cycles]).T if cycles
+            else np.zeros((len(kf), 0), dtype=bool))
+    variants: list[list[dict[int, int]]] = []
+    for ch in cands:
+        opts = [ch]
+        if centroid is not None and len(ch) == 2:
+            (a, sa), (b, sb) = ch.items()
+            for keep, ks, other in ((a, sa, b), (b, sb, a)):
+                pool = np.nonzero(free & (kf == 0) & (cell == cell[keep]).all(axis=1))[0]
+                pool = pool[pool != keep]
+                d = np.linalg.norm(centroid[pool] - centroid[other], axis=1)
+                opts += [{keep: ks, int(g): ch[other]} for g in pool[np.argsort(d)[:near]]]
+        variants.append(opts)
+    gains, best = [], []
+    for opts in variants:
+        scored = [(pick[3], n) for n, ch in enumerate(opts)
+                  if (pick := mover.best([("restore", ch)], cycles))[2] == 0]
+        e, n = min(scored) if scored else (np.inf, 0)
+        gains.append(e0 - e)
+        best.append(opts[n])
+    cands = best
+    order = [n for n in np.argsort(gains)[::-1] if gains[n] > ACCEPT * e0]
+    excluded: set[int] = set()
+    for _ in range(rounds):
+        mover.restore(saved)
+        accepted = []
+        for n in order:
+            if n in excluded:
+                continue
+            pick = mover.best([("restore", cands[n])], cycles)
+            if pick[2] == 0 and pick[3] < mover.energy - ACCEPT * e0:
+                mover.apply(cands[n], pick[3])
+                accepted.append(n)
+        if not accepted:
+            break
+        log.rounds += 1
+        blamed = verify(mover.k)
+        if not blamed:
+            log.restored, log.energy_after = len(accepted), mover.energy
+            return log
+        bad = {n for n in accepted if blamed & set(cands[n])}
+        if centroid is not None:  # and, for every helix end, the re-inserted pair nearest it
+            ends = np.array(sorted(blamed))
+            for f in ends:
+                dist = [min(np.linalg.norm(centroid[g] - centroid[f]) for g in cands[n])
+                        for n in accepted]
+                bad.add(accepted[int(np.argmin(dist))])
+        if not bad:  # no position to go by: drop the weaker half and try again
+            bad = set(sorted(accepted, key=lambda n: gains[n])[:max(1, len(accepted) // 2)])
+        excluded.update(bad)
+    mover.restore(saved)
+    return log
