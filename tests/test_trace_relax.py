@@ -141,6 +141,10 @@ def test_relax_refuses_bad_input(cactus):
     tr = res.trace
     with pytest.raises(RelaxError, match="period_w"):
         relax_rows(mesh, tr, P, 0.0)
+    with pytest.raises(RelaxError, match="anchor_weight"):
+        relax_rows(mesh, tr, P, P, anchor_weight=0.0)  # the anchor keeps the solve posed
+    with pytest.raises(RelaxError, match="iterations"):
+        relax_rows(mesh, tr, P, P, iterations=0)
     with pytest.raises(RelaxError, match="course arc"):
         relax_rows(mesh, replace(tr, course_arc=None), P, P)
     arc = tr.course_arc.copy()

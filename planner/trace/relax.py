@@ -27,8 +27,12 @@ Conventions and choices:
     term and the polyline's ends. (Keeping the traced span instead, ``g = span / (N − 1)``,
     gave 0.5–1.2 points fewer course edges within 10 % on sock, cactus and bunny.)
   - *short wale edges* (weight ``wale_weight``): for a wale edge u → v the lateral offset
-    ``(x_v − x_u)·t`` along the mean unit row tangent ``t`` of u and v wants to be 0 (the
-    child sits above its parent; a decrease child sits between its two parents).
+    ``(x_v − x_u)·t`` along the mean unit row tangent ``t`` of u and v (in units of P_w)
+    wants to be 0, the child above its parent, except where a node has two children (an
+    increase: slot 0 wants −½, slot 1 +½, slot 0 being earlier along the row) or two parents
+    (a decrease: it wants +½ from its slot-0 parent and −½ from its slot-1 parent). Moving
+    along the row changes a wale chord only through this offset, so this is the wale term a
+    row slide can act on; the row spacing itself (P_c / |∇α|) is left as traced.
   - *anchor* (weight ``anchor_weight``): ``s_i − s_i⁰`` wants 0 (fixes the free rotation of
     closed rows and keeps the solve well posed).
 * **Hard constraints**, kept on every row by a per-row step back towards the previous iterate
@@ -38,6 +42,10 @@ Conventions and choices:
   gap of a closed row included, so no node passes its neighbour) and, on open rows, the
   polyline's ends (``s ≥ min(s⁰_first, end_margin · P_w)`` and the mirror at the far end).
   ``rows_limited`` counts the rows whose step had to be shortened.
+* **Weights** (defaults 1, 0.3, 0.05; the benchmark's trade-off between course and wale
+  shares: 1.0 keeps wale edges but evens rows less, 0.1 evens rows more and lengthens more
+  wale edges). ``period_c`` is only checked: rows are level sets, so nothing here moves across
+  them.
 * **Positions** are read back exactly on the polyline: the face piece segment holding arc s,
   its face, the barycentric coordinates interpolated on that segment (so ≥ 0 up to rounding)
   and the 3-D point; closed rows take s mod L.
@@ -152,12 +160,21 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
                course_weight: float = 1.0, wale_weight: float = 0.3,
                anchor_weight: float = 0.05, iterations: int = 3, min_gap: float = 0.05,
                end_margin: float = 0.01) -> RelaxedEmbedding:
-    """Slide every node along its course polyline (module docstring); ``period_c`` is only
-    checked, the spacing target comes from the rows themselves and ``period_w`` sets units."""
+    """Slide every node along its course polyline (module docstring): closed rows toward
+    L / N spacing, open rows toward ``period_w``, the unit of every figure returned.
+    ``period_c`` is only checked. Raises ``RelaxError`` for bad parameters or a trace whose
+    polylines do not match its nodes."""
     t0 = time.perf_counter()
-    for name, v in (("period_c", period_c), ("period_w", period_w)):
+    for name, v in (("period_c", period_c), ("period_w", period_w),
+                    ("course_weight", course_weight), ("anchor_weight", anchor_weight),
+                    ("min_gap", min_gap)):
         if not (np.isfinite(v) and v > 0):
-            raise RelaxError(f"relax: {name} = {v!r} must be a positive length")
+            raise RelaxError(f"relax: {name} = {v!r} must be a positive number")
+    for name, v in (("wale_weight", wale_weight), ("end_margin", end_margin)):
+        if not (np.isfinite(v) and v >= 0):
+            raise RelaxError(f"relax: {name} = {v!r} must be a number ≥ 0")
+    if not (isinstance(iterations, int) and iterations >= 1):
+        raise RelaxError(f"relax: iterations = {iterations!r} must be a whole number ≥ 1")
     if trace.course_arc is None or trace.node_course_line is None:
         raise RelaxError("relax: the trace carries no course arc lengths (course_arc)")
     g = trace.graph
