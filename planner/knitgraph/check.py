@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.knitgraph.graph import NONE, KnitGraph
+from planner.knitgraph.graph import NONE, KnitGraph, row_places
 from planner.knitgraph.helix import Helix, find_helices
 
 
@@ -94,7 +94,7 @@ def check_knitgraph(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = N
 
 def _link_problems(g: KnitGraph) -> list[Problem]:
     out: list[Problem] = []
-    for i in range(g.n):
+    for i in _suspect_nodes(g).tolist():  # the rules below, in order, on the suspects only
         j = int(g.row_out[i])
         if j == i or g.row_in[i] == i:
             out.append(Problem("link", i, "row link to itself"))
@@ -122,6 +122,24 @@ def _link_problems(g: KnitGraph) -> list[Problem]:
     return out
 
 
+def _suspect_nodes(g: KnitGraph) -> np.ndarray:
+    """Ids of the nodes that break a rule of ``_link_problems`` (vectorised; a superset is
+    fine, since ``_link_problems`` re-checks each one, but no offender may be missed)."""
+    ids = np.arange(g.n)
+    bad = (g.row_out == ids) | (g.row_in == ids)
+    for mine, other in ((g.row_out, g.row_in), (g.row_in, g.row_out)):
+        has = mine != NONE
+        bad[has] |= other[mine[has]] != ids[has]
+    for mine, theirs in ((g.col_out, g.col_in), (g.col_in, g.col_out)):
+        a, b = mine[:, 0], mine[:, 1]
+        bad |= ((a == NONE) & (b != NONE)) | ((a != NONE) & (a == b))
+        for j in (a, b):
+            has = j != NONE
+            bad[has] |= (j[has] == ids[has]) | ((theirs[j[has], 0] != ids[has])
+                                                & (theirs[j[has], 1] != ids[has]))
+    return np.flatnonzero(bad)
+
+
 def _row_problems(g: KnitGraph, rows: list[list[int]]) -> list[Problem]:
     out = []
     for row in rows:
@@ -133,13 +151,7 @@ def _row_problems(g: KnitGraph, rows: list[list[int]]) -> list[Problem]:
 
 
 def _slot_problems(g: KnitGraph, rows: list[list[int]]) -> list[Problem]:
-    pos = np.full(g.n, -1, dtype=np.int64)
-    row_id = np.full(g.n, -1, dtype=np.int64)
-    length = np.zeros(len(rows), dtype=np.int64)
-    for r, row in enumerate(rows):
-        pos[row] = np.arange(len(row))
-        row_id[row] = r
-        length[r] = len(row)
+    row_id, pos = row_places(g.n, rows)
     out = []
     for name, arr in (("col_out", g.col_out), ("col_in", g.col_in)):
         for i in np.nonzero((arr != NONE).all(axis=1))[0]:

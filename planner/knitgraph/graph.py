@@ -48,28 +48,27 @@ class KnitGraph:
     def rows(self) -> list[list[int]]:
         """Rows as node lists in row order (open chains from their start, cycles from their
         smallest id). Assumes row links are mutual with degree ≤ 1 (see ``check``)."""
-        seen = np.zeros(self.n, dtype=bool)
+        n = self.n
+        row_out = self.row_out.tolist()  # plain ints: the walk below is pure Python
+        seen = [False] * n
         rows: list[list[int]] = []
-        starts = [i for i in range(self.n) if self.row_in[i] == NONE]
-        for s in starts + list(range(self.n)):
+        starts = np.flatnonzero(self.row_in == NONE).tolist()
+        for s in starts + list(range(n)):
             if seen[s]:
                 continue
             row = [s]
             seen[s] = True
-            nxt = self.row_out[s]
+            nxt = row_out[s]
             while nxt != NONE and not seen[nxt]:
-                row.append(int(nxt))
+                row.append(nxt)
                 seen[nxt] = True
-                nxt = self.row_out[nxt]
+                nxt = row_out[nxt]
             rows.append(row)
         return rows
 
     def row_of(self) -> np.ndarray:
         """(n,) row index of every node, numbering as in ``rows()``."""
-        out = np.full(self.n, NONE, dtype=np.int64)
-        for r, row in enumerate(self.rows()):
-            out[row] = r
-        return out
+        return row_index(self.n, self.rows())
 
     def wale_edges(self) -> np.ndarray:
         """(m, 2) directed wale edges (from earlier to later knitting time)."""
@@ -80,3 +79,22 @@ class KnitGraph:
         """(m, 2) course edges along the row direction."""
         src = np.nonzero(self.row_out != NONE)[0]
         return np.column_stack([src, self.row_out[src]]).astype(np.int64)
+
+
+
+def row_index(n: int, rows: list[list[int]]) -> np.ndarray:
+    """(n,) index in ``rows`` of every node (``NONE`` for a node in none)."""
+    return row_places(n, rows)[0]
+
+
+def row_places(n: int, rows: list[list[int]]) -> tuple[np.ndarray, np.ndarray]:
+    """((n,) index in ``rows`` of every node, (n,) its place along that row); ``NONE`` for a
+    node in no row. A node listed twice keeps its last place, as per-row assignment would."""
+    row_id = np.full(n, NONE, dtype=np.int64)
+    place = np.full(n, NONE, dtype=np.int64)
+    if rows:
+        lens = np.fromiter((len(r) for r in rows), dtype=np.int64, count=len(rows))
+        flat = np.fromiter((i for r in rows for i in r), dtype=np.int64, count=int(lens.sum()))
+        row_id[flat] = np.repeat(np.arange(len(rows), dtype=np.int64), lens)
+        place[flat] = np.arange(len(flat)) - np.repeat(np.cumsum(lens) - lens, lens)
+    return row_id, place

@@ -16,47 +16,45 @@ from __future__ import annotations
 import numpy as np
 
 from planner.mesh.record import Mesh
-from planner.trace.curves import Piece
-from planner.trace.polylines import Polyline
+from planner.trace.curves import Piece, PieceArrays
+from planner.trace.polylines import Polyline, flat_parts
 
 
-def node_arcs(mesh: Mesh, pieces: list[Piece], lines: list[Polyline], poly: np.ndarray,
-              par: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def node_arcs(mesh: Mesh, pieces: list[Piece] | PieceArrays, lines: list[Polyline],
+              poly: np.ndarray, par: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(arc length of every node along its polyline (n,), length of every polyline (L,))."""
+    pa = pieces if isinstance(pieces, PieceArrays) else PieceArrays.from_list(pieces)
     x = mesh.vertices[mesh.faces]
-    n_p = len(pieces)
-    plen = np.zeros(n_p)
-    two = np.array([len(p.bary) == 2 for p in pieces], dtype=bool)
+    counts = pa.counts
+    plen = np.zeros(len(pa))
+    two = counts == 2
     if two.any():  # straight pieces (regular faces), vectorised
         idx = np.nonzero(two)[0]
-        f = np.array([pieces[i].face for i in idx])
-        b = np.array([pieces[i].bary for i in idx])  # (m, 2, 3)
-        plen[idx] = np.linalg.norm(np.einsum("mi,mij->mj", b[:, 1] - b[:, 0], x[f]), axis=1)
+        b0, b1 = pa.bary[pa.start[idx]], pa.bary[pa.start[idx] + 1]
+        plen[idx] = np.linalg.norm(np.einsum("mi,mij->mj", b1 - b0, x[pa.face[idx]]), axis=1)
     cum: dict[int, np.ndarray] = {}  # curved pieces: cumulative length along their points
-    for i in np.nonzero(~two)[0]:
-        pts = pieces[i].bary @ x[pieces[i].face]
-        cum[int(i)] = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0),
-                                                                      axis=1))])
-        plen[i] = cum[int(i)][-1]
+    for i in np.nonzero(~two)[0].tolist():
+        pts = pa.bary[pa.start[i]:pa.start[i + 1]] @ x[pa.face[i]]
+        cum[i] = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0),
+                                                                 axis=1))])
+        plen[i] = cum[i][-1]
     # flat list of (polyline, part): piece, reversed, arc length where the part begins
-    counts = np.array([len(pl.parts) for pl in lines], dtype=np.int64)
-    offset = np.concatenate([[0], np.cumsum(counts)])
-    piece = np.array([p for pl in lines for p, _ in pl.parts], dtype=np.int64)
-    rev = np.array([r for pl in lines for _, r in pl.parts], dtype=bool)
+    _, piece, rev, _, n_parts = flat_parts(lines)
+    offset = np.concatenate([[0], np.cumsum(n_parts)])
     lens = plen[piece] if len(piece) else np.zeros(0)
     csum = np.concatenate([[0.0], np.cumsum(lens)])
-    begin = csum[:-1] - np.repeat(csum[offset[:-1]], counts)
+    begin = csum[:-1] - np.repeat(csum[offset[:-1]], n_parts)
     totals = csum[offset[1:]] - csum[offset[:-1]]
     if len(poly) == 0:
         return np.zeros(0), totals
     poly = np.asarray(poly, dtype=np.int64)
-    k = np.minimum(np.floor(par).astype(np.int64), counts[poly] - 1)
+    k = np.minimum(np.floor(par).astype(np.int64), n_parts[poly] - 1)
     u = np.asarray(par, float) - k
     flat = offset[poly] + k
     pc, rv = piece[flat], rev[flat]
     own = np.where(rv, 1.0 - u, u)  # fraction in the piece's own point order
     s = own * plen[pc]
-    for n in np.nonzero(~two[pc])[0]:  # curved pieces: by point index
+    for n in np.nonzero(~two[pc])[0].tolist():  # curved pieces: by point index
         c = cum[int(pc[n])]
         s[n] = float(np.interp(own[n] * (len(c) - 1), np.arange(len(c)), c))
     return begin[flat] + np.where(rv, plen[pc] - s, s), totals

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from planner.trace.curves import CENTRE, Piece
 from planner.trace.texture import TraceError
 
@@ -26,15 +28,39 @@ class Polyline:
 
 
 def chain_pieces(pieces: list[Piece], n_crossings: int) -> list[Polyline]:
-    attach: list[list[tuple[int, int]]] = [[] for _ in range(n_crossings)]
-    for p, pc in enumerate(pieces):
-        for side, x in enumerate(pc.ends):
-            if x != CENTRE:
-                attach[x].append((p, side))
-    for x, a in enumerate(attach):
-        if len(a) > 2:
-            raise TraceError(f"internal: crossing {x} is the end of {len(a)} curve pieces")
-    used = [False] * len(pieces)
+    face = np.fromiter((p.face for p in pieces), dtype=np.int64, count=len(pieces))
+    ends = np.array([p.ends for p in pieces], dtype=np.int64).reshape(-1, 2)
+    return chain_ends(face, ends, n_crossings)
+
+
+def chain_ends(face: np.ndarray, ends: np.ndarray, n_crossings: int) -> list[Polyline]:
+    """``chain_pieces`` from the pieces' faces (p,) and end crossing ids (p, 2) alone."""
+    n_p = len(face)
+    # attachments (piece, side) of every crossing, in the order (piece, side)
+    flat = ends.ravel()
+    att = np.flatnonzero(flat != CENTRE)
+    xs = flat[att]
+    order = np.argsort(xs, kind="stable")
+    att, xs = att[order], xs[order]
+    n_att = np.bincount(xs, minlength=n_crossings) if len(xs) else np.zeros(n_crossings,
+                                                                             dtype=np.int64)
+    if n_crossings and n_att.max() > 2:
+        x = int(np.flatnonzero(n_att > 2)[0])
+        raise TraceError(f"internal: crossing {x} is the end of {int(n_att[x])} curve pieces")
+    # across[2p + side]: the (piece, side) on the other side of end ``side`` of piece p, −1
+    # for none (a centre, a boundary crossing, or only p itself there)
+    across = np.full(2 * n_p, -1, dtype=np.int64)
+    pair = np.flatnonzero(xs[1:] == xs[:-1]) if len(xs) else np.zeros(0, dtype=np.int64)
+    a, b = att[pair], att[pair + 1]
+    other = (a // 2) != (b // 2)
+    across[a[other]], across[b[other]] = b[other], a[other]
+    is_open = np.zeros(2 * n_p, dtype=bool)
+    is_open[flat == CENTRE] = True
+    is_open[att[n_att[xs] == 1]] = True
+    nxt = across.tolist()
+    ends_l = flat.tolist()
+    face_l = face.tolist()
+    used = [False] * n_p
     out: list[Polyline] = []
 
     def walk(p: int, side_in: int) -> tuple[list[tuple[int, bool]], bool, int]:
@@ -44,33 +70,41 @@ def chain_pieces(pieces: list[Piece], n_crossings: int) -> list[Polyline]:
         while True:
             used[p] = True
             parts.append((p, side_in == 1))
-            x = pieces[p].ends[1 - side_in]
-            if x == CENTRE:
-                return parts, False, pieces[p].face
-            nxt = [(q, s) for q, s in attach[x] if q != p]
-            if not nxt:
+            out_end = 2 * p + 1 - side_in
+            if ends_l[out_end] == CENTRE:
+                return parts, False, face_l[p]
+            q = nxt[out_end]
+            if q < 0:
                 return parts, False, -1
-            p, side_in = nxt[0]
+            p, side_in = q >> 1, q & 1
             if p == first:
                 return parts, True, -1
 
-    def is_open_end(p: int, side: int) -> bool:
-        x = pieces[p].ends[side]
-        return x == CENTRE or len(attach[x]) == 1
-
-    for p in range(len(pieces)):
+    open_l = is_open.tolist()
+    for p in np.flatnonzero(is_open.reshape(-1, 2).any(axis=1)).tolist():
         if used[p]:
             continue
-        for side in (0, 1):
-            if is_open_end(p, side):
-                start = pieces[p].face if pieces[p].ends[side] == CENTRE else -1
-                parts, _, end = walk(p, side)
-                out.append(Polyline(parts, False, start, end))
-                break
-    for p in range(len(pieces)):
+        side = 0 if open_l[2 * p] else 1
+        start = face_l[p] if ends_l[2 * p + side] == CENTRE else -1
+        parts, _, end = walk(p, side)
+        out.append(Polyline(parts, False, start, end))
+    for p in range(n_p):
         if not used[p]:
             parts, closed, _ = walk(p, 0)
             if not closed:
                 raise TraceError("internal: a chain without open ends did not close")
             out.append(Polyline(parts, True, -1, -1))
     return out
+
+
+def flat_parts(lines: list[Polyline]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                               np.ndarray]:
+    """The parts of all lines, line after line: (line (q,), piece (q,), reversed (q,), place k
+    within its line (q,), number of parts of every line (L,))."""
+    counts = np.fromiter((len(pl.parts) for pl in lines), dtype=np.int64, count=len(lines))
+    q = int(counts.sum())
+    piece = np.fromiter((p for pl in lines for p, _ in pl.parts), dtype=np.int64, count=q)
+    rev = np.fromiter((r for pl in lines for _, r in pl.parts), dtype=bool, count=q)
+    line = np.repeat(np.arange(len(lines), dtype=np.int64), counts)
+    k = np.arange(q, dtype=np.int64) - np.repeat(np.cumsum(counts) - counts, counts)
+    return line, piece, rev, k, counts

@@ -45,12 +45,12 @@ import numpy as np
 
 from planner.dec import face_normals
 from planner.knitgraph.check import earlier_along_row
-from planner.knitgraph.graph import NONE, KnitGraph
+from planner.knitgraph.graph import NONE, KnitGraph, row_places
 from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
 from planner.trace.arclength import along, node_arcs
-from planner.trace.curves import Piece, edge_crossings, face_pieces
-from planner.trace.polylines import Polyline, chain_pieces
+from planner.trace.curves import Piece, PieceArrays, edge_crossings, piece_arrays
+from planner.trace.polylines import Polyline, chain_ends, flat_parts
 from planner.trace.texture import StripeTexture, TraceError, integrate, lifted_values
 
 MERGE_TOL = 1e-7  # × min(P_c, P_w)
@@ -114,8 +114,9 @@ def wale_levels(mesh: Mesh, sigma_w: np.ndarray, period_w: float,
     tex_w = integrate(mesh, sigma_w, period_w, period_w / 4.0, _root_vertex(mesh, time),
                       "wale form")
     xw = edge_crossings(mesh, tex_w)
-    pw = face_pieces(mesh, tex_w, xw)
-    return WaleLevels(np.array(sigma_w, dtype=float), tex_w, pw, chain_pieces(pw, len(xw.t)))
+    pw = piece_arrays(mesh, tex_w, xw)
+    return WaleLevels(np.array(sigma_w, dtype=float), tex_w, pw.to_list(),
+                      chain_ends(pw.face, pw.ends, len(xw.t)))
 
 
 def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period_c: float,
@@ -133,7 +134,8 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
           or not np.array_equal(wale.sigma_w, sigma_w)):
         raise TraceError("the precomputed wale levels belong to another wale form, period or "
                          "root vertex")
-    tex_w, pw = wale.texture, wale.pieces
+    tex_w = wale.texture
+    pw = PieceArrays.from_list(wale.pieces)
     lw = [Polyline(list(pl.parts), pl.closed, pl.start_face, pl.end_face) for pl in wale.lines]
     both = np.nonzero((tex_c.face_k != 0) & (tex_w.face_k != 0))[0]
     warnings = []
@@ -141,8 +143,8 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
         warnings.append(f"{len(both)} face(s) singular in both forms (e.g. face {both[0]})")
     progress("trace", 0.2, "level curves")
     xc = edge_crossings(mesh, tex_c)
-    pc = face_pieces(mesh, tex_c, xc)
-    lc = chain_pieces(pc, len(xc.t))
+    pc = piece_arrays(mesh, tex_c, xc)
+    lc = chain_ends(pc.face, pc.ends, len(xc.t))
     normals, _ = face_normals(mesh)
     grad = _face_gradients(mesh, lifted_values(tex_c, mesh)[:, :3], normals)
     regular = tex_c.face_k == 0
@@ -151,10 +153,8 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     score_c = np.einsum("ij,ij->i", normals[fc_], np.cross(dc, grad[fc_])) * regular[fc_]
     dw, fw_ = _piece_directions(pw, x)
     score_w = np.einsum("ij,ij->i", dw, grad[fw_]) * regular[fw_]
-    for lines, score in ((lc, score_c), (lw, score_w)):
-        for pl in lines:
-            if sum(-score[p] if r else score[p] for p, r in pl.parts) < 0:
-                pl.reverse()
+    _orient(lc, score_c)
+    _orient(lw, score_w)
     closed_wales = sum(pl.closed for pl in lw)
     if closed_wales:
         warnings.append(f"{closed_wales} closed wale(s): the wale field winds around itself")
@@ -164,9 +164,11 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     warnings += w
     row_of = graph.row_of()
     row_ends = [(-1, -1)] * (int(row_of.max()) + 1 if graph.n else 0)
-    for i in range(graph.n):
-        pl = lc[nodes["cpoly"][i]]
-        row_ends[row_of[i]] = (pl.start_face, pl.end_face)
+    if graph.n:  # each row takes the ends of the course polyline of its last node
+        last = np.full(len(row_ends), -1, dtype=np.int64)
+        np.maximum.at(last, row_of, np.arange(graph.n))
+        for r, li in enumerate(nodes["cpoly"][last].tolist()):
+            row_ends[r] = (lc[li].start_face, lc[li].end_face)
     if time is not None:
         t = np.asarray(time, dtype=float)
         pos_t = np.einsum("ij,ij->i", bary, t[mesh.faces[faces]]) if graph.n else np.zeros(0)
@@ -206,14 +208,31 @@ def _face_gradients(mesh: Mesh, A: np.ndarray, normals: np.ndarray) -> np.ndarra
     return g / area2[:, None]
 
 
-def _piece_directions(pieces: list[Piece], x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _piece_directions(pieces: PieceArrays, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(end − start in 3-D (p, 3), face (p,)) of every piece, for the orientation votes."""
-    if not pieces:
+    if not len(pieces):
         return np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
-    f = np.array([p.face for p in pieces], dtype=np.int64)
-    b0 = np.array([p.bary[0] for p in pieces])
-    b1 = np.array([p.bary[-1] for p in pieces])
-    return np.einsum("pi,pij->pj", b1 - b0, x[f]), f
+    b0 = pieces.bary[pieces.start[:-1]]
+    b1 = pieces.bary[pieces.start[1:] - 1]
+    return np.einsum("pi,pij->pj", b1 - b0, x[pieces.face]), pieces.face
+
+
+def _orient(lines: list[Polyline], score: np.ndarray) -> None:
+    """Reverse every polyline whose vote Σ ±score (− for a reversed part) is negative. The
+    per-line sums add the parts in walking order, as a plain loop would (``np.bincount``
+    accumulates in input order); near-ties are re-summed in Python to be sure."""
+    if not lines:
+        return
+    line, piece, rev, _, counts = flat_parts(lines)
+    terms = np.where(rev, -score[piece], score[piece])
+    total = np.bincount(line, weights=terms, minlength=len(lines))
+    size = np.bincount(line, weights=np.abs(terms), minlength=len(lines))
+    near = np.flatnonzero(np.abs(total) <= 1e-9 * size)
+    for li in near.tolist():
+        pl = lines[li]
+        total[li] = sum(-score[p] if r else score[p] for p, r in pl.parts)
+    for li in np.flatnonzero(total < 0).tolist():
+        lines[li].reverse()
 
 
 def _piece_params(lines: list[Polyline], n_pieces: int) -> tuple[np.ndarray, np.ndarray,
@@ -221,103 +240,128 @@ def _piece_params(lines: list[Polyline], n_pieces: int) -> tuple[np.ndarray, np.
     poly = np.full(n_pieces, -1, dtype=np.int64)
     pos = np.zeros(n_pieces)
     rev = np.zeros(n_pieces, dtype=bool)
-    for li, pl in enumerate(lines):
-        for k, (p, r) in enumerate(pl.parts):
-            poly[p], pos[p], rev[p] = li, k, r
+    if lines:
+        line, piece, r, k, _ = flat_parts(lines)
+        poly[piece], pos[piece], rev[piece] = line, k, r
     return poly, pos, rev
 
 
-def _segment_hits(a: np.ndarray, b: np.ndarray) -> list[tuple[int, float, int, float]]:
-    """Intersections of polylines a (K1, 2) and b (K2, 2): (seg_a, u, seg_b, v)."""
-    p, r = a[:-1], a[1:] - a[:-1]
-    q, s = b[:-1], b[1:] - b[:-1]
-    P, R = p[:, None, :], r[:, None, :]
-    Q, S = q[None, :, :], s[None, :, :]
-    den = R[..., 0] * S[..., 1] - R[..., 1] * S[..., 0]
-    qp = Q - P
+CHUNK = 200_000  # segment pairs intersected at once (bounds the memory of _nodes)
+
+
+def _piece_pairs(pc: PieceArrays, pw: PieceArrays) -> tuple[np.ndarray, np.ndarray]:
+    """Every (course piece i, wale piece j) in one face, ordered by i, then j."""
+    ow = np.argsort(pw.face, kind="stable")
+    wf = pw.face[ow]
+    lo = np.searchsorted(wf, pc.face, side="left")
+    cnt = np.searchsorted(wf, pc.face, side="right") - lo
+    pi = np.repeat(np.arange(len(pc), dtype=np.int64), cnt)
+    ramp = np.arange(len(pi)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    return pi, ow[np.repeat(lo, cnt) + ramp]
+
+
+def _segment_pair_hits(pc: PieceArrays, pw: PieceArrays, pi: np.ndarray, pj: np.ndarray
+                       ) -> tuple[np.ndarray, ...]:
+    """Intersections of the segments of course piece pi[m] with those of wale piece pj[m]
+    (in barycentric coordinates 1 and 2), every segment pair (sa, sb) in row-major order
+    within each piece pair: (pair m, sa, u, sb, v) of each hit, u and v clipped to [0, 1]."""
+    na = pc.counts[pi] - 1
+    nb = pw.counts[pj] - 1
+    per = na * nb
+    m = np.repeat(np.arange(len(pi), dtype=np.int64), per)
+    r = np.arange(len(m)) - np.repeat(np.cumsum(per) - per, per)
+    sa, sb = r // nb[m], r % nb[m]
+    a0 = pc.bary[pc.start[pi[m]] + sa]
+    a1 = pc.bary[pc.start[pi[m]] + sa + 1]
+    b0 = pw.bary[pw.start[pj[m]] + sb]
+    b1 = pw.bary[pw.start[pj[m]] + sb + 1]
+    r2, q2 = (a1 - a0)[:, 1:], (b1 - b0)[:, 1:]
+    qp = (b0 - a0)[:, 1:]
+    den = r2[:, 0] * q2[:, 1] - r2[:, 1] * q2[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
-        u = (qp[..., 0] * S[..., 1] - qp[..., 1] * S[..., 0]) / den
-        v = (qp[..., 0] * R[..., 1] - qp[..., 1] * R[..., 0]) / den
+        u = (qp[:, 0] * q2[:, 1] - qp[:, 1] * q2[:, 0]) / den
+        v = (qp[:, 0] * r2[:, 1] - qp[:, 1] * r2[:, 0]) / den
     eps = 1e-12
     ok = (np.abs(den) > 1e-18) & (u >= -eps) & (u <= 1 + eps) & (v >= -eps) & (v <= 1 + eps)
-    ia, ib = np.nonzero(ok)
-    return [(int(i), float(np.clip(u[i, j], 0, 1)), int(j), float(np.clip(v[i, j], 0, 1)))
-            for i, j in zip(ia, ib, strict=True)]
+    h = np.flatnonzero(ok)
+    return m[h], sa[h], np.clip(u[h], 0, 1), sb[h], np.clip(v[h], 0, 1)
 
 
-def _nodes(mesh: Mesh, pc: list[Piece], pw: list[Piece], lc: list[Polyline],
+def _nodes(mesh: Mesh, pc: PieceArrays, pw: PieceArrays, lc: list[Polyline],
            lw: list[Polyline], tol: float, grad: np.ndarray) -> dict[str, np.ndarray]:
-    """Course ∩ wale points. ``up`` says whether the wale, walked in its direction, crosses
-    the course level upward (along ∇α of the face) at the node."""
+    """Course ∩ wale points, in the order: hits of two straight pieces (by course piece, then
+    wale piece), then the hits involving a curved piece (same order, then by segments).
+    ``up`` says whether the wale, walked in its direction, crosses the course level upward
+    (along ∇α of the face) at the node."""
     cpoly, cpos, crev = _piece_params(lc, len(pc))
     wpoly, wpos, wrev = _piece_params(lw, len(pw))
-    by_face_w: dict[int, list[int]] = {}
-    for j, w in enumerate(pw):
-        by_face_w.setdefault(w.face, []).append(j)
-    rec: list[tuple[int, np.ndarray, int, float, int, float, np.ndarray]] = []
-    pairs = [(i, j) for i, c in enumerate(pc) for j in by_face_w.get(c.face, [])]
-    simple = [(i, j) for i, j in pairs if len(pc[i].bary) == 2 and len(pw[j].bary) == 2]
-    if simple:
-        si = np.array([i for i, _ in simple])
-        sj = np.array([j for _, j in simple])
-        a0 = np.array([pc[i].bary[0] for i in si])
-        a1 = np.array([pc[i].bary[1] for i in si])
-        b0 = np.array([pw[j].bary[0] for j in sj])
-        b1 = np.array([pw[j].bary[1] for j in sj])
-        r, q = (a1 - a0)[:, 1:], (b1 - b0)[:, 1:]
-        qp = (b0 - a0)[:, 1:]
-        den = r[:, 0] * q[:, 1] - r[:, 1] * q[:, 0]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = (qp[:, 0] * q[:, 1] - qp[:, 1] * q[:, 0]) / den
-            v = (qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / den
-        eps = 1e-12
-        ok = (np.abs(den) > 1e-18) & (u >= -eps) & (u <= 1 + eps) & (v >= -eps) & (v <= 1 + eps)
-        u, v = np.clip(u, 0, 1), np.clip(v, 0, 1)
-        for n in np.nonzero(ok)[0]:
-            i, j = int(si[n]), int(sj[n])
-            tc = cpos[i] + (1.0 - u[n] if crev[i] else u[n])
-            tw = wpos[j] + (1.0 - v[n] if wrev[j] else v[n])
-            wd = (b1[n] - b0[n]) * (-1.0 if wrev[j] else 1.0)
-            rec.append((pc[i].face, a0[n] + u[n] * (a1[n] - a0[n]), int(cpoly[i]), float(tc),
-                        int(wpoly[j]), float(tw), wd))
-    for i, j in pairs:
-        c, w = pc[i], pw[j]
-        if len(c.bary) == 2 and len(w.bary) == 2:
-            continue  # done above, vectorised
-        for sa, u, sb, v in _segment_hits(c.bary[:, 1:], w.bary[:, 1:]):
-            b = c.bary[sa] + u * (c.bary[sa + 1] - c.bary[sa])
-            fc = (sa + u) / (len(c.bary) - 1)
-            fw = (sb + v) / (len(w.bary) - 1)
-            tc = cpos[i] + (1.0 - fc if crev[i] else fc)
-            tw = wpos[j] + (1.0 - fw if wrev[j] else fw)
-            wd = (w.bary[sb + 1] - w.bary[sb]) * (-1.0 if wrev[j] else 1.0)
-            rec.append((c.face, b, int(cpoly[i]), tc, int(wpoly[j]), tw, wd))
+    pi, pj = _piece_pairs(pc, pw)
+    per = (pc.counts[pi] - 1) * (pw.counts[pj] - 1)
+    cuts = [0]  # chunks of piece pairs with at most about CHUNK segment pairs each
+    acc = np.cumsum(per)
+    while cuts[-1] < len(pi):
+        base = acc[cuts[-1] - 1] if cuts[-1] else 0
+        cuts.append(max(cuts[-1] + 1, int(np.searchsorted(acc, base + CHUNK, side="right"))))
+    parts = [_segment_pair_hits(pc, pw, pi[a:b], pj[a:b]) for a, b in zip(cuts[:-1], cuts[1:],
+                                                                          strict=True)]
+    offs = np.array(cuts[:-1], dtype=np.int64)
+    m = np.concatenate([p[0] + o for p, o in zip(parts, offs, strict=True)]) if parts else \
+        np.zeros(0, dtype=np.int64)
+    sa, u, sb, v = (np.concatenate([p[q] for p in parts]) if parts else np.zeros(0)
+                    for q in (1, 2, 3, 4))
+    sa, sb = sa.astype(np.int64), sb.astype(np.int64)
+    i, j = pi[m], pj[m]
+    curved = (pc.counts[i] != 2) | (pw.counts[j] != 2)
+    o = np.argsort(curved, kind="stable")
+    i, j, sa, u, sb, v = i[o], j[o], sa[o], u[o], sb[o], v[o]
+    a0 = pc.bary[pc.start[i] + sa]
+    a1 = pc.bary[pc.start[i] + sa + 1]
+    bpt = a0 + u[:, None] * (a1 - a0)
+    fc = (sa + u) / (pc.counts[i] - 1)
+    fw = (sb + v) / (pw.counts[j] - 1)
+    tc = cpos[i] + np.where(crev[i], 1.0 - fc, fc)
+    tw = wpos[j] + np.where(wrev[j], 1.0 - fw, fw)
+    wd = (pw.bary[pw.start[j] + sb + 1] - pw.bary[pw.start[j] + sb]) \
+        * np.where(wrev[j], -1.0, 1.0)[:, None]
+    face = pc.face[i]
     x = mesh.vertices[mesh.faces]
-    kept: list[int] = []
-    seen: dict[tuple[int, int], list[int]] = {}
-    if rec:
-        fr = np.array([r[0] for r in rec])
-        br = np.array([r[1] for r in rec])
-        pos3 = list(np.einsum("pi,pij->pj", br, x[fr]))
-    else:
-        pos3 = []
-    for k, r in enumerate(rec):
-        key = (r[2], r[4])
-        if any(np.linalg.norm(pos3[k] - pos3[o]) < tol for o in seen.get(key, [])):
-            continue
-        seen.setdefault(key, []).append(k)
-        kept.append(k)
+    pos3 = np.einsum("pi,pij->pj", bpt, x[face]) if len(face) else np.zeros((0, 3))
+    kept = _merge_close(cpoly[i], wpoly[j], pos3, tol)
+    face, wd = face[kept], wd[kept]
+    w3 = np.einsum("pi,pij->pj", wd, x[face])
+    val = np.einsum("pj,pj->p", w3, grad[face])
+    size = np.einsum("pj,pj->p", np.einsum("pi,pij->pj", np.abs(wd), np.abs(x[face])),
+                     np.abs(grad[face]))
+    for q in np.flatnonzero(np.abs(val) <= 1e-9 * size).tolist():  # near 0: as a loop would
+        val[q] = float(wd[q] @ x[face[q]] @ grad[face[q]])
     return {
-        "face": np.array([rec[k][0] for k in kept], dtype=np.int64),
-        "bary": np.array([rec[k][1] for k in kept]).reshape(-1, 3),
-        "pos": np.array([pos3[k] for k in kept]).reshape(-1, 3),
-        "cpoly": np.array([rec[k][2] for k in kept], dtype=np.int64),
-        "cpar": np.array([rec[k][3] for k in kept]),
-        "wpoly": np.array([rec[k][4] for k in kept], dtype=np.int64),
-        "wpar": np.array([rec[k][5] for k in kept]),
-        "up": np.array([float(rec[k][6] @ x[rec[k][0]] @ grad[rec[k][0]]) > 0 for k in kept],
-                       dtype=bool),
+        "face": face, "bary": bpt[kept].reshape(-1, 3), "pos": pos3[kept].reshape(-1, 3),
+        "cpoly": cpoly[i][kept], "cpar": tc[kept], "wpoly": wpoly[j][kept],
+        "wpar": tw[kept], "up": val > 0,
     }
+
+
+def _merge_close(cpoly: np.ndarray, wpoly: np.ndarray, pos: np.ndarray, tol: float
+                 ) -> np.ndarray:
+    """Ids of the points kept: a point is dropped when an earlier kept point of the same
+    course and wale polyline lies closer than tol (the node found by both faces of an edge)."""
+    keep = np.ones(len(cpoly), dtype=bool)
+    if not len(cpoly):
+        return np.flatnonzero(keep)
+    key = cpoly * (int(wpoly.max()) + 1) + wpoly
+    o = np.argsort(key, kind="stable")
+    ks = key[o]
+    dup = np.zeros(len(ks), dtype=bool)
+    dup[1:] = ks[1:] == ks[:-1]
+    dup[:-1] |= dup[1:]
+    seen: dict[int, list[int]] = {}
+    for k in np.sort(o[dup]).tolist():  # only points sharing their pair of polylines
+        same = seen.setdefault(int(key[k]), [])
+        if any(np.linalg.norm(pos[k] - pos[q]) < tol for q in same):
+            keep[k] = False
+        else:
+            same.append(k)
+    return np.flatnonzero(keep)
 
 
 def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
@@ -326,41 +370,44 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
     g = KnitGraph(nodes["pos"], np.full(n, NONE), np.full(n, NONE), np.full((n, 2), NONE),
                   np.full((n, 2), NONE))
     warnings: list[str] = []
-    for li, pl in enumerate(lc):
-        ids = _sorted_on(nodes["cpoly"], nodes["cpar"], li)
-        seq = list(zip(ids[:-1], ids[1:], strict=True))
-        if pl.closed and len(ids) > 1:
-            seq.append((ids[-1], ids[0]))
-        for a, b in seq:
-            g.row_out[a], g.row_in[b] = b, a
+    cpoly, wpoly = nodes["cpoly"], nodes["wpoly"]
+    # course rows: consecutive nodes along each course polyline, round a closed one
+    a, b = _consecutive(cpoly, nodes["cpar"], np.array([pl.closed for pl in lc], dtype=bool))
+    g.row_out[a], g.row_in[b] = b, a
+    # wales: the same along each wale polyline, except where an open wale touches a row
+    closed_w = np.array([pl.closed for pl in lw], dtype=bool)
+    a, b = _consecutive(wpoly, nodes["wpar"], closed_w)
+    # split where two consecutive nodes lie on one course polyline and the wale crosses it
+    # downward at one of them: the wale only touches that row and turns back, so it gives
+    # no wale edge there; each side then ends like a wale at a singular centre (TOUCH) and
+    # gets the increase/decrease fix-up below. (Two upward crossings of one row are a
+    # helix and stay linked, so the check reports them.) A closed wale is linked round as it
+    # is: the row graph turns cyclic and the check says so.
+    touch = (~closed_w[wpoly[a]] & (cpoly[a] == cpoly[b])
+             & ~(nodes["up"][a] & nodes["up"][b])) if len(a) else np.zeros(0, dtype=bool)
+    link = ~touch
+    g.col_out[a[link], 0] = b[link]
+    g.col_in[b[link], 0] = a[link]
+    touches = int(touch.sum())
     # (first node, last node, face where the wale is born (or −1), face where it dies)
+    order = np.lexsort((nodes["wpar"], wpoly))
+    lo = np.searchsorted(wpoly[order], np.arange(len(lw)), side="left").tolist()
+    hi = np.searchsorted(wpoly[order], np.arange(len(lw)), side="right").tolist()
+    splits: dict[int, list[int]] = {}
+    for s in b[touch].tolist():  # a segment starts at the node after each touch
+        splits.setdefault(int(wpoly[s]), []).append(s)
+    rank = np.empty(n, dtype=np.int64)
+    rank[order] = np.arange(n)
+    ordl = order.tolist()
     wale_ends: list[tuple[int, int, int, int]] = []
-    touches = 0
     for li, pl in enumerate(lw):
-        ids = _sorted_on(nodes["wpoly"], nodes["wpar"], li)
-        if pl.closed:  # linked round as it is: the row graph turns cyclic and the check says so
-            for a, b in zip(ids, ids[1:] + ids[:1], strict=True):
-                if len(ids) > 1:
-                    _link(g, a, b)
+        if pl.closed or lo[li] == hi[li]:
             continue
-        # split where two consecutive nodes lie on one course polyline and the wale crosses it
-        # downward at one of them: the wale only touches that row and turns back, so it gives
-        # no wale edge there; each side then ends like a wale at a singular centre (TOUCH) and
-        # gets the increase/decrease fix-up below. (Two upward crossings of one row are a
-        # helix and stay linked, so the check reports them.)
-        segs = [[ids[0]]] if ids else []
-        for a, b in zip(ids[:-1], ids[1:], strict=True):
-            if nodes["cpoly"][a] == nodes["cpoly"][b] and not (nodes["up"][a]
-                                                               and nodes["up"][b]):
-                touches += 1
-                segs.append([b])
-            else:
-                _link(g, a, b)
-                segs[-1].append(b)
-        for k, seg in enumerate(segs):
+        cut = [lo[li]] + sorted(int(rank[s]) for s in splits.get(li, [])) + [hi[li]]
+        for k in range(len(cut) - 1):
             born = pl.start_face if k == 0 else TOUCH
-            dies = pl.end_face if k == len(segs) - 1 else TOUCH
-            wale_ends.append((seg[0], seg[-1], born, dies))
+            dies = pl.end_face if k == len(cut) - 2 else TOUCH
+            wale_ends.append((ordl[cut[k]], ordl[cut[k + 1] - 1], born, dies))
     if touches:
         warnings.append(f"{touches} wale(s) touch a row and turn back (split there)")
     n_inc = n_dec = 0
@@ -371,6 +418,26 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
             n_inc += _join(g, first, up=False, where=_where(born), warnings=warnings)
     _order_slots(g)
     return g, nodes["face"], nodes["bary"], n_inc, n_dec, warnings
+
+
+def _consecutive(poly: np.ndarray, par: np.ndarray, closed: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """(a, b): every pair of consecutive nodes along their polyline (sorted by ``par``, ties
+    by id), then the closing pair (last, first) of each closed polyline with ≥ 2 nodes. Each
+    node is an ``a`` and a ``b`` at most once, so the pairs can be linked in any order."""
+    order = np.lexsort((par, poly))
+    ps = poly[order]
+    same = ps[1:] == ps[:-1]
+    a, b = order[:-1][same], order[1:][same]
+    if not len(order):
+        return a, b
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = ~same
+    last = np.ones(len(order), dtype=bool)
+    last[:-1] = ~same
+    fi, la = order[first], order[last]
+    wrap = closed[poly[fi]] & (fi != la)
+    return np.concatenate([a, la[wrap]]), np.concatenate([b, fi[wrap]])
 
 
 def _join(g: KnitGraph, u: int, up: bool, where: str, warnings: list[str]) -> int:
@@ -405,11 +472,6 @@ def _where(face: int) -> str:
     return "where it touches a row" if face == TOUCH else f"in face {face}"
 
 
-def _sorted_on(poly: np.ndarray, par: np.ndarray, li: int) -> list[int]:
-    ids = np.nonzero(poly == li)[0]
-    return [int(i) for i in ids[np.argsort(par[ids], kind="stable")]]
-
-
 def _link(g: KnitGraph, a: int, b: int) -> None:
     sa = 0 if g.col_out[a, 0] == NONE else 1
     sb = 0 if g.col_in[b, 0] == NONE else 1
@@ -420,10 +482,7 @@ def _link(g: KnitGraph, a: int, b: int) -> None:
 
 
 def _order_slots(g: KnitGraph) -> None:
-    rows = g.rows()
-    pos = np.full(g.n, -1, dtype=np.int64)
-    for row in rows:
-        pos[row] = np.arange(len(row))
+    _, pos = row_places(g.n, g.rows())
     for arr in (g.col_out, g.col_in):
         for i in np.nonzero((arr != NONE).all(axis=1))[0]:
             a, b = int(arr[i, 0]), int(arr[i, 1])
