@@ -179,7 +179,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             constraints: ConstraintSet | None, period_c: float, period_w: float, *,
             time: np.ndarray | None = None, max_iterations: int = 15,
             weights: np.ndarray | None = None, start_course_indices: np.ndarray | None = None,
-            refine_rounds: int = 8, band_width: float | None = None, restore_rounds: int = 4,
+            refine_rounds: int = 8, band_width: float | None = None, restore_rounds: int = 0,
             progress: Progress = no_progress) -> S2Result:
     """Solve both forms with S2 and eliminate helices automatically (module docstring).
 
@@ -284,8 +284,8 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             entry.actions.append("a helix has no course singular ends: wale refinement undone")
             continue
         start_k, n_cycles = kc.copy(), len(cycles)
-        stalled = it >= CANCEL_AFTER + STALL and all(
-            e.helices >= entry.helices for e in log[-1 - STALL:-1])
+        stalled = it >= CANCEL_AFTER + STALL and entry.helices >= min(
+            e.helices for e in log[-1 - STALL:-1])
         if stalled:
             entry.actions.append(f"stalled: no fewer helices in {STALL} iterations, "
                                  "cancel pairs first")
