@@ -154,34 +154,30 @@ def piece_arrays(mesh: Mesh, tex: StripeTexture, cross: Crossings) -> PieceArray
     reg_face = rf[g0]
     reg_ends = np.column_stack([rx[g0], rx[g0 + 1]])
     reg_bary = np.stack([_bary_of(rs[g0]), _bary_of(rs[g0 + 1])], axis=1)
-    # singular faces one by one, from their ends (level n, boundary parameter s, crossing id)
-    A = lifted_values(tex, mesh)
-    sing_faces = rest[tex.face_k[rest] != 0]
+    # singular faces, from their ends (face, level n, boundary parameter s, crossing id)
     si = np.flatnonzero(~reg)
-    lo = np.searchsorted(f[si], sing_faces, side="left").tolist()
-    hi = np.searchsorted(f[si], sing_faces, side="right").tolist()
-    ends = list(zip(n[si].tolist(), sv[si].tolist(), x[si].tolist(), strict=True))
-    sing = [p for ff, a, b in zip(sing_faces.tolist(), lo, hi, strict=True)
-            for p in _singular_pieces(ff, int(tex.face_k[ff]), A[ff], ends[a:b], tex)]
+    sing_faces = rest[tex.face_k[rest] != 0]
+    s_face, s_ends, s_count, s_bary = _singular_arrays(
+        sing_faces, lifted_values(tex, mesh), tex, np.searchsorted(sing_faces, f[si]), n[si],
+        sv[si], x[si])
     # merge the regular and singular pieces in face order (a face is one or the other)
-    s_face = np.array([p.face for p in sing], dtype=np.int64)
     at_reg = np.searchsorted(s_face, reg_face, side="left") + np.arange(len(reg_face))
-    is_reg = np.zeros(len(reg_face) + len(sing), dtype=bool)
+    is_reg = np.zeros(len(reg_face) + len(s_face), dtype=bool)
     is_reg[at_reg] = True
     at_sing = np.flatnonzero(~is_reg)
     face = np.empty(len(is_reg), dtype=np.int64)
     face[at_reg], face[at_sing] = reg_face, s_face
     pends = np.empty((len(is_reg), 2), dtype=np.int64)
-    pends[at_reg] = reg_ends
-    pends[at_sing] = np.array([p.ends for p in sing], dtype=np.int64).reshape(-1, 2)
+    pends[at_reg], pends[at_sing] = reg_ends, s_ends
     count = np.full(len(is_reg), 2, dtype=np.int64)
-    count[at_sing] = [len(p.bary) for p in sing]
+    count[at_sing] = s_count
     start = np.concatenate([[0], np.cumsum(count)]).astype(np.int64)
     bary = np.empty((int(start[-1]), 3))
     bary[start[at_reg]] = reg_bary[:, 0]
     bary[start[at_reg] + 1] = reg_bary[:, 1]
-    for p, q in zip(sing, start[at_sing].tolist(), strict=True):
-        bary[q:q + len(p.bary)] = p.bary
+    pt = np.repeat(start[at_sing], s_count) + (np.arange(len(s_bary))
+                                               - np.repeat(np.cumsum(s_count) - s_count, s_count))
+    bary[pt] = s_bary
     ns = len(sface)
     return PieceArrays(np.concatenate([sface, face]), np.concatenate([sends, pends]),
                        np.concatenate([np.arange(0, 2 * ns, 2), 2 * ns + start]),
@@ -263,26 +259,29 @@ def _bary(s: float) -> np.ndarray:
 
 
 class _Polar:
-    """Knöppel's interpolant on one singular face in polar form about the barycentre."""
+    """Knöppel's interpolant on the singular faces in polar form about their barycentres, one
+    row per face: α = lin(c) + P k ψ + ρ D(ψ). Every method takes a face row per sample."""
 
-    def __init__(self, k: int, A: np.ndarray, P: float):
+    def __init__(self, k: np.ndarray, A: np.ndarray, P: float):
         self.k, self.P = k, P
-        self.hat = np.array([A[0], A[1] - P * k / 3.0, A[2] - 2.0 * P * k / 3.0])
-        self.lin_c = float(self.hat.mean())
-        self.dmax = float(np.max(np.abs(self.hat - self.lin_c)))
+        self.hat = np.column_stack([A[:, 0], A[:, 1] - P * k / 3.0, A[:, 2] - 2.0 * P * k / 3.0])
+        # per face, as the mean of a 3-vector (the same rounding whatever the number of faces)
+        self.lin_c = np.array([float(h.mean()) for h in self.hat])
+        self.dmax = np.array([float(np.max(np.abs(h - c)))
+                              for h, c in zip(self.hat, self.lin_c.tolist(), strict=True)])
 
-    def D(self, psi: np.ndarray) -> np.ndarray:
+    def D(self, row: np.ndarray, psi: np.ndarray) -> np.ndarray:
         s = 3.0 * np.mod(psi, 1.0)
         m = np.minimum(s.astype(np.int64), 2)
         t = s - m
-        return (1.0 - t) * self.hat[m] + t * self.hat[(m + 1) % 3] - self.lin_c
+        return (1.0 - t) * self.hat[row, m] + t * self.hat[row, (m + 1) % 3] - self.lin_c[row]
 
-    def rho(self, L: float, psi: np.ndarray) -> np.ndarray:
-        d = self.D(psi)
+    def rho(self, row: np.ndarray, L: np.ndarray, psi: np.ndarray) -> np.ndarray:
+        d = self.D(row, psi)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return (L - self.lin_c - self.P * self.k * psi) / d
+            return (L - self.lin_c[row] - (self.P * self.k[row]) * psi) / d
 
-    def bary(self, L: float, psi: np.ndarray) -> np.ndarray:
+    def bary(self, row: np.ndarray, L: np.ndarray, psi: np.ndarray) -> np.ndarray:
         s = 3.0 * np.mod(psi, 1.0)
         m = np.minimum(s.astype(np.int64), 2)
         t = s - m
@@ -290,64 +289,78 @@ class _Polar:
         rows = np.arange(len(psi))
         e[rows, m] = 1.0 - t
         e[rows, (m + 1) % 3] += t
-        r = np.clip(self.rho(L, psi), 0.0, 1.0)[:, None]
+        r = np.clip(self.rho(row, L, psi), 0.0, 1.0)[:, None]
         return 1.0 / 3.0 + r * (e - 1.0 / 3.0)
 
 
-def _singular_pieces(f: int, k: int, A: np.ndarray, ends: list[tuple[int, float, int]],
-                     tex: StripeTexture) -> list[Piece]:
+def _singular_arrays(faces: np.ndarray, A: np.ndarray, tex: StripeTexture, fi: np.ndarray,
+                     n: np.ndarray, s: np.ndarray, x: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pieces of the singular faces ``faces`` (in that order) from their boundary ends: end e
+    is on face row fi[e] (ends grouped by face), level n[e], boundary parameter s[e], crossing
+    x[e]. Returns (face (p,), ends (p, 2), point count (p,), bary (N, 3)).
+
+    Each end of lifted level n sits at ψ = q + s/3 for the lift q; the centre at ψ0. Along the
+    lifted level n of an end, sorted by (ψ, id), a curve may join the end to each neighbour: it
+    does where ρ half-way lies in [0, 1], once per pair of ends (the first seen)."""
+    if not len(fi):
+        return (faces[:0], np.zeros((0, 2), dtype=np.int64), np.zeros(0, dtype=np.int64),
+                np.zeros((0, 3)))
     P = tex.period
-    pol = _Polar(k, A, P)
-    window = pol.dmax / (P * abs(k)) + 1.0
-    Q = int(np.ceil(window)) + 1
-    # every end of every lifted level: (lifted level, psi, crossing id or CENTRE)
-    by_level: dict[int, list[tuple[float, int]]] = {}
-    for n, s, x in ends:
-        for q in range(-Q, Q + 1):
-            by_level.setdefault(n + k * q, []).append((q + s / 3.0, x))
-    # candidate curves: from each end to its neighbours in psi along the same lifted level
-    cand: list[tuple[int, float, float, float, int, int, float]] = []
-    for e, (n, s, x) in enumerate(ends):
-        L = tex.level + n * P
-        lst = list(by_level[n])
-        psi0 = (L - pol.lin_c) / (P * k)
-        lst.append((psi0, CENTRE))
-        lst.sort()
-        idx = next(a for a, (psi, y) in enumerate(lst) if y == x and abs(psi - s / 3.0) < 1e-12)
-        for nb in (idx - 1, idx + 1):
-            if 0 <= nb < len(lst):
-                cand.append((e, L, lst[idx][0], lst[nb][0], x, lst[nb][1], s))
-    if not cand:
-        return []
-    # a candidate is a curve where it stays inside the face (0 ≤ ρ ≤ 1 half-way)
-    p0 = np.array([c[2] for c in cand])
-    p1 = np.array([c[3] for c in cand])
-    mid = pol.rho(np.array([c[1] for c in cand]), 0.5 * (np.minimum(p0, p1)
-                                                         + np.maximum(p0, p1)))
-    keep: list[tuple[int, float, float, float, int, int, float]] = []
-    seen: set[tuple[int, int]] = set()
-    for c, r in zip(cand, mid.tolist(), strict=True):
-        if not (0.0 <= r <= 1.0):
-            continue
-        x, y = c[4], c[5]
-        key = (min(x, y), max(x, y)) if y != CENTRE else (x, CENTRE)
-        if key in seen:
-            continue
-        seen.add(key)
-        keep.append(c)
-    psis = []
-    for _, _, pa, pb, _, _, _ in keep:
-        nsamp = max(6, int(np.ceil(abs(pb - pa) * SAMPLES_PER_TURN)) + 1)
-        psis.append(np.linspace(pa, pb, nsamp))
-    lens = [len(p) for p in psis]
-    pts_all = pol.bary(np.repeat([c[1] for c in keep], lens), np.concatenate(psis))
-    pieces: list[Piece] = []
-    at = 0
-    for c, m in zip(keep, lens, strict=True):
-        _, _, _, pb, x, y, s = c
-        pts = pts_all[at:at + m]
-        at += m
-        pts[0] = _bary(s)  # exact ends: the shared edge crossings
-        pts[-1] = 1.0 / 3.0 if y == CENTRE else _bary(3.0 * (pb % 1.0))
-        pieces.append(Piece(f, (x, y), pts))
-    return pieces
+    k = tex.face_k[faces]
+    pol = _Polar(k, A[faces], P)
+    Q = np.ceil(pol.dmax / (P * np.abs(k)) + 1.0).astype(np.int64) + 1
+    # every end of every lifted level: group (face row, lifted level), psi, crossing id
+    reps = 2 * Q[fi] + 1
+    e_of = np.repeat(np.arange(len(fi)), reps)
+    q = np.arange(len(e_of)) - np.repeat(np.cumsum(reps) - reps, reps) - Q[fi][e_of]
+    g_row, g_lev = fi[e_of], n[e_of] + k[fi][e_of] * q
+    psi = q + s[e_of] / 3.0
+    ids = x[e_of]
+    # the centre of every (face row, level) of an end
+    L_e = tex.level + n * P
+    cf, first = np.unique(np.column_stack([fi, n]), axis=0, return_index=True)
+    psi0 = (L_e[first] - pol.lin_c[cf[:, 0]]) / (P * k[cf[:, 0]])
+    g_row = np.concatenate([g_row, cf[:, 0]])
+    g_lev = np.concatenate([g_lev, cf[:, 1]])
+    psi = np.concatenate([psi, psi0])
+    ids = np.concatenate([ids, np.full(len(cf), CENTRE, dtype=np.int64)])
+    own = np.flatnonzero(q == 0)  # entry of end e at its own level: own[e] (q = 0 once each)
+    lev0 = g_lev.min() if len(g_lev) else 0
+    key = g_row * (int(g_lev.max() - lev0) + 1 if len(g_lev) else 1) + (g_lev - lev0)
+    order = np.lexsort((ids, psi, key))
+    rank = np.empty(len(order), dtype=np.int64)
+    rank[order] = np.arange(len(order))
+    at = rank[own]  # sorted place of every end's own entry
+    # candidates in the order (end, before, after); a neighbour must share the group
+    nb = np.stack([at - 1, at + 1], axis=1).ravel()
+    ce = np.repeat(np.arange(len(fi)), 2)
+    inside = (nb >= 0) & (nb < len(order))
+    inside[inside] = key[order[nb[inside]]] == key[order[at[ce[inside]]]]
+    ce, nb = ce[inside], order[nb[inside]]
+    row, L = fi[ce], L_e[ce]
+    p_own, p_nb = psi[own[ce]], psi[nb]
+    xs, ys = x[ce], ids[nb]
+    mid = pol.rho(row, L, 0.5 * (np.minimum(p_own, p_nb) + np.maximum(p_own, p_nb)))
+    ok = (mid >= 0.0) & (mid <= 1.0)
+    # once per pair of ends of a face: the first candidate that passes
+    lo_id = np.where(ys == CENTRE, xs, np.minimum(xs, ys))
+    hi_id = np.where(ys == CENTRE, CENTRE, np.maximum(xs, ys))
+    c = np.flatnonzero(ok)
+    _, firsts = np.unique(np.column_stack([row[c], lo_id[c], hi_id[c]]), axis=0,
+                          return_index=True)
+    c = c[np.sort(firsts)]
+    row, L, p_own, p_nb, xs, ys, se = row[c], L[c], p_own[c], p_nb[c], xs[c], ys[c], s[ce[c]]
+    # sample each curve as np.linspace(p_own, p_nb, count) does
+    count = np.maximum(6, np.ceil(np.abs(p_nb - p_own) * SAMPLES_PER_TURN).astype(np.int64) + 1)
+    start = np.cumsum(count) - count
+    cur = np.repeat(np.arange(len(c)), count)
+    ramp = (np.arange(len(cur)) - start[cur]).astype(float)
+    samples = ramp * ((p_nb - p_own) / (count - 1))[cur] + p_own[cur]
+    last = start + count - 1
+    samples[last] = p_nb
+    bary = pol.bary(row[cur], L[cur], samples)
+    bary[start] = _bary_of(se)  # exact ends: the shared edge crossings
+    bary[last] = _bary_of(3.0 * np.mod(p_nb, 1.0))
+    bary[last[ys == CENTRE]] = 1.0 / 3.0
+    return faces[row], np.column_stack([xs, ys]), count, bary
