@@ -15,8 +15,8 @@ cut to carry no period:
   mean of the corners) whose border ``γ = ∂R ∖ ∂M`` is not empty. Each gives a
   ``HelixCycle`` (``cycles.region_cycle``); ``∮_γ σ_c = 0`` is ``Σ_{f∈R} k_f = 0``.
   ``ω_c`` is normal to the isocontours of u, so ``∮_γ ω_c ≈ 0`` and the relaxation pays
-  little for these rows. With every band sum 0, every ±1 pair lies inside one band (between
-  two neighbouring cuts), at most ``width·P`` apart in u: no row fits between its ends.
+  little for these rows. With every band sum 0, the indices pair up inside bands (between
+  two neighbouring cuts), so no pair is offset by more than about ``width·P`` in u.
 * **Balancing** (``balance_bands``): a small transport problem solved greedily on the
   caller's mover (``strategy._Mover``: exact energies by cached back-solves). For every
   unbalanced region with excess sign s, candidates move an index s from one of the
@@ -27,9 +27,14 @@ cut to carry no period:
   unbalanced cut is cancelled. Short rows are thereby kept: a pair straddling a cut is moved
   into one band, not removed.
 
-Bands are a heuristic (u only approximates α; a pair inside one band can still be offset
-enough to wind, near saddles of u), so S2's reactive helix loop stays behind them with the
-band cycles kept balanced by its moves.
+Bands are **no guarantee** and S2 leaves them off by default (``plan_s2(band_width=None)``).
+Measured (sock and bunny, Knöppel start): with every band balanced, 11 of 10 and 16 of 14
+helices remain. ``∮_γ σ_c = 0`` only says that rows cross a cut as often up as down; the
+rows of a real pattern tilt against u, so the row born at one pair's +1 dies at a nearby
+pair's −1 one or two bands lower (a helix between *different* pairs), and a pair inside one
+band can still wind once (``tests/test_s2_bands.py``: the Fig. 6 pair, moved into one band,
+still makes one helix). Where they are used, S2's reactive helix loop stays behind them with
+the band cycles kept balanced by its moves.
 """
 
 from __future__ import annotations

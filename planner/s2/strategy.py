@@ -35,6 +35,20 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
    to a state met before, that helix's pair is cancelled first ("forced" in the log), so
    the loop cannot cycle. Cancelling first guarantees progress (each cancellation removes a
    short row) at the price of fewer short rows and a higher energy; the log shows each move.
+   So that progress never hinges on the helix's two ends forming a ±1 pair (they are often
+   the ends of two different pairs, possibly of one sign), cancelling either end with one of
+   its nearest opposite indices is a candidate too; and when ``STALL`` iterations bring no
+   fewer helices, cancellations come first ("stalled" in the log).
+4. **Re-insertion** (``restore``, at most ``restore_rounds`` traces, 0 to skip): once
+   helix-free, the cancelled pairs (as they were, or with one end moved into the other's
+   cell of the helix cycles) are re-inserted where they lower the energy, verified by a
+   trace; a helical try is undone pair by pair, and if no try is helix-free the helix-free
+   state is kept. It never makes the result worse; measured, it rarely succeeds on the
+   benchmark meshes (re-inserted pairs mostly bring helices back), but it does on e.g. the
+   curved cylinder at P = 0.2 (2 of 3 pairs back, course energy −30 %).
+5. **Proactive bands** (``bands``, ``band_width``, off by default): level-set band cycles
+   balanced before the loop. Measured as no help (the bands docstring says why), kept as an
+   option for experiments.
 
 Reported: the objective (course + wale) and the **continuous relaxation** as a lower bound
 (every integer real, helix cycles imposed as rows), so the gap is visible.
@@ -179,7 +193,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             constraints: ConstraintSet | None, period_c: float, period_w: float, *,
             time: np.ndarray | None = None, max_iterations: int = 15,
             weights: np.ndarray | None = None, start_course_indices: np.ndarray | None = None,
-            refine_rounds: int = 8, band_width: float | None = None, restore_rounds: int = 0,
+            refine_rounds: int = 8, band_width: float | None = None, restore_rounds: int = 2,
             progress: Progress = no_progress) -> S2Result:
     """Solve both forms with S2 and eliminate helices automatically (module docstring).
 
