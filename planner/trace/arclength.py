@@ -17,14 +17,19 @@ import numpy as np
 
 from planner.mesh.record import Mesh
 from planner.trace.curves import Piece, PieceArrays
-from planner.trace.polylines import Polyline, flat_parts
+from planner.trace.polylines import FlatParts, Polyline, flat_parts
 
 
 def node_arcs(mesh: Mesh, pieces: list[Piece] | PieceArrays, lines: list[Polyline],
               poly: np.ndarray, par: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(arc length of every node along its polyline (n,), length of every polyline (L,))."""
     pa = pieces if isinstance(pieces, PieceArrays) else PieceArrays.from_list(pieces)
-    x = mesh.vertices[mesh.faces]
+    return flat_arcs(mesh.vertices[mesh.faces], pa, flat_parts(lines), poly, par)
+
+
+def flat_arcs(x: np.ndarray, pa: PieceArrays, flat: FlatParts, poly: np.ndarray,
+              par: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``node_arcs`` from the face corners x (F, 3, 3), the pieces and the polylines' parts."""
     counts = pa.counts
     plen = np.zeros(len(pa))
     two = counts == 2
@@ -39,7 +44,7 @@ def node_arcs(mesh: Mesh, pieces: list[Piece] | PieceArrays, lines: list[Polylin
                                                                  axis=1))])
         plen[i] = cum[i][-1]
     # flat list of (polyline, part): piece, reversed, arc length where the part begins
-    _, piece, rev, _, n_parts = flat_parts(lines)
+    piece, rev, n_parts = flat.piece, flat.rev, flat.counts
     offset = np.concatenate([[0], np.cumsum(n_parts)])
     lens = plen[piece] if len(piece) else np.zeros(0)
     csum = np.concatenate([[0.0], np.cumsum(lens)])

@@ -8,6 +8,7 @@ is a loop. A polyline's ``parts`` list ``(piece id, reversed)`` in walking order
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import chain
 
 import numpy as np
 
@@ -35,6 +36,12 @@ def chain_pieces(pieces: list[Piece], n_crossings: int) -> list[Polyline]:
 
 def chain_ends(face: np.ndarray, ends: np.ndarray, n_crossings: int) -> list[Polyline]:
     """``chain_pieces`` from the pieces' faces (p,) and end crossing ids (p, 2) alone."""
+    return chain_flat(face, ends, n_crossings)[0]
+
+
+def chain_flat(face: np.ndarray, ends: np.ndarray, n_crossings: int
+               ) -> tuple[list[Polyline], FlatParts]:
+    """``chain_ends`` and the ``flat_parts`` of its polylines, collected on the walk."""
     n_p = len(face)
     # attachments (piece, side) of every crossing, in the order (piece, side)
     flat = ends.ravel()
@@ -62,6 +69,7 @@ def chain_ends(face: np.ndarray, ends: np.ndarray, n_crossings: int) -> list[Pol
     face_l = face.tolist()
     used = [False] * n_p
     out: list[Polyline] = []
+    seq: list[int] = []  # 2 p + side_in of every part, in walking order
 
     def walk(p: int, side_in: int) -> tuple[list[tuple[int, bool]], bool, int]:
         """Walk from piece p entered at end ``side_in``; returns (parts, closed, end face)."""
@@ -70,6 +78,7 @@ def chain_ends(face: np.ndarray, ends: np.ndarray, n_crossings: int) -> list[Pol
         while True:
             used[p] = True
             parts.append((p, side_in == 1))
+            seq.append(2 * p + side_in)
             out_end = 2 * p + 1 - side_in
             if ends_l[out_end] == CENTRE:
                 return parts, False, face_l[p]
@@ -94,17 +103,42 @@ def chain_ends(face: np.ndarray, ends: np.ndarray, n_crossings: int) -> list[Pol
             if not closed:
                 raise TraceError("internal: a chain without open ends did not close")
             out.append(Polyline(parts, True, -1, -1))
-    return out
+    code = np.array(seq, dtype=np.int64)
+    counts = np.fromiter(map(len, (pl.parts for pl in out)), dtype=np.int64, count=len(out))
+    return out, _flat(code >> 1, (code & 1).astype(bool), counts)
 
 
-def flat_parts(lines: list[Polyline]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-                                               np.ndarray]:
-    """The parts of all lines, line after line: (line (q,), piece (q,), reversed (q,), place k
-    within its line (q,), number of parts of every line (L,))."""
-    counts = np.fromiter((len(pl.parts) for pl in lines), dtype=np.int64, count=len(lines))
+@dataclass
+class FlatParts:
+    """The parts of a list of polylines, line after line, as arrays."""
+
+    line: np.ndarray  # (q,) polyline of every part
+    piece: np.ndarray  # (q,) piece id
+    rev: np.ndarray  # (q,) bool: walked from its end 1 to its end 0
+    k: np.ndarray  # (q,) place within its polyline
+    counts: np.ndarray  # (L,) number of parts of every polyline
+
+    def reversed(self, flip: np.ndarray) -> FlatParts:
+        """The parts after ``Polyline.reverse()`` of every line with ``flip`` (L,) set."""
+        f = flip[self.line]
+        k = np.where(f, self.counts[self.line] - 1 - self.k, self.k)
+        at = np.repeat(np.cumsum(self.counts) - self.counts, self.counts) + k
+        piece = np.empty_like(self.piece)
+        rev = np.empty_like(self.rev)
+        piece[at], rev[at] = self.piece, self.rev ^ f
+        return _flat(piece, rev, self.counts)
+
+
+def flat_parts(lines: list[Polyline]) -> FlatParts:
+    """The parts of all lines, line after line."""
+    counts = np.fromiter(map(len, (pl.parts for pl in lines)), dtype=np.int64, count=len(lines))
     q = int(counts.sum())
-    piece = np.fromiter((p for pl in lines for p, _ in pl.parts), dtype=np.int64, count=q)
-    rev = np.fromiter((r for pl in lines for _, r in pl.parts), dtype=bool, count=q)
-    line = np.repeat(np.arange(len(lines), dtype=np.int64), counts)
-    k = np.arange(q, dtype=np.int64) - np.repeat(np.cumsum(counts) - counts, counts)
-    return line, piece, rev, k, counts
+    both = np.fromiter(chain.from_iterable(chain.from_iterable(pl.parts for pl in lines)),
+                       dtype=np.int64, count=2 * q).reshape(q, 2)
+    return _flat(both[:, 0], both[:, 1].astype(bool), counts)
+
+
+def _flat(piece: np.ndarray, rev: np.ndarray, counts: np.ndarray) -> FlatParts:
+    line = np.repeat(np.arange(len(counts), dtype=np.int64), counts)
+    k = np.arange(len(piece), dtype=np.int64) - np.repeat(np.cumsum(counts) - counts, counts)
+    return FlatParts(line, piece, rev, k, counts)

@@ -48,9 +48,9 @@ from planner.knitgraph.check import earlier_along_row
 from planner.knitgraph.graph import NONE, KnitGraph, row_places
 from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
-from planner.trace.arclength import along, node_arcs
+from planner.trace.arclength import along, flat_arcs
 from planner.trace.curves import Piece, PieceArrays, edge_crossings, piece_arrays
-from planner.trace.polylines import Polyline, chain_ends, flat_parts
+from planner.trace.polylines import FlatParts, Polyline, chain_ends, chain_flat, flat_parts
 from planner.trace.texture import StripeTexture, TraceError, integrate, lifted_values
 
 MERGE_TOL = 1e-7  # × min(P_c, P_w)
@@ -107,6 +107,7 @@ class WaleLevels:
     texture: StripeTexture
     pieces: list[Piece]
     lines: list[Polyline]
+    piece_arrays: PieceArrays | None = None  # ``pieces`` as flat arrays (None: made from them)
 
 
 def wale_levels(mesh: Mesh, sigma_w: np.ndarray, period_w: float,
@@ -116,7 +117,7 @@ def wale_levels(mesh: Mesh, sigma_w: np.ndarray, period_w: float,
     xw = edge_crossings(mesh, tex_w)
     pw = piece_arrays(mesh, tex_w, xw)
     return WaleLevels(np.array(sigma_w, dtype=float), tex_w, pw.to_list(),
-                      chain_ends(pw.face, pw.ends, len(xw.t)))
+                      chain_ends(pw.face, pw.ends, len(xw.t)), pw)
 
 
 def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period_c: float,
@@ -135,7 +136,9 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
         raise TraceError("the precomputed wale levels belong to another wale form, period or "
                          "root vertex")
     tex_w = wale.texture
-    pw = PieceArrays.from_list(wale.pieces)
+    pw = wale.piece_arrays
+    if pw is None or len(pw) != len(wale.pieces):
+        pw = PieceArrays.from_list(wale.pieces)
     lw = [Polyline(list(pl.parts), pl.closed, pl.start_face, pl.end_face) for pl in wale.lines]
     both = np.nonzero((tex_c.face_k != 0) & (tex_w.face_k != 0))[0]
     warnings = []
@@ -144,7 +147,8 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     progress("trace", 0.2, "level curves")
     xc = edge_crossings(mesh, tex_c)
     pc = piece_arrays(mesh, tex_c, xc)
-    lc = chain_ends(pc.face, pc.ends, len(xc.t))
+    lc, fc = chain_flat(pc.face, pc.ends, len(xc.t))
+    fw = flat_parts(lw)
     normals, _ = face_normals(mesh)
     grad = _face_gradients(mesh, lifted_values(tex_c, mesh)[:, :3], normals)
     regular = tex_c.face_k == 0
@@ -153,13 +157,13 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     score_c = np.einsum("ij,ij->i", normals[fc_], np.cross(dc, grad[fc_])) * regular[fc_]
     dw, fw_ = _piece_directions(pw, x)
     score_w = np.einsum("ij,ij->i", dw, grad[fw_]) * regular[fw_]
-    _orient(lc, score_c)
-    _orient(lw, score_w)
+    fc = _orient(lc, fc, score_c)
+    fw = _orient(lw, fw, score_w)
     closed_wales = sum(pl.closed for pl in lw)
     if closed_wales:
         warnings.append(f"{closed_wales} closed wale(s): the wale field winds around itself")
     progress("trace", 0.5, f"{len(lc)} course and {len(lw)} wale polylines; placing nodes")
-    nodes = _nodes(mesh, pc, pw, lc, lw, min(period_c, period_w) * MERGE_TOL, grad)
+    nodes = _nodes(mesh, pc, pw, fc, fw, min(period_c, period_w) * MERGE_TOL, grad)
     graph, faces, bary, n_inc, n_dec, w = _assemble(mesh, nodes, lc, lw)
     warnings += w
     row_of = graph.row_of()
@@ -176,8 +180,8 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
         down = int(np.sum(pos_t[we[:, 1]] < pos_t[we[:, 0]])) if len(we) else 0
         if down:
             warnings.append(f"{down} of {len(we)} wale edges go down in time")
-    arc_c, len_c = node_arcs(mesh, pc, lc, nodes["cpoly"], nodes["cpar"])
-    arc_w, len_w = node_arcs(mesh, pw, lw, nodes["wpoly"], nodes["wpar"])
+    arc_c, len_c = flat_arcs(x, pc, fc, nodes["cpoly"], nodes["cpar"])
+    arc_w, len_w = flat_arcs(x, pw, fw, nodes["wpoly"], nodes["wpar"])
     progress("trace", 1.0, f"{graph.n} nodes")
     return TraceResult(graph, faces, bary, tex_c, tex_w, np.nonzero(tex_c.face_k)[0],
                        np.nonzero(tex_w.face_k)[0], row_ends, len(lc), len(lw), n_inc, n_dec,
@@ -217,32 +221,29 @@ def _piece_directions(pieces: PieceArrays, x: np.ndarray) -> tuple[np.ndarray, n
     return np.einsum("pi,pij->pj", b1 - b0, x[pieces.face]), pieces.face
 
 
-def _orient(lines: list[Polyline], score: np.ndarray) -> None:
-    """Reverse every polyline whose vote Σ ±score (− for a reversed part) is negative. The
-    per-line sums add the parts in walking order, as a plain loop would (``np.bincount``
-    accumulates in input order); near-ties are re-summed in Python to be sure."""
+def _orient(lines: list[Polyline], flat: FlatParts, score: np.ndarray) -> FlatParts:
+    """Reverse every polyline whose vote Σ ±score (− for a reversed part) is negative; returns
+    the parts after that. The per-line sums add the parts in walking order, as a plain loop
+    would (``np.bincount`` accumulates in input order); near-ties are re-summed in Python."""
     if not lines:
-        return
-    line, piece, rev, _, counts = flat_parts(lines)
-    terms = np.where(rev, -score[piece], score[piece])
-    total = np.bincount(line, weights=terms, minlength=len(lines))
-    size = np.bincount(line, weights=np.abs(terms), minlength=len(lines))
-    near = np.flatnonzero(np.abs(total) <= 1e-9 * size)
-    for li in near.tolist():
-        pl = lines[li]
-        total[li] = sum(-score[p] if r else score[p] for p, r in pl.parts)
-    for li in np.flatnonzero(total < 0).tolist():
+        return flat
+    terms = np.where(flat.rev, -score[flat.piece], score[flat.piece])
+    total = np.bincount(flat.line, weights=terms, minlength=len(lines))
+    size = np.bincount(flat.line, weights=np.abs(terms), minlength=len(lines))
+    for li in np.flatnonzero(np.abs(total) <= 1e-9 * size).tolist():
+        total[li] = sum(-score[p] if r else score[p] for p, r in lines[li].parts)
+    flip = total < 0
+    for li in np.flatnonzero(flip).tolist():
         lines[li].reverse()
+    return flat.reversed(flip)
 
 
-def _piece_params(lines: list[Polyline], n_pieces: int) -> tuple[np.ndarray, np.ndarray,
-                                                                  np.ndarray]:
+def _piece_params(flat: FlatParts, n_pieces: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(polyline (−1 for none), place k as a float, reversed) of every piece."""
     poly = np.full(n_pieces, -1, dtype=np.int64)
     pos = np.zeros(n_pieces)
     rev = np.zeros(n_pieces, dtype=bool)
-    if lines:
-        line, piece, r, k, _ = flat_parts(lines)
-        poly[piece], pos[piece], rev[piece] = line, k, r
+    poly[flat.piece], pos[flat.piece], rev[flat.piece] = flat.line, flat.k, flat.rev
     return poly, pos, rev
 
 
@@ -287,14 +288,14 @@ def _segment_pair_hits(pc: PieceArrays, pw: PieceArrays, pi: np.ndarray, pj: np.
     return m[h], sa[h], np.clip(u[h], 0, 1), sb[h], np.clip(v[h], 0, 1)
 
 
-def _nodes(mesh: Mesh, pc: PieceArrays, pw: PieceArrays, lc: list[Polyline],
-           lw: list[Polyline], tol: float, grad: np.ndarray) -> dict[str, np.ndarray]:
+def _nodes(mesh: Mesh, pc: PieceArrays, pw: PieceArrays, fc: FlatParts, fw: FlatParts,
+           tol: float, grad: np.ndarray) -> dict[str, np.ndarray]:
     """Course ∩ wale points, in the order: hits of two straight pieces (by course piece, then
     wale piece), then the hits involving a curved piece (same order, then by segments).
     ``up`` says whether the wale, walked in its direction, crosses the course level upward
     (along ∇α of the face) at the node."""
-    cpoly, cpos, crev = _piece_params(lc, len(pc))
-    wpoly, wpos, wrev = _piece_params(lw, len(pw))
+    cpoly, cpos, crev = _piece_params(fc, len(pc))
+    wpoly, wpos, wrev = _piece_params(fw, len(pw))
     pi, pj = _piece_pairs(pc, pw)
     per = (pc.counts[pi] - 1) * (pw.counts[pj] - 1)
     cuts = [0]  # chunks of piece pairs with at most about CHUNK segment pairs each
@@ -445,10 +446,11 @@ def _join(g: KnitGraph, u: int, up: bool, where: str, warnings: list[str]) -> in
     row neighbours that has a free slot; 1 if linked. No neighbour at all means u is in the
     first or last row, where a wale just starts or ends."""
     nbr, own = (g.col_out, g.col_in) if up else (g.col_in, g.col_out)
-    near = [int(v) for nb in _row_near(g, u) for v in nbr[nb] if v != NONE and v != u]
-    cand = [v for v in near if (own[v] != NONE).sum() < 2]
-    if cand and (nbr[u] != NONE).sum() < 2:
-        v = min(cand, key=lambda c: np.linalg.norm(g.positions[c] - g.positions[u]))
+    near = [v for nb in _row_near(g, u) for v in nbr[nb].tolist() if v != NONE and v != u]
+    cand = [v for v in near if own[v, 1] == NONE]  # slot 0 fills first: slot 1 free = < 2
+    if cand and nbr[u, 1] == NONE:
+        v = cand[0] if len(cand) == 1 else \
+            min(cand, key=lambda c: np.linalg.norm(g.positions[c] - g.positions[u]))
         if up:
             _link(g, u, v)
         else:
