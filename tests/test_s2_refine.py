@@ -1,14 +1,15 @@
-"""Local refinement of stripe indices: exact move scores, downhill only, immovable faces kept."""
+"""Refinement of stripe indices: exact move scores, downhill only, immovable faces kept, reach."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from planner.constraints import ConstraintSet, compile_system
 from planner.dec import energy_weights
 from planner.guidance import guidance_forms
 from planner.mesh.generate import cylinder
-from planner.s2.refine import _deltas, face_neighbours, refine_indices
+from planner.s2.refine import _delta, _Green, face_neighbours, refine_indices
 from planner.s2.strategy import _Form, _Mover, _with_free_faces
 from planner.timefunction import harmonic_time
 
@@ -28,6 +29,26 @@ def _wale_mover(mesh, start: dict[int, int]):
     return form, _Mover(form, k, sigma, e)
 
 
+@pytest.fixture(scope="module")
+def tube():
+    return cylinder(rings=16, around=24, radius=1, height=2, jitter=0.2, seed=3)
+
+
+def _ring_distance(nb, a: int) -> np.ndarray:
+    """Face rings (edge adjacency) from face a to every face."""
+    dist = np.full(nb.shape[0], -1)
+    dist[a] = 0
+    frontier, d = [a], 0
+    while frontier:
+        d += 1
+        nxt = {int(g) for f in frontier for g in nb.indices[nb.indptr[f]:nb.indptr[f + 1]]
+               if dist[g] < 0}
+        for g in nxt:
+            dist[g] = d
+        frontier = list(nxt)
+    return dist
+
+
 def test_face_neighbours_share_an_edge_or_a_vertex():
     mesh = cylinder(rings=6, around=8, radius=1, height=1)
     nb = face_neighbours(mesh).toarray()
@@ -39,41 +60,89 @@ def test_face_neighbours_share_an_edge_or_a_vertex():
     assert (nv >= nb).all() and nv[f].sum() > nb[f].sum()
 
 
-def test_scored_energy_changes_are_exact_and_refinement_goes_downhill():
-    mesh = cylinder(rings=16, around=24, radius=1, height=2, jitter=0.2, seed=3)
-    c = mesh.vertices[mesh.faces].mean(axis=1)
+def test_scored_energy_changes_are_exact(tube):
+    c = tube.vertices[tube.faces].mean(axis=1)
     ang = np.arctan2(c[:, 1], c[:, 0])
     a = int(np.argmin((c[:, 2] - 0.8) ** 2 + ang ** 2))
     b = int(np.argmin((c[:, 2] - 0.9) ** 2 + (ang - 0.4) ** 2))  # a close ±1 dipole
-    form, mover = _wale_mover(mesh, {a: 1, b: -1})
-    nb = face_neighbours(mesh)
-    g = int(next(x for x in nb.indices[nb.indptr[a]:nb.indptr[a + 1]] if x != a))
-    mover._load({a, b, g})
-    dl = _deltas(mover, np.array([[a, g, 1], [a, b, 1]]), form.P)
-    for (src, dst), d in zip(((a, g), (a, b)), dl, strict=True):
+    form, mover = _wale_mover(tube, {a: 1, b: -1})
+    nb = face_neighbours(tube)
+    far = int(np.nonzero(_ring_distance(nb, a) == 3)[0][0])
+    green = _Green(form)
+    fac = form.factor
+    lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
+    # (from, to, index): a move three rings on, a cancellation, a creation, a removal
+    for src, dst, s in ((a, far, 1), (a, b, 1), (-1, far, -1), (a, -1, 1)):
         k = mover.k.copy()
-        k[form.col_of_face[dst]] += 1
-        k[form.col_of_face[src]] = 0
+        if src >= 0:
+            k[form.col_of_face[src]] -= s
+        if dst >= 0:
+            k[form.col_of_face[dst]] += s
         _, e, _ = form.solve(k)
-        assert abs(mover.energy + d - e) < 1e-9 * max(1.0, e)
-    movable = np.ones(mesh.n_faces, dtype=bool)
+        d = _delta(green, lam, src, dst, s, form.P)
+        # a net index change meets the regularisation ε of the factorisation (module docstring)
+        tol = 1e-9 if src >= 0 and dst >= 0 else 1e-6
+        assert abs(mover.energy + d - e) < tol * max(1.0, e), (src, dst, s)
+
+
+def test_refinement_goes_downhill_and_keeps_immovable_faces(tube):
+    c = tube.vertices[tube.faces].mean(axis=1)
+    ang = np.arctan2(c[:, 1], c[:, 0])
+    a = int(np.argmin((c[:, 2] - 0.8) ** 2 + ang ** 2))
+    b = int(np.argmin((c[:, 2] - 1.2) ** 2 + (ang - 1.0) ** 2))
+    form, mover = _wale_mover(tube, {a: 1, b: -1})
+    nb = face_neighbours(tube)
+    mover._load({a, b})  # a mover with cached columns keeps them consistent
+    movable = np.ones(tube.n_faces, dtype=bool)
     movable[a] = False  # a keeps its index
     e0 = mover.energy
-    log = refine_indices(mover, movable, nb, rounds=10)
+    log = refine_indices(mover, movable, nb, rounds=10, creations=False)
     kf = form.faces(mover.k)
-    assert kf[a] == 1
-    assert log.energy_after <= log.energy_before == e0
-    _, e, _ = form.solve(mover.k)  # the mover's energy is the true one of its integers
+    assert kf[a] == 1 and log.moves > 0
+    assert log.energy_after < log.energy_before == e0
+    sigma, e, _ = form.solve(mover.k)  # the mover's state is the true one of its integers
     assert abs(e - log.energy_after) < 1e-9 * max(1.0, e)
+    assert np.allclose(mover.sigma, sigma)
+    gz = (form.w * (mover.sigma - form.omega)) @ mover.Z
+    assert np.allclose(mover.gz, gz)
     assert int(kf.sum()) == 0  # moves and cancellations keep the total index
 
 
-def test_a_dipole_with_free_ends_is_cancelled():
-    mesh = cylinder(rings=16, around=24, radius=1, height=2, jitter=0.2, seed=3)
-    nb = face_neighbours(mesh)
+def test_a_dipole_is_cancelled_within_reach_in_one_round(tube):
+    nb = face_neighbours(tube)
     a = 200
-    b = int(next(x for x in nb.indices[nb.indptr[a]:nb.indptr[a + 1]] if x != a))
-    form, mover = _wale_mover(mesh, {a: 1, b: -1})
-    log = refine_indices(mover, np.ones(mesh.n_faces, dtype=bool), nb)
+    dist = _ring_distance(nb, a)
+    b = int(np.nonzero(dist == 3)[0][0])
+    everywhere = np.ones(tube.n_faces, dtype=bool)
+    form, mover = _wale_mover(tube, {a: 1, b: -1})
+    short = refine_indices(mover, everywhere, nb, rounds=1, reach=1, creations=False)
+    assert short.cancellations == 0 and np.count_nonzero(form.faces(mover.k)) == 2
+    form, mover = _wale_mover(tube, {a: 1, b: -1})
+    log = refine_indices(mover, everywhere, nb, rounds=1, reach=3, creations=False)
     assert log.cancellations == 1 and not form.faces(mover.k).any()
     assert log.energy_after < log.energy_before
+
+
+def test_creations_add_the_indices_a_tapering_band_needs(shared):
+    from planner.mesh.load import load_mesh
+
+    mesh = load_mesh(shared / "meshes" / "generated" / "hemisphere-7x32.obj")
+    loops = sorted(mesh.loops, key=lambda lp: -lp.length)
+    h = harmonic_time(mesh, [loops[0].id], [lp.id for lp in loops[1:]])
+    _, ow = guidance_forms(mesh, h)
+    period = float(np.median(np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0],
+                                            axis=1)))
+    cset = _with_free_faces(ConstraintSet(), mesh.n_faces)
+    form = _Form(mesh, compile_system(mesh, cset, "wale", period), ow, energy_weights(mesh))
+    k = form.optimise_rest(mesh, np.zeros(form.sys.n_integers, dtype=np.int64))
+    sigma, e, _ = form.solve(k)
+    nb = face_neighbours(mesh)
+    everywhere = np.ones(mesh.n_faces, dtype=bool)
+    none = refine_indices(_Mover(form, k, sigma, e), everywhere, nb, creations=False)
+    assert none.moves == 0 and none.energy_after == e  # no index to move
+    mover = _Mover(form, k, sigma, e)
+    log = refine_indices(mover, everywhere, nb, rounds=8)
+    assert log.creations >= 8  # the circumference falls by ~20 periods: wales must end
+    assert log.energy_after < 0.5 * e
+    kf = form.faces(mover.k)
+    assert (kf < 0).sum() > 2 * (kf > 0).sum()  # mostly decreases, as the band narrows

@@ -5,8 +5,17 @@ With ``θ_e = 2π ω_e / P`` on the canonical edge i→j, ψ minimises
 
 * course form: Dirichlet values ψ = 1 on the root loop and ψ = −1 on every other loop, so the
   boundaries sit at α ≡ 0 and α ≡ P/2 (boundary-aligned and tight, (6b) and (6e));
-* wale form: no boundary values; ψ is the smallest eigenvector of the Hermitian connection
-  Laplacian (inverse iteration), as in Knöppel et al. 2015.
+* wale form: no boundary values. Knöppel et al. 2015 take the smallest eigenvector of the
+  Hermitian connection Laplacian L (``unit=False``: plain inverse iteration). Its magnitude
+  fades where the holonomy (the curl of ω, i.e. how fast the circumference of the level sets
+  changes) is dense, and its zeros crowd there: on a band that narrows from 29 to 7.5 periods
+  all 21 decreases sat in its top third and the rows below had 10–30 % too few stitches.
+  By default (``unit=True``) every inverse-iteration step is projected back onto |ψ_i| = 1
+  (``ψ ← L⁻¹ψ / |L⁻¹ψ|`` per vertex, a projected power method for the same energy over unit
+  phases): with the magnitude pinned, a zero costs the same wherever it sits, so the
+  singular faces follow the curl density and spread over the height (wale energy of the
+  band 0.61 → 0.18, bunny 1006 → 754 at P = median edge). ``iterations`` bounds the steps; the
+  iteration stops early once no vertex's phase moves by more than ``PHASE_TOL``.
 
 The stripe form is then ``σ_e = ω_e + (P/2π)·wrap(arg ψ_j − arg ψ_i − θ_e)``: closed modulo P
 by construction, so every face gets an integer index ``k_f = (d1σ)_f / P`` (the singular faces
@@ -21,6 +30,8 @@ from scipy.sparse.linalg import splu
 
 from planner.dec import d1, energy_weights
 from planner.mesh.record import Mesh
+
+PHASE_TOL = 1e-6  # unit-projected iteration: stop when no vertex's phase moves more
 
 
 def _connection_laplacian(mesh: Mesh, omega: np.ndarray, period: float) -> sp.csc_matrix:
@@ -51,16 +62,26 @@ def phase_course(mesh: Mesh, omega: np.ndarray, period: float, root_loop: int = 
     return psi
 
 
-def phase_wale(mesh: Mesh, omega: np.ndarray, period: float, iterations: int = 12
-               ) -> np.ndarray:
+def phase_wale(mesh: Mesh, omega: np.ndarray, period: float, iterations: int = 30,
+               unit: bool = True) -> np.ndarray:
+    """Wale phase ψ (V,): inverse iteration on the connection Laplacian (module docstring);
+    with ``unit`` every iterate is projected onto |ψ_i| = 1 before the next solve."""
     L = _connection_laplacian(mesh, omega, period)
     n = mesh.n_vertices
     shift = 1e-8 * float(np.abs(L.diagonal()).max())
     lu = splu((L + shift * sp.identity(n, format="csc")).tocsc())
     x = np.exp(1j * np.linspace(0, 1, n))
     for _ in range(iterations):
-        x = lu.solve(x)
-        x /= np.linalg.norm(x)
+        y = lu.solve(x)
+        if unit:
+            y /= np.maximum(np.abs(y), 1e-300)
+            done = float(np.abs(y - x).max()) < PHASE_TOL
+        else:
+            y /= np.linalg.norm(y)
+            done = False
+        x = y
+        if done:
+            break
     return x
 
 

@@ -1,20 +1,36 @@
-"""Local refinement of stripe indices: greedy energy-decreasing moves on one factorisation.
+"""Refinement of stripe indices: greedy moves over a few face rings, each scored exactly.
 
-The Knöppel start puts the singular faces where the phase winds, which is close to but not at
-the minimum of the S2 energy ``Σ_e w_e (σ_e − ω_e)²`` with the integers fixed: on the wale form
-it leaves clusters (several decreases crowding one height, so the wales converge between them)
-and adjacent ±1 dipoles that only distort the field. Each round here scores, for every singular
-face f with index s, the moves "index s from f to a face g sharing an edge with f" and, where
-such a g holds −s, "cancel the pair", exactly on the mover's factorisation
-(``Δσ = sP(z_g − z_f)``, see ``strategy._Mover``), after pruning the moves whose linear
-energy term shows they cannot gain and keeping the ``KEEP`` best by that term (``_prune``).
-It then applies the best improving move per
-face, in order of gain, skipping moves that touch a face within ``SPACING`` rings of an already
-moved one (so the batch's pairwise interaction is small); the batch is kept only if its exact
-energy is lower, else the single best move is applied. Rounds repeat until no move gains more
-than ``MIN_GAIN`` of the energy or ``rounds`` is reached. Indices therefore walk downhill by one
-ring per round, never onto faces the caller marks immovable (user placements, faces singular in
-the other form).
+Energy (one form, its integers k fixed): ``E(k) = min_σ Σ_e w_e (σ_e − ω_e)²`` s.t.
+``Aσ + Ck = b``. With ``S = A W⁻¹ Aᵀ`` (the mover's factorisation), ``G = S⁻¹`` and the potential
+``λ = G A(σ − ω)`` on the rows, a change Δr of the right side changes the energy by exactly
+``ΔE = 2 λ·Δr + Δr·G Δr`` and the potential by ``G Δr``. Face index k_f enters its face row's
+right side as ``P k_f``, so moving index s from face a to face b (``Δr = sP(e_b − e_a)``) costs
+
+    ΔE(a→b) = 2sP(λ_b − λ_a) + P²(G_aa + G_bb − 2 G_ab)
+
+— a cancellation when b holds −s, same formula. Adding index t at face b alone (``Δr = tP e_b``;
+``creations``) costs ``2tPλ_b + P² G_bb`` and removing s from a costs ``−2sPλ_a + P² G_aa``:
+these change the total index, i.e. the wale count of a boundary loop that no row ties (on the
+wale form the last loop, ``planner.constraints.WaleClosure``); where every loop is tied, Δr is
+inconsistent, G is of order 1/ε there (``planner.solve.factor``) and the score rejects it. One
+back-solve gives λ on every face, one per face its column G_{·f} (cached; S never changes).
+
+Rounds. The sources are the singular movable faces; the targets of a source are the movable
+faces within ``reach`` rings (``nbr`` powers) holding 0 or −s. A move whose linear term is ≥ 0
+cannot gain (the quadratic term is ≥ 0) and is dropped; the rest are ranked by the estimate with
+``G_bb ≈ G_aa`` and the ``keep`` best of each source get exact scores. All candidate moves of
+the round are then taken greedily in order of exact gain, each re-scored exactly against the
+current state (λ updated after every accepted move) and accepted only if it still gains more
+than ``MIN_GAIN`` of the energy: the energy falls with every accepted move and no batch can
+overshoot. Rounds repeat until one accepts nothing or ``rounds`` is reached. An index walks up
+to ``reach`` rings per round towards lower energy, never onto or off faces the caller marks
+immovable (user placements, faces singular in the other form).
+
+Why: the Knöppel indices sit near a minimum of E but not at it (clusters of decreases at one
+height whose wales converge, ±1 dipoles); the potential makes long moves as cheap to score as
+short ones, and the sequential exact acceptance replaces the spacing rule a batch of
+independently scored moves would need. The mover's σ and energy are re-solved (with iterative
+refinement) once at the end; its cached columns (if any) are kept consistent.
 """
 
 from __future__ import annotations
@@ -27,8 +43,9 @@ import scipy.sparse as sp
 from planner.mesh.record import Mesh
 
 MIN_GAIN = 1e-4  # relative energy decrease below which a move is not worth making
-KEEP = 3  # candidate moves per singular face that get exact scores (3 edge neighbours: all)
-SPACING = 2  # face rings kept between the faces moved in one batch
+KEEP = 4  # exactly scored targets per source face
+REACH = 3  # face rings a source may move per round
+CREATE = 8  # exactly scored creation sites per sign and round
 
 
 @dataclass
@@ -38,6 +55,9 @@ class RefineLog:
     cancellations: int
     energy_before: float
     energy_after: float
+    creations: int = 0
+    deletions: int = 0
+    solves: int = 0  # back-solves spent (one per face column, plus one per round for λ)
 
 
 def face_neighbours(mesh: Mesh, by_vertex: bool = False) -> sp.csr_matrix:
@@ -53,106 +73,163 @@ def face_neighbours(mesh: Mesh, by_vertex: bool = False) -> sp.csr_matrix:
     return sp.csr_matrix((np.ones(len(a), dtype=bool), (a, b)), shape=(n, n))
 
 
-def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int = 8
-                   ) -> RefineLog:
+class _Green:
+    """Columns of ``G = S⁻¹`` for face rows, by face, from the mover's factorisation."""
+
+    def __init__(self, form):
+        self.lu = form.factor.lu
+        self.n = form.factor.n_rows
+        self.row = np.full(len(form.col_of_face), -1, dtype=np.int64)
+        has = form.col_of_face >= 0
+        self.row[has] = form.sys.integer_rows[form.col_of_face[has]]
+        self.cols: dict[int, np.ndarray] = {}
+        self.diag: dict[int, float] = {}
+        self.solves = 0
+
+    def col(self, f: int) -> np.ndarray:
+        c = self.cols.get(f)
+        if c is None:
+            e = np.zeros(self.n)
+            e[self.row[f]] = 1.0
+            c = self.lu.solve(e)
+            self.solves += 1
+            self.cols[f] = c
+            self.diag[f] = float(c[self.row[f]])
+        return c
+
+    def gg(self, f: int) -> float:
+        if f not in self.diag:
+            self.col(f)
+        return self.diag[f]
+
+    def forget(self, keep: set[int]) -> None:
+        """Drop the columns of faces not in ``keep`` (their diagonal entries stay)."""
+        for f in [f for f in self.cols if f not in keep]:
+            del self.cols[f]
+
+
+def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int = 8, *,
+                   reach: int = REACH, keep: int = KEEP, creations: bool = True) -> RefineLog:
     """Walk the mover's face indices downhill (module docstring); ``movable`` (F,) says which
-    faces may receive or lose an index. Changes ``mover`` in place."""
+    faces may receive or lose an index, ``reach`` how many rings of ``nbr`` (edge-adjacent
+    faces, diagonal included) a move spans, ``creations`` whether single indices may be added
+    or removed. Changes ``mover`` in place; its energy never rises."""
     form = mover.c
     P = form.P
-    e0 = mover.energy
-    far = nbr
-    for _ in range(SPACING - 1):
-        far = (far @ nbr).astype(bool).tocsr()
-    moves_done = cancels = 0
-    done_rounds = 0
-    for _ in range(rounds):
-        kf = form.faces(mover.k)
-        sing = np.nonzero((kf != 0) & movable)[0]
-        if not len(sing):
-            break
-        cand: list[tuple[int, int, int]] = []  # (from, to, s); to holding −s is a cancellation
-        for f in sing:
-            s = int(kf[f])
-            for g in nbr.indices[nbr.indptr[f]:nbr.indptr[f + 1]]:
-                if g != f and movable[g] and kf[g] in (0, -s):
-                    cand.append((int(f), int(g), s))
-        if not cand:
-            break
-        cand = _prune(mover, cand, P)
-        if not cand:
-            break
-        mover._load({f for a, b, _ in cand for f in (a, b)})
-        gains = -_deltas(mover, np.array(cand, dtype=np.int64), P)
-        order = np.argsort(-gains)
-        tol = MIN_GAIN * max(mover.energy, 1e-300)
-        if gains[order[0]] <= tol:
-            break
-        blocked = np.zeros(len(kf), dtype=bool)
-        batch = []
-        for n in order:
-            if gains[n] <= tol:
-                break
-            a, b, _ = cand[n]
-            if blocked[a] or blocked[b]:
-                continue
-            batch.append(n)
-            for f in (a, b):
-                blocked[far.indices[far.indptr[f]:far.indptr[f + 1]]] = True
-        saved = (mover.k.copy(), mover.sigma.copy(), mover.gz.copy(), mover.energy)
-        change: dict[int, int] = {}
-        for n in batch:
-            a, b, s = cand[n]
-            change[a] = 0
-            change[b] = 0 if kf[b] == -s else s
-        mover.apply(change, _energy(mover, change, kf))
-        if mover.energy > saved[3] - tol and len(batch) > 1:
-            mover.k, mover.sigma, mover.gz, mover.energy = saved
-            a, b, s = cand[order[0]]
-            batch = [order[0]]
-            change = {a: 0, b: 0 if kf[b] == -s else s}
-            mover.apply(change, _energy(mover, change, kf))
-        done_rounds += 1
-        moves_done += len(batch)
-        cancels += sum(1 for n in batch if kf[cand[n][1]] == -cand[n][2])
-    return RefineLog(done_rounds, moves_done, cancels, e0, mover.energy)
-
-
-def _prune(mover, cand: list[tuple[int, int, int]], P: float) -> list[tuple[int, int, int]]:
-    """Keep, per source face, the ``KEEP`` moves with the largest linear gain, and only those
-    whose linear term is negative. The energy change is ``2sP(λ_b − λ_a) + q`` with
-    ``λ = S⁻¹A(σ − ω)`` on the face rows (= W(σ−ω)·z_f, one back-solve for every face) and
-    ``q = |Δσ|²_W ≥ 0``, so a move with a non-negative linear term cannot gain: dropping it is
-    exact; ranking the rest by the linear term spares the back-solves of the others."""
-    form = mover.c
+    movable = np.asarray(movable, dtype=bool) & (form.col_of_face >= 0)
+    ring = nbr.tocsr().astype(bool)
+    for _ in range(max(reach, 1) - 1):
+        ring = (ring @ nbr).astype(bool).tocsr()
+    green = _Green(form)
+    e0 = energy = mover.energy
+    k = mover.k.copy()
     fac = form.factor
     lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
-    row = form.sys.integer_rows[form.col_of_face[np.array([b for _, b, _ in cand])]]
-    rows_a = form.sys.integer_rows[form.col_of_face[np.array([a for a, _, _ in cand])]]
-    s = np.array([c[2] for c in cand], dtype=float)
-    lin = 2.0 * s * P * (lam[row] - lam[rows_a])
-    best: dict[int, list[tuple[float, int]]] = {}
-    for n, (a, _, _) in enumerate(cand):
-        if lin[n] < 0:
-            best.setdefault(a, []).append((float(lin[n]), n))
-    keep = sorted(n for lst in best.values() for _, n in sorted(lst)[:KEEP])
-    return [cand[n] for n in keep]
+    solves = 1
+    log = RefineLog(0, 0, 0, e0, e0)
+    for _ in range(rounds):
+        kf = form.faces(k)
+        sing = np.nonzero((kf != 0) & movable)[0]
+        cand = _candidates(green, lam, kf, sing, movable, ring, P, keep, creations)
+        if creations:
+            cand += _creation_sites(green, lam, kf, movable, P)
+        if not cand:
+            break
+        cand.sort(key=lambda m: m[0])
+        tol = MIN_GAIN * max(energy, 1e-300)
+        accepted = 0
+        for _, a, b, s in cand:
+            # re-check against the current state: earlier moves this round may have taken a
+            # face or shifted the potential
+            if a >= 0 and int(kf[a]) != s:
+                continue
+            if b >= 0 and int(kf[b]) not in ((0,) if a < 0 else (0, -s)):
+                continue
+            d = _delta(green, lam, a, b, s, P)
+            if d >= -tol:
+                continue
+            if a >= 0:
+                lam -= s * P * green.col(a)
+                kf[a] = 0
+            if b >= 0:
+                lam += s * P * green.col(b)
+                log.cancellations += int(kf[b] == -s and a >= 0)
+                kf[b] = 0 if kf[b] == -s else s
+            log.creations += int(a < 0)
+            log.deletions += int(b < 0)
+            log.moves += int(a >= 0 and b >= 0)
+            energy += d
+            accepted += 1
+        has = form.col_of_face >= 0
+        k[form.col_of_face[has]] = kf[has]
+        log.rounds += 1
+        green.forget({int(f) for f in np.nonzero(kf)[0]})
+        if not accepted:
+            break
+    if not np.array_equal(k, mover.k):
+        sigma, e, _ = form.solve(k)
+        if e < e0:  # the exact re-solve confirms the descent (always, barring round-off)
+            mover.k, mover.sigma, mover.energy = k, sigma, e
+            if mover.m:  # keep the mover's cached W(σ−ω)·z current
+                mover.gz = (form.w * (sigma - form.omega)) @ mover.Z
+    log.energy_after = mover.energy
+    log.solves = solves + green.solves
+    return log
 
 
-def _deltas(mover, cand: np.ndarray, P: float) -> np.ndarray:
-    """Exact energy changes of the moves (from a, to b, index s): a loses s, b gains s (b holds
-    0, or −s for a cancellation)."""
-    ca, cb = mover.cols(cand[:, 0]), mover.cols(cand[:, 1])
-    s = cand[:, 2].astype(float) * P
-    za, zb = mover.Z[:, ca], mover.Z[:, cb]
-    d = (zb - za) * s  # Δσ per move, one column each
-    return 2.0 * s * (mover.gz[cb] - mover.gz[ca]) + np.einsum("ei,ei->i", d,
-                                                                mover.c.w[:, None] * d)
+def _candidates(green: _Green, lam: np.ndarray, kf: np.ndarray, sing: np.ndarray,
+                movable: np.ndarray, ring: sp.csr_matrix, P: float, keep: int,
+                removals: bool) -> list[tuple[float, int, int, int]]:
+    """(exact ΔE, from a, to b or −1, index s) for the ``keep`` best targets of each source (by
+    the estimate ``G_bb ≈ G_aa``) and, with ``removals``, the removal of each source's index."""
+    row = green.row
+    out = []
+    for a in sing:
+        a = int(a)
+        s = int(kf[a])
+        ga = green.col(a)
+        gaa = green.gg(a)
+        if removals:
+            out.append((-2 * s * P * lam[row[a]] + P * P * gaa, a, -1, s))
+        tg = ring.indices[ring.indptr[a]:ring.indptr[a + 1]]
+        tg = tg[(tg != a) & movable[tg] & ((kf[tg] == 0) | (kf[tg] == -s))]
+        if not len(tg):
+            continue
+        lin = 2 * s * P * (lam[row[tg]] - lam[row[a]])
+        ok = lin < 0  # a non-negative linear term cannot gain: exact pruning
+        tg, lin = tg[ok], lin[ok]
+        est = lin + P * P * (2 * gaa - 2 * ga[row[tg]])
+        for n in np.argsort(est)[:keep]:
+            b = int(tg[n])
+            d = lin[n] + P * P * (gaa + green.gg(b) - 2 * ga[row[b]])
+            out.append((float(d), a, b, s))
+    return out
 
 
-def _energy(mover, change: dict[int, int], kf: np.ndarray) -> float:
-    """Exact energy after applying ``change`` (face → new index) from the state ``kf``."""
-    fs = list(change)
-    dv = np.array([change[f] - int(kf[f]) for f in fs], dtype=float)
-    d = mover.Z[:, mover.cols(fs)] @ (mover.c.P * dv)
-    r = mover.sigma + d - mover.c.omega
-    return float(r @ (mover.c.w * r))
+def _creation_sites(green: _Green, lam: np.ndarray, kf: np.ndarray, movable: np.ndarray,
+                    P: float) -> list[tuple[float, int, int, int]]:
+    """(exact ΔE, −1, b, t): adding index t = ±1 at the ``CREATE`` free faces with the most
+    negative linear term ``2tPλ_b`` per sign."""
+    free = np.nonzero(movable & (kf == 0))[0]
+    out = []
+    for t in (1, -1):
+        lin = 2 * t * P * lam[green.row[free]]
+        for n in np.argsort(lin)[:CREATE]:
+            if lin[n] >= 0:
+                break
+            b = int(free[n])
+            out.append((float(lin[n] + P * P * green.gg(b)), -1, b, t))
+    return out
+
+
+def _delta(green: _Green, lam: np.ndarray, a: int, b: int, s: int, P: float) -> float:
+    """Exact ΔE of taking s from a (a ≥ 0) and adding s at b (b ≥ 0) in the current state."""
+    row = green.row
+    d = 0.0
+    if a >= 0:
+        d += -2 * s * P * lam[row[a]] + P * P * green.gg(a)
+    if b >= 0:
+        d += 2 * s * P * lam[row[b]] + P * P * green.gg(b)
+    if a >= 0 and b >= 0:
+        d -= 2 * P * P * green.col(a)[row[b]]
+    return d
