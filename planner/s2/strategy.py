@@ -80,6 +80,7 @@ from planner.trace import TraceResult, trace_knitgraph, wale_levels
 NEAREST = 8  # candidate faces per move kind
 CANCEL_AFTER = 2  # from this iteration on, cancelling a helix's ±1 pair comes first
 REPAIRS = 4  # repair moves per helix for cycles left unbalanced
+BESIDE = (1.0, 4.0)  # periods from the other end that a side-by-side move may go
 STALL = 3  # iterations without fewer helices after which cancellations come first (forced)
 
 
@@ -148,6 +149,32 @@ class _Form:
         self.col_of_face = np.full(mesh.n_faces, -1, dtype=np.int64)
         fc = np.nonzero(system.integer_faces >= 0)[0]
         self.col_of_face[system.integer_faces[fc]] = fc
+        # z_f = W⁻¹AᵀS⁻¹e_f per face row (``_Mover``), cached for every mover of this form
+        self.zcol: dict[int, int] = {}
+        self.zstore = np.zeros((system.A.shape[1], 0))  # grown by doubling
+        self.zm = 0
+
+    def load_columns(self, faces) -> None:
+        need = sorted({int(f) for f in faces} - self.zcol.keys())
+        if not need:
+            return
+        fac = self.factor
+        rows = self.sys.integer_rows[self.col_of_face[need]]
+        # one right side at a time: SuperLU's many-column solve was ~15× slower here
+        Y = np.empty((fac.n_rows, len(need)))
+        e = np.zeros(fac.n_rows)
+        for n, r in enumerate(rows):
+            e[r] = 1.0
+            Y[:, n] = fac.lu.solve(e)
+            e[r] = 0.0
+        base, self.zm = self.zm, self.zm + len(need)
+        if self.zm > self.zstore.shape[1]:
+            grown = np.zeros((self.zstore.shape[0], max(self.zm, 2 * self.zstore.shape[1])))
+            grown[:, :base] = self.zstore[:, :base]
+            self.zstore = grown
+        self.zstore[:, base:self.zm] = fac.winv[:, None] * (fac.AT @ Y)
+        for n, f in enumerate(need):
+            self.zcol[f] = base + n
 
     def integers_from(self, sigma: np.ndarray) -> np.ndarray:
         r = self.sys.integer_rows
@@ -261,6 +288,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
     helices_before = -1
     visited = {course.faces(kc).tobytes()}
     levels = None  # wale levels, traced once per wale form
+    beside = (face_time(mesh, arc_height(mesh, omega_c, w, time)), period_c)
     removed = list(removed_bands)  # pairs the loop cancelled (``restore`` tries them)
 
     def trace(kc):
@@ -298,8 +326,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             entry.actions.append("a helix has no course singular ends: wale refinement undone")
             continue
         start_k, n_cycles = kc.copy(), len(cycles)
-        stalled = it >= CANCEL_AFTER + STALL and entry.helices >= min(
-            e.helices for e in log[-1 - STALL:-1])
+        stalled = it >= CANCEL_AFTER + STALL and entry.helices >= log[-1 - STALL].helices
         if stalled:
             entry.actions.append(f"stalled: no fewer helices in {STALL} iterations, "
                                  "cancel pairs first")
@@ -320,7 +347,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                     continue  # an earlier move this iteration already took one of its ends
                 before = mover.k.copy()
                 notes += _eliminate(mover, kw_faces, cyc, cycles, hf, centroid,
-                                    it >= CANCEL_AFTER, force)
+                                    it >= CANCEL_AFTER, force, beside)
                 if not force and np.array_equal(before, mover.k):
                     # the move and its repairs undid each other: cancel the pair instead
                     notes += _eliminate(mover, kw_faces, cyc, cycles, hf, centroid, True, True)
@@ -400,51 +427,44 @@ class _Mover:
     def __init__(self, form: _Form, k: np.ndarray, sigma: np.ndarray, energy: float):
         self.c, self.k, self.sigma, self.energy = form, k.copy(), sigma.copy(), energy
         self.removed: list[dict[int, int]] = []  # pure removals (cancellations) applied
-        self.col: dict[int, int] = {}  # face → column of Z
-        self._Z = np.zeros((len(sigma), 0))  # storage, grown by doubling; Z is its used part
+        self.col = form.zcol  # face → column of Z (the form's cache: z_f needs no state)
         self._gz = np.zeros(0)
-        self.m = 0
+        self._gm = 0  # columns whose W(σ−ω)·z is in _gz
+
+    @property
+    def m(self) -> int:
+        return self.c.zm
 
     @property
     def Z(self) -> np.ndarray:
-        return self._Z[:, :self.m]
+        return self.c.zstore[:, :self.c.zm]
+
+    def _sync(self) -> None:
+        """Extend W(σ−ω)·z to the columns loaded since (by this or another mover)."""
+        m = self.c.zm
+        if self._gm == m:
+            return
+        if m > len(self._gz):
+            g = np.zeros(self.c.zstore.shape[1])
+            g[:self._gm] = self._gz[:self._gm]
+            self._gz = g
+        g = self.c.w * (self.sigma - self.c.omega)
+        self._gz[self._gm:m] = g @ self.c.zstore[:, self._gm:m]
+        self._gm = m
 
     @property
     def gz(self) -> np.ndarray:
         """W(σ−ω)·z per column, kept current."""
-        return self._gz[:self.m]
+        self._sync()
+        return self._gz[:self.c.zm]
 
     @gz.setter
     def gz(self, value: np.ndarray) -> None:
-        self._gz[:self.m] = value
+        self._sync()
+        self._gz[:self.c.zm] = value
 
     def _load(self, faces) -> None:
-        need = sorted(f for f in faces if f not in self.col)
-        if not need:
-            return
-        fac = self.c.factor
-        rows = self.c.sys.integer_rows[self.c.col_of_face[need]]
-        # one right side at a time: SuperLU's many-column solve was ~15× slower here
-        Y = np.empty((fac.n_rows, len(need)))
-        e = np.zeros(fac.n_rows)
-        for n, r in enumerate(rows):
-            e[r] = 1.0
-            Y[:, n] = fac.lu.solve(e)
-            e[r] = 0.0
-        Z = fac.winv[:, None] * (fac.AT @ Y)
-        g = self.c.w * (self.sigma - self.c.omega)
-        base, self.m = self.m, self.m + len(need)
-        if self.m > self._Z.shape[1]:
-            cap = max(self.m, 2 * self._Z.shape[1])
-            Zn = np.zeros((self._Z.shape[0], cap))
-            Zn[:, :base] = self._Z[:, :base]
-            gn = np.zeros(cap)
-            gn[:base] = self._gz[:base]
-            self._Z, self._gz = Zn, gn
-        self._Z[:, base:self.m] = Z
-        self._gz[base:self.m] = g @ Z
-        for n, f in enumerate(need):
-            self.col[f] = base + n
+        self.c.load_columns(faces)
 
     def cols(self, faces) -> np.ndarray:
         return np.array([self.col[int(f)] for f in faces], dtype=np.int64)
@@ -454,26 +474,37 @@ class _Mover:
              ) -> tuple[str, dict[int, int], int, float, tuple] | None:
         """The move with the fewest unbalanced cycles, then (with ``prefer_cancel``) a pair
         cancellation, then the lowest energy; with ``force`` a cancellation comes first."""
+        if not moves:
+            return None
         kf = self.c.faces(self.k)
         self._load({f for _, ch in moves for f in ch})
-        regions = np.array([c.region for c in cycles]) if cycles else np.zeros((0, len(kf)), bool)
-        sums = regions.astype(np.int64) @ kf if cycles else np.zeros(0, dtype=np.int64)
-        P = self.c.P
-        out = None
-        for note, change in moves:
-            fs = list(change)
-            dv = np.array([change[f] - int(kf[f]) for f in fs], dtype=float)
-            new_sums = sums + (regions[:, fs].astype(np.int64) @ dv.astype(np.int64)
-                               if cycles else 0)
-            c = self.cols(fs)
-            d = self.Z[:, c] @ (P * dv)
-            e = self.energy + 2.0 * float(self.gz[c] @ (P * dv)) + float(d @ (self.c.w * d))
-            first = 0 if prefer_cancel and note.startswith("cancel") else 1
-            unbalanced = int(np.abs(new_sums).sum())
-            key = (first, unbalanced, e) if force else (unbalanced, first, e)
-            if out is None or key < out[4]:
-                out = (note, change, unbalanced, e, key)
-        return out
+        n, width = len(moves), max(len(ch) for _, ch in moves)
+        # moves padded to ``width`` faces (a padded slot changes nothing: dv = 0)
+        face = np.zeros((n, width), dtype=np.int64)
+        dv = np.zeros((n, width))
+        for i, (_, ch) in enumerate(moves):
+            for j, (f, v) in enumerate(ch.items()):
+                face[i, j], dv[i, j] = f, v - int(kf[f])
+        col = self.cols(face.ravel()).reshape(n, width)
+        step = self.c.P * dv
+        Z, gz = self.Z, self.gz
+        d = sum(Z[:, col[:, j]] * step[:, j] for j in range(width))  # (E, n): Δσ per move
+        e = (self.energy + 2.0 * (gz[col] * step).sum(axis=1)
+             + np.einsum("en,en->n", d, self.c.w[:, None] * d))
+        if cycles:
+            regions = np.array([c.region for c in cycles], dtype=np.int64)
+            sums = regions @ kf
+            new = sums[:, None] + sum(regions[:, face[:, j]] * dv[:, j].astype(np.int64)
+                                      for j in range(width))
+            unbalanced = np.abs(new).sum(axis=0)
+        else:
+            unbalanced = np.zeros(n, dtype=np.int64)
+        first = np.array([0 if prefer_cancel and note.startswith("cancel") else 1
+                          for note, _ in moves])
+        keys = (e, first, unbalanced) if force else (e, unbalanced, first)
+        i = int(np.lexsort(keys)[0])  # the last key is the primary one
+        key = (keys[2][i], keys[1][i], e[i])
+        return moves[i][0], moves[i][1], int(unbalanced[i]), float(e[i]), key
 
     def snapshot(self) -> tuple[np.ndarray, np.ndarray, float]:
         return self.k.copy(), self.sigma.copy(), self.energy
@@ -506,8 +537,12 @@ def _nearest(pool: np.ndarray, centroid: np.ndarray, src: int, n: int) -> np.nda
 
 def _eliminate(mover: _Mover, kw_faces: np.ndarray, cyc: HelixCycle,
                cycles: list[HelixCycle], hf: np.ndarray, centroid: np.ndarray,
-               prefer_cancel: bool, force: bool = False) -> list[str]:
-    """Best integer move for one helix, then repair moves for unbalanced cycles."""
+               prefer_cancel: bool, force: bool = False,
+               beside: tuple[np.ndarray, float] | None = None) -> list[str]:
+    """Best integer move for one helix, then repair moves for unbalanced cycles. ``beside``
+    (face arc heights u, period) adds moves of an end to the other end's height *beside* it,
+    ``BESIDE`` periods away along the row (a vertical ±1 pair winds once whatever its offset;
+    side by side it makes a short row)."""
     course = mover.c
     kf = course.faces(mover.k)
     a, b = cyc.birth, cyc.death
@@ -539,6 +574,16 @@ def _eliminate(mover: _Mover, kw_faces: np.ndarray, cyc: HelixCycle,
             for f in _nearest(pool, centroid, src, NEAREST):
                 moves.append((f"move the index {s:+d} from face {src} to face {int(f)}",
                               {src: 0, int(f): s}))
+        if beside is not None:
+            uf, P = beside
+            dst = b if src == a else a
+            d = np.linalg.norm(centroid - centroid[dst], axis=1)
+            pool = np.nonzero(movable & (np.abs(uf - uf[dst]) <= 0.25 * P)
+                              & (d >= BESIDE[0] * P) & (d <= BESIDE[1] * P))[0]
+            pool = pool[np.argsort(d[pool])]
+            for f in pool[np.linspace(0, len(pool) - 1, min(NEAREST, len(pool))).astype(int)]:
+                moves.append((f"move the index {s:+d} from face {src} beside face {dst} "
+                              f"to face {int(f)}", {src: 0, int(f): s}))
     notes = []
     pick = mover.best(moves, keep, prefer_cancel or force, force)
     if pick is None:
