@@ -93,32 +93,37 @@ def check_knitgraph(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = N
 
 
 def _link_problems(g: KnitGraph) -> list[Problem]:
+    """Rule 1 on every node, in node order (only the suspects need the per-node look)."""
+    return [p for i in _suspect_nodes(g).tolist() for p in _node_link_problems(g, i)]
+
+
+def _node_link_problems(g: KnitGraph, i: int) -> list[Problem]:
+    """Rule 1 at node i: self links, non-mutual links, col pairs in the wrong form."""
     out: list[Problem] = []
-    for i in _suspect_nodes(g).tolist():  # the rules below, in order, on the suspects only
-        j = int(g.row_out[i])
-        if j == i or g.row_in[i] == i:
-            out.append(Problem("link", i, "row link to itself"))
-        if j != NONE and g.row_in[j] != i:
-            out.append(Problem("link", i, f"row_out = {j} but node {j} has row_in = "
-                                          f"{int(g.row_in[j])} (not mutual)"))
-        j = int(g.row_in[i])
-        if j != NONE and g.row_out[j] != i:
-            out.append(Problem("link", i, f"row_in = {j} but node {j} has row_out = "
-                                          f"{int(g.row_out[j])} (not mutual)"))
-        for name, mine, theirs in (("col_out", g.col_out, g.col_in),
-                                   ("col_in", g.col_in, g.col_out)):
-            a, b = int(mine[i, 0]), int(mine[i, 1])
-            if a == NONE and b != NONE:
-                out.append(Problem("slot", i, f"{name} slot 0 empty but slot 1 = {b}"))
-            if a != NONE and a == b:
-                out.append(Problem("link", i, f"{name} holds {a} twice"))
-            for j in (a, b):
-                if j == i:
-                    out.append(Problem("link", i, f"{name} links the node to itself"))
-                elif j != NONE and i not in theirs[j]:
-                    other = "col_in" if name == "col_out" else "col_out"
-                    out.append(Problem("link", i, f"{name} holds {j} but node {j} has {other} "
-                                                  f"= {list(map(int, theirs[j]))} (not mutual)"))
+    j = int(g.row_out[i])
+    if j == i or g.row_in[i] == i:
+        out.append(Problem("link", i, "row link to itself"))
+    if j != NONE and g.row_in[j] != i:
+        out.append(Problem("link", i, f"row_out = {j} but node {j} has row_in = "
+                                      f"{int(g.row_in[j])} (not mutual)"))
+    j = int(g.row_in[i])
+    if j != NONE and g.row_out[j] != i:
+        out.append(Problem("link", i, f"row_in = {j} but node {j} has row_out = "
+                                      f"{int(g.row_out[j])} (not mutual)"))
+    for name, mine, theirs in (("col_out", g.col_out, g.col_in),
+                               ("col_in", g.col_in, g.col_out)):
+        a, b = int(mine[i, 0]), int(mine[i, 1])
+        if a == NONE and b != NONE:
+            out.append(Problem("slot", i, f"{name} slot 0 empty but slot 1 = {b}"))
+        if a != NONE and a == b:
+            out.append(Problem("link", i, f"{name} holds {a} twice"))
+        for j in (a, b):
+            if j == i:
+                out.append(Problem("link", i, f"{name} links the node to itself"))
+            elif j != NONE and i not in theirs[j]:
+                other = "col_in" if name == "col_out" else "col_out"
+                out.append(Problem("link", i, f"{name} holds {j} but node {j} has {other} "
+                                              f"= {list(map(int, theirs[j]))} (not mutual)"))
     return out
 
 
