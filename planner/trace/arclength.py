@@ -37,12 +37,24 @@ def flat_arcs(x: np.ndarray, pa: PieceArrays, flat: FlatParts, poly: np.ndarray,
         idx = np.nonzero(two)[0]
         b0, b1 = pa.bary[pa.start[idx]], pa.bary[pa.start[idx] + 1]
         plen[idx] = np.linalg.norm(np.einsum("mi,mij->mj", b1 - b0, x[pa.face[idx]]), axis=1)
-    cum: dict[int, np.ndarray] = {}  # curved pieces: cumulative length along their points
-    for i in np.nonzero(~two)[0].tolist():
-        pts = pa.bary[pa.start[i]:pa.start[i + 1]] @ x[pa.face[i]]
-        cum[i] = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0),
-                                                                 axis=1))])
-        plen[i] = cum[i][-1]
+    # curved pieces: cumulative length along their points, one padded row per piece (each
+    # piece's points mapped by its own matrix product; norms and sums run along the rows)
+    curved = np.flatnonzero(~two)
+    row_of = np.full(len(pa), -1, dtype=np.int64)
+    row_of[curved] = np.arange(len(curved))
+    cum = np.zeros((len(curved), int(counts[curved].max()) if len(curved) else 0))
+    if len(curved):
+        st = pa.start.tolist()
+        pts = np.concatenate([pa.bary[st[i]:st[i + 1]] @ x[f] for i, f in
+                              zip(curved.tolist(), pa.face[curved].tolist(), strict=True)])
+        nc = counts[curved]
+        pad = np.zeros((len(curved), cum.shape[1], 3))
+        col = np.arange(len(pts)) - np.repeat(np.cumsum(nc) - nc, nc)
+        pad[np.repeat(np.arange(len(curved)), nc), col] = pts
+        seg = np.linalg.norm(np.diff(pad, axis=1), axis=2)
+        seg[np.arange(cum.shape[1] - 1)[None, :] >= (nc - 1)[:, None]] = 0.0
+        cum[:, 1:] = np.cumsum(seg, axis=1)
+        plen[curved] = cum[np.arange(len(curved)), nc - 1]
     # flat list of (polyline, part): piece, reversed, arc length where the part begins
     piece, rev, n_parts = flat.piece, flat.rev, flat.counts
     offset = np.concatenate([[0], np.cumsum(n_parts)])
@@ -60,7 +72,7 @@ def flat_arcs(x: np.ndarray, pa: PieceArrays, flat: FlatParts, poly: np.ndarray,
     own = np.where(rv, 1.0 - u, u)  # fraction in the piece's own point order
     s = own * plen[pc]
     for n in np.nonzero(~two[pc])[0].tolist():  # curved pieces: by point index
-        c = cum[int(pc[n])]
+        c = cum[row_of[pc[n]], :counts[pc[n]]]
         s[n] = float(np.interp(own[n] * (len(c) - 1), np.arange(len(c)), c))
     return begin[flat] + np.where(rv, plen[pc] - s, s), totals
 
