@@ -120,8 +120,10 @@ def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int =
     ring = nbr.tocsr().astype(bool)
     for _ in range(max(reach, 1) - 1):
         ring = (ring @ nbr).astype(bool).tocsr()
-    green = _Green(form)
     e0 = energy = mover.energy
+    if not movable.any() or rounds <= 0:
+        return RefineLog(0, 0, 0, e0, e0)
+    green = _Green(form)
     k = mover.k.copy()
     fac = form.factor
     lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
@@ -172,6 +174,8 @@ def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int =
             mover.k, mover.sigma, mover.energy = k, sigma, e
             if mover.m:  # keep the mover's cached W(σ−ω)·z current
                 mover.gz = (form.w * (sigma - form.omega)) @ mover.Z
+        else:  # nothing kept: say so
+            log = RefineLog(log.rounds, 0, 0, e0, e0)
     log.energy_after = mover.energy
     log.solves = solves + green.solves
     return log
