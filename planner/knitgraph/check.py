@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.knitgraph.graph import NONE, KnitGraph, row_places
+from planner.knitgraph.graph import NONE, KnitGraph, order_places
 from planner.knitgraph.helix import Helix, find_helices
 
 
@@ -80,11 +80,15 @@ def check_knitgraph(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = N
     reports name the singular faces where each helical stripe is born and dies."""
     problems = _link_problems(graph)
     link_ok = not problems
-    rows = graph.rows() if link_ok else []
-    closed = sum(1 for r in rows if len(r) > 1 and graph.row_out[r[-1]] == r[0])
+    order, lengths = graph.row_order() if link_ok else (np.zeros(0, np.int64),) * 2
+    ends = np.cumsum(lengths)
+    rows = [order[e - m:e].tolist() for e, m in zip(ends.tolist(), lengths.tolist(),
+                                                    strict=True)]
+    closed = int(np.sum((lengths > 1) & (graph.row_out[order[ends - 1]]
+                                         == order[ends - lengths]))) if len(rows) else 0
     if link_ok:
         problems += _row_problems(graph, rows)
-        problems += _slot_problems(graph, rows)
+        problems += _slot_problems(graph, *order_places(graph.n, order, lengths))
     helices = find_helices(graph, row_ends) if not problems else []
     n_inc = int(np.sum((graph.col_out != NONE).sum(axis=1) == 2))
     n_dec = int(np.sum((graph.col_in != NONE).sum(axis=1) == 2))
@@ -155,8 +159,7 @@ def _row_problems(g: KnitGraph, rows: list[list[int]]) -> list[Problem]:
     return out
 
 
-def _slot_problems(g: KnitGraph, rows: list[list[int]]) -> list[Problem]:
-    row_id, pos = row_places(g.n, rows)
+def _slot_problems(g: KnitGraph, row_id: np.ndarray, pos: np.ndarray) -> list[Problem]:
     out = []
     for name, arr in (("col_out", g.col_out), ("col_in", g.col_in)):
         for i in np.nonzero((arr != NONE).all(axis=1))[0]:

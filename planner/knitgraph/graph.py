@@ -13,6 +13,7 @@ in ``planner.knitgraph.check``; the record itself only guarantees shapes and id 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import chain
 
 import numpy as np
 
@@ -48,27 +49,36 @@ class KnitGraph:
     def rows(self) -> list[list[int]]:
         """Rows as node lists in row order (open chains from their start, cycles from their
         smallest id). Assumes row links are mutual with degree ≤ 1 (see ``check``)."""
+        order, lengths = self.row_order()
+        flat = order.tolist()
+        ends = np.cumsum(lengths).tolist()
+        return [flat[e - m:e] for e, m in zip(ends, lengths.tolist(), strict=True)]
+
+    def row_order(self) -> tuple[np.ndarray, np.ndarray]:
+        """``rows()`` as arrays: (every node, row after row (n,), length of every row (R,)).
+        Walks the row_out links from each start (no row_in), then from each unseen id."""
         n = self.n
-        row_out = self.row_out.tolist()  # plain ints: the walk below is pure Python
+        row_out = self.row_out.tolist()  # plain ints: the walk is pure Python
         seen = [False] * n
-        rows: list[list[int]] = []
-        starts = np.flatnonzero(self.row_in == NONE).tolist()
-        for s in starts + list(range(n)):
+        order: list[int] = []
+        lengths: list[int] = []
+        for s in np.flatnonzero(self.row_in == NONE).tolist() + list(range(n)):
             if seen[s]:
                 continue
-            row = [s]
+            begin = len(order)
+            order.append(s)
             seen[s] = True
             nxt = row_out[s]
             while nxt != NONE and not seen[nxt]:
-                row.append(nxt)
+                order.append(nxt)
                 seen[nxt] = True
                 nxt = row_out[nxt]
-            rows.append(row)
-        return rows
+            lengths.append(len(order) - begin)
+        return np.array(order, dtype=np.int64), np.array(lengths, dtype=np.int64)
 
     def row_of(self) -> np.ndarray:
         """(n,) row index of every node, numbering as in ``rows()``."""
-        return row_index(self.n, self.rows())
+        return order_places(self.n, *self.row_order())[0]
 
     def wale_edges(self) -> np.ndarray:
         """(m, 2) directed wale edges (from earlier to later knitting time)."""
@@ -81,6 +91,16 @@ class KnitGraph:
         return np.column_stack([src, self.row_out[src]]).astype(np.int64)
 
 
+def order_places(n: int, order: np.ndarray, lengths: np.ndarray) -> tuple[np.ndarray,
+                                                                           np.ndarray]:
+    """((n,) row of every node, (n,) its place along the row) from ``KnitGraph.row_order``;
+    ``NONE`` for a node in no row."""
+    row_id = np.full(n, NONE, dtype=np.int64)
+    place = np.full(n, NONE, dtype=np.int64)
+    row_id[order] = np.repeat(np.arange(len(lengths), dtype=np.int64), lengths)
+    place[order] = np.arange(len(order)) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+    return row_id, place
+
 
 def row_index(n: int, rows: list[list[int]]) -> np.ndarray:
     """(n,) index in ``rows`` of every node (``NONE`` for a node in none)."""
@@ -88,13 +108,7 @@ def row_index(n: int, rows: list[list[int]]) -> np.ndarray:
 
 
 def row_places(n: int, rows: list[list[int]]) -> tuple[np.ndarray, np.ndarray]:
-    """((n,) index in ``rows`` of every node, (n,) its place along that row); ``NONE`` for a
-    node in no row. A node listed twice keeps its last place, as per-row assignment would."""
-    row_id = np.full(n, NONE, dtype=np.int64)
-    place = np.full(n, NONE, dtype=np.int64)
-    if rows:
-        lens = np.fromiter((len(r) for r in rows), dtype=np.int64, count=len(rows))
-        flat = np.fromiter((i for r in rows for i in r), dtype=np.int64, count=int(lens.sum()))
-        row_id[flat] = np.repeat(np.arange(len(rows), dtype=np.int64), lens)
-        place[flat] = np.arange(len(flat)) - np.repeat(np.cumsum(lens) - lens, lens)
-    return row_id, place
+    """``order_places`` of row lists (a node listed twice keeps its last place)."""
+    lens = np.fromiter(map(len, rows), dtype=np.int64, count=len(rows))
+    flat = np.fromiter(chain.from_iterable(rows), dtype=np.int64, count=int(lens.sum()))
+    return order_places(n, flat, lens)

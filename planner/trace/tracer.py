@@ -45,7 +45,7 @@ import numpy as np
 
 from planner.dec import face_normals
 from planner.knitgraph.check import earlier_along_row
-from planner.knitgraph.graph import NONE, KnitGraph, row_places
+from planner.knitgraph.graph import NONE, KnitGraph, order_places
 from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
 from planner.trace.arclength import along, flat_arcs
@@ -164,9 +164,9 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
         warnings.append(f"{closed_wales} closed wale(s): the wale field winds around itself")
     progress("trace", 0.5, f"{len(lc)} course and {len(lw)} wale polylines; placing nodes")
     nodes = _nodes(mesh, pc, pw, fc, fw, min(period_c, period_w) * MERGE_TOL, grad)
-    graph, faces, bary, n_inc, n_dec, w = _assemble(mesh, nodes, lc, lw)
+    graph, rows, faces, bary, n_inc, n_dec, w = _assemble(mesh, nodes, lc, lw)
     warnings += w
-    row_of = graph.row_of()
+    row_of = order_places(graph.n, *rows)[0]
     row_ends = [(-1, -1)] * (int(row_of.max()) + 1 if graph.n else 0)
     if graph.n:  # each row takes the ends of the course polyline of its last node
         last = np.full(len(row_ends), -1, dtype=np.int64)
@@ -417,8 +417,8 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
             n_dec += _join(g, last, up=True, where=_where(dies), warnings=warnings)
         if born != -1:  # wale born at a centre: an increase below ``first``
             n_inc += _join(g, first, up=False, where=_where(born), warnings=warnings)
-    _order_slots(g)
-    return g, nodes["face"], nodes["bary"], n_inc, n_dec, warnings
+    rows = _order_slots(g)
+    return g, rows, nodes["face"], nodes["bary"], n_inc, n_dec, warnings
 
 
 def _consecutive(poly: np.ndarray, par: np.ndarray, closed: np.ndarray
@@ -483,10 +483,13 @@ def _link(g: KnitGraph, a: int, b: int) -> None:
     g.col_in[b, sb] = a
 
 
-def _order_slots(g: KnitGraph) -> None:
-    _, pos = row_places(g.n, g.rows())
+def _order_slots(g: KnitGraph) -> tuple[np.ndarray, np.ndarray]:
+    """Put the earlier node along the row in slot 0; returns ``g.row_order()``."""
+    order, lengths = g.row_order()
+    _, pos = order_places(g.n, order, lengths)
     for arr in (g.col_out, g.col_in):
         for i in np.nonzero((arr != NONE).all(axis=1))[0]:
             a, b = int(arr[i, 0]), int(arr[i, 1])
             if not earlier_along_row(g, a, b, pos):
                 arr[i] = (b, a)
+    return order, lengths
