@@ -65,24 +65,26 @@ def test_scored_energy_changes_are_exact(tube):
     ang = np.arctan2(c[:, 1], c[:, 0])
     a = int(np.argmin((c[:, 2] - 0.8) ** 2 + ang ** 2))
     b = int(np.argmin((c[:, 2] - 0.9) ** 2 + (ang - 0.4) ** 2))  # a close ±1 dipole
-    form, mover = _wale_mover(tube, {a: 1, b: -1})
     nb = face_neighbours(tube)
     far = int(np.nonzero(_ring_distance(nb, a) == 3)[0][0])
-    green = _Green(form)
-    fac = form.factor
-    lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
-    # (from, to, index): a move three rings on, a cancellation, a creation, a removal
-    for src, dst, s in ((a, far, 1), (a, b, 1), (-1, far, -1), (a, -1, 1)):
-        k = mover.k.copy()
-        if src >= 0:
-            k[form.col_of_face[src]] -= s
-        if dst >= 0:
-            k[form.col_of_face[dst]] += s
-        _, e, _ = form.solve(k)
-        d = _delta(green, lam, src, dst, s, form.P)
-        # a net index change meets the regularisation ε of the factorisation (module docstring)
-        tol = 1e-9 if src >= 0 and dst >= 0 else 1e-6
-        assert abs(mover.energy + d - e) < tol * max(1.0, e), (src, dst, s)
+    # (from, to, index): a move three rings on, a cancellation, a creation, a removal; and the
+    # same with an index of size 2, which moves as a whole
+    for size in (1, 2):
+        form, mover = _wale_mover(tube, {a: size, b: -size})
+        green = _Green(form)
+        fac = form.factor
+        lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
+        for src, dst, s in ((a, far, size), (a, b, size), (-1, far, -1), (a, -1, size)):
+            k = mover.k.copy()
+            if src >= 0:
+                k[form.col_of_face[src]] -= s
+            if dst >= 0:
+                k[form.col_of_face[dst]] += s
+            _, e, _ = form.solve(k)
+            d = _delta(green, lam, src, dst, s, form.P)
+            # a net index change meets the regularisation ε of the factorisation (docstring)
+            tol = 1e-9 if src >= 0 and dst >= 0 else 1e-6
+            assert abs(mover.energy + d - e) < tol * max(1.0, e), (src, dst, s)
 
 
 def test_refinement_goes_downhill_and_keeps_immovable_faces(tube):

@@ -6,10 +6,10 @@ Energy (one form, its integers k fixed): ``E(k) = min_σ Σ_e w_e (σ_e − ω_e
 ``ΔE = 2 λ·Δr + Δr·G Δr`` and the potential by ``G Δr``. Face index k_f enters its face row's
 right side as ``P k_f``, so moving index s from face a to face b (``Δr = sP(e_b − e_a)``) costs
 
-    ΔE(a→b) = 2sP(λ_b − λ_a) + P²(G_aa + G_bb − 2 G_ab)
+    ΔE(a→b) = 2sP(λ_b − λ_a) + s²P²(G_aa + G_bb − 2 G_ab)
 
 — a cancellation when b holds −s, same formula. Adding index t at face b alone (``Δr = tP e_b``;
-``creations``) costs ``2tPλ_b + P² G_bb`` and removing s from a costs ``−2sPλ_a + P² G_aa``:
+``creations``) costs ``2tPλ_b + P² G_bb`` and removing s from a costs ``−2sPλ_a + s²P² G_aa``:
 these change the total index, i.e. the wale count of a boundary loop that no row ties (on the
 wale form the last loop, ``planner.constraints.WaleClosure``); where every loop is tied, Δr is
 inconsistent, G is of order 1/ε there (``planner.solve.factor``) and the score rejects it. One
@@ -191,10 +191,11 @@ def _candidates(green: _Green, lam: np.ndarray, kf: np.ndarray, sing: np.ndarray
     for a in sing:
         a = int(a)
         s = int(kf[a])
+        q = (s * P) ** 2  # an index of size |s| > 1 moves as a whole
         ga = green.col(a)
         gaa = green.gg(a)
         if removals:
-            out.append((-2 * s * P * lam[row[a]] + P * P * gaa, a, -1, s))
+            out.append((-2 * s * P * lam[row[a]] + q * gaa, a, -1, s))
         tg = ring.indices[ring.indptr[a]:ring.indptr[a + 1]]
         tg = tg[(tg != a) & movable[tg] & ((kf[tg] == 0) | (kf[tg] == -s))]
         if not len(tg):
@@ -202,10 +203,10 @@ def _candidates(green: _Green, lam: np.ndarray, kf: np.ndarray, sing: np.ndarray
         lin = 2 * s * P * (lam[row[tg]] - lam[row[a]])
         ok = lin < 0  # a non-negative linear term cannot gain: exact pruning
         tg, lin = tg[ok], lin[ok]
-        est = lin + P * P * (2 * gaa - 2 * ga[row[tg]])
+        est = lin + q * (2 * gaa - 2 * ga[row[tg]])
         for n in np.argsort(est)[:keep]:
             b = int(tg[n])
-            d = lin[n] + P * P * (gaa + green.gg(b) - 2 * ga[row[b]])
+            d = lin[n] + q * (gaa + green.gg(b) - 2 * ga[row[b]])
             out.append((float(d), a, b, s))
     return out
 
@@ -229,11 +230,12 @@ def _creation_sites(green: _Green, lam: np.ndarray, kf: np.ndarray, movable: np.
 def _delta(green: _Green, lam: np.ndarray, a: int, b: int, s: int, P: float) -> float:
     """Exact ΔE of taking s from a (a ≥ 0) and adding s at b (b ≥ 0) in the current state."""
     row = green.row
+    q = (s * P) ** 2
     d = 0.0
     if a >= 0:
-        d += -2 * s * P * lam[row[a]] + P * P * green.gg(a)
+        d += -2 * s * P * lam[row[a]] + q * green.gg(a)
     if b >= 0:
-        d += 2 * s * P * lam[row[b]] + P * P * green.gg(b)
+        d += 2 * s * P * lam[row[b]] + q * green.gg(b)
     if a >= 0 and b >= 0:
-        d -= 2 * P * P * green.col(a)[row[b]]
+        d -= 2 * q * green.col(a)[row[b]]
     return d
