@@ -447,10 +447,10 @@ def _join(g: KnitGraph, u: int, up: bool, where: str, warnings: list[str]) -> in
     first or last row, where a wale just starts or ends."""
     nbr, own = (g.col_out, g.col_in) if up else (g.col_in, g.col_out)
     near = [v for nb in _row_near(g, u) for v in nbr[nb].tolist() if v != NONE and v != u]
-    cand = [v for v in near if own[v, 1] == NONE]  # slot 0 fills first: slot 1 free = < 2
+    # slot 0 fills first, so a free slot 1 means fewer than two links
+    cand = list(dict.fromkeys(v for v in near if own[v, 1] == NONE))
     if cand and nbr[u, 1] == NONE:
-        v = cand[0] if len(cand) == 1 else \
-            min(cand, key=lambda c: np.linalg.norm(g.positions[c] - g.positions[u]))
+        v = cand[0] if len(cand) == 1 else _nearest(g.positions, u, cand)
         if up:
             _link(g, u, v)
         else:
@@ -460,6 +460,16 @@ def _join(g: KnitGraph, u: int, up: bool, where: str, warnings: list[str]) -> in
         what = "decrease into" if up else "increase from"
         warnings.append(f"wale {'ending' if up else 'born'} {where}: no node to {what}")
     return 0
+
+
+def _nearest(pos: np.ndarray, u: int, cand: list[int]) -> int:
+    """The first of the nearest candidates to node u (3-D distance); a near tie is settled
+    by the 1-D norms one by one, as a plain ``min`` would."""
+    d = np.linalg.norm(pos[cand] - pos[u], axis=1)
+    two = np.partition(d, 1)[:2]
+    if two[1] - two[0] > 1e-9 * two[1]:
+        return cand[int(np.argmin(d))]
+    return min(cand, key=lambda c: np.linalg.norm(pos[c] - pos[u]))
 
 
 def _row_near(g: KnitGraph, i: int) -> list[int]:
