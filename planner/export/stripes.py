@@ -22,11 +22,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import breadth_first_order
 
 from planner.constraints.points import knoppel_angles
 from planner.mesh.record import Mesh
+from planner.trace.texture import tree_values
 
 
 @dataclass
@@ -43,19 +42,7 @@ def integrate_mod(mesh: Mesh, sigma: np.ndarray, period: float, root: int = 0
                   ) -> tuple[np.ndarray, float]:
     """(α mod P at the vertices, closure) by a BFS tree from ``root``."""
     i, j = mesh.edges[:, 0], mesh.edges[:, 1]
-    nv = mesh.n_vertices
-    eid = np.arange(1, mesh.n_edges + 1, dtype=np.float64)
-    adj = sp.csr_matrix((np.r_[eid, eid], (np.r_[i, j], np.r_[j, i])), shape=(nv, nv))
-    order, pred = breadth_first_order(adj, root, directed=False, return_predecessors=True)
-    order, pred = order.astype(np.int64), pred.astype(np.int64)
-    alpha = np.zeros(nv)
-    if len(order) > 1:
-        child = order[1:]
-        parent = pred[child]
-        e = np.asarray(adj[parent, child]).ravel().astype(np.int64) - 1  # tree edge ids
-        step = np.where(parent == i[e], sigma[e], -sigma[e])
-        for v, u, dv in zip(child.tolist(), parent.tolist(), step.tolist(), strict=True):
-            alpha[v] = alpha[u] + dv  # BFS order: every parent is set before its children
+    alpha, _ = tree_values(mesh, sigma, root)  # the tracer's spanning tree, same values
     value = np.mod(alpha, period)
     mis = (value[i] + sigma - value[j]) / period
     closure = float(np.abs(mis - np.rint(mis)).max()) if len(mis) else 0.0

@@ -63,22 +63,10 @@ def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float
         raise TraceError(f"{name}: period must be positive, got {period}")
     i, j = mesh.edges[:, 0], mesh.edges[:, 1]
     nv = mesh.n_vertices
-    adj = sp.csr_matrix((np.arange(1, mesh.n_edges + 1, dtype=float), (i, j)), shape=(nv, nv))
-    adj = adj + adj.T
-    order, pred = breadth_first_order(adj, root, directed=False, return_predecessors=True)
-    if len(order) != nv:
-        raise TraceError(f"{name}: the mesh is not connected ({nv - len(order)} vertices are "
+    alpha, reached = tree_values(mesh, sigma, root)
+    if reached != nv:
+        raise TraceError(f"{name}: the mesh is not connected ({nv - reached} vertices are "
                          f"not reachable from vertex {root})")
-    # scipy returns int32 ids: widen before the edge-key products (they overflow past ~46k V)
-    child = order[1:].astype(np.int64)
-    parent = pred[child].astype(np.int64)
-    keys = mesh.edges[:, 0] * (nv + 1) + mesh.edges[:, 1]
-    tree_e = np.searchsorted(keys, np.minimum(parent, child) * (nv + 1)
-                             + np.maximum(parent, child))
-    step = np.where(parent < child, 1.0, -1.0) * sigma[tree_e]
-    alpha = np.zeros(nv)
-    for v, u, d in zip(child.tolist(), parent.tolist(), step.tolist(), strict=True):
-        alpha[v] = alpha[u] + d
     value = np.mod(alpha, period)
     value[value >= period] = 0.0
     raw = (value[i] + sigma - value[j]) / period
@@ -104,6 +92,27 @@ def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float
     level = choose_level(value, period, nominal_level)
     level_index = np.floor((value - level) / period).astype(np.int64)
     return StripeTexture(period, level, value, shift, face_k, lift, level_index, int(root))
+
+
+def tree_values(mesh: Mesh, sigma: np.ndarray, root: int = 0) -> tuple[np.ndarray, int]:
+    """(∫σ from ``root`` along a BFS spanning tree at every vertex (V,), number of vertices
+    reached); a vertex not reached (another component) keeps 0."""
+    i, j = mesh.edges[:, 0], mesh.edges[:, 1]
+    nv = mesh.n_vertices
+    adj = sp.csr_matrix((np.arange(1, mesh.n_edges + 1, dtype=float), (i, j)), shape=(nv, nv))
+    adj = adj + adj.T
+    order, pred = breadth_first_order(adj, root, directed=False, return_predecessors=True)
+    # scipy returns int32 ids: widen before the edge-key products (they overflow past ~46k V)
+    child = order[1:].astype(np.int64)
+    parent = pred[child].astype(np.int64)
+    keys = mesh.edges[:, 0] * (nv + 1) + mesh.edges[:, 1]
+    tree_e = np.searchsorted(keys, np.minimum(parent, child) * (nv + 1)
+                             + np.maximum(parent, child))
+    step = np.where(parent < child, 1.0, -1.0) * sigma[tree_e]
+    alpha = np.zeros(nv)
+    for v, u, d in zip(child.tolist(), parent.tolist(), step.tolist(), strict=True):
+        alpha[v] = alpha[u] + d  # BFS order: every parent is set before its children
+    return alpha, len(order)
 
 
 def choose_level(value: np.ndarray, period: float, nominal: float) -> float:
