@@ -1,4 +1,4 @@
-"""The vectorised pre-filter of the link rule misses no offender, and ``row_places`` numbers
+"""The vectorised pre-filter of the link rule misses no offender, and ``order_places`` numbers
 nodes as ``KnitGraph.rows()`` lists them."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from planner.knitgraph.check import _link_problems, _node_link_problems, check_knitgraph
-from planner.knitgraph.graph import NONE, KnitGraph, row_index, row_places
+from planner.knitgraph.graph import NONE, KnitGraph, order_places
 
 
 def _tube(per_row: int, rows: int) -> KnitGraph:
@@ -49,11 +49,14 @@ def test_row_places_number_nodes_as_rows_lists_them():
     g = _tube(4, 3)
     g.row_out[5], g.row_in[6] = NONE, NONE  # row 1 opens into a chain 6 7 4 5
     rows = g.rows()
-    row_id, place = row_places(g.n, rows)
+    assert rows[0] == [6, 7, 4, 5] and rows[1] == [0, 1, 2, 3]  # open chains come first
+    order, lengths = g.row_order()
+    assert order.tolist() == [i for r in rows for i in r]
+    assert lengths.tolist() == [len(r) for r in rows]
+    row_id, place = order_places(g.n, order, lengths)
     for r, row in enumerate(rows):
         assert row_id[row].tolist() == [r] * len(row)
         assert place[row].tolist() == list(range(len(row)))
-    assert np.array_equal(row_index(g.n, rows), g.row_of())
-    assert [6, 7, 4, 5] in rows
-    missing, _ = row_places(3, [[0, 2]])
+    assert np.array_equal(row_id, g.row_of())
+    missing, _ = order_places(3, np.array([0, 2]), np.array([2]))
     assert missing.tolist() == [0, NONE, 0]

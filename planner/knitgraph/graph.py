@@ -13,7 +13,6 @@ in ``planner.knitgraph.check``; the record itself only guarantees shapes and id 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import chain
 
 import numpy as np
 
@@ -101,14 +100,3 @@ def order_places(n: int, order: np.ndarray, lengths: np.ndarray) -> tuple[np.nda
     place[order] = np.arange(len(order)) - np.repeat(np.cumsum(lengths) - lengths, lengths)
     return row_id, place
 
-
-def row_index(n: int, rows: list[list[int]]) -> np.ndarray:
-    """(n,) index in ``rows`` of every node (``NONE`` for a node in none)."""
-    return row_places(n, rows)[0]
-
-
-def row_places(n: int, rows: list[list[int]]) -> tuple[np.ndarray, np.ndarray]:
-    """``order_places`` of row lists (a node listed twice keeps its last place)."""
-    lens = np.fromiter(map(len, rows), dtype=np.int64, count=len(rows))
-    flat = np.fromiter(chain.from_iterable(rows), dtype=np.int64, count=int(lens.sum()))
-    return order_places(n, flat, lens)

@@ -210,7 +210,7 @@ def _rest_ends(mesh: Mesh, tex: StripeTexture, cross: Crossings, Mb: np.ndarray,
 
 
 def _bary_of(s: np.ndarray) -> np.ndarray:
-    """``_bary`` of every boundary parameter in s (the same arithmetic, vectorised)."""
+    """Barycentric points at boundary parameters s ∈ [0, 3) (edge m = ⌊s⌋ from corner m)."""
     m = np.minimum(s.astype(np.int64), 2)
     t = s - m
     out = np.zeros((len(s), 3))
@@ -246,16 +246,6 @@ def _simple_pieces(mesh: Mesh, tex: StripeTexture, cross: Crossings, Mb: np.ndar
     bary[rows, [[0, 1]], ms] = 1.0 - t
     bary[rows, [[0, 1]], (ms + 1) % 3] = t
     return f, x.astype(np.int64), bary, rest
-
-
-def _bary(s: float) -> np.ndarray:
-    """Barycentric point at boundary parameter s ∈ [0, 3) (edge m = ⌊s⌋ from corner m)."""
-    m = min(int(s), 2)
-    t = s - m
-    out = np.zeros(3)
-    out[m] = 1.0 - t
-    out[(m + 1) % 3] = t
-    return out
 
 
 class _Polar:

@@ -318,10 +318,10 @@ def _nodes(mesh: Mesh, pc: PieceArrays, pw: PieceArrays, fc: FlatParts, fw: Flat
     a0 = pc.bary[pc.start[i] + sa]
     a1 = pc.bary[pc.start[i] + sa + 1]
     bpt = a0 + u[:, None] * (a1 - a0)
-    fc = (sa + u) / (pc.counts[i] - 1)
-    fw = (sb + v) / (pw.counts[j] - 1)
-    tc = cpos[i] + np.where(crev[i], 1.0 - fc, fc)
-    tw = wpos[j] + np.where(wrev[j], 1.0 - fw, fw)
+    uc = (sa + u) / (pc.counts[i] - 1)  # fractions of the whole pieces
+    uw = (sb + v) / (pw.counts[j] - 1)
+    tc = cpos[i] + np.where(crev[i], 1.0 - uc, uc)
+    tw = wpos[j] + np.where(wrev[j], 1.0 - uw, uw)
     wd = (pw.bary[pw.start[j] + sb + 1] - pw.bary[pw.start[j] + sb]) \
         * np.where(wrev[j], -1.0, 1.0)[:, None]
     face = pc.face[i]
