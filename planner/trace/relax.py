@@ -4,7 +4,8 @@ sampling of each row) while the topology stays the traced one.
 Why: the traced rows carry the right number of stitches almost everywhere, but near an increase
 or decrease the wale level sets bend round the dislocation, so the course ∩ wale intersections
 are unevenly spaced along the row. The scheduler uses the topology only; the positions are an
-embedding, and a better one is a row sampled evenly.
+embedding, and a better one is a row sampled evenly, where that does not lengthen or shorten
+other edges past their tolerance (the acceptance below).
 
 Conventions and choices:
 
@@ -15,7 +16,8 @@ Conventions and choices:
   as in ``arclength``: chords of each face piece's points). Links, ids, rows and slots are not
   touched. Wale polylines are not followed: a relaxed node generally leaves its wale level set.
 * **Units.** The solve runs in units of the wale period ``P_w`` (the target of a course edge);
-  every figure reported (``slide``, ``max_slide``, ``mean_slide``) is in units of ``P_w``.
+  every figure reported (``slide``, ``max_slide``, ``mean_slide``) is in units of ``P_w``;
+  ``period_c`` is the target of a wale edge in the acceptance; nothing moves across rows.
 * **Objective** (linear least squares in the arc positions, re-linearised ``iterations`` times
   for the wale term, whose geometry depends on the positions):
   - *even spacing* (weight ``course_weight``): every course edge (a, b) wants
@@ -26,13 +28,14 @@ Conventions and choices:
     the stitch width, ``g = P_w`` (= 1); its end nodes float, held by the anchor, the wale
     term and the polyline's ends. (Keeping the traced span instead, ``g = span / (N − 1)``,
     gave 0.5–1.2 points fewer course edges within 10 % on sock, cactus and bunny.)
-  - *short wale edges* (weight ``wale_weight``): for a wale edge u → v the lateral offset
-    ``(x_v − x_u)·t`` along the mean unit row tangent ``t`` of u and v (in units of P_w)
-    wants to be 0, the child above its parent, except where a node has two children (an
-    increase: slot 0 wants −½, slot 1 +½, slot 0 being earlier along the row) or two parents
-    (a decrease: it wants +½ from its slot-0 parent and −½ from its slot-1 parent). Moving
-    along the row changes a wale chord only through this offset, so this is the wale term a
-    row slide can act on; the row spacing itself (P_c / |∇α|) is left as traced.
+  - *short wale edges* (weight w, each of ``wale_weights``): for a wale edge u → v the
+    lateral offset ``(x_v − x_u)·t`` along the mean unit row tangent ``t`` of u and v (in
+    units of P_w) wants to be 0, the child above its parent, except where a node has two
+    children (an increase: slot 0 wants −½, slot 1 +½, slot 0 being earlier along the row) or
+    two parents (a decrease: it wants +½ from its slot-0 parent and −½ from its slot-1
+    parent). Moving along the row changes a wale chord only through this offset, so this is
+    the wale term a row slide can act on; the row spacing itself (P_c / |∇α|) is left as
+    traced.
   - *anchor* (weight ``anchor_weight``): ``s_i − s_i⁰`` wants 0 (fixes the free rotation of
     closed rows and keeps the solve well posed).
 * **Hard constraints**, kept on every row by a per-row step back towards the previous iterate
@@ -42,10 +45,39 @@ Conventions and choices:
   gap of a closed row included, so no node passes its neighbour) and, on open rows, the
   polyline's ends (``s ≥ min(s⁰_first, end_margin · P_w)`` and the mirror at the far end).
   ``rows_limited`` counts the rows whose step had to be shortened.
-* **Weights** (defaults 1, 0.3, 0.05; the benchmark's trade-off between course and wale
-  shares: 1.0 keeps wale edges but evens rows less, 0.1 evens rows more and lengthens more
-  wale edges). ``period_c`` is only checked: rows are level sets, so nothing here moves across
-  them.
+* **Weights.** ``course_weight`` 1 and ``anchor_weight`` 0.05; the wale weight is a trade-off
+  (1 keeps wale edges but evens rows less, 0.1 evens rows more and lengthens more wale edges)
+  whose best value differs from model to model and row to row, so one relaxation is solved per
+  value in ``wale_weights`` (default 0.03, 0.1, 0.3, 1, 3) and the acceptance below picks.
+* **Acceptance** (why: a relaxation that evens rows can still lower the share of edges within
+  10 %: a row whose stitch count is off, |L/(N P_w) − 1| > 0.1, cannot be brought within 10 %
+  by evening, and its slide drags its wale edges sideways; on a coarse faceted tube evening
+  the arcs moves nodes off the facet corners that kept the chords long). The quantity kept
+  is Q = (number of edges within 10 % of their target, − Σ (length / target − 1)²),
+  compared lexicographically, with 3-D chord lengths (what ``edge_stats`` measures), course
+  edges against ``period_w`` and wale edges against ``period_c``. Candidates of a node: its
+  traced arc and s⁰ + t (s − s⁰) for every relaxation s and t = 1/``steps``, …, 1. Start:
+  every node traced.
+  - *row stage*: each row in turn takes, for all its nodes together, the candidate that
+    maximises Q over the edges touching the row, when that beats its current one; passes
+    until none moves. Any blend of two arc vectors that keep a row's order and ends keeps
+    them, so every row state is feasible.
+  - *node stage*: each node takes, among its candidates that keep the order with its row
+    neighbours (the gap floors above) and the open row's ends, the one maximising Q over its
+    own edges, when that beats its current one. Nodes move one colour of a greedy colouring
+    at a time (nodes of one colour share no edge, so their gains add exactly); passes until
+    none moves.
+  Every accepted move changes only the edges it scores and raises their Q, so the total Q
+  rises strictly at each move: the result is a fixed point, reached in finitely many moves,
+  and **the share of all edges within 10 % is never below the traced one** (equal when no
+  candidate helps). Node-stage moves trade the even sampling of a row for edges within 10 %
+  only where they gain; ``accept=False`` returns the first relaxation unchecked (for
+  comparison), ``nodes=False`` stops after the row stage.
+* **Surface.** ``course_surface`` holds every course edge's length along its row: for a node
+  on its polyline the arc difference is exact (the closing edge of a closed row adds L), so
+  ``surface`` reports the course share within 10 % along the surface, relaxed and traced,
+  beside the 3-D chords (chords cut corners where a row bends over mesh edges). Relaxed nodes
+  leave their wale polylines, so no surface length is defined for their wale edges.
 * **Positions** are read back exactly on the polyline: the face piece segment holding arc s,
   its face, the barycentric coordinates interpolated on that segment (so ≥ 0 up to rounding)
   and the 3-D point; closed rows take s mod L.
@@ -69,12 +101,15 @@ from scipy.sparse.linalg import spsolve
 
 from planner.errors import KnitStationError
 from planner.knitgraph.graph import NONE, KnitGraph
+from planner.knitgraph.stats import TOLERANCE
 from planner.mesh.record import Mesh
 from planner.trace.curves import edge_crossings, face_pieces
 from planner.trace.polylines import chain_pieces
 from planner.trace.tracer import TraceResult
 
 MATCH_TOL = 1e-6  # × P_w: a traced node must lie this close to its rebuilt polyline
+WALE_WEIGHTS = (0.03, 0.1, 0.3, 1.0, 3.0)  # one relaxation each (module docstring)
+MAX_PASSES = 100  # acceptance passes (a safeguard: every move raises a bounded total)
 
 
 class RelaxError(KnitStationError):
@@ -90,8 +125,14 @@ class RelaxedEmbedding:
     node_bary: np.ndarray  # (n, 3) barycentric coordinates in that face
     course_arc: np.ndarray  # (n,) arc length along the course polyline (walking direction)
     slide: np.ndarray  # (n,) |s − s⁰| / P_w
+    course_surface: np.ndarray  # (m,) course edge lengths along their rows (course_edges order)
     rows_limited: int  # rows whose step was shortened to keep order or ends
+    rows_moved: int  # rows that took a relaxed candidate in the row stage (others as traced)
+    rows: int
+    nodes_moved: int  # nodes that changed candidate in the node stage
     iterations: int
+    passes: tuple[int, int]  # acceptance passes (row stage, node stage; the last moved none)
+    surface: dict  # course shares within 10 % along the surface, relaxed and level set
     seconds: float
 
     @property
@@ -110,7 +151,10 @@ class RelaxedEmbedding:
     def to_dict(self) -> dict:
         return {"max_slide_P": self.max_slide, "mean_slide_P": self.mean_slide,
                 "moved_over_0.1P": int(np.sum(self.slide > 0.1)),
-                "rows_limited": self.rows_limited, "iterations": self.iterations,
+                "rows_limited": self.rows_limited, "rows_moved": self.rows_moved,
+                "rows": self.rows, "nodes_moved_alone": self.nodes_moved,
+                "iterations": self.iterations, "acceptance_passes": list(self.passes),
+                "surface": dict(self.surface),
                 "seconds": self.seconds}
 
 
@@ -157,12 +201,16 @@ class _Curves:
 
 
 def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float, *,
-               course_weight: float = 1.0, wale_weight: float = 0.3,
+               course_weight: float = 1.0, wale_weights: tuple[float, ...] = WALE_WEIGHTS,
                anchor_weight: float = 0.05, iterations: int = 3, min_gap: float = 0.05,
-               end_margin: float = 0.01) -> RelaxedEmbedding:
-    """Slide every node along its course polyline (module docstring): closed rows toward
-    L / N spacing, open rows toward ``period_w``, the unit of every figure returned.
-    ``period_c`` is only checked. Raises ``RelaxError`` for bad parameters or a trace whose
+               end_margin: float = 0.01, steps: int = 4, accept: bool = True,
+               nodes: bool = True) -> RelaxedEmbedding:
+    """Slide every node along its course polyline (module docstring): one least-squares
+    relaxation per wale weight (closed rows toward L / N spacing, open rows toward
+    ``period_w``), then per-row acceptance against the traced positions, so the share of edges
+    within 10 % of their target (course ``period_w``, wale ``period_c``) never falls.
+    ``accept=False`` keeps the first relaxation as it is (for comparison). Figures returned are
+    in units of ``period_w``. Raises ``RelaxError`` for bad parameters or a trace whose
     polylines do not match its nodes."""
     t0 = time.perf_counter()
     for name, v in (("period_c", period_c), ("period_w", period_w),
@@ -170,18 +218,24 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
                     ("min_gap", min_gap)):
         if not (np.isfinite(v) and v > 0):
             raise RelaxError(f"relax: {name} = {v!r} must be a positive number")
-    for name, v in (("wale_weight", wale_weight), ("end_margin", end_margin)):
+    for name, v in (("end_margin", end_margin),):
         if not (np.isfinite(v) and v >= 0):
             raise RelaxError(f"relax: {name} = {v!r} must be a number ≥ 0")
-    if not (isinstance(iterations, int) and iterations >= 1):
-        raise RelaxError(f"relax: iterations = {iterations!r} must be a whole number ≥ 1")
+    ww = tuple(wale_weights)
+    if not ww or not all(np.isfinite(w) and w >= 0 for w in ww):
+        raise RelaxError(f"relax: wale_weights = {wale_weights!r} must be one or more numbers "
+                         "≥ 0")
+    for name, v in (("iterations", iterations), ("steps", steps)):
+        if not (isinstance(v, int) and v >= 1):
+            raise RelaxError(f"relax: {name} = {v!r} must be a whole number ≥ 1")
     if trace.course_arc is None or trace.node_course_line is None:
         raise RelaxError("relax: the trace carries no course arc lengths (course_arc)")
     g = trace.graph
     n = g.n
     if n == 0:
         return RelaxedEmbedding(np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros((0, 3)),
-                                np.zeros(0), np.zeros(0), 0, 0, time.perf_counter() - t0)
+                                np.zeros(0), np.zeros(0), np.zeros(0), 0, 0, 0, 0, 0, (0, 0), {},
+                                time.perf_counter() - t0)
     P = float(period_w)
     curves = _course_curves(mesh, trace.course)
     line = _match(curves, trace, P)  # rebuilt polyline of every node
@@ -195,26 +249,70 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
     lower, upper = _bounds(rows, line, closed, Lp, s0, end_margin)
     we = g.wale_edges()
     offsets = _split_offsets(g, we)
-    s = s0.copy()
     limited = np.zeros(len(rows), dtype=bool)
-    for _ in range(iterations):
-        _, _, p, tan = curves.at(line, _wrap(s, line, closed, Lp) * P)
-        A_w, b_w = _wale_terms(we, p / P, tan, s, n, offsets)
-        A = sp.vstack([course_weight * A_spacing, wale_weight * A_w,
-                       anchor_weight * sp.identity(n, format="csr")]).tocsr()
-        b = np.concatenate([course_weight * b_spacing, wale_weight * b_w,
-                            anchor_weight * s0])
-        target = spsolve((A.T @ A).tocsc(), A.T @ b)  # SPD: the anchor rows give ≥ w² I
-        s, lim = _step(rows, closed[[line[r[0]] for r in rows]], Lp, s, target, gaps, min_gap,
-                       lower, upper, line)
-        limited |= lim
+    solutions = []
+    for w in ww if accept else ww[:1]:
+        s = s0.copy()
+        for _ in range(iterations):
+            _, _, p, tan = curves.at(line, _wrap(s, line, closed, Lp) * P)
+            A_w, b_w = _wale_terms(we, p / P, tan, s, n, offsets)
+            A = sp.vstack([course_weight * A_spacing, w * A_w,
+                           anchor_weight * sp.identity(n, format="csr")]).tocsr()
+            b = np.concatenate([course_weight * b_spacing, w * b_w, anchor_weight * s0])
+            target = spsolve((A.T @ A).tocsc(), A.T @ b)  # SPD: the anchor rows give ≥ w² I
+            s, lim = _step(rows, closed[[line[r[0]] for r in rows]], Lp, s, target, gaps,
+                           min_gap, lower, upper, line)
+            limited |= lim
+        solutions.append(s)
+    rows_moved, nodes_moved, passes = len(rows), 0, (0, 0)
+    s = solutions[0]
+    if accept:
+        x, cpos = _candidates(curves, line, closed, Lp, s0, solutions, P, steps)
+        E = np.concatenate([g.course_edges(), we])
+        target = np.concatenate([np.full(len(E) - len(we), P), np.full(len(we),
+                                                                      float(period_c))])
+        choice = np.zeros(n, dtype=np.int64)
+        rows_moved, row_passes = _accept_rows(rows, E, target, cpos, choice)
+        node_passes = 0
+        if nodes:
+            floors = [np.minimum(gp, min_gap) for gp in gaps]
+            nodes_moved, node_passes = _accept_nodes(rows, line, closed, Lp, x, cpos, E,
+                                                     target, choice, floors, lower, upper)
+        s = x[choice, np.arange(n)]
+        passes = (row_passes, node_passes)
     face, bary, pos, _ = curves.at(line, _wrap(s, line, closed, Lp) * P)
     moved = np.abs(s - s0)
     around = closed[line]  # on a closed row the slide is the shorter way round
     moved[around] = np.minimum(np.mod(moved[around], Lp[line][around]),
                                Lp[line][around] - np.mod(moved[around], Lp[line][around]))
-    return RelaxedEmbedding(pos, face, bary, _wrap(s, line, closed, Lp) * P, moved,
-                            int(limited.sum()), iterations, time.perf_counter() - t0)
+    course_srf = _course_arcs(g, rows, line, closed, Lp, s, pos, P) * P
+    raw_srf = _course_arcs(g, rows, line, closed, Lp, s0, g.positions, P) * P
+    shares = {"course_within_10pct": _share(course_srf, P),
+              "course_within_10pct_level_set": _share(raw_srf, P)}
+    return RelaxedEmbedding(pos, face, bary, _wrap(s, line, closed, Lp) * P, moved, course_srf,
+                            int(limited.sum()), rows_moved, len(rows), nodes_moved, iterations,
+                            passes, shares, time.perf_counter() - t0)
+
+
+def _share(lengths: np.ndarray, target: float) -> float:
+    """Share of ``lengths`` within 10 % of ``target`` (1 when empty), as ``edge_stats``."""
+    return float(np.mean(np.abs(lengths / target - 1.0) <= TOLERANCE)) if len(lengths) else 1.0
+
+
+def _course_arcs(g: KnitGraph, rows, line, closed, Lp, s, pos, P) -> np.ndarray:
+    """Length along the row (units of P_w) of every course edge, in ``course_edges()`` order:
+    exact arc differences of the (unwrapped) arcs ``s``, a closed row's closing edge adding
+    its length; an edge between two polylines (none expected) keeps its chord."""
+    ce = g.course_edges()
+    if len(ce) == 0:
+        return np.zeros(0)
+    a, b = ce[:, 0], ce[:, 1]
+    last = np.zeros(g.n, dtype=bool)
+    last[[r[-1] for r in rows]] = True
+    d = s[b] - s[a]
+    d = np.where(closed[line[a]] & last[a], d + Lp[line[a]], d)
+    chord = np.linalg.norm(pos[b] - pos[a], axis=1) / P
+    return np.where(line[a] == line[b], np.abs(d), chord)
 
 
 def _course_curves(mesh: Mesh, tex) -> _Curves:
@@ -436,3 +534,155 @@ def _wrap(s: np.ndarray, line: np.ndarray, closed: np.ndarray, Lp: np.ndarray) -
     """Arc in [0, L]: closed rows modulo their length, open rows clipped (rounding only)."""
     L = Lp[line]
     return np.where(closed[line], np.mod(s, L), np.clip(s, 0.0, L))
+
+
+def _candidates(curves: _Curves, line, closed, Lp, s0, solutions, P, steps):
+    """(C, n) candidate arcs of every node (units of P_w, unwrapped) and (C, n, 3) their
+    points: candidate 0 the traced arcs, then s0 + t (s − s0) for every relaxation s and
+    t = 1/steps, …, 1."""
+    ts = np.arange(1, steps + 1) / steps
+    x = np.stack([s0] + [s0 + t * (s - s0) for s in solutions for t in ts])
+    pos = np.stack([curves.at(line, _wrap(c, line, closed, Lp) * P)[2] for c in x])
+    return x, pos
+
+
+def _score(rel: np.ndarray, valid: np.ndarray | None = None):
+    """(count within 10 %, Σ rel²) over the last axis of relative errors ``rel``."""
+    inside = np.abs(rel) <= TOLERANCE
+    sq = rel * rel
+    if valid is not None:
+        inside, sq = inside & valid, np.where(valid, sq, 0.0)
+    return inside.sum(axis=-1), sq.sum(axis=-1)
+
+
+def _better(cnt: np.ndarray, dev: np.ndarray, cur: np.ndarray):
+    """Per leading index: the candidate with the most edges within 10 %, then the least Σ rel²,
+    and whether it beats candidate ``cur`` (more within, or as many and less Σ rel²)."""
+    top = cnt.max(axis=-1, keepdims=True)
+    best = np.argmin(np.where(cnt == top, dev, np.inf), axis=-1)
+    cb, db = np.take_along_axis(cnt, best[..., None], -1)[..., 0], \
+        np.take_along_axis(dev, best[..., None], -1)[..., 0]
+    cc, dc = np.take_along_axis(cnt, cur[..., None], -1)[..., 0], \
+        np.take_along_axis(dev, cur[..., None], -1)[..., 0]
+    return best, (cb > cc) | ((cb == cc) & (dc - db > 1e-12))
+
+
+def _accept_rows(rows, E, target, pos, choice):
+    """Row stage: every row in turn takes, for all its nodes at once, the candidate that is
+    best for the edges touching it (others as they are), when it beats its current one;
+    passes until none moves. Updates ``choice`` (n,) in place; returns (rows moved, passes)."""
+    n = len(choice)
+    row_of = np.empty(n, dtype=np.int64)
+    for k, r in enumerate(rows):
+        row_of[r] = k
+    ra, rb = row_of[E[:, 0]], row_of[E[:, 1]]
+    cross = np.nonzero(ra != rb)[0]
+    pairs = np.concatenate([np.column_stack([ra, np.arange(len(E))]),
+                            np.column_stack([rb[cross], cross])])
+    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    cut = np.searchsorted(pairs[:, 0], np.arange(len(rows) + 1))
+    every = np.arange(pos.shape[0])[:, None]
+    cur = np.zeros(len(rows), dtype=np.int64)
+    passes = 0
+    while passes < MAX_PASSES:
+        passes += 1
+        moved = False
+        for k in range(len(rows)):
+            e = pairs[cut[k]:cut[k + 1], 1]  # the edges touching row k
+            a, b = E[e, 0], E[e, 1]
+            ca = np.where(row_of[a] == k, every, choice[a][None, :])
+            cb = np.where(row_of[b] == k, every, choice[b][None, :])
+            rel = np.linalg.norm(pos[ca, a] - pos[cb, b], axis=2) / target[e] - 1.0
+            best, gain = _better(*_score(rel), np.array(cur[k]))
+            if gain:
+                cur[k] = int(best)
+                choice[rows[k]] = cur[k]
+                moved = True
+        if not moved:
+            break
+    return int(np.sum(cur > 0)), passes
+
+
+def _accept_nodes(rows, line, closed, Lp, x, pos, E, target, choice, floors, lower, upper):
+    """Node stage: every node takes, among its candidates that keep its row order (gaps ≥
+    ``floors``) and the open row's ends, the best for its own edges, when it beats its current
+    one. Nodes of one colour of a greedy colouring share no edge and no row neighbour, so a
+    colour moves at once with exact gains; passes until none moves. Updates ``choice``;
+    returns (nodes moved, passes)."""
+    n = len(choice)
+    start = choice.copy()
+    prev, nxt = np.full(n, -1), np.full(n, -1)
+    gap_before, gap_after = np.zeros(n), np.zeros(n)
+    wrap_before, wrap_after = np.zeros(n), np.zeros(n)
+    lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
+    for k, r in enumerate(rows):
+        if len(r) < 2:
+            continue
+        f = floors[k]
+        prev[r[1:]], nxt[r[:-1]] = r[:-1], r[1:]
+        gap_before[r[1:]], gap_after[r[:-1]] = f[:len(r) - 1], f[:len(r) - 1]
+        if closed[line[r[0]]]:  # the closing gap wraps round the loop
+            prev[r[0]], nxt[r[-1]] = r[-1], r[0]
+            gap_before[r[0]] = gap_after[r[-1]] = f[-1]
+            wrap_before[r[0]] = wrap_after[r[-1]] = Lp[line[r[0]]]
+        else:
+            lo[r[0]], hi[r[-1]] = lower[k], upper[k]
+    loops = E[:, 0] == E[:, 1]  # a one-node closed row: its length never changes
+    ends = np.concatenate([E[:, 0], E[:, 1]])
+    ids = np.tile(np.arange(len(E)), 2)
+    keep = ~np.tile(loops, 2)
+    ends, ids = ends[keep], ids[keep]
+    order = np.lexsort((ids, ends))
+    ends, ids = ends[order], ids[order]
+    deg = np.bincount(ends, minlength=n)
+    D = int(deg.max()) if len(deg) else 0
+    slot = np.arange(len(ends)) - np.repeat(np.cumsum(deg) - deg, deg)
+    inc = np.full((n, max(D, 1)), -1, dtype=np.int64)
+    inc[ends, slot] = ids
+    valid = inc >= 0
+    other = np.where(valid, np.where(E[inc, 0] == np.arange(n)[:, None], E[inc, 1],
+                                     E[inc, 0]), 0)
+    tgt = np.where(valid, target[np.maximum(inc, 0)], 1.0)
+    colour = _colouring(n, other, valid)
+    classes = [np.nonzero(colour == c)[0] for c in range(int(colour.max()) + 1)]
+    pcur = pos[choice, np.arange(n)]
+    xcur = x[choice, np.arange(n)]
+    active = np.ones(n, dtype=bool)  # nodes whose edges changed since they were last scored
+    passes = 0
+    while active.any() and passes < MAX_PASSES:
+        passes += 1
+        for q in classes:
+            q = q[active[q]]
+            if not len(q):
+                continue
+            active[q] = False
+            xs = x[:, q].T  # (m, C)
+            ok = (xs >= lo[q, None] - 1e-12) & (xs <= hi[q, None] + 1e-12)
+            has_p, has_n = prev[q] >= 0, nxt[q] >= 0
+            ok &= ~has_p[:, None] | (xs - (xcur[prev[q]] - wrap_before[q])[:, None]
+                                    >= gap_before[q, None] - 1e-12)
+            ok &= ~has_n[:, None] | ((xcur[nxt[q]] + wrap_after[q])[:, None] - xs
+                                    >= gap_after[q, None] - 1e-12)
+            d = pos[:, q].transpose(1, 0, 2)[:, :, None, :] - pcur[other[q]][:, None, :, :]
+            rel = np.sqrt(np.einsum("mcdk,mcdk->mcd", d, d)) / tgt[q][:, None, :] - 1.0
+            cnt, dev = _score(rel, valid[q][:, None, :])
+            best, gain = _better(np.where(ok, cnt, -1), dev, choice[q])
+            if gain.any():
+                mv, to = q[gain], best[gain]
+                choice[mv] = to
+                pcur[mv], xcur[mv] = pos[to, mv], x[to, mv]
+                active[other[mv][valid[mv]]] = True
+    return int(np.sum(choice != start)), passes
+
+
+def _colouring(n: int, other: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Greedy colouring of the nodes (neighbours through any edge get different colours)."""
+    colour = np.full(n, -1, dtype=np.int64)
+    nb = [o[v].tolist() for o, v in zip(other, valid, strict=True)]
+    for i in range(n):
+        used = {colour[j] for j in nb[i]}
+        c = 0
+        while c in used:
+            c += 1
+        colour[i] = c
+    return colour
