@@ -8,7 +8,10 @@ iterations, helices before/after, share of knit graph edges within 10 % of their
 course, wale; 3-D chords as the issue defines it), the same share with lengths measured along
 the surface (``srf``: all, course, wale; ``TraceResult.surface_lengths``), the same share of
 3-D chords after the relaxed embedding (``rlx``: all, course, wale; ``planner.trace.relax``,
-what ``plan`` writes) with its largest slide along a row (``slide``, in P) and seconds, nodes,
+what ``plan`` writes; never below the raw share, see its acceptance), the relaxed course share
+measured along the surface (``rsc``: for a relaxed node the arc difference along its row is
+exact, while chords on the 6-sided curved-cylinder tube cut corners), the largest slide along
+a row (``slide``, in P) and the relaxation's seconds, nodes,
 objective and lower bound, and the knittability
 verdict. Periods are a fixed multiple of the median edge length (printed), so the number of
 stitches follows the mesh resolution. Run: ``.venv/bin/python benchmarks/knitgraph.py``.
@@ -73,8 +76,8 @@ def _ends(mesh, how):
 def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int = 1) -> None:
     head = (f"{'model':16} {'strat':5} {'V':>5} {'F':>5} {'ints':>6} {'sec':>6} {'it':>3} "
             f"{'hel0':>4} {'hel':>4} {'<10%':>6} {'crs':>6} {'wal':>6} {'srf':>6} {'crs':>6} "
-            f"{'wal':>6} {'rlx':>6} {'crs':>6} {'wal':>6} {'slide':>5} {'rsec':>5} {'nodes':>6} "
-            f"{'P':>7} {'obj':>9} {'lb':>9} ok   | paper: V F ints sec")
+            f"{'wal':>6} {'rlx':>6} {'crs':>6} {'wal':>6} {'rsc':>6} {'slide':>5} {'rsec':>5} "
+            f"{'nodes':>6} {'P':>7} {'obj':>9} {'lb':>9} ok   | paper: V F ints sec")
     print(head)
     print("-" * len(head))
     for name, rel, how in MODELS:
@@ -106,7 +109,8 @@ def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int 
               f"{100 * ss.course.within:5.1f}% "
               f"{100 * ss.wale.within:5.1f}% {100 * sr.within:5.1f}% "
               f"{100 * sr.course.within:5.1f}% {100 * sr.wale.within:5.1f}% "
-              f"{rel.max_slide:5.2f} {rel.seconds:5.2f} {res.trace.graph.n:6d} {P:7.3g} "
+              f"{100 * rel.surface['course_within_10pct']:5.1f}% {rel.max_slide:5.2f} "
+              f"{rel.seconds:5.2f} {res.trace.graph.n:6d} {P:7.3g} "
               f"{res.objective:9.4g} {res.lower_bound:9.3g} {'yes' if res.check.ok else 'NO '}"
               f"  | {ref}", flush=True)
 
