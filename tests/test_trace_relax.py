@@ -1,22 +1,27 @@
 """Relaxed knit-graph embedding (``planner.trace.relax``): nodes slide along their course rows
-only; even spacing rises, topology, row order, surface and level sets are kept; pipeline."""
+only; the share of edges within 10 % never falls (hemisphere band at P = the median edge, the
+curved cylinder at half of it: both fell before the acceptance), even spacing rises, topology,
+row order, surface and level sets are kept; course lengths along the surface; pipeline."""
 
 from __future__ import annotations
 
 import contextlib
 import io
 import json
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
 
 from planner.dec import d0
+from planner.guidance import guidance_forms
 from planner.knitgraph import read_knitgraph
 from planner.knitgraph.stats import edge_stats
 from planner.mesh.generate import cylinder
 from planner.mesh.load import load_mesh
 from planner.pipeline import PlanParams, plan_mesh
+from planner.s2 import plan_s2
+from planner.timefunction import harmonic_time
 from planner.trace import trace_knitgraph
 from planner.trace.relax import RelaxError, relax_rows
 from planner.trace.texture import lifted_values
@@ -43,6 +48,97 @@ def cactus(shared, tmp_path_factory):
     out = tmp_path_factory.mktemp("relax")
     res = plan_mesh(mesh, params, out / "relaxed")
     return path, mesh, P, params, out, res
+
+
+@dataclass
+class Case:
+    mesh: object
+    P: float
+    trace: object
+    relaxed: object
+
+
+def _s2_case(shared, name: str, factor: float) -> Case:
+    """S2 on a generated tube from its longer loop to the other (as benchmarks/knitgraph)."""
+    mesh = load_mesh(shared / "meshes" / "generated" / name)
+    loops = sorted(mesh.loops, key=lambda lp: -lp.length)
+    h = harmonic_time(mesh, [loops[0].id], [lp.id for lp in loops[1:]])
+    oc, ow = guidance_forms(mesh, h)
+    lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
+    P = factor * float(np.median(lengths))
+    tr = plan_s2(mesh, oc, ow, None, P, P, time=h).trace
+    return Case(mesh, P, tr, relax_rows(mesh, tr, P, P))
+
+
+@pytest.fixture(scope="module")
+def band(shared):
+    """Hemisphere band at P = its median edge: rows with wrong stitch counts (a closed row of
+    4.9 P with 2 nodes); the unaccepted relaxation lowered the share 75.7 → 70.7 %."""
+    return _s2_case(shared, "hemisphere-7x32.obj", 1.0)
+
+
+@pytest.fixture(scope="module")
+def tube(shared):
+    """Curved 6-sided cylinder at half its median edge: chords cut the facet corners; the
+    unaccepted relaxation lowered the share 61.2 → 58.7 %."""
+    return _s2_case(shared, "curved-cylinder-9x6.obj", 0.5)
+
+
+@pytest.fixture(params=["cactus", "band", "tube"])
+def case(request) -> Case:
+    if request.param == "cactus":
+        _, mesh, P, _, _, res = request.getfixturevalue("cactus")
+        return Case(mesh, P, res.trace, res.relaxed)
+    return request.getfixturevalue(request.param)
+
+
+@pytest.mark.parametrize("which", ["band", "tube"])
+def test_relax_never_lowers_the_share_within_10pct(request, which):
+    c = request.getfixturevalue(which)
+    tr, P = c.trace, c.P
+    raw = edge_stats(tr.graph, P, P)
+    assert raw.within < 0.8  # a case with room to gain (measured 0.757 and 0.612)
+    variants = [c.relaxed] + [relax_rows(c.mesh, tr, P, P, **kw) for kw in
+                              ({"nodes": False}, {"wale_weights": (0.3,), "steps": 1},
+                               {"wale_weights": (0.0,)})]
+    for rel in variants:
+        after = edge_stats(rel.graph(tr.graph), P, P)
+        # counts, not shares: the guarantee is exact
+        n_raw = raw.course.within * raw.course.count + raw.wale.within * raw.wale.count
+        n_rel = after.course.within * after.course.count + after.wale.within * after.wale.count
+        assert round(n_rel) >= round(n_raw)
+    best = edge_stats(c.relaxed.graph(tr.graph), P, P)
+    assert best.within > raw.within + 0.03  # measured +5.5 and +20 points
+    rows_only = edge_stats(variants[1].graph(tr.graph), P, P)
+    assert best.within >= rows_only.within  # the node stage starts from the row stage
+
+
+def test_unmoved_nodes_keep_their_traced_positions(tube, band):
+    tr, rel = tube.trace, tube.relaxed
+    still = rel.slide == 0.0
+    assert still.any()  # measured: 28 of 148 nodes keep their traced candidate
+    assert np.allclose(rel.positions[still], tr.graph.positions[still], atol=1e-9 * tube.P)
+    pinned = relax_rows(band.mesh, band.trace, band.P, band.P, anchor_weight=1e6)
+    assert pinned.max_slide < 1e-3  # relaxations pinned to the trace move (almost) nothing
+
+
+def test_course_lengths_along_the_surface(case):
+    tr, rel, P = case.trace, case.relaxed, case.P
+    g = tr.graph
+    ce = g.course_edges()
+    assert rel.course_surface.shape == (len(ce),)
+    chord = np.linalg.norm(rel.positions[ce[:, 1]] - rel.positions[ce[:, 0]], axis=1)
+    assert np.all(rel.course_surface >= chord - 1e-9 * P)  # an arc is never shorter than a chord
+    line, L = tr.node_course_line, tr.course_line_lengths
+    for row in g.rows():  # a closed row's edges add up to its polyline's length
+        if g.row_in[row[0]] != -1 and len(row) > 1:
+            e = np.isin(ce[:, 0], row)
+            assert rel.course_surface[e].sum() == pytest.approx(L[line[row[0]]], rel=1e-9)
+    traced = tr.surface_lengths()[0]
+    share = float(np.mean(np.abs(traced / P - 1.0) <= 0.1))
+    assert rel.surface["course_within_10pct_level_set"] == pytest.approx(share, abs=1e-12)
+    mine = float(np.mean(np.abs(rel.course_surface / P - 1.0) <= 0.1))
+    assert rel.surface["course_within_10pct"] == pytest.approx(mine, abs=1e-12)
 
 
 def test_plain_cylinder_relax_is_nearly_a_no_op():
@@ -75,19 +171,18 @@ def test_relax_evens_the_rows_of_a_shaped_mesh(cactus):
     assert 0 < rel.max_slide < 1.0 and rel.mean_slide < 0.2
 
 
-def test_relax_keeps_topology_and_returns_copies(cactus):
-    _, _, _, _, _, res = cactus
-    g, rg = res.trace.graph, res.graph
+def test_relax_keeps_topology_and_returns_copies(case):
+    g, rel = case.trace.graph, case.relaxed
+    rg = rel.graph(g)
     for name in ("row_in", "row_out", "col_in", "col_out"):
         assert np.array_equal(getattr(g, name), getattr(rg, name)), name
         assert getattr(g, name) is not getattr(rg, name)
     assert not np.allclose(g.positions, rg.positions)
-    assert np.array_equal(rg.positions, res.relaxed.positions)
+    assert np.array_equal(rg.positions, rel.positions)
 
 
-def test_relaxed_nodes_stay_on_the_surface_and_on_their_row_level_set(cactus):
-    _, mesh, P, _, _, res = cactus
-    tr, rel = res.trace, res.relaxed
+def test_relaxed_nodes_stay_on_the_surface_and_on_their_row_level_set(case):
+    mesh, P, tr, rel = case.mesh, case.P, case.trace, case.relaxed
     b, f = rel.node_bary, rel.node_faces
     assert b.min() >= -1e-9 and np.allclose(b.sum(axis=1), 1.0, atol=1e-12)
     x = mesh.vertices[mesh.faces[f]]
@@ -101,9 +196,8 @@ def test_relaxed_nodes_stay_on_the_surface_and_on_their_row_level_set(cactus):
     assert np.abs(phase).max() < 1e-9 * tex.period
 
 
-def test_order_along_every_row_and_open_row_ends_are_kept(cactus):
-    _, _, _, _, _, res = cactus
-    tr, rel = res.trace, res.relaxed
+def test_order_along_every_row_and_open_row_ends_are_kept(case):
+    tr, rel = case.trace, case.relaxed
     g = tr.graph
     line, L = tr.node_course_line, tr.course_line_lengths
     for row in g.rows():
@@ -145,6 +239,12 @@ def test_relax_refuses_bad_input(cactus):
         relax_rows(mesh, tr, P, P, anchor_weight=0.0)  # the anchor keeps the solve posed
     with pytest.raises(RelaxError, match="iterations"):
         relax_rows(mesh, tr, P, P, iterations=0)
+    with pytest.raises(RelaxError, match="steps"):
+        relax_rows(mesh, tr, P, P, steps=0)
+    with pytest.raises(RelaxError, match="wale_weights"):
+        relax_rows(mesh, tr, P, P, wale_weights=())
+    with pytest.raises(RelaxError, match="wale_weights"):
+        relax_rows(mesh, tr, P, P, wale_weights=(0.3, -1.0))
     with pytest.raises(RelaxError, match="course arc"):
         relax_rows(mesh, replace(tr, course_arc=None), P, P)
     arc = tr.course_arc.copy()
@@ -158,6 +258,9 @@ def test_report_carries_both_stats_and_no_relax_writes_the_level_set(cactus):
     rep = json.loads((out / "relaxed" / "report.json").read_text())
     ex = rep["extra"]
     assert ex["relax"]["enabled"] is True and ex["relax"]["max_slide_P"] > 0
+    srf = ex["relax"]["surface"]
+    assert srf["course_within_10pct"] > srf["course_within_10pct_level_set"] > 0.5
+    assert ex["edge_stats"]["within_10pct"] >= ex["edge_stats_level_set"]["within_10pct"]
     for key in ("edge_stats", "edge_stats_level_set"):
         for kind in ("course", "wale"):
             st = ex[key][kind]
