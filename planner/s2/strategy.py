@@ -26,26 +26,35 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
    helix the cycle γ between its birth and death faces (``cycles``); by Stokes ``∮_γ σ_c = 0``
    is ``Σ_{f∈R} k_f = 0``. Candidate integer moves — cancel the ±1 pair, move the birth face
    to the death face's height (or the death face to the birth face's), or across γ — are
-   scored exactly on that one factorisation (``_Mover``: ``Δσ = sP(z_b − z_a)`` with cached
-   ``z_f = W⁻¹AᵀS⁻¹e_f``, so a move costs two cached back-solves and a few dot products),
+   scored exactly on that one factorisation (``_Mover``: ``Δσ = sP(z_b − z_a)`` with
+   ``z_f = W⁻¹AᵀS⁻¹e_f``, which depends on no integer, so it is cached on the form for the
+   whole run: one back-solve per face; the linear term ``W(σ−ω)·z_f = λ_f`` with
+   ``λ = S⁻¹A(σ−ω)``, one back-solve per accepted move; all candidates scored at once),
    ordered by (cycles left unbalanced, [from iteration ``CANCEL_AFTER`` on: cancellations
-   first], energy); repair moves follow while a cycle is unbalanced, and if that fails a
-   Knöppel restart on ω projected to ``∮_γ ω = 0`` is tried. Repeat until helix-free or
-   ``max_iterations``. When a move and its repairs undo each other, or an iteration returns
-   to a state met before, that helix's pair is cancelled first ("forced" in the log), so
-   the loop cannot cycle. Cancelling first guarantees progress (each cancellation removes a
-   short row) at the price of fewer short rows and a higher energy; the log shows each move.
-   So that progress never hinges on the helix's two ends forming a ±1 pair (they are often
-   the ends of two different pairs, possibly of one sign), cancelling either end with one of
-   its nearest opposite indices is a candidate too; and when ``STALL`` iterations bring no
-   fewer helices, cancellations come first ("stalled" in the log).
+   first], energy); repair moves (from the ``REPAIR_SOURCES`` indices nearest the cycle's
+   level) follow while a cycle is unbalanced, and if that fails a Knöppel restart on ω
+   projected to ``∮_γ ω = 0`` is tried. Repeat until helix-free or ``max_iterations``. When a
+   move and its repairs undo each other, or an iteration returns to a state met before, that
+   helix's pair is cancelled first ("forced" in the log), so the loop cannot cycle.
+   Cancelling first guarantees progress (each cancellation removes a short row) at the price
+   of fewer short rows and a higher energy; the log shows each move. So that progress never
+   hinges on the helix's two ends forming a ±1 pair (they are often the ends of two
+   different pairs, possibly of one sign), cancelling either end with one of its
+   ``CANCEL_NEAR`` nearest opposite indices is a candidate too. When an iteration brings no
+   fewer helices than ``STALL`` iterations before ("stalled" in the log), cancellations come
+   first and the ±1 pairs within ``CLUSTER`` periods of each helix's ends are cancelled too:
+   the last helices otherwise walk through a cluster of pairs one pair per iteration.
+   Also tried, as candidates scored by energy: an end moved *beside* the other end (same
+   arc height, 1–4 periods along the row; ``BESIDE``), since a ±1 pair one above the other
+   winds once whatever its offset. Measured: the energy seldom picks these.
 4. **Re-insertion** (``restore``, at most ``restore_rounds`` traces, 0 to skip): once
    helix-free, the cancelled pairs (as they were, or with one end moved into the other's
    cell of the helix cycles) are re-inserted where they lower the energy, verified by a
    trace; a helical try is undone pair by pair, and if no try is helix-free the helix-free
-   state is kept. It never makes the result worse; measured, it rarely succeeds on the
-   benchmark meshes (re-inserted pairs mostly bring helices back), but it does on e.g. the
-   curved cylinder at P = 0.2 (2 of 3 pairs back, course energy −30 %).
+   state is kept. It never makes the result worse or helical; measured, it rarely succeeds
+   on the benchmark meshes (re-inserted pairs mostly bring helices back: on the bunny all
+   tries fail), but it does on e.g. the curved cylinder at P = 0.22 (1 of 2 pairs back,
+   course energy −18 %).
 5. **Proactive bands** (``bands``, ``band_width``, off by default): level-set band cycles
    balanced before the loop. Measured as no help (the bands docstring says why), kept as an
    option for experiments.
@@ -78,10 +87,13 @@ from planner.solve.relaxed import fixed_rows
 from planner.trace import TraceResult, trace_knitgraph, wale_levels
 
 NEAREST = 8  # candidate faces per move kind
-CANCEL_AFTER = 2  # from this iteration on, cancelling a helix's ±1 pair comes first
+CANCEL_AFTER = 1  # from this iteration on, cancelling a helix's ±1 pair comes first
 REPAIRS = 4  # repair moves per helix for cycles left unbalanced
+REPAIR_SOURCES = 8  # indices per side of an unbalanced cycle a repair may move
 BESIDE = (1.0, 4.0)  # periods from the other end that a side-by-side move may go
-STALL = 3  # iterations without fewer helices after which cancellations come first (forced)
+CANCEL_NEAR = 4  # nearest opposite indices a helix end may be cancelled with
+CLUSTER = 3.0  # periods about a stalled helix's ends within which its pairs are cancelled
+STALL = 1  # iterations without fewer helices after which cancellations come first (forced)
 
 
 class S2Error(KnitStationError):
@@ -152,6 +164,7 @@ class _Form:
         # z_f = W⁻¹AᵀS⁻¹e_f per face row (``_Mover``), cached for every mover of this form
         self.zcol: dict[int, int] = {}
         self.zstore = np.zeros((system.A.shape[1], 0))  # grown by doubling
+        self.zrows = np.zeros(0, dtype=np.int64)  # the face row of each column
         self.zm = 0
 
     def load_columns(self, faces) -> None:
@@ -173,6 +186,10 @@ class _Form:
             grown[:, :base] = self.zstore[:, :base]
             self.zstore = grown
         self.zstore[:, base:self.zm] = fac.winv[:, None] * (fac.AT @ Y)
+        if self.zm > len(self.zrows):
+            self.zrows = np.concatenate([self.zrows, np.zeros(self.zstore.shape[1]
+                                                              - len(self.zrows), np.int64)])
+        self.zrows[base:self.zm] = rows
         for n, f in enumerate(need):
             self.zcol[f] = base + n
 
@@ -351,6 +368,9 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                 if not force and np.array_equal(before, mover.k):
                     # the move and its repairs undid each other: cancel the pair instead
                     notes += _eliminate(mover, kw_faces, cyc, cycles, hf, centroid, True, True)
+                if stalled:
+                    notes += _cancel_cluster(mover, (cyc.birth, cyc.death), centroid,
+                                             CLUSTER * period_c)
                 if cyc.separates:
                     cycles.append(cyc)
             state = course.faces(mover.k).tobytes()
@@ -428,8 +448,13 @@ class _Mover:
         self.c, self.k, self.sigma, self.energy = form, k.copy(), sigma.copy(), energy
         self.removed: list[dict[int, int]] = []  # pure removals (cancellations) applied
         self.col = form.zcol  # face → column of Z (the form's cache: z_f needs no state)
-        self._gz = np.zeros(0)
-        self._gm = 0  # columns whose W(σ−ω)·z is in _gz
+        self._potential()
+
+    def _potential(self) -> None:
+        """λ = S⁻¹A(σ−ω): then W(σ−ω)·z_f = λ[row f] (S symmetric), one back-solve per state
+        instead of a product with every cached column."""
+        fac = self.c.factor
+        self.lam = fac.lu.solve(fac.A @ (self.sigma - self.c.omega))
 
     @property
     def m(self) -> int:
@@ -439,29 +464,14 @@ class _Mover:
     def Z(self) -> np.ndarray:
         return self.c.zstore[:, :self.c.zm]
 
-    def _sync(self) -> None:
-        """Extend W(σ−ω)·z to the columns loaded since (by this or another mover)."""
-        m = self.c.zm
-        if self._gm == m:
-            return
-        if m > len(self._gz):
-            g = np.zeros(self.c.zstore.shape[1])
-            g[:self._gm] = self._gz[:self._gm]
-            self._gz = g
-        g = self.c.w * (self.sigma - self.c.omega)
-        self._gz[self._gm:m] = g @ self.c.zstore[:, self._gm:m]
-        self._gm = m
-
     @property
     def gz(self) -> np.ndarray:
-        """W(σ−ω)·z per column, kept current."""
-        self._sync()
-        return self._gz[:self.c.zm]
+        """W(σ−ω)·z per cached column, for the current σ."""
+        return self.lam[self.c.zrows[:self.c.zm]]
 
     @gz.setter
     def gz(self, value: np.ndarray) -> None:
-        self._sync()
-        self._gz[:self.c.zm] = value
+        self._potential()  # callers set it after σ: recompute from σ itself
 
     def _load(self, faces) -> None:
         self.c.load_columns(faces)
@@ -487,9 +497,9 @@ class _Mover:
                 face[i, j], dv[i, j] = f, v - int(kf[f])
         col = self.cols(face.ravel()).reshape(n, width)
         step = self.c.P * dv
-        Z, gz = self.Z, self.gz
+        Z, lam = self.Z, self.lam[self.c.zrows[col]]
         d = sum(Z[:, col[:, j]] * step[:, j] for j in range(width))  # (E, n): Δσ per move
-        e = (self.energy + 2.0 * (gz[col] * step).sum(axis=1)
+        e = (self.energy + 2.0 * (lam * step).sum(axis=1)
              + np.einsum("en,en->n", d, self.c.w[:, None] * d))
         if cycles:
             regions = np.array([c.region for c in cycles], dtype=np.int64)
@@ -501,7 +511,7 @@ class _Mover:
             unbalanced = np.zeros(n, dtype=np.int64)
         first = np.array([0 if prefer_cancel and note.startswith("cancel") else 1
                           for note, _ in moves])
-        keys = (e, first, unbalanced) if force else (e, unbalanced, first)
+        keys = (e, unbalanced, first) if force else (e, first, unbalanced)
         i = int(np.lexsort(keys)[0])  # the last key is the primary one
         key = (keys[2][i], keys[1][i], e[i])
         return moves[i][0], moves[i][1], int(unbalanced[i]), float(e[i]), key
@@ -512,7 +522,7 @@ class _Mover:
     def restore(self, snap: tuple[np.ndarray, np.ndarray, float]) -> None:
         """Back to a ``snapshot`` (W(σ−ω)·z recomputed for every cached column)."""
         self.k, self.sigma, self.energy = snap[0].copy(), snap[1].copy(), snap[2]
-        self.gz = (self.c.w * (self.sigma - self.c.omega)) @ self.Z
+        self._potential()
 
     def apply(self, change: dict[int, int], energy: float) -> None:
         kf = self.c.faces(self.k)
@@ -524,8 +534,42 @@ class _Mover:
         for f in fs:
             self.k[self.c.col_of_face[f]] = change[f]
         self.sigma += d
-        self.gz += (self.c.w * d) @ self.Z  # keep W(σ−ω)·z_f current for the new σ
+        self._potential()  # keep W(σ−ω)·z_f current for the new σ
         self.energy = energy
+
+
+def _cancel_cluster(mover: _Mover, ends: tuple[int, int], centroid: np.ndarray,
+                    radius: float) -> list[str]:
+    """Cancel the ±1 pairs within ``radius`` of a stalled helix's ends (nearest first): the
+    helix that keeps coming back moves through such a cluster one pair per iteration."""
+    form = mover.c
+    kf = form.faces(mover.k)
+    free = form.col_of_face >= 0
+    near = np.zeros(len(kf), dtype=bool)
+    for f in ends:
+        near |= np.linalg.norm(centroid - centroid[f], axis=1) <= radius
+    plus = np.nonzero(near & free & (kf > 0))[0]
+    minus = np.nonzero(near & free & (kf < 0))[0]
+    if not len(plus) or not len(minus):
+        return []
+    d = np.linalg.norm(centroid[plus][:, None] - centroid[minus][None, :], axis=2)
+    notes = []
+    while np.isfinite(d).any():
+        i, j = np.unravel_index(int(np.argmin(d)), d.shape)
+        a, b = int(plus[i]), int(minus[j])
+        d[i, :] = np.inf
+        d[:, j] = np.inf
+        change = {a: int(kf[a]) - 1, b: int(kf[b]) + 1}
+        pick = mover.best([(f"stalled: cancel the pair at faces {a}, {b}", change)], [])
+        mover.apply(change, pick[3])
+        notes.append(f"{pick[0]} (energy {pick[3]:.6g})")
+    return notes
+
+
+def _closest(faces: np.ndarray, hf: np.ndarray, level: float) -> np.ndarray:
+    """The ``REPAIR_SOURCES`` faces nearest the cycle's level in h (the cheapest to move
+    across it; scoring every index in the region made repairs cost most of an iteration)."""
+    return faces[np.argsort(np.abs(hf[faces] - level), kind="stable")[:REPAIR_SOURCES]]
 
 
 def _nearest(pool: np.ndarray, centroid: np.ndarray, src: int, n: int) -> np.ndarray:
@@ -559,7 +603,7 @@ def _eliminate(mover: _Mover, kw_faces: np.ndarray, cyc: HelixCycle,
             if not s or course.col_of_face[src] < 0:
                 continue
             opp = np.nonzero((kf * s < 0) & (course.col_of_face >= 0))[0]
-            for g in _nearest(opp, centroid, src, NEAREST // 2):
+            for g in _nearest(opp, centroid, src, CANCEL_NEAR):
                 if int(g) not in (a, b):
                     moves.append((f"cancel the pair at faces {src}, {int(g)}",
                                   {src: int(kf[src]) - int(np.sign(s)),
@@ -600,11 +644,13 @@ def _eliminate(mover: _Mover, kw_faces: np.ndarray, cyc: HelixCycle,
         movable = (course.col_of_face >= 0) & (kf == 0) & (kw_faces == 0)
         moves = []
         # move an index of the excess sign out of R, or one of the other sign into R
-        for src in np.nonzero((kf == s) & c.region & (course.col_of_face >= 0))[0]:
+        for src in _closest(np.nonzero((kf == s) & c.region & (course.col_of_face >= 0))[0],
+                            hf, c.level):
             for f in _nearest(np.nonzero(movable & ~c.region)[0], centroid, int(src), 4):
                 moves.append((f"repair: move {s:+d} from face {int(src)} out to face {int(f)}",
                               {int(src): 0, int(f): s}))
-        for src in np.nonzero((kf == -s) & ~c.region & (course.col_of_face >= 0))[0]:
+        for src in _closest(np.nonzero((kf == -s) & ~c.region & (course.col_of_face >= 0))[0],
+                            hf, c.level):
             for f in _nearest(np.nonzero(movable & c.region)[0], centroid, int(src), 4):
                 moves.append((f"repair: move {-s:+d} from face {int(src)} in to face {int(f)}",
                               {int(src): 0, int(f): -s}))
