@@ -67,14 +67,15 @@ def test_scored_energy_changes_are_exact(tube):
     b = int(np.argmin((c[:, 2] - 0.9) ** 2 + (ang - 0.4) ** 2))  # a close ±1 dipole
     nb = face_neighbours(tube)
     far = int(np.nonzero(_ring_distance(nb, a) == 3)[0][0])
-    # (from, to, index): a move three rings on, a cancellation, a creation, a removal; and the
-    # same with an index of size 2, which moves as a whole
+    # (from, to, amount): a move three rings on, a cancellation, a creation, a removal; and the
+    # same with an index of size 2, which moves as a whole or sheds one unit
     for size in (1, 2):
         form, mover = _wale_mover(tube, {a: size, b: -size})
         green = _Green(form)
         fac = form.factor
         lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
-        for src, dst, s in ((a, far, size), (a, b, size), (-1, far, -1), (a, -1, size)):
+        for src, dst, s in ((a, far, size), (a, b, size), (-1, far, -1), (a, -1, size),
+                            (a, far, 1)):  # the last: one unit split off (or all of a ±1)
             k = mover.k.copy()
             if src >= 0:
                 k[form.col_of_face[src]] -= s
@@ -148,3 +149,18 @@ def test_creations_add_the_indices_a_tapering_band_needs(shared):
     assert log.energy_after < 0.5 * e
     kf = form.faces(mover.k)
     assert (kf < 0).sum() > 2 * (kf > 0).sum()  # mostly decreases, as the band narrows
+
+
+def test_a_double_index_splits_to_cancel_two_single_ones(tube):
+    nb = face_neighbours(tube)
+    a = 200
+    dist = _ring_distance(nb, a)
+    c = tube.vertices[tube.faces].mean(axis=1)
+    two = np.nonzero(dist == 2)[0]
+    # two faces two rings from a, on opposite sides of it
+    b1 = int(two[0])
+    b2 = int(two[np.argmax(np.linalg.norm(c[two] - c[b1], axis=1))])
+    form, mover = _wale_mover(tube, {a: 2, b1: -1, b2: -1})
+    log = refine_indices(mover, np.ones(tube.n_faces, dtype=bool), nb, rounds=4,
+                         creations=False)
+    assert log.cancellations == 2 and not form.faces(mover.k).any()

@@ -8,12 +8,15 @@ right side as ``P k_f``, so moving index s from face a to face b (``Δr = sP(e_b
 
     ΔE(a→b) = 2sP(λ_b − λ_a) + s²P²(G_aa + G_bb − 2 G_ab)
 
-— a cancellation when b holds −s, same formula. Adding index t at face b alone (``Δr = tP e_b``;
-``creations``) costs ``2tPλ_b + P² G_bb`` and removing s from a costs ``−2sPλ_a + s²P² G_aa``:
-these change the total index, i.e. the wale count of a boundary loop that no row ties (on the
-wale form the last loop, ``planner.constraints.WaleClosure``); where every loop is tied, Δr is
-inconsistent, G is of order 1/ε there (``planner.solve.factor``) and the score rejects it. One
-back-solve gives λ on every face, one per face its column G_{·f} (cached; S never changes).
+— a cancellation when b holds −s, same formula; an index of size ≥ 2 may also shed one unit
+this way (s = ±1: two decreases in one face are two wales ending at one point). Adding index t
+at face b alone (``Δr = tP e_b``; ``creations``) costs ``2tPλ_b + P² G_bb`` and removing s from
+a costs ``−2sPλ_a + s²P² G_aa``: these change the total index, i.e. the wale count of a
+boundary loop that no row ties (on the wale form the last loop,
+``planner.constraints.WaleClosure``); where every loop is tied, Δr is inconsistent, G is of
+order 1/ε there (``planner.solve.factor``) and the score rejects it. One back-solve gives λ on
+every face, one per face its column G_{·f} (cached; S never changes). Scores are exact up to
+that regularisation ε (relative 1e-9 for moves, ~1e-6 for a net index change).
 
 Rounds. The sources are the singular movable faces; the targets of a source are the movable
 faces within ``reach`` rings (``nbr`` powers) holding 0 or −s. A move whose linear term is ≥ 0
@@ -142,8 +145,9 @@ def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int =
         accepted = 0
         for _, a, b, s in cand:
             # re-check against the current state: earlier moves this round may have taken a
-            # face or shifted the potential
-            if a >= 0 and int(kf[a]) != s:
+            # face or shifted the potential. s is the amount moved: a must still hold at least
+            # s (same sign), b must hold 0 or −s (or 0 only, for a creation)
+            if a >= 0 and (int(kf[a]) * s <= 0 or abs(int(kf[a])) < abs(s)):
                 continue
             if b >= 0 and int(kf[b]) not in ((0,) if a < 0 else (0, -s)):
                 continue
@@ -152,11 +156,11 @@ def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int =
                 continue
             if a >= 0:
                 lam -= s * P * green.col(a)
-                kf[a] = 0
+                kf[a] -= s
             if b >= 0:
                 lam += s * P * green.col(b)
                 log.cancellations += int(kf[b] == -s and a >= 0)
-                kf[b] = 0 if kf[b] == -s else s
+                kf[b] += s
             log.creations += int(a < 0)
             log.deletions += int(b < 0)
             log.moves += int(a >= 0 and b >= 0)
@@ -184,30 +188,34 @@ def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int =
 def _candidates(green: _Green, lam: np.ndarray, kf: np.ndarray, sing: np.ndarray,
                 movable: np.ndarray, ring: sp.csr_matrix, P: float, keep: int,
                 removals: bool) -> list[tuple[float, int, int, int]]:
-    """(exact ΔE, from a, to b or −1, index s) for the ``keep`` best targets of each source (by
-    the estimate ``G_bb ≈ G_aa``) and, with ``removals``, the removal of each source's index."""
+    """(exact ΔE, from a, to b or −1, amount s moved) for the ``keep`` best targets of each
+    source (by the estimate ``G_bb ≈ G_aa``), for its whole index and, if that is ±2 or more,
+    for one unit of it; with ``removals``, the removal of each source's index."""
     row = green.row
     out = []
     for a in sing:
         a = int(a)
-        s = int(kf[a])
-        q = (s * P) ** 2  # an index of size |s| > 1 moves as a whole
+        whole = int(kf[a])
         ga = green.col(a)
         gaa = green.gg(a)
         if removals:
-            out.append((-2 * s * P * lam[row[a]] + q * gaa, a, -1, s))
-        tg = ring.indices[ring.indptr[a]:ring.indptr[a + 1]]
-        tg = tg[(tg != a) & movable[tg] & ((kf[tg] == 0) | (kf[tg] == -s))]
-        if not len(tg):
-            continue
-        lin = 2 * s * P * (lam[row[tg]] - lam[row[a]])
-        ok = lin < 0  # a non-negative linear term cannot gain: exact pruning
-        tg, lin = tg[ok], lin[ok]
-        est = lin + q * (2 * gaa - 2 * ga[row[tg]])
-        for n in np.argsort(est)[:keep]:
-            b = int(tg[n])
-            d = lin[n] + q * (gaa + green.gg(b) - 2 * ga[row[b]])
-            out.append((float(d), a, b, s))
+            out.append((-2 * whole * P * lam[row[a]] + (whole * P) ** 2 * gaa, a, -1, whole))
+        tg_all = ring.indices[ring.indptr[a]:ring.indptr[a + 1]]
+        # the whole index moves; an index of size > 1 may also split off one unit
+        for s in ((whole,) if abs(whole) == 1 else (whole, int(np.sign(whole)))):
+            q = (s * P) ** 2
+            tg = tg_all[(tg_all != a) & movable[tg_all] & ((kf[tg_all] == 0) |
+                                                            (kf[tg_all] == -s))]
+            if not len(tg):
+                continue
+            lin = 2 * s * P * (lam[row[tg]] - lam[row[a]])
+            ok = lin < 0  # a non-negative linear term cannot gain: exact pruning
+            tg, lin = tg[ok], lin[ok]
+            est = lin + q * (2 * gaa - 2 * ga[row[tg]])
+            for n in np.argsort(est)[:keep]:
+                b = int(tg[n])
+                d = lin[n] + q * (gaa + green.gg(b) - 2 * ga[row[b]])
+                out.append((float(d), a, b, s))
     return out
 
 
