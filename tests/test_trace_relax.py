@@ -100,13 +100,14 @@ def test_relax_never_lowers_the_share_within_10pct(request, which):
     assert raw.within < 0.8  # a case with room to gain (measured 0.757 and 0.612)
     variants = [c.relaxed] + [relax_rows(c.mesh, tr, P, P, **kw) for kw in
                               ({"nodes": False}, {"wale_weights": (0.3,), "steps": 1},
-                               {"wale_weights": (0.0,)})]
+                               {"wale_weights": (0.0,)}, {"max_slide": 0.05})]
     for rel in variants:
         after = edge_stats(rel.graph(tr.graph), P, P)
         # counts, not shares: the guarantee is exact
         n_raw = raw.course.within * raw.course.count + raw.wale.within * raw.wale.count
         n_rel = after.course.within * after.course.count + after.wale.within * after.wale.count
         assert round(n_rel) >= round(n_raw)
+    assert variants[-1].max_slide <= 0.05 + 1e-12 and c.relaxed.max_slide <= 1.0 + 1e-12
     best = edge_stats(c.relaxed.graph(tr.graph), P, P)
     assert best.within > raw.within + 0.03  # measured +5.5 and +20 points
     rows_only = edge_stats(variants[1].graph(tr.graph), P, P)
@@ -117,7 +118,9 @@ def test_unmoved_nodes_keep_their_traced_positions(tube, band):
     tr, rel = tube.trace, tube.relaxed
     still = rel.slide == 0.0
     assert still.any()  # measured: 28 of 148 nodes keep their traced candidate
-    assert np.allclose(rel.positions[still], tr.graph.positions[still], atol=1e-9 * tube.P)
+    assert np.array_equal(rel.positions[still], tr.graph.positions[still])
+    assert np.array_equal(rel.node_faces[still], tr.node_faces[still])
+    assert np.array_equal(rel.course_arc[still], tr.course_arc[still])
     pinned = relax_rows(band.mesh, band.trace, band.P, band.P, anchor_weight=1e6)
     assert pinned.max_slide < 1e-3  # relaxations pinned to the trace move (almost) nothing
 
@@ -239,6 +242,8 @@ def test_relax_refuses_bad_input(cactus):
         relax_rows(mesh, tr, P, P, anchor_weight=0.0)  # the anchor keeps the solve posed
     with pytest.raises(RelaxError, match="iterations"):
         relax_rows(mesh, tr, P, P, iterations=0)
+    with pytest.raises(RelaxError, match="max_slide"):
+        relax_rows(mesh, tr, P, P, max_slide=float("nan"))
     with pytest.raises(RelaxError, match="steps"):
         relax_rows(mesh, tr, P, P, steps=0)
     with pytest.raises(RelaxError, match="wale_weights"):

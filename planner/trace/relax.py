@@ -56,8 +56,11 @@ Conventions and choices:
   is Q = (number of edges within 10 % of their target, − Σ (length / target − 1)²),
   compared lexicographically, with 3-D chord lengths (what ``edge_stats`` measures), course
   edges against ``period_w`` and wale edges against ``period_c``. Candidates of a node: its
-  traced arc and s⁰ + t (s − s⁰) for every relaxation s and t = 1/``steps``, …, 1. Start:
-  every node traced.
+  traced arc and s⁰ + t (s − s⁰) for every relaxation s and t = 1/``steps``, …, 1, where a
+  row's displacement s − s⁰ is first scaled down so that none of its nodes slides further
+  than ``max_slide`` (default 1 P_w: a node further than a stitch from its traced place
+  stands for another stitch; measured on the bunny, where 49 nodes slid 1–2.5 P, the cap
+  changes the share by −0.3 and +0.1 points at F = 1 and 0.5). Start: every node traced.
   - *row stage*: each row in turn takes, for all its nodes together, the candidate that
     maximises Q over the edges touching the row, when that beats its current one; passes
     until none moves. Any blend of two arc vectors that keep a row's order and ends keeps
@@ -204,12 +207,14 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
                course_weight: float = 1.0, wale_weights: tuple[float, ...] = WALE_WEIGHTS,
                anchor_weight: float = 0.05, iterations: int = 3, min_gap: float = 0.05,
                end_margin: float = 0.01, steps: int = 4, accept: bool = True,
-               nodes: bool = True) -> RelaxedEmbedding:
+               nodes: bool = True, max_slide: float = 1.0) -> RelaxedEmbedding:
     """Slide every node along its course polyline (module docstring): one least-squares
     relaxation per wale weight (closed rows toward L / N spacing, open rows toward
-    ``period_w``), then per-row acceptance against the traced positions, so the share of edges
+    ``period_w``), then per-row and per-node acceptance, so the share of edges
     within 10 % of their target (course ``period_w``, wale ``period_c``) never falls.
-    ``accept=False`` keeps the first relaxation as it is (for comparison). Figures returned are
+    ``accept=False`` keeps the relaxation with the first wale weight as it is (for comparison);
+    ``nodes=False`` stops after the row stage; ``max_slide`` (P_w) caps every candidate's
+    slide. Figures returned are
     in units of ``period_w``. Raises ``RelaxError`` for bad parameters or a trace whose
     polylines do not match its nodes."""
     t0 = time.perf_counter()
@@ -218,6 +223,9 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
                     ("min_gap", min_gap)):
         if not (np.isfinite(v) and v > 0):
             raise RelaxError(f"relax: {name} = {v!r} must be a positive number")
+    if not max_slide > 0:  # NaN fails too; inf means no cap
+        raise RelaxError(f"relax: max_slide = {max_slide!r} must be a positive number of P_w "
+                         "(inf for no cap)")
     for name, v in (("end_margin", end_margin),):
         if not (np.isfinite(v) and v >= 0):
             raise RelaxError(f"relax: {name} = {v!r} must be a number ≥ 0")
@@ -267,7 +275,9 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
     rows_moved, nodes_moved, passes = len(rows), 0, (0, 0)
     s = solutions[0]
     if accept:
-        x, cpos = _candidates(curves, line, closed, Lp, s0, solutions, P, steps)
+        x, cpos = _candidates(curves, rows, line, closed, Lp, s0, solutions, P, steps,
+                              max_slide)
+        cpos[0] = g.positions  # exactly the traced points (re-read ones differ by rounding)
         E = np.concatenate([g.course_edges(), we])
         target = np.concatenate([np.full(len(E) - len(we), P), np.full(len(we),
                                                                       float(period_c))])
@@ -281,6 +291,13 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
         s = x[choice, np.arange(n)]
         passes = (row_passes, node_passes)
     face, bary, pos, _ = curves.at(line, _wrap(s, line, closed, Lp) * P)
+    if accept:  # nodes left traced keep the tracer's point, face and barycentrics bit for bit
+        kept = choice == 0
+        pos[kept], face[kept] = g.positions[kept], np.asarray(trace.node_faces)[kept]
+        bary[kept] = np.asarray(trace.node_bary)[kept]
+    out_arc = _wrap(s, line, closed, Lp) * P
+    if accept:
+        out_arc[kept] = arc[kept]
     moved = np.abs(s - s0)
     around = closed[line]  # on a closed row the slide is the shorter way round
     moved[around] = np.minimum(np.mod(moved[around], Lp[line][around]),
@@ -289,7 +306,7 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
     raw_srf = _course_arcs(g, rows, line, closed, Lp, s0, g.positions, P) * P
     shares = {"course_within_10pct": _share(course_srf, P),
               "course_within_10pct_level_set": _share(raw_srf, P)}
-    return RelaxedEmbedding(pos, face, bary, _wrap(s, line, closed, Lp) * P, moved, course_srf,
+    return RelaxedEmbedding(pos, face, bary, out_arc, moved, course_srf,
                             int(limited.sum()), rows_moved, len(rows), nodes_moved, iterations,
                             passes, shares, time.perf_counter() - t0)
 
@@ -536,11 +553,21 @@ def _wrap(s: np.ndarray, line: np.ndarray, closed: np.ndarray, Lp: np.ndarray) -
     return np.where(closed[line], np.mod(s, L), np.clip(s, 0.0, L))
 
 
-def _candidates(curves: _Curves, line, closed, Lp, s0, solutions, P, steps):
+def _candidates(curves: _Curves, rows, line, closed, Lp, s0, solutions, P, steps, max_slide):
     """(C, n) candidate arcs of every node (units of P_w, unwrapped) and (C, n, 3) their
-    points: candidate 0 the traced arcs, then s0 + t (s − s0) for every relaxation s and
-    t = 1/steps, …, 1."""
+    points: candidate 0 the traced arcs, then s0 + t (s − s0) for every relaxation s (its
+    displacement scaled down per row so that no node of the row slides over ``max_slide``)
+    and t = 1/steps, …, 1."""
     ts = np.arange(1, steps + 1) / steps
+    capped = []
+    for s in solutions:
+        d = s - s0
+        for r in rows:
+            big = np.abs(d[r]).max()
+            if big > max_slide:
+                d[r] *= max_slide / big
+        capped.append(s0 + d)
+    solutions = capped
     x = np.stack([s0] + [s0 + t * (s - s0) for s in solutions for t in ts])
     pos = np.stack([curves.at(line, _wrap(c, line, closed, Lp) * P)[2] for c in x])
     return x, pos
