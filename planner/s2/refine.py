@@ -176,8 +176,8 @@ def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int =
         sigma, e, _ = form.solve(k)
         if e < e0:  # the exact re-solve confirms the descent (always, barring round-off)
             mover.k, mover.sigma, mover.energy = k, sigma, e
-            if mover.m:  # keep the mover's cached W(σ−ω)·z current
-                mover.gz = (form.w * (sigma - form.omega)) @ mover.Z
+            # keep the mover's W(σ−ω)·z (for its cached columns, or its potential) current
+            mover.gz = (form.w * (sigma - form.omega)) @ mover.Z
         else:  # nothing kept: say so
             log = RefineLog(log.rounds, 0, 0, e0, e0)
     log.energy_after = mover.energy
