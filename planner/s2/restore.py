@@ -15,11 +15,15 @@ so once the pattern is helix-free S2 tries them again:
 2. **Energy first**: each candidate's exact energy change on the current state is scored on
    the caller's mover (``strategy._Mover``); in order of gain, a candidate is re-inserted when
    its exact change *given the ones already re-inserted* lowers the energy (interactions are
-   exact: the mover keeps σ current).
+   exact: the mover keeps σ current) and it lies ``spacing`` or more from the pairs already
+   re-inserted in this round (far-apart pairs rarely reroute each other's rows, so a helix
+   can be blamed on the pair nearest its ends).
 3. **Verified by a trace** (``verify``: k → the birth and death faces of every helix, empty
    when helix-free). If helices appear, the re-inserted pairs with a face among their ends
    and, for every end, the re-inserted pair nearest to it (so each helix costs at least one
-   pair) are excluded and step 2 is redone
+   pair) are excluded and step 2 is redone; from half the ``rounds`` on, only on the pairs
+   the round kept (so the set shrinks: a newcomer cannot bring a helix in place of the one
+   removed)
    from the helix-free state, for at most ``rounds`` traces. If no round is helix-free the
    mover is put back to the helix-free state it started from.
 
@@ -49,7 +53,7 @@ class RestoreLog:
 def restore_pairs(mover, removed: list[dict[int, int]], movable: np.ndarray,
                   verify: Callable[[np.ndarray], set[int]], rounds: int = 3,
                   cycles: list | None = None, centroid: np.ndarray | None = None,
-                  near: int = 8) -> RestoreLog:
+                  near: int = 8, spacing: float = 0.0) -> RestoreLog:
     """Re-insert cancelled pairs that lower the energy without making a helix (module
     docstring). ``mover`` (a ``strategy._Mover`` at a helix-free state) is changed in place."""
     form = mover.c
@@ -96,13 +100,19 @@ def restore_pairs(mover, removed: list[dict[int, int]], movable: np.ndarray,
     for _ in range(rounds):
         mover.restore(saved)
         accepted = []
+        taken = np.zeros((0, 3))
         for n in order:
             if n in excluded:
                 continue
+            at = centroid[list(cands[n])] if centroid is not None else np.zeros((0, 3))
+            if spacing > 0 and len(taken) and len(at) and np.min(
+                    np.linalg.norm(taken[:, None] - at[None, :], axis=2)) < spacing:
+                continue  # too close to a pair re-inserted in this round: the next one
             pick = mover.best([("restore", cands[n])], cycles)
             if pick[2] == 0 and pick[3] < mover.energy - ACCEPT * e0:
                 mover.apply(cands[n], pick[3])
                 accepted.append(n)
+                taken = np.vstack([taken, at])
         if not accepted:
             break
         log.rounds += 1
@@ -120,5 +130,9 @@ def restore_pairs(mover, removed: list[dict[int, int]], movable: np.ndarray,
         if not bad:  # no position to go by: drop the weaker half and try again
             bad = set(sorted(accepted, key=lambda n: gains[n])[:max(1, len(accepted) // 2)])
         excluded.update(bad)
+        if log.rounds >= rounds // 2:
+            # from half the budget on, the next round tries only what this one kept: the set
+            # shrinks, so a newcomer cannot bring a helix in place of the one just removed
+            order = [n for n in accepted if n not in bad]
     mover.restore(saved)
     return log

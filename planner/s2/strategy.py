@@ -49,12 +49,13 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
    winds once whatever its offset. Measured: the energy seldom picks these.
 4. **Re-insertion** (``restore``, at most ``restore_rounds`` traces, 0 to skip): once
    helix-free, the cancelled pairs (as they were, or with one end moved into the other's
-   cell of the helix cycles) are re-inserted where they lower the energy, verified by a
-   trace; a helical try is undone pair by pair, and if no try is helix-free the helix-free
-   state is kept. It never makes the result worse or helical; measured, it rarely succeeds
-   on the benchmark meshes (re-inserted pairs mostly bring helices back: on the bunny all
-   tries fail), but it does on e.g. the curved cylinder at P = 0.22 (1 of 2 pairs back,
-   course energy −18 %).
+   cell of the helix cycles) are re-inserted where they lower the energy, at least
+   ``RESTORE_SPACING`` periods apart within one round, verified by a trace; the pairs nearest
+   a helical try's helix ends are dropped and the rest tried again, and if no try is
+   helix-free the helix-free state is kept. It never makes the result worse or helical.
+   Measured: sock F=0.5 4 of 13 pairs back (wale edges within 10 %: 75 → 83 %, course
+   energy −40 %), bunny F=1 3 of 47 (energy −11 %), bunny F=0.5 none in 6 rounds; most
+   energy-lowering re-insertions bring helices back.
 5. **Proactive bands** (``bands``, ``band_width``, off by default): level-set band cycles
    balanced before the loop. Measured as no help (the bands docstring says why), kept as an
    option for experiments.
@@ -92,6 +93,7 @@ REPAIRS = 4  # repair moves per helix for cycles left unbalanced
 REPAIR_SOURCES = 8  # indices per side of an unbalanced cycle a repair may move
 BESIDE = (1.0, 4.0)  # periods from the other end that a side-by-side move may go
 CANCEL_NEAR = 4  # nearest opposite indices a helix end may be cancelled with
+RESTORE_SPACING = 4.0  # periods kept between the pairs re-inserted in one restore round
 CLUSTER = 3.0  # periods about a stalled helix's ends within which its pairs are cancelled
 STALL = 1  # iterations without fewer helices after which cancellations come first (forced)
 
@@ -237,7 +239,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             constraints: ConstraintSet | None, period_c: float, period_w: float, *,
             time: np.ndarray | None = None, max_iterations: int = 15,
             weights: np.ndarray | None = None, start_course_indices: np.ndarray | None = None,
-            refine_rounds: int = 8, band_width: float | None = None, restore_rounds: int = 2,
+            refine_rounds: int = 8, band_width: float | None = None, restore_rounds: int = 6,
             progress: Progress = no_progress) -> S2Result:
     """Solve both forms with S2 and eliminate helices automatically (module docstring).
 
@@ -409,7 +411,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         rmover = _Mover(course, kc, sigma_c, obj_c)
         held = [c for c in cycles if int(course.faces(kc)[c.region].sum()) == 0]
         restore_log = restore_pairs(rmover, removed, kw_faces == 0, verify, restore_rounds,
-                                    held, centroid)
+                                    held, centroid, spacing=RESTORE_SPACING * period_c)
         if restore_log.restored:
             kc, sigma_c, obj_c, res_c, tr, rep = state["out"]
             log[-1].actions.append(f"restore: kept {restore_log.restored} of "
