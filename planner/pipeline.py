@@ -6,8 +6,9 @@
 * ``forms.npz`` (``planner.export.forms``), ``report.json`` (``planner.export.report``),
   ``stripes.obj`` + ``stripes.mtl`` + ``stripes_texture.png`` and ``stripes.png``;
 * ``knitgraph.txt`` and ``knitgraph.png`` (tracing, ``planner.trace``; S2 traces as it
-  iterates; then, unless ``relax=False``, every node slides along its course row for even
-  stitch spacing, ``planner.trace.relax``, and those positions are written), the knittability
+  iterates; then, unless ``relax=False``, nodes slide along their course rows for even
+  stitch spacing where that does not lower the share of edges within 10 %,
+  ``planner.trace.relax``, and those positions are written), the knittability
   check with edge-length statistics (``report.json`` ``extra.edge_stats`` of the written
   positions, ``extra.edge_stats_level_set`` of the raw traced ones, ``extra.relax`` the moves
   in units of P_w), and ``program.k`` (``planner.schedule``) when the graph is knittable
@@ -77,8 +78,9 @@ class PlanParams:
     ``wale_width`` is the wale period ``P_w``, one needle's column. ``auto_pair`` (S1 only)
     takes singular faces from ``pair_source`` and joins them automatically
     (``planner.s2.autopair``) instead of using the constraints file's alone. ``relax`` writes
-    the relaxed embedding (``planner.trace.relax``: every node slid along its course row so
-    stitches are evenly spaced; topology unchanged) instead of the raw level-set positions."""
+    the relaxed embedding (``planner.trace.relax``: nodes slid along their course rows so
+    stitches are evenly spaced, kept where that does not lower the share of edges within
+    10 %; topology unchanged) instead of the raw level-set positions."""
 
     start: tuple[int, ...]
     end: tuple[int, ...] = ()

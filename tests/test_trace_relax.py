@@ -92,26 +92,44 @@ def case(request) -> Case:
     return request.getfixturevalue(request.param)
 
 
+def _scored_within(graph, positions, course_surface, P) -> int:
+    """Edges within 10 % as the acceptance scores them: course edges along their row, wale
+    edges by 3-D chords."""
+    we = graph.wale_edges()
+    wale = np.linalg.norm(positions[we[:, 1]] - positions[we[:, 0]], axis=1)
+    return int(np.sum(np.abs(course_surface / P - 1) <= 0.1)
+               + np.sum(np.abs(wale / P - 1) <= 0.1))
+
+
 @pytest.mark.parametrize("which", ["band", "tube"])
 def test_relax_never_lowers_the_share_within_10pct(request, which):
     c = request.getfixturevalue(which)
     tr, P = c.trace, c.P
-    raw = edge_stats(tr.graph, P, P)
-    assert raw.within < 0.8  # a case with room to gain (measured 0.757 and 0.612)
+    g = tr.graph
+    raw = _scored_within(g, g.positions, tr.surface_lengths()[0], P)
+    n_edges = len(g.course_edges()) + len(g.wale_edges())
+    assert raw / n_edges < 0.85  # a case with room to gain (measured 0.762 and 0.827)
     variants = [c.relaxed] + [relax_rows(c.mesh, tr, P, P, **kw) for kw in
                               ({"nodes": False}, {"wale_weights": (0.3,), "steps": 1},
                                {"wale_weights": (0.0,)}, {"max_slide": 0.05})]
-    for rel in variants:
-        after = edge_stats(rel.graph(tr.graph), P, P)
-        # counts, not shares: the guarantee is exact
-        n_raw = raw.course.within * raw.course.count + raw.wale.within * raw.wale.count
-        n_rel = after.course.within * after.course.count + after.wale.within * after.wale.count
-        assert round(n_rel) >= round(n_raw)
+    for rel in variants:  # counts, not shares: the guarantee is exact
+        assert _scored_within(g, rel.positions, rel.course_surface, P) >= raw
     assert variants[-1].max_slide <= 0.05 + 1e-12 and c.relaxed.max_slide <= 1.0 + 1e-12
-    best = edge_stats(c.relaxed.graph(tr.graph), P, P)
-    assert best.within > raw.within + 0.03  # measured +5.5 and +20 points
-    rows_only = edge_stats(variants[1].graph(tr.graph), P, P)
-    assert best.within >= rows_only.within  # the node stage starts from the row stage
+    best = _scored_within(g, c.relaxed.positions, c.relaxed.course_surface, P)
+    assert best >= raw + 0.01 * n_edges  # measured +4.6 and +1.1 points
+    rows_only = _scored_within(g, variants[1].positions, variants[1].course_surface, P)
+    assert best >= rows_only  # the node stage starts from the row stage
+
+
+def test_relax_does_not_chase_chords_on_a_faceted_tube(tube):
+    """Scoring course edges along the surface, the node stage has no reason to park nodes on
+    the 6-sided tube's corners to lengthen chords (it did when it scored chords: course chords
+    52 → 91 % while the surface share stayed 100 %)."""
+    tr, rel, P = tube.trace, tube.relaxed, tube.P
+    raw = edge_stats(tr.graph, P, P)
+    after = edge_stats(rel.graph(tr.graph), P, P)
+    assert after.course.within <= raw.course.within + 0.1
+    assert np.mean(np.abs(rel.course_surface / P - 1) <= 0.1) == 1.0
 
 
 def test_unmoved_nodes_keep_their_traced_positions(tube, band):

@@ -51,11 +51,14 @@ Conventions and choices:
   value in ``wale_weights`` (default 0.03, 0.1, 0.3, 1, 3) and the acceptance below picks.
 * **Acceptance** (why: a relaxation that evens rows can still lower the share of edges within
   10 %: a row whose stitch count is off, |L/(N P_w) − 1| > 0.1, cannot be brought within 10 %
-  by evening, and its slide drags its wale edges sideways; on a coarse faceted tube evening
-  the arcs moves nodes off the facet corners that kept the chords long). The quantity kept
-  is Q = (number of edges within 10 % of their target, − Σ (length / target − 1)²),
-  compared lexicographically, with 3-D chord lengths (what ``edge_stats`` measures), course
-  edges against ``period_w`` and wale edges against ``period_c``. Candidates of a node: its
+  by evening, and its slide drags its wale edges sideways). The quantity kept is
+  Q = (number of edges within 10 % of their target, − Σ (length / target − 1)²), compared
+  lexicographically, course edges against ``period_w`` measured **along their row** (the
+  exact arc difference) and wale edges against ``period_c`` by 3-D chords. Course edges are
+  not scored by chords because on a coarse faceted tube a chord is longest when both nodes
+  sit on facet corners: scoring chords parked nodes there (course chords 52 → 91 % on the
+  6-sided curved cylinder while the spacing along the surface did not change), which fits the
+  statistic, not the stitches. Candidates of a node: its
   traced arc and s⁰ + t (s − s⁰) for every relaxation s and t = 1/``steps``, …, 1, where a
   row's displacement s − s⁰ is first scaled down so that none of its nodes slides further
   than ``max_slide`` (default 1 P_w: a node further than a stitch from its traced place
@@ -72,10 +75,11 @@ Conventions and choices:
     none moves.
   Every accepted move changes only the edges it scores and raises their Q, so the total Q
   rises strictly at each move: the result is a fixed point, reached in finitely many moves,
-  and **the share of all edges within 10 % is never below the traced one** (equal when no
-  candidate helps). Node-stage moves trade the even sampling of a row for edges within 10 %
-  only where they gain; ``accept=False`` returns the first relaxation unchecked (for
-  comparison), ``nodes=False`` stops after the row stage.
+  and **the share of all edges within 10 % (course edges along the surface) is never below
+  the traced one** (equal when no candidate helps); the 3-D chord share ``edge_stats``
+  reports usually rises with it but is not guaranteed. Node-stage moves trade the even
+  sampling of a row for edges within 10 % only where they gain; ``accept=False`` returns the
+  first relaxation unchecked (for comparison), ``nodes=False`` stops after the row stage.
 * **Surface.** ``course_surface`` holds every course edge's length along its row: for a node
   on its polyline the arc difference is exact (the closing edge of a closed row adds L), so
   ``surface`` reports the course share within 10 % along the surface, relaxed and traced,
@@ -211,7 +215,8 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
     """Slide every node along its course polyline (module docstring): one least-squares
     relaxation per wale weight (closed rows toward L / N spacing, open rows toward
     ``period_w``), then per-row and per-node acceptance, so the share of edges
-    within 10 % of their target (course ``period_w``, wale ``period_c``) never falls.
+    within 10 % of their target (course ``period_w`` along the row, wale ``period_c``) never
+    falls.
     ``accept=False`` keeps the relaxation with the first wale weight as it is (for comparison);
     ``nodes=False`` stops after the row stage; ``max_slide`` (P_w) caps every candidate's
     slide. Figures returned are
@@ -281,13 +286,15 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
         E = np.concatenate([g.course_edges(), we])
         target = np.concatenate([np.full(len(E) - len(we), P), np.full(len(we),
                                                                       float(period_c))])
+        along = _along_rows(g, rows, line, closed, Lp, len(E))
         choice = np.zeros(n, dtype=np.int64)
-        rows_moved, row_passes = _accept_rows(rows, E, target, cpos, choice)
+        rows_moved, row_passes = _accept_rows(rows, E, target, cpos, x, along, choice)
         node_passes = 0
         if nodes:
             floors = [np.minimum(gp, min_gap) for gp in gaps]
             nodes_moved, node_passes = _accept_nodes(rows, line, closed, Lp, x, cpos, E,
-                                                     target, choice, floors, lower, upper)
+                                                     target, choice, floors, lower, upper,
+                                                     along)
         s = x[choice, np.arange(n)]
         passes = (row_passes, node_passes)
     face, bary, pos, _ = curves.at(line, _wrap(s, line, closed, Lp) * P)
@@ -594,7 +601,31 @@ def _better(cnt: np.ndarray, dev: np.ndarray, cur: np.ndarray):
     return best, (cb > cc) | ((cb == cc) & (dc - db > 1e-12))
 
 
-def _accept_rows(rows, E, target, pos, choice):
+def _along_rows(g: KnitGraph, rows, line, closed, Lp, n_edges: int
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(on_row (n_edges,) bool, wrap (n_edges,)): which scored edges are course edges along one
+    polyline (their length is the arc difference ``|x_b − x_a + wrap|`` in P_w, a closed row's
+    closing edge adding the row's length) — the rest are scored by chords."""
+    ce = g.course_edges()
+    on_row = np.zeros(n_edges, dtype=bool)
+    wrap = np.zeros(n_edges)
+    if len(ce):
+        a, b = ce[:, 0], ce[:, 1]
+        last = np.zeros(g.n, dtype=bool)
+        last[[r[-1] for r in rows]] = True
+        on_row[:len(ce)] = line[a] == line[b]
+        wrap[:len(ce)] = np.where(closed[line[a]] & last[a], Lp[line[a]], 0.0)
+    return on_row, wrap
+
+
+def _rel(chord_rel: np.ndarray, xa: np.ndarray, xb: np.ndarray, on_row: np.ndarray,
+         wrap: np.ndarray) -> np.ndarray:
+    """Relative length errors: course edges along their row (arc difference, P_w units),
+    the others by the chords given."""
+    return np.where(on_row, np.abs(xb - xa + wrap) - 1.0, chord_rel)
+
+
+def _accept_rows(rows, E, target, pos, x, along, choice):
     """Row stage: every row in turn takes, for all its nodes at once, the candidate that is
     best for the edges touching it (others as they are), when it beats its current one;
     passes until none moves. Updates ``choice`` (n,) in place; returns (rows moved, passes)."""
@@ -619,7 +650,8 @@ def _accept_rows(rows, E, target, pos, choice):
             a, b = E[e, 0], E[e, 1]
             ca = np.where(row_of[a] == k, every, choice[a][None, :])
             cb = np.where(row_of[b] == k, every, choice[b][None, :])
-            rel = np.linalg.norm(pos[ca, a] - pos[cb, b], axis=2) / target[e] - 1.0
+            rel = _rel(np.linalg.norm(pos[ca, a] - pos[cb, b], axis=2) / target[e] - 1.0,
+                       x[ca, a], x[cb, b], along[0][e], along[1][e])
             best, gain = _better(*_score(rel), np.array(cur[k]))
             if gain:
                 cur[k] = int(best)
@@ -630,7 +662,8 @@ def _accept_rows(rows, E, target, pos, choice):
     return int(np.sum(cur > 0)), passes
 
 
-def _accept_nodes(rows, line, closed, Lp, x, pos, E, target, choice, floors, lower, upper):
+def _accept_nodes(rows, line, closed, Lp, x, pos, E, target, choice, floors, lower, upper,
+                  along):
     """Node stage: every node takes, among its candidates that keep its row order (gaps ≥
     ``floors``) and the open row's ends, the best for its own edges, when it beats its current
     one. Nodes of one colour of a greedy colouring share no edge and no row neighbour, so a
@@ -670,6 +703,10 @@ def _accept_nodes(rows, line, closed, Lp, x, pos, E, target, choice, floors, low
     other = np.where(valid, np.where(E[inc, 0] == np.arange(n)[:, None], E[inc, 1],
                                      E[inc, 0]), 0)
     tgt = np.where(valid, target[np.maximum(inc, 0)], 1.0)
+    e_inc = np.maximum(inc, 0)
+    on_row = valid & along[0][e_inc]
+    wrap = along[1][e_inc]
+    tail = E[e_inc, 0] == np.arange(n)[:, None]  # the node is the edge's first end
     colour = _colouring(n, other, valid)
     classes = [np.nonzero(colour == c)[0] for c in range(int(colour.max()) + 1)]
     pcur = pos[choice, np.arange(n)]
@@ -692,6 +729,11 @@ def _accept_nodes(rows, line, closed, Lp, x, pos, E, target, choice, floors, low
                                     >= gap_after[q, None] - 1e-12)
             d = pos[:, q].transpose(1, 0, 2)[:, :, None, :] - pcur[other[q]][:, None, :, :]
             rel = np.sqrt(np.einsum("mcdk,mcdk->mcd", d, d)) / tgt[q][:, None, :] - 1.0
+            xo = xcur[other[q]][:, None, :]  # (m, 1, D) the other ends' arcs
+            xq = xs[:, :, None]  # (m, C, 1) this node's candidate arcs
+            t = tail[q][:, None, :]
+            rel = _rel(rel, np.where(t, xq, xo), np.where(t, xo, xq), on_row[q][:, None, :],
+                       wrap[q][:, None, :])
             cnt, dev = _score(rel, valid[q][:, None, :])
             best, gain = _better(np.where(ok, cnt, -1), dev, choice[q])
             if gain.any():
