@@ -21,7 +21,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from planner.knitgraph.graph import KnitGraph
+from planner.knitgraph.graph import NONE, KnitGraph, order_places
 
 
 @dataclass
@@ -49,7 +49,7 @@ def row_digraph(graph: KnitGraph, row_of: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
     """(row_of (n,), arcs (m, 2) row → row, one per wale edge, duplicates kept)."""
     if row_of is None:
-        row_of = graph.row_of()
+        row_of = row_numbers(graph)[0]
     w = graph.wale_edges()
     return row_of, np.column_stack([row_of[w[:, 0]], row_of[w[:, 1]]]) if len(w) else \
         np.zeros((0, 2), dtype=np.int64)
@@ -61,39 +61,69 @@ def find_helices(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = None
 
     ``row_ends[r] = (birth_face, death_face)`` for row r (``-1`` for none), as returned by the
     tracer, adds where each helical stripe starts and ends."""
-    rows = graph.rows()
-    row_of = np.full(graph.n, -1, dtype=np.int64)
-    for r, nodes in enumerate(rows):
-        row_of[nodes] = r
+    row_of, sizes_r = row_numbers(graph)
     wale = graph.wale_edges()
-    nr = len(rows)
+    nr = len(sizes_r)
     if nr == 0 or len(wale) == 0:
         return []
     a, b = row_of[wale[:, 0]], row_of[wale[:, 1]]
     adj = sp.csr_matrix((np.ones(len(wale)), (a, b)), shape=(nr, nr))
     ncomp, label = connected_components(adj, directed=True, connection="strong")
     sizes = np.bincount(label, minlength=ncomp)
+    # components that are helices: more than one row, or one row with a wale edge to itself
+    helical = sizes > 1
+    helical[label[a[a == b]]] = True
+    members_of = np.flatnonzero(helical[label])  # rows in ascending order
     groups: dict[int, list[int]] = {}
-    for r in range(nr):
-        if sizes[label[r]] > 1:
-            groups.setdefault(int(label[r]), []).append(r)
-    for r in np.unique(a[a == b]):
-        if sizes[label[r]] == 1:
-            groups[int(label[r])] = [int(r)]
+    for r, c in zip(members_of.tolist(), label[members_of].tolist(), strict=True):
+        groups.setdefault(c, []).append(r)
+    # arcs inside a helical component, in wale-edge order (the only ones the cycle search uses)
+    inside = np.flatnonzero((label[a] == label[b]) & helical[label[a]])
     out: dict[int, list[tuple[int, int, int]]] = {}
-    for (u, v), ru, rv in zip(wale.tolist(), a.tolist(), b.tolist(), strict=True):
-        if label[ru] == label[rv] and int(label[ru]) in groups:
-            out.setdefault(ru, []).append((rv, u, v))
+    for ru, rv, u, v in zip(a[inside].tolist(), b[inside].tolist(), wale[inside, 0].tolist(),
+                            wale[inside, 1].tolist(), strict=True):
+        out.setdefault(ru, []).append((rv, u, v))
     helices = []
-    for comp in sorted(groups, key=lambda c: min(groups[c])):
+    for comp in sorted(groups, key=lambda c: groups[c][0]):
         members = groups[comp]
         path = _cycle_in_group(set(members), out)
-        h = Helix(rows=members, wale_path=path, nodes=int(sum(len(rows[r]) for r in members)))
+        h = Helix(rows=members, wale_path=path, nodes=int(sizes_r[members].sum()))
         if row_ends is not None:
             h.birth_faces = sorted({row_ends[r][0] for r in members if row_ends[r][0] >= 0})
             h.death_faces = sorted({row_ends[r][1] for r in members if row_ends[r][1] >= 0})
         helices.append(h)
     return helices
+
+
+def row_numbers(graph: KnitGraph) -> tuple[np.ndarray, np.ndarray]:
+    """((n,) row of every node, (R,) nodes per row), numbered as ``KnitGraph.rows()``: open
+    chains by their first node (no row_in), then cycles by their smallest id.
+
+    With mutual row links (every check that reaches the helix test has them) a row is a
+    connected component of the row links, so this needs no walk; otherwise it falls back to
+    ``KnitGraph.row_order``, whose walk defines the numbering."""
+    n = graph.n
+    ids = np.arange(n)
+    ro, ri = graph.row_out, graph.row_in
+    has_o, has_i = ro != NONE, ri != NONE
+    if not (np.array_equal(ri[ro[has_o]], ids[has_o])
+            and np.array_equal(ro[ri[has_i]], ids[has_i])):
+        order, lengths = graph.row_order()
+        return order_places(n, order, lengths)[0], lengths
+    links = sp.csr_matrix((np.ones(int(has_o.sum())), (ids[has_o], ro[has_o])), shape=(n, n))
+    ncomp, comp = connected_components(links, directed=False)
+    # a chain's first node is its only node without row_in; a cycle has none and takes its
+    # smallest id; chains come first
+    first = np.full(ncomp, n, dtype=np.int64)
+    np.minimum.at(first, comp[~has_i], ids[~has_i])
+    is_cycle = first == n
+    smallest = np.full(ncomp, n, dtype=np.int64)
+    np.minimum.at(smallest, comp, ids)
+    key = np.where(is_cycle, smallest, first)
+    number = np.empty(ncomp, dtype=np.int64)
+    number[np.lexsort((key, is_cycle))] = np.arange(ncomp)
+    row_of = number[comp]
+    return row_of, np.bincount(row_of, minlength=ncomp)
 
 
 def _cycle_in_group(members: set[int], out: dict[int, list[tuple[int, int, int]]]
