@@ -30,8 +30,9 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
    ``z_f = W⁻¹AᵀS⁻¹e_f``, which depends on no integer, so it is cached on the form for the
    whole run: one back-solve per face; the linear term ``W(σ−ω)·z_f = λ_f`` with
    ``λ = S⁻¹A(σ−ω)``, one back-solve per accepted move; all candidates scored at once),
-   ordered by (cycles left unbalanced, [from iteration ``CANCEL_AFTER`` on: cancellations
-   first], energy); repair moves (from the ``REPAIR_SOURCES`` indices nearest the cycle's
+   ordered by (cycles left unbalanced, [from iteration ``CANCEL_AFTER`` on, or 1 while more
+   than ``CANCEL_MANY`` helices are left: cancellations first], energy);
+   repair moves (from the ``REPAIR_SOURCES`` indices nearest the cycle's
    level) follow while a cycle is unbalanced, and if that fails a Knöppel restart on ω
    projected to ``∮_γ ω = 0`` is tried. Repeat until helix-free or ``max_iterations``. When a
    move and its repairs undo each other, or an iteration returns to a state met before, that
@@ -88,7 +89,8 @@ from planner.solve.relaxed import fixed_rows
 from planner.trace import TraceResult, trace_knitgraph, wale_levels
 
 NEAREST = 8  # candidate faces per move kind
-CANCEL_AFTER = 1  # from this iteration on, cancelling a helix's ±1 pair comes first
+CANCEL_AFTER = 2  # from this iteration on, cancelling a helix's ±1 pair comes first
+CANCEL_MANY = 20  # ... and from iteration 1 on while more helices than this are left
 REPAIRS = 4  # repair moves per helix for cycles left unbalanced
 REPAIR_SOURCES = 8  # indices per side of an unbalanced cycle a repair may move
 BESIDE = (1.0, 4.0)  # periods from the other end that a side-by-side move may go
@@ -346,6 +348,8 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             continue
         start_k, n_cycles = kc.copy(), len(cycles)
         stalled = it >= CANCEL_AFTER + STALL and entry.helices >= log[-1 - STALL].helices
+        # many helices need cancellations early to be gone within max_iterations
+        cancel_first = it >= CANCEL_AFTER or (it > 0 and entry.helices > CANCEL_MANY)
         if stalled:
             entry.actions.append(f"stalled: no fewer helices in {STALL} iterations, "
                                  "cancel pairs first")
@@ -366,7 +370,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                     continue  # an earlier move this iteration already took one of its ends
                 before = mover.k.copy()
                 notes += _eliminate(mover, kw_faces, cyc, cycles, hf, centroid,
-                                    it >= CANCEL_AFTER, force, beside)
+                                    cancel_first, force, beside)
                 if not force and np.array_equal(before, mover.k):
                     # the move and its repairs undid each other: cancel the pair instead
                     notes += _eliminate(mover, kw_faces, cyc, cycles, hf, centroid, True, True)
