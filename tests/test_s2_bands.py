@@ -79,8 +79,8 @@ def test_band_balancing_moves_the_pair_into_one_band_and_keeps_it(tube):
 
 def test_restore_puts_cancelled_pairs_back_without_a_helix(bend):
     mesh, h, oc, ow = bend
-    plain = plan_s2(mesh, oc, ow, None, 0.22, 0.22, time=h, restore_rounds=0)
-    res = plan_s2(mesh, oc, ow, None, 0.22, 0.22, time=h, restore_rounds=2)
+    plain = plan_s2(mesh, oc, ow, None, 0.15, 0.15, time=h, restore_rounds=0)
+    res = plan_s2(mesh, oc, ow, None, 0.15, 0.15, time=h, restore_rounds=2)
     assert plain.restore is None and plain.helices_after == 0
     assert res.restore.candidates >= 1 and res.restore.restored >= 1
     assert res.restore.energy_after < res.restore.energy_before
