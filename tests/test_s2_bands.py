@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_s2_helix import PC, PW, fig6_tube
 
 from planner.constraints import ConstraintSet, FaceIndex, compile_system
 from planner.dec import energy_weights
 from planner.guidance import guidance_forms
-from planner.mesh.generate import curved_cylinder, cylinder
+from planner.mesh.generate import curved_cylinder
 from planner.s2 import plan_s2
 from planner.s2.bands import arc_height, band_cycles, unbalanced
 from planner.s2.restore import restore_pairs
@@ -16,19 +17,10 @@ from planner.s2.strategy import _Form, _Mover, _with_free_faces
 from planner.solve import solve_s1
 from planner.timefunction import harmonic_time
 
-PC, PW = 0.23, 0.2
-
 
 @pytest.fixture(scope="module")
 def tube():
-    mesh = cylinder(rings=28, around=40, radius=1, height=3, jitter=0.3, seed=1)
-    h = harmonic_time(mesh, [0], [1])
-    oc, ow = guidance_forms(mesh, h)
-    c = mesh.vertices[mesh.faces].mean(axis=1)
-    ang = np.arctan2(c[:, 1], c[:, 0])
-    a = int(np.argmin((c[:, 2] - 1.0) ** 2 + ang ** 2))
-    b = int(np.argmin((c[:, 2] - 2.0) ** 2 + np.angle(np.exp(1j * (ang - np.pi))) ** 2))
-    return mesh, h, oc, ow, a, b
+    return fig6_tube()
 
 
 @pytest.fixture(scope="module")

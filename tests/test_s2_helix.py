@@ -18,8 +18,8 @@ from planner.trace import trace_knitgraph
 PC, PW = 0.23, 0.2
 
 
-@pytest.fixture(scope="module")
-def tube():
+def fig6_tube():
+    """A jittered tube with faces a (low, one side) and b (high, other side): paper Fig. 6."""
     mesh = cylinder(rings=28, around=40, radius=1, height=3, jitter=0.3, seed=1)
     h = harmonic_time(mesh, [0], [1])
     oc, ow = guidance_forms(mesh, h)
@@ -28,6 +28,11 @@ def tube():
     a = int(np.argmin((c[:, 2] - 1.0) ** 2 + ang ** 2))  # +1 low on one side
     b = int(np.argmin((c[:, 2] - 2.0) ** 2 + np.angle(np.exp(1j * (ang - np.pi))) ** 2))
     return mesh, h, oc, ow, a, b
+
+
+@pytest.fixture(scope="module")
+def tube():
+    return fig6_tube()
 
 
 def test_offset_pair_forces_a_helix_and_its_cycle_removes_it(tube):
