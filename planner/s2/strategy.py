@@ -54,9 +54,9 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
    ``RESTORE_SPACING`` periods apart within one round, verified by a trace; the pairs nearest
    a helical try's helix ends are dropped and the rest tried again, and if no try is
    helix-free the helix-free state is kept. It never makes the result worse or helical.
-   Measured: sock F=0.5 4 of 13 pairs back (wale edges within 10 %: 75 → 83 %, course
-   energy −40 %), bunny F=1 3 of 47 (energy −11 %), bunny F=0.5 none in 6 rounds; most
-   energy-lowering re-insertions bring helices back.
+   Measured (benchmark periods): bunny F=1 10 of 49 pairs back (course energy −36 %, wale
+   edges within 10 %: 44 → 52 %), curved cylinder F=0.5 1 of 3 (−33 %), sock and bunny
+   F=0.5 none; most energy-lowering re-insertions bring helices back.
 5. **Proactive bands** (``bands``, ``band_width``, off by default): level-set band cycles
    balanced before the loop. Measured as no help (the bands docstring says why), kept as an
    option for experiments.
