@@ -55,7 +55,7 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
    a helical try's helix ends are dropped and the rest tried again, and if no try is
    helix-free the helix-free state is kept. It never makes the result worse or helical.
    Measured (benchmark periods): bunny F=1 10 of 49 pairs back (course energy −36 %, wale
-   edges within 10 %: 44 → 52 %), curved cylinder F=0.5 1 of 3 (−33 %), sock and bunny
+   edges within 10 %: 37 → 52 %), curved cylinder F=0.5 1 of 3 (−33 %), sock and bunny
    F=0.5 none; most energy-lowering re-insertions bring helices back.
 5. **Proactive bands** (``bands``, ``band_width``, off by default): level-set band cycles
    balanced before the loop. Measured as no help (the bands docstring says why), kept as an
