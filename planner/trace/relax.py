@@ -89,11 +89,13 @@ Conventions and choices:
   its face, the barycentric coordinates interpolated on that segment (so ≥ 0 up to rounding)
   and the 3-D point; closed rows take s mod L.
 
-``TraceResult`` carries the arcs but not the polylines' geometry, so the course polylines are
-rebuilt from ``TraceResult.course`` with the tracer's own functions (``curves``,
-``polylines``). Each traced polyline is matched to a rebuilt one through the face segment
-nearest to one of its nodes (closed flag and length must agree), its direction is the reading
-(arc or L − arc) that puts its nodes where the tracer put them, and any node further than
+The course polylines are read from the pieces and chains the tracer kept
+(``TraceResult.course_pieces``, ``course_chains``); a trace without them (built elsewhere) has
+them rebuilt from ``TraceResult.course`` with the tracer's own functions (``curves``,
+``polylines``): the same arrays, so the same result bit for bit. Each traced polyline is
+matched to one of them through the face segment nearest to one of its nodes (closed flag and
+length must agree), its direction is the reading (arc or L − arc) that puts its nodes where
+the tracer put them, and any node further than
 ``MATCH_TOL`` P_w from that point raises ``RelaxError`` (no silent guess).
 """
 
@@ -110,8 +112,8 @@ from planner.errors import KnitStationError
 from planner.knitgraph.graph import NONE, KnitGraph
 from planner.knitgraph.stats import TOLERANCE
 from planner.mesh.record import Mesh
-from planner.trace.curves import edge_crossings, face_pieces
-from planner.trace.polylines import chain_pieces
+from planner.trace.curves import edge_crossings, piece_arrays
+from planner.trace.polylines import chain_flat
 from planner.trace.tracer import TraceResult
 
 MATCH_TOL = 1e-6  # × P_w: a traced node must lie this close to its rebuilt polyline
@@ -181,6 +183,7 @@ class _Curves:
     base: np.ndarray  # (L,) running arc where each polyline starts (all polylines in a row)
     closed: np.ndarray  # (L,) bool
     flip: np.ndarray  # (L,) bool: the tracer walks this polyline the other way
+    gstart: np.ndarray  # (S,) running arc where each segment starts (start + its line's base)
 
     def at(self, line: np.ndarray, s: np.ndarray
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -195,9 +198,7 @@ class _Curves:
         """As ``at`` for arcs in the rebuilt polylines' own walking direction."""
         lo, hi = self.first[line], self.first[line + 1] - 1
         # arcs restart at 0 on every polyline: search the global running arc instead
-        gstart = self.start + self.base[np.repeat(np.arange(len(self.total)),
-                                                  np.diff(self.first))]
-        j = np.searchsorted(gstart, self.base[line] + s, side="right") - 1
+        j = np.searchsorted(self.gstart, self.base[line] + s, side="right") - 1
         j = np.clip(j, lo, hi)
         t = np.clip((s - self.start[j]) / np.maximum(self.length[j], 1e-300), 0.0, 1.0)
         b = self.b0[j] + t[:, None] * (self.b1[j] - self.b0[j])
@@ -250,7 +251,7 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
                                 np.zeros(0), np.zeros(0), np.zeros(0), 0, 0, 0, 0, 0, (0, 0), {},
                                 time.perf_counter() - t0)
     P = float(period_w)
-    curves = _course_curves(mesh, trace.course)
+    curves = _course_curves(mesh, trace)
     line = _match(curves, trace, P)  # rebuilt polyline of every node
     closed, L = curves.closed, curves.total
     _orient(curves, trace, line, P)
@@ -339,17 +340,27 @@ def _course_arcs(g: KnitGraph, rows, line, closed, Lp, s, pos, P) -> np.ndarray:
     return np.where(line[a] == line[b], np.abs(d), chord)
 
 
-def _course_curves(mesh: Mesh, tex) -> _Curves:
-    """The course polylines of texture ``tex`` rebuilt with the tracer's functions, as
-    segment tables."""
-    cross = edge_crossings(mesh, tex)
-    pieces = face_pieces(mesh, tex, cross)
-    lines = chain_pieces(pieces, len(cross.t))
-    parts = [(p, r) for pl in lines for p, r in pl.parts]
-    pts = [pieces[p].bary[::-1] if r else pieces[p].bary for p, r in parts]
-    faces = np.array([pieces[p].face for p, _ in parts], dtype=np.int64)
-    k = np.array([len(b) for b in pts], dtype=np.int64)
-    allb = np.concatenate(pts) if pts else np.zeros((0, 3))
+def _course_curves(mesh: Mesh, trace: TraceResult) -> _Curves:
+    """The course polylines as segment tables: from the pieces and chains the tracer kept
+    (``TraceResult.course_pieces`` / ``course_chains``), else rebuilt from ``trace.course``
+    with the tracer's own functions (the same arrays either way)."""
+    pa, flat, closed = trace.course_pieces, trace.course_chains, trace.course_line_closed
+    if pa is None or flat is None or closed is None:
+        cross = edge_crossings(mesh, trace.course)
+        pa = piece_arrays(mesh, trace.course, cross)
+        lines, flat = chain_flat(pa.face, pa.ends, len(cross.t))
+        closed = [pl.closed for pl in lines]
+    closed = np.asarray(closed, dtype=bool)
+    if len(closed) != len(flat.counts):
+        raise RelaxError(f"relax: the trace carries {len(flat.counts)} course chains but "
+                         f"{len(closed)} closed flags")
+    # every part's points, in walking order (a reversed part read from its last point)
+    faces = pa.face[flat.piece]
+    k = pa.counts[flat.piece]
+    ramp = np.arange(int(k.sum())) - np.repeat(np.cumsum(k) - k, k)
+    pidx = np.where(np.repeat(flat.rev, k), np.repeat(pa.start[flat.piece + 1] - 1, k) - ramp,
+                    np.repeat(pa.start[flat.piece], k) + ramp)
+    allb = pa.bary[pidx]
     x = mesh.vertices[mesh.faces]
     allp = np.einsum("pi,pij->pj", allb, x[np.repeat(faces, k)])
     # segments: consecutive points inside one part (a part's last point starts no segment)
@@ -358,17 +369,18 @@ def _course_curves(mesh: Mesh, tex) -> _Curves:
     i0 = np.nonzero(keep)[0]
     seg_len = np.linalg.norm(allp[i0 + 1] - allp[i0], axis=1)
     segs_per_part = k - 1
-    part_off = np.concatenate([[0], np.cumsum([len(pl.parts) for pl in lines])]).astype(int)
-    segs_per_line = np.add.reduceat(segs_per_part, part_off[:-1]) if len(lines) else \
+    part_off = np.concatenate([[0], np.cumsum(flat.counts)]).astype(int)
+    segs_per_line = np.add.reduceat(segs_per_part, part_off[:-1]) if len(closed) else \
         np.zeros(0, dtype=np.int64)
     first = np.concatenate([[0], np.cumsum(segs_per_line)]).astype(np.int64)
     csum = np.concatenate([[0.0], np.cumsum(seg_len)])
     start = csum[:-1] - np.repeat(csum[first[:-1]], segs_per_line)
     total = csum[first[1:]] - csum[first[:-1]]
+    base = csum[first[:-1]]
     return _Curves(np.repeat(faces, segs_per_part), allb[i0], allb[i0 + 1], allp[i0],
-                   allp[i0 + 1], start, seg_len, first, total, csum[first[:-1]],
-                   np.array([pl.closed for pl in lines], dtype=bool),
-                   np.zeros(len(lines), dtype=bool))
+                   allp[i0 + 1], start, seg_len, first, total, base, closed,
+                   np.zeros(len(closed), dtype=bool),
+                   start + base[np.repeat(np.arange(len(total)), np.diff(first))])
 
 
 def _match(curves: _Curves, trace: TraceResult, P: float) -> np.ndarray:
@@ -525,33 +537,43 @@ def _bounds(rows, line, closed, Lp, s0, end_margin):
 
 
 def _step(rows, row_closed, Lp, s, target, gaps0, min_gap, lower, upper, line):
-    """Move each row from s towards target as far as (≤ 1) its order and ends allow."""
+    """Move each row from s towards target as far as (≤ 1) its order and ends allow (all rows
+    at once: the gaps of every row, closing gap last, then a per-row minimum of the limits)."""
+    k_of = np.repeat(np.arange(len(rows)), [len(r) for r in rows])
+    nodes = np.concatenate(rows) if rows else np.zeros(0, dtype=np.int64)
+    lim = np.full(len(rows), np.inf)
+    many = np.array([len(r) > 1 for r in rows], dtype=bool)
+    if many.any():
+        a = nodes[:-1][k_of[:-1] == k_of[1:]]
+        b = nodes[1:][k_of[:-1] == k_of[1:]]
+        kg = k_of[1:][k_of[:-1] == k_of[1:]]
+        cur, new = s[b] - s[a], target[b] - target[a]
+        cl = np.flatnonzero(many & row_closed)
+        if len(cl):  # closing gap of each closed row, after its other gaps
+            r0 = np.array([rows[k][0] for k in cl.tolist()], dtype=np.int64)
+            r1 = np.array([rows[k][-1] for k in cl.tolist()], dtype=np.int64)
+            L = Lp[line[r0]]
+            cur = np.concatenate([cur, s[r0] + L - s[r1]])
+            new = np.concatenate([new, target[r0] + L - target[r1]])
+            kg = np.concatenate([kg, cl])
+        o = np.argsort(kg, kind="stable")
+        cur, new, kg = cur[o], new[o], kg[o]
+        floor = np.minimum(np.concatenate([gaps0[k] for k in np.flatnonzero(many).tolist()]),
+                           min_gap)
+        bad = new < floor
+        np.minimum.at(lim, kg[bad], (cur[bad] - floor[bad]) / (cur[bad] - new[bad]))
+    first = np.array([r[0] for r in rows], dtype=np.int64)
+    last = np.array([r[-1] for r in rows], dtype=np.int64)
+    lo = target[first] < lower
+    lim[lo] = np.minimum(lim[lo], (s[first][lo] - lower[lo]) / (s[first][lo]
+                                                                 - target[first][lo]))
+    hi = target[last] > upper
+    lim[hi] = np.minimum(lim[hi], (upper[hi] - s[last][hi]) / (target[last][hi]
+                                                               - s[last][hi]))
+    t = np.where(np.isfinite(lim), np.clip(lim, 0.0, 1.0), 1.0)
     out = s.copy()
-    limited = np.zeros(len(rows), dtype=bool)
-    for k, r in enumerate(rows):
-        d = target[r] - s[r]
-        t = 1.0
-        lim = []
-        if len(r) > 1:
-            cur = np.diff(s[r])
-            new = np.diff(target[r])
-            if row_closed[k]:
-                L = Lp[line[r[0]]]
-                cur = np.append(cur, s[r[0]] + L - s[r[-1]])
-                new = np.append(new, target[r[0]] + L - target[r[-1]])
-            floor = np.minimum(gaps0[k], min_gap)
-            bad = new < floor
-            if bad.any():
-                lim.append(np.min((cur[bad] - floor[bad]) / (cur[bad] - new[bad])))
-        if target[r[0]] < lower[k]:
-            lim.append((s[r[0]] - lower[k]) / (s[r[0]] - target[r[0]]))
-        if target[r[-1]] > upper[k]:
-            lim.append((upper[k] - s[r[-1]]) / (target[r[-1]] - s[r[-1]]))
-        if lim:
-            t = float(np.clip(min(lim), 0.0, 1.0))
-            limited[k] = t < 1.0
-        out[r] = s[r] + t * d
-    return out, limited
+    out[nodes] = s[nodes] + t[k_of] * (target[nodes] - s[nodes])
+    return out, t < 1.0
 
 
 def _wrap(s: np.ndarray, line: np.ndarray, closed: np.ndarray, Lp: np.ndarray) -> np.ndarray:
@@ -622,13 +644,20 @@ def _rel(chord_rel: np.ndarray, xa: np.ndarray, xb: np.ndarray, on_row: np.ndarr
          wrap: np.ndarray) -> np.ndarray:
     """Relative length errors: course edges along their row (arc difference, P_w units),
     the others by the chords given."""
-    return np.where(on_row, np.abs(xb - xa + wrap) - 1.0, chord_rel)
+    return np.where(on_row, _arc_rel(xa, xb, wrap), chord_rel)
+
+
+def _arc_rel(xa: np.ndarray, xb: np.ndarray, wrap: np.ndarray) -> np.ndarray:
+    """Relative length error of course edges along their row (``_rel``'s first branch)."""
+    return np.abs(xb - xa + wrap) - 1.0
 
 
 def _accept_rows(rows, E, target, pos, x, along, choice):
     """Row stage: every row in turn takes, for all its nodes at once, the candidate that is
     best for the edges touching it (others as they are), when it beats its current one;
-    passes until none moves. Updates ``choice`` (n,) in place; returns (rows moved, passes)."""
+    passes until none moves. Updates ``choice`` (n,) in place; returns (rows moved, passes).
+    A row is scored again only when a row it shares an edge with has moved since (otherwise
+    its score, and so its verdict, is the one it had)."""
     n = len(choice)
     row_of = np.empty(n, dtype=np.int64)
     for k, r in enumerate(rows):
@@ -638,25 +667,52 @@ def _accept_rows(rows, E, target, pos, x, along, choice):
     pairs = np.concatenate([np.column_stack([ra, np.arange(len(E))]),
                             np.column_stack([rb[cross], cross])])
     pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
-    cut = np.searchsorted(pairs[:, 0], np.arange(len(rows) + 1))
+    cut = np.searchsorted(pairs[:, 0], np.arange(len(rows) + 1)).tolist()
     every = np.arange(pos.shape[0])[:, None]
+    # per row: its edges split by measure (chords, arcs along the row: ``_rel``), their ends,
+    # which ends are its own (read at every candidate), and the rows across its edges
+    local = []
+    for k in range(len(rows)):
+        e = pairs[cut[k]:cut[k + 1], 1]
+        arc = along[0][e]
+        parts = []
+        for by_arc in (False, True):
+            es = e[arc == by_arc]
+            a, b = E[es, 0], E[es, 1]
+            own_a, own_b = row_of[a] == k, row_of[b] == k
+            ia, ib = np.where(own_a, every, 0), np.where(own_b, every, 0)
+            vals = (x[ia, a], x[ib, b]) if by_arc else (pos[ia, a], pos[ib, b])
+            parts.append((a, b, own_a, own_b, *vals))
+        back = np.argsort(np.concatenate([np.flatnonzero(~arc), np.flatnonzero(arc)]))
+        local.append((parts, target[e[~arc]], along[1][e[arc]], back,
+                      np.unique(np.concatenate([row_of[E[e, 0]], row_of[E[e, 1]]])).tolist()))
     cur = np.zeros(len(rows), dtype=np.int64)
+    active = [True] * len(rows)
     passes = 0
     while passes < MAX_PASSES:
         passes += 1
         moved = False
         for k in range(len(rows)):
-            e = pairs[cut[k]:cut[k + 1], 1]  # the edges touching row k
-            a, b = E[e, 0], E[e, 1]
-            ca = np.where(row_of[a] == k, every, choice[a][None, :])
-            cb = np.where(row_of[b] == k, every, choice[b][None, :])
-            rel = _rel(np.linalg.norm(pos[ca, a] - pos[cb, b], axis=2) / target[e] - 1.0,
-                       x[ca, a], x[cb, b], along[0][e], along[1][e])
+            if not active[k]:
+                continue
+            active[k] = False
+            ((a, b, own_a, own_b, pa, pb), (c, d, own_c, own_d, xc, xd)), tgt, wrap, back, \
+                near = local[k]
+            # the other rows' ends at their current candidates; this row's at every one
+            pa = np.where(own_a[None, :, None], pa, pos[choice[a], a][None])
+            pb = np.where(own_b[None, :, None], pb, pos[choice[b], b][None])
+            xc = np.where(own_c[None, :], xc, x[choice[c], c][None])
+            xd = np.where(own_d[None, :], xd, x[choice[d], d][None])
+            rel = np.concatenate([np.linalg.norm(pa - pb, axis=2) / tgt - 1.0,
+                                  _arc_rel(xc, xd, wrap)], axis=1)[:, back]
             best, gain = _better(*_score(rel), np.array(cur[k]))
             if gain:
                 cur[k] = int(best)
                 choice[rows[k]] = cur[k]
                 moved = True
+                for j in near:
+                    if j != k:
+                        active[j] = True
         if not moved:
             break
     return int(np.sum(cur > 0)), passes
@@ -707,10 +763,13 @@ def _accept_nodes(rows, line, closed, Lp, x, pos, E, target, choice, floors, low
     on_row = valid & along[0][e_inc]
     wrap = along[1][e_inc]
     tail = E[e_inc, 0] == np.arange(n)[:, None]  # the node is the edge's first end
+    chord = valid & ~on_row
     colour = _colouring(n, other, valid)
     classes = [np.nonzero(colour == c)[0] for c in range(int(colour.max()) + 1)]
     pcur = pos[choice, np.arange(n)]
     xcur = x[choice, np.arange(n)]
+    pos_n = np.ascontiguousarray(pos.transpose(1, 0, 2))  # (n, C, 3): a node's rows together
+    x_n = np.ascontiguousarray(x.T)  # (n, C)
     active = np.ones(n, dtype=bool)  # nodes whose edges changed since they were last scored
     passes = 0
     while active.any() and passes < MAX_PASSES:
@@ -720,20 +779,25 @@ def _accept_nodes(rows, line, closed, Lp, x, pos, E, target, choice, floors, low
             if not len(q):
                 continue
             active[q] = False
-            xs = x[:, q].T  # (m, C)
+            xs = x_n[q]  # (m, C)
             ok = (xs >= lo[q, None] - 1e-12) & (xs <= hi[q, None] + 1e-12)
             has_p, has_n = prev[q] >= 0, nxt[q] >= 0
             ok &= ~has_p[:, None] | (xs - (xcur[prev[q]] - wrap_before[q])[:, None]
                                     >= gap_before[q, None] - 1e-12)
             ok &= ~has_n[:, None] | ((xcur[nxt[q]] + wrap_after[q])[:, None] - xs
                                     >= gap_after[q, None] - 1e-12)
-            d = pos[:, q].transpose(1, 0, 2)[:, :, None, :] - pcur[other[q]][:, None, :, :]
-            rel = np.sqrt(np.einsum("mcdk,mcdk->mcd", d, d)) / tgt[q][:, None, :] - 1.0
-            xo = xcur[other[q]][:, None, :]  # (m, 1, D) the other ends' arcs
-            xq = xs[:, :, None]  # (m, C, 1) this node's candidate arcs
-            t = tail[q][:, None, :]
-            rel = _rel(rel, np.where(t, xq, xo), np.where(t, xo, xq), on_row[q][:, None, :],
-                       wrap[q][:, None, :])
+            # relative errors (m, C, D), each edge by its own measure (``_rel``): course edges
+            # along the row from the arcs, the others by chords (padding 0: masked)
+            rel = np.zeros((len(q), xs.shape[1], other.shape[1]))
+            mi, di = np.nonzero(chord[q])
+            d = pos_n[q[mi]] - pcur[other[q[mi], di]][:, None, :]
+            rel[mi, :, di] = (np.sqrt(np.einsum("mck,mck->mc", d, d))
+                              / tgt[q[mi], di][:, None] - 1.0)
+            mi, di = np.nonzero(on_row[q])
+            xq, xo = xs[mi], xcur[other[q[mi], di]][:, None]
+            t = tail[q[mi], di][:, None]
+            rel[mi, :, di] = _arc_rel(np.where(t, xq, xo), np.where(t, xo, xq),
+                                      wrap[q[mi], di][:, None])
             cnt, dev = _score(rel, valid[q][:, None, :])
             best, gain = _better(np.where(ok, cnt, -1), dev, choice[q])
             if gain.any():
@@ -746,7 +810,7 @@ def _accept_nodes(rows, line, closed, Lp, x, pos, E, target, choice, floors, low
 
 def _colouring(n: int, other: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """Greedy colouring of the nodes (neighbours through any edge get different colours)."""
-    colour = np.full(n, -1, dtype=np.int64)
+    colour = [-1] * n
     nb = [o[v].tolist() for o, v in zip(other, valid, strict=True)]
     for i in range(n):
         used = {colour[j] for j in nb[i]}
@@ -754,4 +818,4 @@ def _colouring(n: int, other: np.ndarray, valid: np.ndarray) -> np.ndarray:
         while c in used:
             c += 1
         colour[i] = c
-    return colour
+    return np.array(colour, dtype=np.int64)

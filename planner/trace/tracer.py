@@ -80,6 +80,11 @@ class TraceResult:
     wale_line_lengths: np.ndarray | None = None
     course_line_closed: np.ndarray | None = None
     wale_line_closed: np.ndarray | None = None
+    # the course level curves as traced, for callers that follow the course polylines
+    # (``relax``): the face pieces, and the parts of every course polyline as chained before
+    # orientation (line ids as in ``node_course_line``; None: rebuild them from ``course``)
+    course_pieces: PieceArrays | None = None
+    course_chains: FlatParts | None = None
 
     def surface_lengths(self) -> tuple[np.ndarray, np.ndarray]:
         """(course, wale) edge lengths along the surface, in the order of
@@ -148,6 +153,7 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     xc = edge_crossings(mesh, tex_c)
     pc = piece_arrays(mesh, tex_c, xc)
     lc, fc = chain_flat(pc.face, pc.ends, len(xc.t))
+    chains_c = fc  # _orient returns new parts: these stay as chained
     fw = flat_parts(lw)
     normals, _ = face_normals(mesh)
     grad = _face_gradients(mesh, lifted_values(tex_c, mesh)[:, :3], normals)
@@ -187,7 +193,7 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
                        np.nonzero(tex_w.face_k)[0], row_ends, len(lc), len(lw), n_inc, n_dec,
                        warnings, arc_c, arc_w, nodes["cpoly"], nodes["wpoly"], len_c, len_w,
                        np.array([pl.closed for pl in lc], dtype=bool),
-                       np.array([pl.closed for pl in lw], dtype=bool))
+                       np.array([pl.closed for pl in lw], dtype=bool), pc, chains_c)
 
 
 def _root_vertex(mesh: Mesh, time: np.ndarray | None) -> int:

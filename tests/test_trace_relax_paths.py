@@ -1,0 +1,99 @@
+"""``relax_rows`` gives the same embedding, bit for bit, whether it follows the course polylines
+the tracer kept (``TraceResult.course_pieces`` / ``course_chains``) or rebuilds them from the
+course texture; the all-rows step equals a row-by-row step."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from planner.guidance import guidance_forms
+from planner.mesh.load import load_mesh
+from planner.s2 import plan_s2
+from planner.timefunction import harmonic_time
+from planner.trace.curves import PieceArrays
+from planner.trace.polylines import FlatParts
+from planner.trace.relax import _step, relax_rows
+
+
+@pytest.fixture(scope="module")
+def tube(shared):
+    """S2 on the curved 6-sided cylinder at half its median edge (open and closed rows,
+    increases and decreases)."""
+    mesh = load_mesh(shared / "meshes" / "generated" / "curved-cylinder-9x6.obj")
+    loops = sorted(mesh.loops, key=lambda lp: -lp.length)
+    h = harmonic_time(mesh, [loops[0].id], [lp.id for lp in loops[1:]])
+    oc, ow = guidance_forms(mesh, h)
+    lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
+    P = 0.5 * float(np.median(lengths))
+    return mesh, P, plan_s2(mesh, oc, ow, None, P, P, time=h).trace
+
+
+def test_kept_and_rebuilt_course_polylines_give_the_same_embedding(tube):
+    mesh, P, tr = tube
+    assert isinstance(tr.course_pieces, PieceArrays) and isinstance(tr.course_chains,
+                                                                    FlatParts)
+    assert len(tr.course_chains.counts) == tr.course_polylines == len(tr.course_line_closed)
+    kept = relax_rows(mesh, tr, P, P)
+    rebuilt = relax_rows(mesh, replace(tr, course_pieces=None, course_chains=None), P, P)
+    assert kept.nodes_moved + kept.rows_moved > 0  # something moved: the paths were used
+    for name in ("positions", "node_faces", "node_bary", "course_arc", "slide",
+                 "course_surface"):
+        assert np.array_equal(getattr(kept, name), getattr(rebuilt, name)), name
+    assert (kept.rows_limited, kept.rows_moved, kept.nodes_moved, kept.passes,
+            kept.surface) == (rebuilt.rows_limited, rebuilt.rows_moved, rebuilt.nodes_moved,
+                              rebuilt.passes, rebuilt.surface)
+
+
+def _step_row_by_row(rows, row_closed, Lp, s, target, gaps0, min_gap, lower, upper, line):
+    """The step of ``_step`` written one row at a time (the reference)."""
+    out, limited = s.copy(), np.zeros(len(rows), dtype=bool)
+    for k, r in enumerate(rows):
+        lim = []
+        if len(r) > 1:
+            cur, new = np.diff(s[r]), np.diff(target[r])
+            if row_closed[k]:
+                L = Lp[line[r[0]]]
+                cur = np.append(cur, s[r[0]] + L - s[r[-1]])
+                new = np.append(new, target[r[0]] + L - target[r[-1]])
+            floor = np.minimum(gaps0[k], min_gap)
+            bad = new < floor
+            if bad.any():
+                lim.append(np.min((cur[bad] - floor[bad]) / (cur[bad] - new[bad])))
+        if target[r[0]] < lower[k]:
+            lim.append((s[r[0]] - lower[k]) / (s[r[0]] - target[r[0]]))
+        if target[r[-1]] > upper[k]:
+            lim.append((upper[k] - s[r[-1]]) / (target[r[-1]] - s[r[-1]]))
+        t = float(np.clip(min(lim), 0.0, 1.0)) if lim else 1.0
+        limited[k] = t < 1.0
+        out[r] = s[r] + t * (target[r] - s[r])
+    return out, limited
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_step_of_all_rows_equals_the_row_by_row_step(seed):
+    rng = np.random.default_rng(seed)
+    sizes = rng.integers(1, 9, 40)
+    ids = rng.permutation(int(sizes.sum()))
+    rows = np.split(ids, np.cumsum(sizes)[:-1])
+    closed = rng.random(len(rows)) < 0.5
+    Lp = sizes * rng.uniform(0.8, 1.2, len(rows))
+    line = np.empty(len(ids), dtype=np.int64)
+    s = np.empty(len(ids))
+    for k, r in enumerate(rows):
+        line[r] = k
+        s[r] = np.sort(rng.uniform(0.0, Lp[k], len(r)))
+    target = s + rng.normal(0.0, 0.6, len(s))  # large moves: many rows hit a limit
+    gaps0 = []
+    for k, r in enumerate(rows):
+        g = np.diff(s[r])
+        gaps0.append(np.append(g, s[r[0]] + Lp[k] - s[r[-1]]) if closed[k] and len(r) > 1
+                     else g)
+    lower = np.where(closed, -np.inf, [min(s[r[0]], 0.01) for r in rows])
+    upper = np.where(closed, np.inf, [max(s[r[-1]], Lp[k] - 0.01) for k, r in enumerate(rows)])
+    args = (rows, closed, Lp, s, target, gaps0, 0.05, lower, upper, line)
+    got, ref = _step(*args), _step_row_by_row(*args)
+    assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1])
+    assert 0 < ref[1].sum() < len(rows)  # some rows limited, some not
