@@ -74,3 +74,18 @@ def test_bound_counts_pinned_boundary_edges_in_full():
     assert lb >= pins - 1e-15
     sigma, e, _ = _Form(mesh, sys, omega, w).solve(np.zeros(sys.n_integers, dtype=np.int64))
     assert lb <= e + 1e-12
+
+
+def test_s2_reports_the_region_bound_below_its_objective(shared):
+    from planner.mesh.load import load_mesh
+    from planner.s2 import plan_s2
+
+    mesh = load_mesh(shared / "meshes" / "generated" / "hemisphere-7x32.obj")
+    loops = sorted(mesh.loops, key=lambda lp: -lp.length)
+    h = harmonic_time(mesh, [loops[0].id], [lp.id for lp in loops[1:]])
+    oc, ow = guidance_forms(mesh, h)
+    res = plan_s2(mesh, oc, ow, None, 0.2, 0.2, time=h)
+    w = energy_weights(mesh)
+    assert res.lower_bound_w == pytest.approx(multiscale_bound(mesh, res.wale_system, ow, w))
+    assert 1e-4 < res.lower_bound_w <= res.objective_w  # the relaxation alone gives 0 here
+    assert 0.0 <= res.lower_bound_c <= res.objective_c

@@ -12,13 +12,15 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
    it already meets boundary alignment, tight boundaries and wale closure. The few other
    integers (boundary-tight paths, wale closure, user placements) are then solved exactly by
    S1 with the face integers fixed (``solve_form``), at every iteration.
-1b. **Wale refinement** (``refine``, ``refine_rounds`` rounds, 0 to skip): the Knöppel wale
-   indices crowd several decreases at one height (the wales converge between them: course
-   edges 10–20 % short over several periods) and leave ±1 dipoles; greedy downhill moves of
-   single indices to edge-adjacent faces, and dipole cancellations, scored exactly on the
-   wale factorisation, spread them out. If the course loop meets a helix with no course
-   singular ends (a wale that comes back to its row, which no course move can fix), the
-   refinement is undone and the loop continues on the Knöppel wales.
+1b. **Wale refinement** (``refine``, ``refine_rounds`` rounds, 0 to skip): the wale Knöppel
+   phase is projected to |ψ| = 1 at every inverse-iteration step (``knoppel``), so its
+   decreases follow the curl of ω_w over the height instead of crowding where it is dense;
+   the refinement then moves single indices up to 3 face rings (or one unit of a ±2),
+   cancels dipoles and adds or removes single indices, each scored exactly through the wale
+   potential λ and columns of S⁻¹ and accepted one at a time while the energy falls. If the
+   course loop meets a helix with no course singular ends (a wale that comes back to its
+   row, which no course move can fix), the refinement is undone and the loop continues on
+   the Knöppel wales.
 2. **Continuous solve with all integers fixed**: the system matrix does not depend on the
    integers, so ``ConstrainedLeastSquares`` factorises it once per form and every integer
    assignment costs one refined back-solve.
@@ -61,8 +63,11 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
    balanced before the loop. Measured as no help (the bands docstring says why), kept as an
    option for experiments.
 
-Reported: the objective (course + wale) and the **continuous relaxation** as a lower bound
-(every integer real, helix cycles imposed as rows), so the gap is visible.
+Reported: the objective (course + wale) and a lower bound per form, so the gap is visible:
+the larger of the **continuous relaxation** (every integer real, helix cycles imposed as rows;
+~0 here, since a free index on every face lets σ = ω) and the **region bound**
+(``bound.multiscale_bound``: face rows summed over grid regions keep their integrality, the
+coupling between regions dropped), both valid for every feasible point.
 """
 
 from __future__ import annotations
@@ -80,6 +85,7 @@ from planner.knitgraph.check import CheckReport, check_knitgraph
 from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
 from planner.s2.bands import BandLog, arc_height, balance_bands, band_cycles
+from planner.s2.bound import multiscale_bound
 from planner.s2.cycles import HelixCycle, face_time, helix_cycle
 from planner.s2.knoppel import phase_course, phase_wale, stripe_form
 from planner.s2.refine import RefineLog, face_neighbours, refine_indices
@@ -427,8 +433,9 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                                    "helix-free state is kept")
     k_faces = course.faces(kc)
     cycles = [c for c in cycles if int(k_faces[c.region].sum()) == 0]  # those that hold
-    lb_c = _lower_bound(course, cycles)
-    lb_w = _lower_bound(wale, [])
+    lb_c = max(_lower_bound(course, cycles), multiscale_bound(mesh, course.sys, course.omega,
+                                                              course.w))
+    lb_w = max(_lower_bound(wale, []), multiscale_bound(mesh, wale.sys, wale.omega, wale.w))
     progress("s2", 1.0, f"{len(rep.helices)} helices left after {len(log) - 1} iterations")
     return S2Result(sigma_c, sigma_w, k_faces, kw_faces, tr, rep, log, cycles, obj_c, obj_w,
                     lb_c, lb_w, course.sys.n_integers + wale.sys.n_integers, helices_before,
