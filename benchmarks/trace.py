@@ -1,15 +1,18 @@
-"""Tracing and knittability-check time per model (issue 3: S2 re-traces every iteration).
+"""Tracing, knittability-check and row-relaxation time per model (issue 3: S2 re-traces and
+checks every iteration; the pipeline relaxes the final trace).
 
 For every open mesh of ``benchmarks.knitgraph.MODELS`` and every period factor F (P = F × the
 median edge length), S2 (``plan_s2`` with ``--iterations`` helix iterations, default 0: the
 Knöppel start after wale refinement) gives one pair of stripe forms; they are saved, then
-``trace_knitgraph`` and ``check_knitgraph`` are timed on them (median of ``--repeat`` runs, in a
-fresh process). With ``--base DIR`` (a checkout of earlier code, e.g. ``git worktree add
-/tmp/base <commit>``) the same forms are also timed with that code, side by side, with the
-ratio base / current and whether the traced graphs are the same (a hash of knitgraph.txt).
+``trace_knitgraph``, ``check_knitgraph`` and ``relax_rows`` (``planner.trace.relax``, unless
+``--no-relax``) are timed on them (median of ``--repeat`` runs, in a fresh process). With
+``--base DIR`` (a checkout of earlier code, e.g. ``git worktree add /tmp/base <commit>``) the
+same forms are also timed with that code, side by side, with the ratios base / current (trace +
+check, and relax) and whether the results are the same (a hash of knitgraph.txt, the check
+report and the relaxed embedding's arrays).
 
 Run: ``.venv/bin/python -m benchmarks.trace [--factor 1 0.5] [--only sock bunny]
-[--base /tmp/base] [--repeat 5]``.
+[--base /tmp/base] [--repeat 5] [--no-relax]``.
 """
 
 from __future__ import annotations
@@ -50,8 +53,8 @@ def _forms(name: str, factor: float, iterations: int, out: Path) -> Path:
     return path
 
 
-def _time(forms: Path, repeat: int) -> dict:
-    """Median trace and check seconds on saved forms, with the code first on sys.path."""
+def _time(forms: Path, repeat: int, relax: bool) -> dict:
+    """Median trace, check and relax seconds on saved forms, with the code first on sys.path."""
     import numpy as np
 
     from planner.knitgraph.check import check_knitgraph
@@ -62,7 +65,7 @@ def _time(forms: Path, repeat: int) -> dict:
     d = np.load(forms)
     mesh = load_mesh(str(d["mesh"]))
     P = float(d["period"])
-    tt, tc = [], []
+    tt, tc, tr_ = [], [], []
     for _ in range(repeat):
         t0 = time.perf_counter()
         tr = trace_knitgraph(mesh, d["sigma_c"], d["sigma_w"], P, P, time=d["time"])
@@ -70,26 +73,42 @@ def _time(forms: Path, repeat: int) -> dict:
         rep = check_knitgraph(tr.graph, tr.row_ends)
         tc.append(time.perf_counter() - t1)
         tt.append(t1 - t0)
-    digest = hashlib.sha256(format_knitgraph(tr.graph).encode()).hexdigest()[:12]
-    return {"trace": float(np.median(tt)), "check": float(np.median(tc)), "nodes": tr.graph.n,
-            "helices": len(rep.helices), "hash": digest}
+    digest = hashlib.sha256(format_knitgraph(tr.graph).encode())
+    digest.update(json.dumps(rep.to_dict()).encode())
+    if relax:
+        from planner.trace.relax import relax_rows
+
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            rx = relax_rows(mesh, tr, P, P)
+            tr_.append(time.perf_counter() - t0)
+        for a in (rx.positions, rx.node_faces, rx.node_bary, rx.course_arc, rx.slide,
+                  rx.course_surface):
+            digest.update(np.ascontiguousarray(a).tobytes())
+        digest.update(json.dumps([rx.rows_moved, rx.nodes_moved, list(rx.passes),
+                                  rx.surface]).encode())
+    return {"trace": float(np.median(tt)), "check": float(np.median(tc)),
+            "relax": float(np.median(tr_)) if relax else float("nan"), "nodes": tr.graph.n,
+            "helices": len(rep.helices), "hash": digest.hexdigest()[:12]}
 
 
-def _measure(code: Path, forms: Path, repeat: int) -> dict:
+def _measure(code: Path, forms: Path, repeat: int, relax: bool) -> dict:
     out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--worker", str(forms),
-                          "--code", str(code), "--repeat", str(repeat)],
+                          "--code", str(code), "--repeat", str(repeat)]
+                         + ([] if relax else ["--no-relax"]),
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def run(factors: list[float], names: set[str] | None, base: Path | None, repeat: int,
-        iterations: int) -> None:
+        iterations: int, relax: bool = True) -> None:
     from benchmarks.knitgraph import MODELS
 
     head = (f"{'model':16} {'F':>4} {'nodes':>6} {'hel':>3} {'trace':>7} {'check':>7} "
-            f"{'total':>7}")
+            f"{'total':>7} {'relax':>7}")
     if base:
-        head += f" | {'base tr':>7} {'base ch':>7} {'total':>7} {'ratio':>6} same"
+        head += (f" | {'base tr':>7} {'base ch':>7} {'total':>7} {'relax':>7} {'ratio':>6} "
+                 f"{'rx rat':>6} same")
     print(head)
     print("-" * len(head))
     with tempfile.TemporaryDirectory() as tmp:
@@ -98,15 +117,18 @@ def run(factors: list[float], names: set[str] | None, base: Path | None, repeat:
                 if names and name not in names:
                     continue
                 forms = _forms(name, factor, iterations, Path(tmp))
-                cur = _measure(ROOT, forms, repeat)
+                cur = _measure(ROOT, forms, repeat, relax)
                 tot = cur["trace"] + cur["check"]
                 line = (f"{name:16} {factor:4.2g} {cur['nodes']:6d} {cur['helices']:3d} "
-                        f"{cur['trace']:7.3f} {cur['check']:7.3f} {tot:7.3f}")
+                        f"{cur['trace']:7.3f} {cur['check']:7.3f} {tot:7.3f} "
+                        f"{cur['relax']:7.3f}")
                 if base:
-                    old = _measure(base, forms, repeat)
+                    old = _measure(base, forms, repeat, relax)
                     btot = old["trace"] + old["check"]
                     line += (f" | {old['trace']:7.3f} {old['check']:7.3f} {btot:7.3f} "
-                             f"{btot / tot:6.2f} {'yes' if old['hash'] == cur['hash'] else 'NO'}")
+                             f"{old['relax']:7.3f} {btot / tot:6.2f} "
+                             f"{old['relax'] / cur['relax']:6.2f} "
+                             f"{'yes' if old['hash'] == cur['hash'] else 'NO'}")
                 print(line, flush=True)
 
 
@@ -119,15 +141,16 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5, help="runs per model (median; default 5)")
     ap.add_argument("--iterations", type=int, default=0,
                     help="S2 helix iterations before the forms are taken (default 0)")
+    ap.add_argument("--no-relax", action="store_true", help="time trace and check only")
     ap.add_argument("--worker", type=Path, help=argparse.SUPPRESS)
     ap.add_argument("--code", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
     sys.path.insert(0, str(args.code or ROOT))  # the code to time comes first
     if args.worker:
-        print(json.dumps(_time(args.worker, args.repeat)))
+        print(json.dumps(_time(args.worker, args.repeat, not args.no_relax)))
         return
     run(args.factor, set(args.only) if args.only else None, args.base, args.repeat,
-        args.iterations)
+        args.iterations, not args.no_relax)
 
 
 if __name__ == "__main__":
