@@ -193,19 +193,33 @@ class _Curves:
         face, b, p, tan = self.at_rebuilt(line, np.where(f, self.total[line] - s, s))
         return face, b, p, np.where(f[:, None], -tan, tan)
 
+    def points(self, line: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """The 3-D points of ``at`` alone."""
+        f = self.flip[line]
+        return self.points_rebuilt(line, np.where(f, self.total[line] - s, s))
+
     def at_rebuilt(self, line: np.ndarray, s: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """As ``at`` for arcs in the rebuilt polylines' own walking direction."""
-        lo, hi = self.first[line], self.first[line + 1] - 1
-        # arcs restart at 0 on every polyline: search the global running arc instead
-        j = np.searchsorted(self.gstart, self.base[line] + s, side="right") - 1
-        j = np.clip(j, lo, hi)
-        t = np.clip((s - self.start[j]) / np.maximum(self.length[j], 1e-300), 0.0, 1.0)
+        j, t = self._locate(line, s)
         b = self.b0[j] + t[:, None] * (self.b1[j] - self.b0[j])
         p = self.p0[j] + t[:, None] * (self.p1[j] - self.p0[j])
         d = self.p1[j] - self.p0[j]
         tan = d / np.maximum(np.linalg.norm(d, axis=1), 1e-300)[:, None]
         return self.face[j], b, p, tan
+
+    def points_rebuilt(self, line: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """The 3-D points of ``at_rebuilt`` alone."""
+        j, t = self._locate(line, s)
+        return self.p0[j] + t[:, None] * (self.p1[j] - self.p0[j])
+
+    def _locate(self, line: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(segment, fraction along it) of the rebuilt arcs ``s`` on polylines ``line``."""
+        lo, hi = self.first[line], self.first[line + 1] - 1
+        # arcs restart at 0 on every polyline: search the global running arc instead
+        j = np.searchsorted(self.gstart, self.base[line] + s, side="right") - 1
+        j = np.clip(j, lo, hi)
+        return j, np.clip((s - self.start[j]) / np.maximum(self.length[j], 1e-300), 0.0, 1.0)
 
 
 def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float, *,
@@ -429,7 +443,7 @@ def _orient(curves: _Curves, trace: TraceResult, line: np.ndarray, P: float) -> 
     pos = trace.graph.positions
     err = []
     for cand in (arc, L - arc):
-        _, _, p, _ = curves.at_rebuilt(line, np.clip(cand, 0.0, L))
+        p = curves.points_rebuilt(line, np.clip(cand, 0.0, L))
         err.append(np.linalg.norm(p - pos, axis=1))
     n_lines = len(curves.total)
     fwd = np.bincount(line, err[0], minlength=n_lines)
@@ -598,8 +612,9 @@ def _candidates(curves: _Curves, rows, line, closed, Lp, s0, solutions, P, steps
         capped.append(s0 + d)
     solutions = capped
     x = np.stack([s0] + [s0 + t * (s - s0) for s in solutions for t in ts])
-    pos = np.stack([curves.at(line, _wrap(c, line, closed, Lp) * P)[2] for c in x])
-    return x, pos
+    C, n = x.shape  # every candidate read at once
+    pos = curves.points(np.tile(line, C), _wrap(x.ravel(), np.tile(line, C), closed, Lp) * P)
+    return x, pos.reshape(C, n, 3)
 
 
 def _score(rel: np.ndarray, valid: np.ndarray | None = None):
