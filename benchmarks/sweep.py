@@ -14,8 +14,9 @@ period factor F (course height = wale width = F × median edge length), it runs:
    the decoded program must keep every needle's and carrier's operation sequence
    (``drivers.shima.compare``);
 4. ``knit-station send program.dat --port URL --start`` against one ``knit-sim --tcp`` process
-   (``--fabric`` writes the fabric at the end of each job); the simulated fabric must equal the
-   virtual-bed fabric of ``program.k`` (the fabric the fidelity proof accepted).
+   (``--fabric`` writes the fabric at the end of each job): the machine must report every
+   course of the program knitted (what the demo's job checks) and the simulated fabric must
+   equal the virtual-bed fabric of ``program.k`` (the fabric the fidelity proof accepted).
 
 Fabric equality: the ``.dat`` does not keep the order of operations on different needles
 within a pass, so loop ids may differ; each loop is named by (needle it was formed on, its
@@ -34,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -50,6 +52,7 @@ from planner.knitgraph import read_knitgraph
 from planner.knitout import read_knitout
 from planner.mesh.load import load_mesh
 from planner.profile import MachineProfile
+from simulators.passes import course_count, split_passes
 
 PY = sys.executable
 
@@ -219,12 +222,19 @@ def run_case(case: Case, out: Path, sim: Simulator) -> Outcome:
         res.failures.append("decode: the decoded program lost needle or carrier sequences")
     sim.fabric.unlink(missing_ok=True)
     name = f"{case.model}-{case.factor:g}.dat"
-    rc, sec, _, err = cli(["send", str(out / "program.dat"), "--port", sim.url, "--name", name,
-                           "--start"])
+    rc, sec, stdout, err = cli(["send", str(out / "program.dat"), "--port", sim.url,
+                                "--name", name, "--start"])
     fig["send_rc"], fig["send_s"] = rc, sec
     if rc != 0:
         res.failures.append(f"send: exit {rc}: {_last_line(err)}")
         return res
+    # as the demo's job: the machine reports the job finished after every course of the program
+    knitted = re.search(r"^knitted \S+: (\d+) courses$", stdout, re.M)
+    fig["courses"] = (int(knitted.group(1)) if knitted else None,
+                      course_count(split_passes(program)))
+    if fig["courses"][0] != fig["courses"][1]:
+        res.failures.append(f"send: knitted {fig['courses'][0]} courses, the program has "
+                            f"{fig['courses'][1]} ({_last_line(stdout)})")
     if not sim.fabric.is_file():
         res.failures.append("send: the simulator wrote no fabric")
         return res
@@ -271,13 +281,14 @@ def _fmt(o: Outcome) -> str:
             f"{sch.get('passes', '-'):>6} {sch.get('transfers', '-'):>6} "
             f"{sch.get('max_rack', '-'):>4} {f.get('fidelity', '-'):>11} "
             f"{f.get('dat_rc', '-'):>3} {str(f.get('roundtrip', '-')):>5} "
-            f"{f.get('send_rc', '-'):>3} {str(f.get('fabric_match', '-')):>5}")
+            f"{f.get('send_rc', '-'):>3} {(f.get('courses') or ('-',))[0]:>5} "
+            f"{str(f.get('fabric_match', '-')):>5}")
 
 
 HEAD = (f"{'model':15} {'F':>4} {'P':>7} {'rc':>3} {'sec':>6} {'nodes':>6} {'helix':>7} "
         f"{'<10% a/c/w':>11} {'lvlset':>11} {'slide':>5} {'rmov':>4} {'passes':>6} "
         f"{'xfers':>6} {'rack':>4} {'fidelity':>11} {'dat':>3} {'rtrip':>5} {'snd':>3} "
-        f"{'fab=':>5}")
+        f"{'crs':>5} {'fab=':>5}")
 
 
 def sweep(factors: list[float], names: set[str] | None, workdir: Path,

@@ -29,6 +29,7 @@ def test_plan_encode_send_knit_matches_at_median_edge_length(model, sim, tmp_pat
     assert f["plan_rc"] == f["dat_rc"] == f["decode_rc"] == f["send_rc"] == 0
     assert f["helices"][1] == 0 and f["nodes"] > 0
     assert f["roundtrip"] and f["fabric_match"]
+    assert f["courses"][0] == f["courses"][1] > 0  # knitted to the program's last course
     assert f["sim"] == f["bed"]  # passes, transfers, max |rack|, loops
     assert f["schedule"]["passes"] > 0
 
