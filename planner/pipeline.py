@@ -85,6 +85,8 @@ class PlanParams:
     start: tuple[int, ...]
     end: tuple[int, ...] = ()
     end_vertex: int | None = None
+    end_vertices: tuple[int, ...] = ()  # several end vertices (a glove's fingertips)
+    end_tips: bool = False  # end at every protrusion tip, found by planner.ends
     course_height: float = 4.0  # mm, = P_c
     wale_width: float = 4.0  # mm, = P_w
     constraints: str | None = None  # TOML constraints file
@@ -110,6 +112,15 @@ class PlanParams:
         if self.auto_pair and self.strategy != "s1":
             raise InputError("plan: --auto-pair pairs singular faces for S1; use it with "
                              "--strategy s1 (S2 places them itself)")
+        ends = [name for name, given in (("--end", bool(self.end)),
+                                         ("--end-vertex", self.end_vertex is not None
+                                          or bool(self.end_vertices)),
+                                         ("--end-tips", self.end_tips)) if given]
+        if len(ends) > 1:
+            raise InputError(f"plan: give one way to end the knit, not {' and '.join(ends)}")
+        if self.end_vertex is not None and self.end_vertices:
+            raise InputError("plan: give end vertices as end_vertex (one) or end_vertices "
+                             "(several), not both")
         if self.pair_source not in PAIR_SOURCES:
             raise InputError(f"plan: unknown pair source {self.pair_source!r} (use "
                              f"{' or '.join(PAIR_SOURCES)})")
@@ -127,6 +138,17 @@ class PlanResult:
     graph: Any = None  # the knit graph written (relaxed positions unless params.relax is off)
     check: Any = None  # planner.knitgraph.check.CheckReport when checked
     program: Any = None  # planner.schedule.ScheduleResult (.program) when scheduled
+
+
+def _end_vertices(mesh: Mesh, params: PlanParams) -> list[int] | None:
+    """The end vertices: the protrusion tips (``end_tips``), the given ones, or None (loops)."""
+    if params.end_tips:
+        from planner.ends import protrusion_tips
+
+        return protrusion_tips(mesh, params.start)
+    if params.end_vertices:
+        return [int(v) for v in params.end_vertices]
+    return None if params.end_vertex is None else [int(params.end_vertex)]
 
 
 class _Stages:
@@ -168,7 +190,11 @@ def plan_mesh(mesh_or_path: Mesh | str | Path, params: PlanParams, out_dir: str 
     report.mesh = {"path": source, "vertices": mesh.n_vertices, "faces": mesh.n_faces,
                    "edges": mesh.n_edges, "loops": len(mesh.loops), "scale": params.scale}
     with st.stage("time", "harmonic time function"):
-        h = harmonic_time(mesh, params.start, params.end, params.end_vertex)
+        ends = _end_vertices(mesh, params)
+        h = harmonic_time(mesh, params.start, params.end, ends)
+        if ends is not None:
+            report.extra["end_vertices"] = {"vertices": list(ends),
+                                            "source": "tips" if params.end_tips else "given"}
     with st.stage("guidance", "guidance forms ω_c, ω_w"):
         omega_c, omega_w = guidance_forms(mesh, h)
         weights = energy_weights(mesh)

@@ -6,7 +6,8 @@ Conventions (paper §3.1, planner-math §1):
   ``L = d0ᵀ diag(w) d0`` (raw weights, ``planner.dec.laplacian``) at every vertex that is not
   fixed: ``L_II h_I = −L_IB h_B``.
 * Fixed (Dirichlet) vertices: ``h = 0`` on every vertex of the start loops, ``h = 1`` on every
-  vertex of the end loops, or ``h = 1`` at one end vertex (a cap, e.g. the pole of a hat).
+  vertex of the end loops, or ``h = 1`` at one or more end vertices (a cap, e.g. the pole of a
+  hat; the tips of a glove's fingers, ``planner.ends``).
 * Every other boundary loop is free: the natural (Neumann) condition of ``L`` applies there.
 * With obtuse triangles ``L`` has negative off-diagonal weights and the discrete maximum principle
   can fail slightly, so ``h`` may leave [0, 1] by a small amount; it is not clipped.
@@ -43,11 +44,13 @@ def _check_loops(mesh: Mesh, ids: Sequence[int], what: str) -> list[int]:
 
 
 def harmonic_time(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[int] = (),
-                  end_vertex: int | None = None) -> np.ndarray:
-    """Harmonic ``h`` (V,) with 0 on ``start_loops`` and 1 on ``end_loops`` or at ``end_vertex``.
+                  end_vertex: int | Sequence[int] | None = None) -> np.ndarray:
+    """Harmonic ``h`` (V,) with 0 on ``start_loops`` and 1 on ``end_loops`` or at
+    ``end_vertex`` (one vertex id or several).
 
     Raises ``TimeFunctionError`` for unknown loop ids, a loop used as start and end, no start, no
-    end, both an end loop and an end vertex, an end vertex out of range or on a start loop.
+    end, both an end loop and an end vertex, an end vertex out of range, given twice or on a
+    start loop.
     """
     start = _check_loops(mesh, start_loops, "start")
     end = _check_loops(mesh, end_loops, "end")
@@ -58,22 +61,30 @@ def harmonic_time(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[in
     if both:
         raise TimeFunctionError(f"loop {both[0]} is both a start and an end loop: h cannot be 0 "
                                 "and 1 on the same loop; choose different loops")
+    if isinstance(end_vertex, Sequence) and not isinstance(end_vertex, str):
+        vertices = list(end_vertex)
+        if not vertices:
+            end_vertex = None
+    else:
+        vertices = [] if end_vertex is None else [end_vertex]
     if end and end_vertex is not None:
         raise TimeFunctionError("give either end loops or an end vertex, not both")
     if not end and end_vertex is None:
-        raise TimeFunctionError("no end given: choose end loops (--end LOOP) or, for a cap with "
-                                "one opening, the vertex where knitting ends (--end-vertex V)")
+        raise TimeFunctionError("no end given: choose end loops (--end LOOP) or, for a mesh with "
+                                "one opening, the vertex or vertices where knitting ends "
+                                "(--end-vertex V[,V...], or --end-tips to find them)")
     h_fixed = np.full(mesh.n_vertices, np.nan)
     for i in start:
         h_fixed[mesh.loops[i].vertices] = 0.0
-    if end_vertex is not None:
-        v = end_vertex
+    for v in vertices:
         if not isinstance(v, int | np.integer) or not 0 <= int(v) < mesh.n_vertices:
             raise TimeFunctionError(f"end vertex {v!r} does not exist: vertex ids are "
                                     f"0..{mesh.n_vertices - 1}")
         if h_fixed[int(v)] == 0.0:
             raise TimeFunctionError(f"end vertex {int(v)} lies on a start loop; choose a vertex "
                                     "away from where knitting begins")
+        if h_fixed[int(v)] == 1.0:
+            raise TimeFunctionError(f"end vertex {int(v)} is given twice")
         h_fixed[int(v)] = 1.0
     for i in end:
         h_fixed[mesh.loops[i].vertices] = 1.0

@@ -1,6 +1,6 @@
-"""``knit-station plan MESH --start L --end L|--end-vertex V --course-height MM --wale-width MM
-[--strategy s1 --auto-pair] --out DIR``: plan a mesh into stripe forms, a knit graph and a
-knitout program.
+"""``knit-station plan MESH --start L --end L|--end-vertex V[,V]|--end-tips --course-height MM
+--wale-width MM [--strategy s1 --auto-pair] --out DIR``: plan a mesh into stripe forms, a knit
+graph and a knitout program.
 
 Writes ``DIR/forms.npz``, ``DIR/report.json``, ``DIR/stripes.obj`` (+ ``.mtl`` and texture),
 ``DIR/stripes.png`` and, when traced and scheduled, ``DIR/knitgraph.txt``, ``knitgraph.png`` and
@@ -44,6 +44,28 @@ def positive(text: str) -> float:
     return v
 
 
+def vertex_list(text: str) -> tuple[int, ...]:
+    """``"12"`` → ``(12,)``, ``"12,40"`` → ``(12, 40)``."""
+    try:
+        ids = tuple(int(t) for t in text.split(",") if t.strip() != "")
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a vertex id or a comma-separated list of them (e.g. 12,40)"
+        ) from None
+    if not ids or any(i < 0 for i in ids):
+        raise argparse.ArgumentTypeError(f"{text!r}: vertex ids are whole numbers ≥ 0")
+    return ids
+
+
+def end_vertex_params(args: argparse.Namespace) -> dict:
+    """PlanParams keywords for ``--end-vertex`` / ``--end-tips`` (one vertex stays end_vertex,
+    as job records and report.json have always held it)."""
+    vs = getattr(args, "end_vertex", None) or ()
+    return {"end_vertex": vs[0] if len(vs) == 1 else None,
+            "end_vertices": tuple(vs) if len(vs) > 1 else (),
+            "end_tips": bool(getattr(args, "end_tips", False))}
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("mesh", metavar="MESH", help="OBJ, PLY, STL or OFF file (millimetres)")
     parser.add_argument("--start", type=loop_list, required=True, metavar="LOOP[,LOOP]",
@@ -51,8 +73,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     end = parser.add_mutually_exclusive_group(required=True)
     end.add_argument("--end", type=loop_list, metavar="LOOP[,LOOP]",
                      help="boundary loop(s) where knitting ends (time 1)")
-    end.add_argument("--end-vertex", type=int, metavar="V",
-                     help="the vertex where knitting ends, for a cap with one opening")
+    end.add_argument("--end-vertex", type=vertex_list, metavar="V[,V]",
+                     help="the vertex (or vertices, e.g. fingertips) where knitting ends, for "
+                          "a mesh with one opening")
+    end.add_argument("--end-tips", action="store_true",
+                     help="end at every protrusion tip, found from the start loop "
+                          "(planner.ends; the vertices go to report.json extra.end_vertices)")
     parser.add_argument("--course-height", type=positive, required=True, metavar="MM",
                         help="row spacing of the knit graph (course period P_c); each row is "
                              "knit as 2 machine courses, so one machine course is P_c/2 "
@@ -84,7 +110,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    params = PlanParams(start=args.start, end=args.end or (), end_vertex=args.end_vertex,
+    params = PlanParams(start=args.start, end=args.end or (), **end_vertex_params(args),
                         course_height=args.course_height, wale_width=args.wale_width,
                         constraints=args.constraints, scale=args.scale, strategy=args.strategy,
                         auto_pair=args.auto_pair, pair_source=args.pair_source,

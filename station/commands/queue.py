@@ -16,7 +16,7 @@ from dataclasses import asdict
 
 from planner.pipeline import PAIR_SOURCES, STRATEGIES, PlanParams
 from station import exit_codes
-from station.commands.plan import loop_list, positive
+from station.commands.plan import end_vertex_params, loop_list, positive, vertex_list
 from station.config import add_config_arguments, config_from_args
 from station.jobs import Job
 from station.queue import JobQueue
@@ -33,7 +33,10 @@ def add_plan_arguments(p: argparse.ArgumentParser) -> None:
     end = p.add_mutually_exclusive_group()
     end.add_argument("--end", type=loop_list, metavar="LOOP[,LOOP]",
                      help="boundary loop id(s) where knitting ends (default 1)")
-    end.add_argument("--end-vertex", type=int, metavar="V", help="end at one vertex (a cap)")
+    end.add_argument("--end-vertex", type=vertex_list, metavar="V[,V]",
+                     help="end at one vertex (a cap) or several (fingertips)")
+    end.add_argument("--end-tips", action="store_true",
+                     help="end at every protrusion tip (as knit-station plan --end-tips)")
     p.add_argument("--course-height", type=positive, default=4.0, metavar="MM",
                    help="course height in mm (default 4)")
     p.add_argument("--wale-width", type=positive, default=4.0, metavar="MM",
@@ -51,8 +54,9 @@ def add_plan_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def params_from_args(args: argparse.Namespace) -> PlanParams:
-    end = args.end if args.end is not None else (() if args.end_vertex is not None else (1,))
-    return PlanParams(start=args.start, end=end, end_vertex=args.end_vertex,
+    vertex_end = args.end_vertex is not None or args.end_tips
+    end = args.end if args.end is not None else (() if vertex_end else (1,))
+    return PlanParams(start=args.start, end=end, **end_vertex_params(args),
                       course_height=args.course_height, wale_width=args.wale_width,
                       scale=args.scale, constraints=args.constraints, strategy=args.strategy,
                       auto_pair=args.auto_pair, pair_source=args.pair_source)

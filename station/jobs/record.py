@@ -31,7 +31,7 @@ def params_from_dict(data: dict) -> PlanParams:
         raise InputError(f"plan parameters: unknown key(s) {', '.join(sorted(unknown))} "
                          f"(known: {', '.join(sorted(known))})")
     d = dict(data)
-    for key in ("start", "end"):
+    for key in ("start", "end", "end_vertices"):
         if key in d:
             d[key] = tuple(int(v) for v in d[key])
     d.setdefault("start", (0,))
