@@ -5,16 +5,20 @@ Prints, per model: V, F, strategy, integer count (course form, as the paper coun
 seconds (Knöppel start + wale refinement + fixed-integer solves + the helix loop, tracing
 included; the median of ``--repeat`` runs), S2
 iterations, helices before/after, share of knit graph edges within 10 % of their target (all,
-course, wale; 3-D chords as the issue defines it), the same share with lengths measured along
+course, wale; 3-D chords), the same share with lengths measured along
 the surface (``srf``: all, course, wale; ``TraceResult.surface_lengths``), the same share of
 3-D chords after the relaxed embedding (``rlx``: all, course, wale; ``planner.trace.relax``,
-what ``plan`` writes; never below the raw share, see its acceptance), the relaxed course share
+what ``plan`` writes; its acceptance keeps the share with course edges measured along the
+surface from falling, so the chord share can drop a little, e.g. on the 6-sided curved
+cylinder), the relaxed course share
 measured along the surface (``rsc``: for a relaxed node the arc difference along its row is
 exact, while chords on the 6-sided curved-cylinder tube cut corners), the largest slide along
 a row (``slide``, in P) and the relaxation's seconds, nodes,
 objective and lower bound, and the knittability
 verdict. Periods are a fixed multiple of the median edge length (printed), so the number of
-stitches follows the mesh resolution. Run: ``.venv/bin/python benchmarks/knitgraph.py``.
+stitches follows the mesh resolution. Meshes with one opening end at every protrusion tip
+(``planner.ends``; ``--single-end``: at the one vertex farthest from the opening).
+Run: ``.venv/bin/python -m benchmarks.knitgraph [--factor F]``.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from scipy.sparse.csgraph import dijkstra
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from planner.ends import protrusion_tips  # noqa: E402
 from planner.guidance import guidance_forms  # noqa: E402
 from planner.knitgraph.stats import edge_stats  # noqa: E402
 from planner.mesh.load import load_mesh  # noqa: E402
@@ -56,8 +61,10 @@ MODELS = [
 ]
 
 
-def _ends(mesh, how):
-    """(start loops, end loops, end vertex)."""
+def _ends(mesh, how, tips: bool = True):
+    """(start loops, end loops, end vertices or None). A mesh with one opening ends at every
+    protrusion tip (``planner.ends``, as ``plan --end-tips``); ``tips=False`` keeps the single
+    vertex farthest along the surface (the first session's choice)."""
     loops = mesh.loops
     if how == "loops":  # start on the longer loop (the hemisphere band starts at the equator)
         order = sorted(loops, key=lambda lp: -lp.length)
@@ -65,15 +72,18 @@ def _ends(mesh, how):
     if how == "cactus":  # trunk bottom (lowest loop) starts, the two arm tips end
         order = sorted(loops, key=lambda lp: lp.centroid[np.argmax(np.ptp(mesh.vertices, 0))])
         return [order[0].id], [lp.id for lp in order[1:]], None
-    start = loops[0]  # one opening: knit from it to the vertex farthest along the surface
+    start = loops[0]
+    if tips:
+        return [start.id], [], protrusion_tips(mesh, [start.id])
     i, j = mesh.edges.T
     g = sp.csr_matrix((np.linalg.norm(mesh.vertices[j] - mesh.vertices[i], axis=1), (i, j)),
                       shape=(mesh.n_vertices,) * 2)
     dist = dijkstra(g, directed=False, indices=start.vertices, min_only=True)
-    return [start.id], [], int(np.argmax(dist))
+    return [start.id], [], [int(np.argmax(dist))]
 
 
-def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int = 1) -> None:
+def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int = 1,
+        tips: bool = True) -> None:
     head = (f"{'model':16} {'strat':5} {'V':>5} {'F':>5} {'ints':>6} {'sec':>6} {'it':>3} "
             f"{'hel0':>4} {'hel':>4} {'<10%':>6} {'crs':>6} {'wal':>6} {'srf':>6} {'crs':>6} "
             f"{'wal':>6} {'rlx':>6} {'crs':>6} {'wal':>6} {'rsc':>6} {'slide':>5} {'rsec':>5} "
@@ -84,7 +94,7 @@ def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int 
         if names and name not in names:
             continue
         mesh = load_mesh(SHARED / rel)
-        start, end, vtx = _ends(mesh, how)
+        start, end, vtx = _ends(mesh, how, tips)
         h = harmonic_time(mesh, start, end, vtx)
         oc, ow = guidance_forms(mesh, h)
         lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
@@ -117,14 +127,17 @@ def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--factor", type=float, default=2.0,
-                    help="period as a multiple of the median edge length (default 2)")
+    ap.add_argument("--factor", type=float, default=1.0,
+                    help="period as a multiple of the median edge length (default 1)")
+    ap.add_argument("--single-end", action="store_true",
+                    help="one-opening meshes end at the farthest vertex, not at every tip")
     ap.add_argument("--only", nargs="*", help="model names to run")
     ap.add_argument("--max-iterations", type=int, default=15)
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs per model; sec is their median (default 1)")
     args = ap.parse_args()
-    run(args.factor, set(args.only) if args.only else None, args.max_iterations, args.repeat)
+    run(args.factor, set(args.only) if args.only else None, args.max_iterations, args.repeat,
+        not args.single_end)
 
 
 if __name__ == "__main__":

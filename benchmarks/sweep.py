@@ -65,7 +65,7 @@ class Case:
     period: float  # mm, course height = wale width
     start: tuple[int, ...]
     end: tuple[int, ...]
-    end_vertex: int | None
+    end_vertex: list[int] | None
 
     def plan_argv(self, out: Path, relax: bool = True) -> list[str]:
         argv = ["plan", str(self.mesh), "--strategy", "s2",
@@ -73,7 +73,7 @@ class Case:
                 "--course-height", repr(self.period), "--wale-width", repr(self.period),
                 "--no-render", "--out", str(out)]
         argv += (["--end", ",".join(map(str, self.end))] if self.end
-                 else ["--end-vertex", str(self.end_vertex)])
+                 else ["--end-vertex", ",".join(str(v) for v in self.end_vertex)])
         return argv + ([] if relax else ["--no-relax"])
 
 
