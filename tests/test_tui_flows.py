@@ -302,3 +302,28 @@ async def test_machine_panel_shows_the_job_planned_ahead(tmp_path):
         assert "next     planning job 2 sock: trace 50%" in text_of(panel)
         panel.show(Snapshot(worker_pid=None, status=status), "sim")  # a stale status
         assert "planning job" not in text_of(panel)
+
+
+async def test_add_job_dialog_takes_several_end_vertices_or_tips(tmp_path, mesh):
+    app = make_app(tmp_path)
+    results = []
+    async with app.run_test(size=SIZE) as pilot:
+        for text, want in (("12,40", {"end_vertices": (12, 40), "end_vertex": None}),
+                           ("tips", {"end_tips": True, "end_vertex": None}),
+                           ("7", {"end_vertex": 7, "end_vertices": ()})):
+            app.push_screen(AddJobDialog(mesh), callback=results.append)
+            await pilot.pause()
+            dialog = app.screen
+            dialog.query_one("#end-vertex", Input).value = text
+            await pilot.click("#add")
+            await pilot.pause()
+            params = results[-1]["params"]
+            assert params.end == ()
+            for key, value in want.items():
+                assert getattr(params, key) == value
+        app.push_screen(AddJobDialog(mesh))
+        await pilot.pause()
+        dialog = app.screen
+        dialog.query_one("#end-vertex", Input).value = "3,x"
+        await pilot.pause()
+        assert "must be vertex indices" in text_of(dialog.query_one("#end-vertex-error", Label))

@@ -136,9 +136,9 @@ class AddJobDialog(ModalScreen[dict | None]):
                              check=ids("start loops"), placeholder="loop ids, e.g. 0 or 0,2")
             yield ParamField("End loops", ",".join(map(str, d.end)), field_id="end",
                              check=ids("end loops", True), placeholder="loop ids, e.g. 1")
-            yield ParamField("End vertex", "" if d.end_vertex is None else str(d.end_vertex),
-                             field_id="end-vertex", check=self._vertex,
-                             placeholder="instead of end loops (a cap)")
+            yield ParamField("End vertices", self._vertex_text(d), field_id="end-vertex",
+                             check=self._vertices,
+                             placeholder="instead of end loops: 12, or 12,40, or tips")
             yield ParamField("Course height (mm)", f"{d.course_height:g}", field_id="course",
                              check=lambda t: positive_number(t, "Course height (mm)"))
             yield ParamField("Wale width (mm)", f"{d.wale_width:g}", field_id="wale",
@@ -161,9 +161,26 @@ class AddJobDialog(ModalScreen[dict | None]):
                 yield Button("Add", id="add", variant="primary")
 
     @staticmethod
-    def _vertex(text: str) -> None:
-        if text and not text.isdigit():
-            raise InputError(f"end vertex: {text!r} must be a vertex index, 0 or more")
+    def _vertex_text(d: PlanParams) -> str:
+        if d.end_tips:
+            return "tips"
+        vs = d.end_vertices or (() if d.end_vertex is None else (d.end_vertex,))
+        return ",".join(map(str, vs))
+
+    @staticmethod
+    def _vertices(text: str) -> dict:
+        """PlanParams keywords for the field: ``12``, ``12,40`` or ``tips`` (every protrusion
+        tip, ``planner.ends``); empty for end loops."""
+        t = text.strip().lower()
+        if t == "tips":
+            return {"end_tips": True}
+        parts = [p.strip() for p in t.split(",") if p.strip()]
+        if not all(p.isdigit() for p in parts):
+            raise InputError(f"end vertices: {text!r} must be vertex indices (e.g. 12 or "
+                             "12,40) or 'tips'")
+        vs = tuple(int(p) for p in parts)
+        return {"end_vertex": vs[0] if len(vs) == 1 else None,
+                "end_vertices": vs if len(vs) > 1 else ()}
 
     def _value(self, wid: str) -> str:
         return self.query_one(f"#{wid}", Input).value.strip()
@@ -178,7 +195,7 @@ class AddJobDialog(ModalScreen[dict | None]):
             params = PlanParams(start=loop_ids(self._value("start"), "start loops"),
                                 end=() if vertex else loop_ids(self._value("end"), "end loops",
                                                                allow_empty=True),
-                                end_vertex=int(vertex) if vertex else None,
+                                **self._vertices(vertex),
                                 course_height=float(self._value("course")),
                                 wale_width=float(self._value("wale")),
                                 strategy=str(self.query_one("#strategy", Select).value),
