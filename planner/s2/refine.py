@@ -247,3 +247,86 @@ def _delta(green: _Green, lam: np.ndarray, a: int, b: int, s: int, P: float) -> 
     if a >= 0 and b >= 0:
         d -= 2 * q * green.col(a)[row[b]]
     return d
+
+
+def spread_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, *, reach: int = REACH,
+                   max_rings: int = 12) -> int:
+    """Split every movable face index of size ≥ 2 into single units on distinct faces.
+
+    A face holding k ≥ 2 wale decreases is ``|k|`` wales ending at one point; where the
+    period is small against the faces (a few stripes per triangle) the singular interpolant of
+    such a face bends wales back across the rows around it, and the tracer's decrease links
+    then run downwards: a helix with no course singular ends, which no course move removes
+    (measured on the sock at P = ¼ of the median edge: −4 and −3 faces in the toe, two such
+    helices left). Each step moves one unit ``sign(k_a)`` from the face a of largest ``|k|``
+    to the free face (index 0, ``movable``) of lowest exact energy change (the module's ΔE,
+    which may be positive: the split is required, not optional) among the free faces within
+    ``reach`` rings of the nearest ring that has one (up to ``max_rings``: where every face
+    near a tip already holds a unit, the decreases spread further down), until every index is
+    ±1 or no free face is in reach. Any face of the form may shed units (even one the caller
+    keeps from receiving any, e.g. a face singular in the other form); only ``movable``
+    faces receive them. ``refine_indices`` never merges units again (its
+    targets hold 0 or the opposite sign). Changes ``mover`` in place (σ and energy re-solved
+    once at the end); returns the number of units moved."""
+    form = mover.c
+    P = form.P
+    movable = np.asarray(movable, dtype=bool) & (form.col_of_face >= 0)
+    source = form.col_of_face >= 0
+    kf = form.faces(mover.k)
+    if not (source & (np.abs(kf) >= 2)).any():
+        return 0
+    adj = nbr.tocsr().astype(bool)
+    green = _Green(form)
+    fac = form.factor
+    lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
+    moved = 0
+    while True:
+        big = np.nonzero(source & (np.abs(kf) >= 2))[0]
+        if not len(big):
+            break
+        a = int(big[np.argmax(np.abs(kf[big]))])
+        s = int(np.sign(kf[a]))
+        tg = _free_near(adj, a, movable & (kf == 0), reach, max_rings)
+        if not len(tg):
+            source[a] = False  # nowhere to go: leave it (the caller sees it in k)
+            continue
+        d = [_delta(green, lam, a, int(b), s, P) for b in tg]
+        b = int(tg[int(np.argmin(d))])
+        lam += s * P * (green.col(b) - green.col(a))
+        kf[a] -= s
+        kf[b] += s
+        moved += 1
+        green.forget({int(f) for f in np.nonzero(source & (np.abs(kf) >= 2))[0]})
+    has = form.col_of_face >= 0
+    k = mover.k.copy()
+    k[form.col_of_face[has]] = kf[has]
+    sigma, e, _ = form.solve(k)
+    mover.k, mover.sigma, mover.energy = k, sigma, e
+    mover.gz = (form.w * (sigma - form.omega)) @ mover.Z
+    return moved
+
+
+def _free_near(adj: sp.csr_matrix, a: int, free: np.ndarray, reach: int, max_rings: int
+               ) -> np.ndarray:
+    """The ``free`` faces within ``reach`` rings of the first ring round face a that holds
+    one (breadth-first over ``adj``), empty if none lies within ``max_rings`` rings."""
+    seen = np.zeros(adj.shape[0], dtype=bool)
+    seen[a] = True
+    frontier = np.array([a])
+    found: list[np.ndarray] = []
+    first = -1
+    for ring in range(1, max_rings + 1):
+        nxt = np.unique(adj[frontier].indices)
+        nxt = nxt[~seen[nxt]]
+        if not len(nxt):
+            break
+        seen[nxt] = True
+        frontier = nxt
+        hit = nxt[free[nxt]]
+        if len(hit) and first < 0:
+            first = ring
+        if first >= 0:
+            found.append(hit)
+            if ring - first + 1 >= reach:
+                break
+    return np.concatenate(found) if found else np.zeros(0, dtype=np.int64)

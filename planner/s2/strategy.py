@@ -88,7 +88,7 @@ from planner.s2.bands import BandLog, arc_height, balance_bands, band_cycles
 from planner.s2.bound import multiscale_bound
 from planner.s2.cycles import HelixCycle, face_time, helix_cycle
 from planner.s2.knoppel import phase_course, phase_wale, stripe_form
-from planner.s2.refine import RefineLog, face_neighbours, refine_indices
+from planner.s2.refine import RefineLog, face_neighbours, refine_indices, spread_indices
 from planner.s2.restore import RestoreLog, restore_pairs
 from planner.solve import ConstrainedLeastSquares, solve_form
 from planner.solve.relaxed import fixed_rows
@@ -284,6 +284,13 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         has = course.col_of_face >= 0
         kc[course.col_of_face[has]] = start[has]
     kw = wale.optimise_rest(mesh, kw)
+    # single-unit wale indices first (``refine.spread_indices``): a face of |k_w| ≥ 2 bends
+    # wales back across the rows and makes helices no course move can remove
+    sigma_w, obj_w, _ = wale.solve(kw)
+    wmover = _Mover(wale, kw, sigma_w, obj_w)
+    spread = spread_indices(wmover, (wale.col_of_face >= 0) & (course.faces(kc) == 0),
+                            face_neighbours(mesh))
+    kw = wale.optimise_rest(mesh, wmover.k) if spread else kw
     kw_raw, refine_log = kw, None
     if refine_rounds:
         sigma_w, obj_w, _ = wale.solve(kw)
