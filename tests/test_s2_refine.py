@@ -9,7 +9,7 @@ from planner.constraints import ConstraintSet, compile_system
 from planner.dec import energy_weights
 from planner.guidance import guidance_forms
 from planner.mesh.generate import cylinder
-from planner.s2.refine import _delta, _Green, face_neighbours, refine_indices
+from planner.s2.refine import _delta, _Green, face_neighbours, refine_indices, spread_indices
 from planner.s2.strategy import _Form, _Mover, _with_free_faces
 from planner.timefunction import harmonic_time
 
@@ -164,3 +164,33 @@ def test_a_double_index_splits_to_cancel_two_single_ones(tube):
     log = refine_indices(mover, np.ones(tube.n_faces, dtype=bool), nb, rounds=4,
                          creations=False)
     assert log.cancellations == 2 and not form.faces(mover.k).any()
+
+
+def test_spreading_leaves_single_units_on_distinct_free_faces(tube):
+    nb = face_neighbours(tube)
+    a, b = 200, 260
+    dist = _ring_distance(nb, a)
+    ring1 = [int(f) for f in np.nonzero(dist == 1)[0]]
+    # a −3 whose first ring is full (two single −1 and a face that may not receive): its
+    # units must go further out, never onto a face the caller keeps
+    start = {a: -3, b: 3, ring1[0]: -1, ring1[1]: -1}
+    form, mover = _wale_mover(tube, start)
+    before = form.faces(mover.k)
+    movable = np.ones(tube.n_faces, dtype=bool)
+    movable[ring1[2]] = False
+    keep = np.nonzero(~movable)[0]
+    moved = spread_indices(mover, movable, nb)
+    kf = form.faces(mover.k)
+    assert moved == 4  # two units off the −3, two off the +3
+    assert np.abs(kf).max() == 1 and kf.sum() == before.sum()
+    assert (kf == -1).sum() == 5 and (kf == 1).sum() == 3
+    assert kf[ring1[0]] == kf[ring1[1]] == -1 and not kf[keep].any()
+    assert kf[a] == -1 and kf[b] == 1
+    news = np.nonzero((kf != 0) & (before == 0))[0]
+    assert all(dist[f] >= 2 for f in news if kf[f] < 0)  # ring 1 had no free face left
+    # the mover holds the exact solve of its new integers
+    exact, e, _ = form.solve(mover.k)
+    assert np.allclose(mover.sigma, exact, atol=1e-8) and mover.energy == pytest.approx(e)
+    # nothing to spread: nothing changes
+    again = mover.k.copy()
+    assert spread_indices(mover, movable, nb) == 0 and np.array_equal(mover.k, again)

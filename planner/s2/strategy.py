@@ -284,14 +284,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         has = course.col_of_face >= 0
         kc[course.col_of_face[has]] = start[has]
     kw = wale.optimise_rest(mesh, kw)
-    # single-unit wale indices first (``refine.spread_indices``): a face of |k_w| ≥ 2 bends
-    # wales back across the rows and makes helices no course move can remove
-    sigma_w, obj_w, _ = wale.solve(kw)
-    wmover = _Mover(wale, kw, sigma_w, obj_w)
-    spread = spread_indices(wmover, (wale.col_of_face >= 0) & (course.faces(kc) == 0),
-                            face_neighbours(mesh))
-    kw = wale.optimise_rest(mesh, wmover.k) if spread else kw
-    kw_raw, refine_log = kw, None
+    kw_raw, refine_log, spread = kw, None, None
     if refine_rounds:
         sigma_w, obj_w, _ = wale.solve(kw)
         wmover = _Mover(wale, kw, sigma_w, obj_w)
@@ -350,8 +343,8 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                  f"iteration {it}: {len(rep.helices)} helices, {tr.graph.n} nodes")
         if not rep.helices or it == max_iterations:
             break
-        if refine_log is not None and any(not h.birth_faces or not h.death_faces
-                                          for h in rep.helices):
+        endless = any(not h.birth_faces or not h.death_faces for h in rep.helices)
+        if endless and refine_log is not None:
             # a helix with no course singular ends comes from the wales, which no course move
             # changes: undo the wale refinement (back to the Knöppel placement) and re-trace
             kw, refine_log = kw_raw, None
@@ -359,6 +352,20 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             kw_faces = wale.faces(kw)
             entry.actions.append("a helix has no course singular ends: wale refinement undone")
             continue
+        if endless and spread is None:
+            # still one (or the refinement was off): the Knöppel wales hold faces of |k_w| ≥ 2
+            # where P is small against the faces, whose interpolant bends wales back across
+            # the rows; split them into single units (``refine.spread_indices``), re-trace
+            wmover = _Mover(wale, kw, sigma_w, obj_w)
+            spread = spread_indices(wmover, (wale.col_of_face >= 0) & (course.faces(kc) == 0),
+                                    face_neighbours(mesh))
+            if spread:
+                kw = wale.optimise_rest(mesh, wmover.k)
+                sigma_w, obj_w, res_w = wale.solve(kw)
+                kw_faces = wale.faces(kw)
+                entry.actions.append(f"a helix has no course singular ends: {spread} wale "
+                                     f"index units split off faces of |k_w| ≥ 2")
+                continue
         start_k, n_cycles = kc.copy(), len(cycles)
         stalled = it >= CANCEL_AFTER + STALL and entry.helices >= log[-1 - STALL].helices
         # many helices need cancellations early to be gone within max_iterations
@@ -375,8 +382,14 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                      ] if force else []
             for h in rep.helices:
                 if not h.birth_faces or not h.death_faces:
-                    notes.append(f"helix through rows {h.rows[:4]}: no singular ends, "
-                                 "left as is")
+                    if stalled:
+                        # it keeps coming back: the wale turns round near course short rows,
+                        # so cancel the course pair nearest its wale path (rows re-route)
+                        notes += _cancel_nearest(mover, tr.node_faces[
+                            np.array(h.wale_path, dtype=np.int64).ravel()], centroid)
+                    else:
+                        notes.append(f"helix through rows {h.rows[:4]}: no singular ends, "
+                                     "left as is")
                     continue
                 cyc = helix_cycle(mesh, time, h.birth_faces[0], h.death_faces[0])
                 if course.faces(mover.k)[[cyc.birth, cyc.death]].tolist().count(0):
@@ -584,6 +597,29 @@ def _cancel_cluster(mover: _Mover, ends: tuple[int, int], centroid: np.ndarray,
         mover.apply(change, pick[3])
         notes.append(f"{pick[0]} (energy {pick[3]:.6g})")
     return notes
+
+
+def _cancel_nearest(mover: _Mover, faces: np.ndarray, centroid: np.ndarray) -> list[str]:
+    """Cancel the course index nearest ``faces`` (a helix's wale path) with the opposite
+    index nearest to it: the fallback for a stalled helix with no course singular ends."""
+    form = mover.c
+    kf = form.faces(mover.k)
+    free = form.col_of_face >= 0
+    sing = np.nonzero(free & (kf != 0))[0]
+    if not len(sing) or not len(faces):
+        return ["helix with no singular ends: no course index left to cancel near it"]
+    d = np.linalg.norm(centroid[sing][:, None] - centroid[faces][None, :], axis=2).min(axis=1)
+    a = int(sing[np.argmin(d)])
+    s = int(np.sign(kf[a]))
+    opp = _nearest(np.nonzero(free & (kf * s < 0))[0], centroid, a, 1)
+    if not len(opp):
+        return [f"helix with no singular ends: no index opposite to face {a}"]
+    b = int(opp[0])
+    change = {a: int(kf[a]) - s, b: int(kf[b]) + s}
+    pick = mover.best([(f"stalled, no singular ends: cancel the pair at faces {a}, {b}",
+                        change)], [])
+    mover.apply(change, pick[3])
+    return [f"{pick[0]} (energy {pick[3]:.6g})"]
 
 
 def _closest(faces: np.ndarray, hf: np.ndarray, level: float) -> np.ndarray:
