@@ -1,5 +1,5 @@
-"""Small knit graphs built in code: tubes, tapers, heels, splits, merges and a helix (for tests and
-benchmarks).
+"""Small knit graphs built in code: tubes, tapers, heels, splits, merges, short rows across
+tubes and a helix (for tests and benchmarks).
 
 Conventions as in ``planner.knitgraph.graph``: rows run in ``row_out`` order, wale links go up
 (earlier to later), and in each col pair slot 0 is the node earlier along its row. Positions are
@@ -216,6 +216,64 @@ def merge(around: int, branch: int, trunk: int) -> KnitGraph:
         row = gm.row(2 * k, float(branch + y), closed=True)
         gm.connect(below, row)
         below = row
+    return gm.graph()
+
+
+def bridge(around: int, trunk: int, branch: int, short: int) -> KnitGraph:
+    """A split (``split(around, trunk, 1)``) whose two branch tubes are joined by a short row
+    across the crotch: ``short`` nodes over the end of the left branch's row, then ``short``
+    over the start of the right branch's (the two meet at the crotch), after which each
+    branch goes on in the round for ``branch`` rows."""
+    k = around // 2
+    if around % 2 or around < 4 or not 1 <= short < k:
+        raise ValueError("bridge: around must be even (at least 4) and 1 <= short < around / 2")
+    gm = GraphMaker()
+    prev: list[int] = []
+    for y in range(trunk):
+        row = gm.row(around, float(y), closed=True)
+        if prev:
+            gm.connect(prev, row)
+        prev = row
+    halves = []
+    for off in (-(k // 2), k - k // 2):
+        row = gm.row(k, float(trunk), closed=True)
+        gm.connect([prev[(i + off) % around] for i in range(k)], row)
+        halves.append(row)
+    left, right = halves
+    under = left[k - short:] + right[:short]
+    row = gm.row(2 * short, float(trunk + 1), closed=False, width=around)
+    gm.connect(under, row)
+    tops = [left[:k - short] + row[:short], row[short:] + right[short:]]
+    for below in tops:
+        for y in range(branch):
+            nxt = gm.row(k, float(trunk + 2 + y), closed=True)
+            gm.connect(below, nxt)
+            below = nxt
+    return gm.graph()
+
+
+def lone_start(around: int, rows: int, short: int) -> KnitGraph:
+    """A tube (``rows`` rows of ``around``) with a short row of ``short`` nodes on it whose
+    middle node is knit not on the tube but on a node cast on by itself (a one-node row
+    without wale parents: a wale the planner starts below the short row); a closed row
+    follows."""
+    if not 3 <= short <= around:
+        raise ValueError("lone_start: 3 <= short <= around")
+    gm = GraphMaker()
+    below: list[int] = []
+    for y in range(rows):
+        row = gm.row(around, float(y), closed=True)
+        if below:
+            gm.connect(below, row)
+        below = row
+    lone = gm.row(1, float(rows - 1), closed=False, phase=short / 2, width=around)[0]
+    sr = gm.row(short, float(rows), closed=False, width=around)
+    mid = short // 2
+    # the short row's nodes over the tube's first short - 1 loops, the lone node in between
+    under = below[:mid] + [lone] + below[mid:short - 1]
+    gm.connect(under, sr)
+    last = gm.row(around + 1, float(rows + 1), closed=True)
+    gm.connect(sr + below[short - 1:], last)
     return gm.graph()
 
 

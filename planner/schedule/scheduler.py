@@ -213,10 +213,8 @@ class _Scheduler:
                     if rest:
                         remainders.append(rest)
             else:
-                if len(cids) != 1:
-                    raise ScheduleError(f"{where}: a short row whose loops come from "
-                                        f"{len(cids)} separate tubes; it must sit on one tube")
-                post, arc = self._open_post(self.cycles[cids[0]], consumed, nodes, ptoks, where)
+                post, arc = self._open_post([self.cycles[cid] for cid in cids], consumed,
+                                            nodes, ptoks, where)
             for cid in cids:
                 self._drop_cycle(cid)
         targets = self._layout_and_move(r, post, remainders, ptoks, where)
@@ -256,30 +254,57 @@ class _Scheduler:
             votes += 1 if d <= m // 2 else -1
         return nodes if votes >= 0 else nodes[::-1]
 
-    def _open_post(self, cyc: list[int], consumed: set[int], nodes: list[int],
+    def _open_post(self, cycs: list[list[int]], consumed: set[int], nodes: list[int],
                    ptoks: dict[int, list[int]], where: str
                    ) -> tuple[list[tuple[str, int]], list[int]]:
-        """The tube's cycle with the short row's nodes in place of their parents' loops, and
-        the slots of the row. The parent loops are usually one stretch of the tube; at a split
-        the planner may run a short row across the crotch, over several stretches (the yarn
-        then floats from one stretch to the next). The walk round the tube starts where the row's
-        order agrees best with its parents' order; wales that still cross are kept (the
-        transfers move the loops past each other)."""
-        m = len(cyc)
-        inside = [t in consumed for t in cyc]
-        starts = [i for i in range(m) if inside[i] and not inside[i - 1]] or list(range(m))
-        held = [v for v in nodes if ptoks[v]]
-        best: tuple[int, int, bool] | None = None  # (inversions, s0, forward)
-        for s0 in starts:  # the walk starts at the stretch the row starts (or ends) on
-            pos = {cyc[(s0 + i) % m]: i for i in range(m)}
-            first = [pos[ptoks[v][0]] for v in held]
-            for fwd in (True, False):
-                seq = first if fwd else first[::-1]
-                inv = sum(1 for x, y in zip(seq, seq[1:], strict=False) if y < x)
-                if best is None or inv < best[0]:
-                    best = (inv, s0, fwd)
+        """The cycle the short row leaves: its tube's cycle with the row's nodes in place of
+        their parents' loops, and the slots of the row.
+
+        The parent loops are usually one stretch of one tube; at a split the planner may run a
+        short row across the crotch, over several stretches (the yarn then floats from one
+        stretch to the next). A cycle the row takes whole (a lone node the planner started a
+        wale at, cast on by itself) has no place of its own: its loops join the row where the
+        row reaches them, like cast-on nodes. A row that takes part of two tubes joins them:
+        the tubes are walked one after the other, each cut where the row enters or leaves it,
+        so the rows' stretches meet and the row's cycle is the two tubes merged there. The walk
+        starts where the row's order agrees best with its parents' order (fewest inversions,
+        then fewest stretches); wales that still cross are kept (the transfers move the loops
+        past each other)."""
+        part = [c for c in cycs if not all(t in consumed for t in c)]
+        if len(part) > 3:
+            raise ScheduleError(f"{where}: a short row takes loops from {len(part)} tubes that "
+                                "go on beside it; the scheduler joins at most three: knit the "
+                                "row in the round or split it into one short row per tube")
+        if not part:
+            part = [max(cycs, key=len)]  # every cycle is taken whole: walk the longest
+        walks: list[list[int]] = []
+        for combo in _product([_cuts(c, consumed) if len(part) > 1 else [c] for c in part]):
+            walks.append([t for w in combo for t in w])
+        in_walk = set(walks[0])
+        held = [v for v in nodes if any(t in in_walk for t in ptoks[v])]
+
+        def first(v: int) -> int:
+            return next(t for t in ptoks[v] if t in in_walk)
+
+        best: tuple[int, int, int, int, bool] | None = None  # (inv, stretches, walk, s0, fwd)
+        for wi, cyc in enumerate(walks):
+            m = len(cyc)
+            inside = [t in consumed for t in cyc]
+            starts = [i for i in range(m) if inside[i] and not inside[i - 1]] or list(range(m))
+            stretches = max(1, sum(1 for i in range(m) if inside[i] and (i == 0
+                                                                         or not inside[i - 1])))
+            for s0 in starts:  # the walk starts at the stretch the row starts (or ends) on
+                pos = {cyc[(s0 + i) % m]: i for i in range(m)}
+                order = [pos[first(v)] for v in held]
+                for fwd in (True, False):
+                    seq = order if fwd else order[::-1]
+                    inv = sum(1 for x, y in zip(seq, seq[1:], strict=False) if y < x)
+                    if best is None or (inv, stretches) < best[:2]:
+                        best = (inv, stretches, wi, s0, fwd)
         assert best is not None
-        _, s0, forward = best
+        _, _, wi, s0, forward = best
+        cyc = walks[wi]
+        m = len(cyc)
         walk = [cyc[(s0 + i) % m] for i in range(m)]
         ordered = nodes if forward else nodes[::-1]
         # wales that cross (a node left of a neighbour whose parent is on its left) are kept:
@@ -294,8 +319,8 @@ class _Scheduler:
         group: dict[int, int] = {}  # node -> stretch it replaces (cast-on nodes join the last)
         last = -1
         for v in ordered:
-            if ptoks[v]:
-                last = max(last, stretch[ptoks[v][0]])
+            if v in held:
+                last = max(last, stretch[first(v)])
             group[v] = max(last, 0)
         post: list[tuple[str, int]] = []
         for i, t in enumerate(walk):
@@ -305,6 +330,7 @@ class _Scheduler:
                 post += [("n", v) for v in ordered if group[v] == stretch[t]]
         arc = [i for i, (kind, _) in enumerate(post) if kind == "n"]
         return post, arc
+
 
     # -- layout and transfers ----------------------------------------------------------------
     def _desired(self, kind: str, x: int, ptoks: dict[int, list[int]]) -> list[Home]:
@@ -562,3 +588,23 @@ class _Scheduler:
             self.tokens.pop(t)
         self._drop_cycle(cid)
         self.yarn = _Yarn()
+
+
+def _cuts(cyc: list[int], consumed: set[int]) -> list[list[int]]:
+    """``cyc`` rotated to start at each end of each stretch of loops in ``consumed`` (where a
+    short row enters or leaves the tube), so walks of two tubes can be joined there."""
+    m = len(cyc)
+    inside = [t in consumed for t in cyc]
+    cuts = [i for i in range(m) if inside[i] != inside[i - 1]] or [0]
+    return [cyc[i:] + cyc[:i] for i in cuts]
+
+
+def _product(options: list[list[list[int]]]) -> list[tuple[list[int], ...]]:
+    """Every choice of one walk per tube (cycles after the first in both orders are the
+    same cyclic sequence for two tubes; for three, both orders of the later ones)."""
+    out: list[tuple[list[int], ...]] = [()]
+    for opts in options:
+        out = [prev + (o,) for prev in out for o in opts]
+    if len(options) == 3:
+        out += [(a, c, b) for a, b, c in out]
+    return out
