@@ -115,7 +115,8 @@ def test_restore_reverts_when_every_trace_finds_a_helix(bend):
 
 
 @pytest.mark.slow
-def test_s2_is_helix_free_on_the_sock_at_the_fine_period(shared):
+@pytest.mark.parametrize("factor, short_rows", [(0.5, 10), (0.25, 2)])
+def test_s2_is_helix_free_on_the_sock_at_the_fine_period(shared, factor, short_rows):
     from benchmarks.knitgraph import MODELS, _ends
     from planner.mesh.load import load_mesh
 
@@ -125,8 +126,13 @@ def test_s2_is_helix_free_on_the_sock_at_the_fine_period(shared):
     h = harmonic_time(mesh, start, end, vtx)
     oc, ow = guidance_forms(mesh, h)
     lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
-    P = 0.5 * float(np.median(lengths))
+    P = factor * float(np.median(lengths))
     res = plan_s2(mesh, oc, ow, None, P, P, time=h)
     assert res.helices_before > 0 and res.helices_after == 0
     assert res.check.ok, res.check.lines()
-    assert np.abs(res.k_c).sum() >= 10  # short rows remain
+    assert np.abs(res.k_c).sum() >= short_rows  # short rows remain
+    if factor == 0.25:
+        # the toe's −4/−3 wale faces made helices with no course singular ends: split
+        actions = [a for e in res.log for a in e.actions]
+        assert any("split off faces" in a for a in actions)
+        assert np.abs(res.k_w).max() == 1

@@ -330,3 +330,49 @@ def _free_near(adj: sp.csr_matrix, a: int, free: np.ndarray, reach: int, max_rin
             if ring - first + 1 >= reach:
                 break
     return np.concatenate(found) if found else np.zeros(0, dtype=np.int64)
+
+
+def lower_units(mover, sources: np.ndarray, movable: np.ndarray, nbr: sp.csr_matrix,
+                height: np.ndarray, *, reach: int = REACH, max_rings: int = 12) -> int:
+    """Move the index of every singular face in ``sources`` to a free ``movable`` face of
+    lower ``height`` (face time), the one of lowest exact ΔE among the free lower faces within
+    ``reach`` rings of the first ring that has one (up to ``max_rings``).
+
+    The fallback for a helix with no course singular ends that outlives the split
+    (``spread_indices``) where no course index is near: a wale decrease that sits above the
+    last row round a tip (a pole fan of coarse triangles at a small period) finds no node to
+    decrease into, and the tracer's fix-up then links it to a lower row; one face ring down,
+    the decrease falls between two rows again. Each unit moves whole (``sources`` hold ±1
+    after the split). Changes ``mover`` in place (σ and energy re-solved once); returns the
+    number of units moved."""
+    form = mover.c
+    P = form.P
+    free = np.asarray(movable, dtype=bool) & (form.col_of_face >= 0)
+    kf = form.faces(mover.k)
+    todo = [int(a) for a in sources if kf[a] != 0 and form.col_of_face[a] >= 0]
+    if not todo:
+        return 0
+    adj = nbr.tocsr().astype(bool)
+    green = _Green(form)
+    fac = form.factor
+    lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
+    moved = 0
+    for a in sorted(todo, key=lambda f: -height[f]):  # the highest first
+        s = int(kf[a])
+        tg = _free_near(adj, a, free & (kf == 0) & (height < height[a]), reach, max_rings)
+        if not len(tg):
+            continue
+        d = [_delta(green, lam, a, int(b), s, P) for b in tg]
+        b = int(tg[int(np.argmin(d))])
+        lam += s * P * (green.col(b) - green.col(a))
+        kf[a], kf[b] = 0, s
+        moved += 1
+    if not moved:
+        return 0
+    has = form.col_of_face >= 0
+    k = mover.k.copy()
+    k[form.col_of_face[has]] = kf[has]
+    sigma, e, _ = form.solve(k)
+    mover.k, mover.sigma, mover.energy = k, sigma, e
+    mover.gz = (form.w * (sigma - form.omega)) @ mover.Z
+    return moved

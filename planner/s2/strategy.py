@@ -88,7 +88,13 @@ from planner.s2.bands import BandLog, arc_height, balance_bands, band_cycles
 from planner.s2.bound import multiscale_bound
 from planner.s2.cycles import HelixCycle, face_time, helix_cycle
 from planner.s2.knoppel import phase_course, phase_wale, stripe_form
-from planner.s2.refine import RefineLog, face_neighbours, refine_indices, spread_indices
+from planner.s2.refine import (
+    RefineLog,
+    face_neighbours,
+    lower_units,
+    refine_indices,
+    spread_indices,
+)
 from planner.s2.restore import RestoreLog, restore_pairs
 from planner.solve import ConstrainedLeastSquares, solve_form
 from planner.solve.relaxed import fixed_rows
@@ -368,6 +374,20 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                 continue
         start_k, n_cycles = kc.copy(), len(cycles)
         stalled = it >= CANCEL_AFTER + STALL and entry.helices >= log[-1 - STALL].helices
+        if endless and stalled:
+            # an endless helix outlived the split: where no course index is near its wale
+            # path, move the wale indices on and round the path one face ring down in time
+            # (``refine.lower_units``; near course indices ``_cancel_nearest`` acts instead)
+            lowered = _lower_wales(mesh, wale, course, kc, kw, sigma_w, obj_w, tr,
+                                   rep.helices, hf, centroid, CLUSTER * period_c)
+            if lowered is not None:
+                kw, n_low = lowered
+                sigma_w, obj_w, res_w = wale.solve(kw)
+                kw_faces = wale.faces(kw)
+                entry.actions.append(f"a helix with no course singular ends keeps coming "
+                                     f"back, no course index near it: {n_low} wale index "
+                                     f"units moved one ring down")
+                continue
         # many helices need cancellations early to be gone within max_iterations
         cancel_first = it >= CANCEL_AFTER or (it > 0 and entry.helices > CANCEL_MANY)
         if stalled:
@@ -597,6 +617,32 @@ def _cancel_cluster(mover: _Mover, ends: tuple[int, int], centroid: np.ndarray,
         mover.apply(change, pick[3])
         notes.append(f"{pick[0]} (energy {pick[3]:.6g})")
     return notes
+
+
+def _lower_wales(mesh: Mesh, wale: _Form, course: _Form, kc: np.ndarray, kw: np.ndarray,
+                 sigma_w: np.ndarray, obj_w: float, tr: TraceResult, helices: list,
+                 hf: np.ndarray, centroid: np.ndarray, radius: float
+                 ) -> tuple[np.ndarray, int] | None:
+    """(new wale integers, units moved) for the endless helices with no course index within
+    ``radius`` of their wale path, or None when none qualifies or nothing moved."""
+    kcf = course.faces(kc)
+    sing_c = np.nonzero(kcf != 0)[0]
+    nbr = face_neighbours(mesh)
+    sources: set[int] = set()
+    for h in helices:
+        if h.birth_faces and h.death_faces:
+            continue
+        faces = np.unique(tr.node_faces[np.array(h.wale_path, dtype=np.int64).ravel()])
+        if len(sing_c) and np.linalg.norm(centroid[sing_c][:, None] - centroid[faces][None, :],
+                                          axis=2).min() <= radius:
+            continue
+        ring = np.unique(nbr[faces].indices)
+        sources.update(int(f) for f in ring)
+    if not sources:
+        return None
+    wmover = _Mover(wale, kw, sigma_w, obj_w)
+    moved = lower_units(wmover, np.array(sorted(sources)), kcf == 0, nbr, hf)
+    return (wale.optimise_rest(mesh, wmover.k), moved) if moved else None
 
 
 def _cancel_nearest(mover: _Mover, faces: np.ndarray, centroid: np.ndarray) -> list[str]:
