@@ -361,7 +361,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         if endless and spread is None:
             # still one (or the refinement was off): the Knöppel wales hold faces of |k_w| ≥ 2
             # where P is small against the faces, whose interpolant bends wales back across
-            # the rows; split them into single units (``refine.spread_indices``), re-trace
+            # the rows; split them into single units (``refine.spread_indices``)
             wmover = _Mover(wale, kw, sigma_w, obj_w)
             spread = spread_indices(wmover, (wale.col_of_face >= 0) & (course.faces(kc) == 0),
                                     face_neighbours(mesh))
@@ -371,7 +371,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                 kw_faces = wale.faces(kw)
                 entry.actions.append(f"a helix has no course singular ends: {spread} wale "
                                      f"index units split off faces of |k_w| ≥ 2")
-                continue
+                # no re-trace first: the helices with course ends get their moves now too
         start_k, n_cycles = kc.copy(), len(cycles)
         stalled = it >= CANCEL_AFTER + STALL and entry.helices >= log[-1 - STALL].helices
         if endless and stalled:
@@ -387,7 +387,6 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                 entry.actions.append(f"a helix with no course singular ends keeps coming "
                                      f"back, no course index near it: {n_low} wale index "
                                      f"units moved one ring down")
-                continue
         # many helices need cancellations early to be gone within max_iterations
         cancel_first = it >= CANCEL_AFTER or (it > 0 and entry.helices > CANCEL_MANY)
         if stalled:
