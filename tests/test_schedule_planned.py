@@ -3,9 +3,12 @@
 A lone node with no wale parents that a later course takes in; a node without parents in the
 middle of a row; a short row across the crotch of a split, over two stretches of its tube (these
 three were refused before); a short row whose wales cross (an increase's two children on either
-side of a neighbour's, as s2 traced the sock's heel). Small generated versions, and the planned
-graphs themselves (``tests/data/schedule-*.txt``, written by ``knit-station plan --strategy s2``
-at the period in the name). Every program passes the virtual-bed check and the fidelity proof.
+side of a neighbour's, as s2 traced the sock's heel); a short row that takes a lone node's loop
+besides its tube's, or an arc of each of two branch tubes (refused before as "loops from 2
+separate tubes"). Small generated versions, and the planned graphs themselves
+(``tests/data/schedule-*.txt``, written by ``knit-station plan --strategy s2`` at the period in
+the name; ``bunny-tips``: bunny-open-base.obj, ``--start 0 --end-tips``, period 4.4215).
+Every program passes the virtual-bed check and the fidelity proof.
 """
 
 from __future__ import annotations
@@ -19,7 +22,8 @@ from planner.knitgraph.check import check_knitgraph
 from planner.knitgraph.graph import KnitGraph
 from planner.knitout.bed import VirtualBed
 from planner.profile import MachineProfile
-from planner.schedule import ScheduleResult, schedule_knitgraph
+from planner.schedule import ScheduleError, ScheduleResult, schedule_knitgraph
+from planner.schedule import generators as gen
 from planner.schedule.fidelity import FidelityReport, prove_fidelity
 from planner.schedule.generators import GraphMaker
 from planner.schedule.scheduler import MAX_FLOAT
@@ -141,7 +145,8 @@ def test_parentless_nodes_are_tucked_on_empty_needles():
         assert first.op == "tuck", (v, first)
 
 
-@pytest.mark.parametrize("name", ["cactus-p040", "cactus-p045", "cactus-p050", "sock-p035"])
+@pytest.mark.parametrize("name", ["cactus-p040", "cactus-p045", "cactus-p050", "sock-p035",
+                                  "bunny-tips"])
 def test_planned_graphs(name):
     g = read_knitgraph(DATA / f"schedule-{name}.txt")
     result, _ = proved(g)
@@ -172,3 +177,67 @@ def test_far_short_row_gets_a_new_yarn_not_a_float():
     assert result.yarns == 2
     text = "\n".join(c for cs in result.program.comments.values() for c in cs)
     assert "needles from the yarn: new yarn" in text
+
+
+def row_steps(result: ScheduleResult, row: list[int]) -> list[int]:
+    """Needles the yarn goes from one node of ``row`` to the next in its first course."""
+    ins = result.program.instructions
+    needles = [ins[op].needle for op in sorted(result.node_ops[v][0] for v in row)]
+    return [abs(b.index - a.index) for a, b in zip(needles, needles[1:], strict=False)]
+
+
+@pytest.mark.parametrize("args", [(16, 2, 2, 2), (20, 1, 3, 4), (12, 1, 2, 1)])
+@pytest.mark.parametrize("finish", ["bind-off", "waste"])
+def test_short_row_bridging_two_branch_tubes(args, finish):
+    """Two tubes split from one, a short row over the end of one and the start of the other:
+    the two cycles merge where the row joins them, so the row is knit as one run of
+    neighbouring needles (no float across the gap between the tubes)."""
+    g = gen.bridge(*args)
+    short = next(r for r in g.rows() if g.row_in[r[0]] < 0)
+    assert len(short) == 2 * args[3]
+    result, _ = proved(g, finish=finish)
+    # neighbours on one bed are 2 apart at half gauge; round a tube's edge at most 3
+    assert max(row_steps(result, short)) <= 3, row_steps(result, short)
+    proved(g, MachineProfile(rack_limit=2, sliders=False), finish=finish)
+
+
+@pytest.mark.parametrize("finish", ["bind-off", "waste"])
+def test_short_row_on_a_lone_cast_on_node(finish):
+    """A short row whose middle node is knit on a lone node cast on by itself (the bunny's
+    row 0 with --end-tips): the lone loop joins the row between its neighbours."""
+    g = gen.lone_start(12, 2, 5)
+    short = next(r for r in g.rows() if len(r) == 5)
+    result, _ = proved(g, finish=finish)
+    assert max(row_steps(result, short)) <= 3, row_steps(result, short)
+    proved(g, MachineProfile(rack_limit=2, sliders=False), finish=finish)
+
+
+def short_row_over_tubes(tubes: int, around: int = 6, take: int = 2) -> KnitGraph:
+    """``tubes`` tubes cast on side by side, a short row over ``take`` loops of each (the end of
+    the first, the start of the others), then a course in the round on each tube."""
+    gm = GraphMaker()
+    rings = [gm.row(around, 0.0, closed=True) for _ in range(tubes)]
+    short = gm.row(tubes * take, 1.0, closed=False)
+    for i, ring in enumerate(rings):
+        under = ring[around - take:] if i == 0 else ring[:take]
+        for u, v in zip(under, short[i * take:(i + 1) * take], strict=True):
+            gm.wale(u, v)
+    for i, ring in enumerate(rings):
+        mine = short[i * take:(i + 1) * take]
+        below = ring[:around - take] + mine if i == 0 else mine + ring[take:]
+        gm.connect(below, gm.row(around, 2.0, closed=True))
+    return gm.graph()
+
+
+@pytest.mark.parametrize("tubes", [2, 3])
+def test_short_row_over_several_cast_on_tubes(tubes):
+    proved(short_row_over_tubes(tubes))
+    proved(short_row_over_tubes(tubes), MachineProfile(rack_limit=2, sliders=False))
+
+
+def test_short_row_over_four_tubes_is_refused():
+    """A short row over four tubes that all go on: refused with what to change."""
+    g = short_row_over_tubes(4)
+    with pytest.raises(ScheduleError, match=r"knit-graph row \d+: a short row takes loops "
+                       "from 4 tubes.*split it into one short row per tube"):
+        schedule_knitgraph(g, MachineProfile())

@@ -17,6 +17,9 @@ node) grouped in cycles (tubes) in yarn order, each laid on the beds by
 1. build the cycle the row leaves: a closed row replaces its parents' loops (a whole tube, or
    one branch of a tube that splits, or two tubes that merge); a short row (open chain)
    replaces an arc of its tube (or, across a split's crotch, several arcs it visits in turn);
+   a short row over arcs of two or three tubes merges them into one cycle where it joins them
+   (each tube cut where the row enters or leaves it), and a tube it takes whole (a lone node
+   cast on by itself to start a wale) joins the row where the row reaches its loops;
    nodes without wale parents are cast on where they are (tucks on empty needles): a whole
    row as a tube or a sheet, or single nodes where the planner starts a wale;
 2. lay that cycle out near the present loops and move every loop that must move (decreases
