@@ -21,6 +21,17 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
    course loop meets a helix with no course singular ends (a wale that comes back to its
    row, which no course move can fix), the refinement is undone and the loop continues on
    the Knöppel wales.
+1c. **Endless helices** (no course singular ends) that outlive the undo come from wale
+   faces of |k_w| ≥ 2: at a period a fraction of the edge length (F = P / median edge ≤
+   0.35) the Knöppel wales put several decreases in one face near a tip (sock at F = 0.25:
+   −4 and −3 faces in the toe), whose interpolant bends wales back across the rows, so the
+   tracer's decrease links run downwards. The wale indices are then split into single
+   units on distinct free faces (``refine.spread_indices``, required, not scored against
+   keeping them) and the course moves of the iteration go on. If such a helix still stalls
+   the loop, the course pair nearest its wale path is cancelled (``_cancel_nearest``; rows
+   re-route), or, with no course index within ``CLUSTER`` periods, the wale indices on and
+   round its path move one face ring down in time (``refine.lower_units``: a decrease
+   above the last row round a pole has no node to decrease into).
 2. **Continuous solve with all integers fixed**: the system matrix does not depend on the
    integers, so ``ConstrainedLeastSquares`` factorises it once per form and every integer
    assignment costs one refined back-solve.
