@@ -77,6 +77,16 @@ class GraphMaker:
                     self.wale(f, g)
         assert j == len(many)
 
+    def tube(self, around: int, rows: int, y0: float = 0.0) -> list[int]:
+        """``rows`` closed rows of ``around`` nodes linked straight up; returns the top row."""
+        prev: list[int] = []
+        for y in range(rows):
+            row = self.row(around, y0 + y, closed=True)
+            if prev:
+                self.connect(prev, row)
+            prev = row
+        return prev
+
     def graph(self) -> KnitGraph:
         n = len(self.pos)
 
@@ -146,13 +156,7 @@ def split(around: int, trunk: int, branch: int) -> KnitGraph:
     if around % 2 or around < 4:
         raise ValueError("a split tube needs an even number of nodes, at least 4")
     gm = GraphMaker()
-    prev = None
-    for y in range(trunk):
-        row = gm.row(around, float(y), closed=True)
-        if prev is not None:
-            gm.connect(prev, row)
-        prev = row
-    assert prev is not None
+    prev = gm.tube(around, trunk)
     k = around // 2
     left = [prev[(i - k // 2) % around] for i in range(k)]
     right = [prev[(i + k - k // 2) % around] for i in range(k)]
@@ -171,12 +175,7 @@ def cactus(around: int, trunk: int, branch: int, top: int) -> KnitGraph:
     if around % 2 or top > around // 2 or top < 3:
         raise ValueError("cactus: around must be even and 3 <= top <= around / 2")
     gm = GraphMaker()
-    prev: list[int] = []
-    for y in range(trunk):
-        row = gm.row(around, float(y), closed=True)
-        if prev:
-            gm.connect(prev, row)
-        prev = row
+    prev = gm.tube(around, trunk)
     k = around // 2
     halves = ([prev[(i - k // 2) % around] for i in range(k)],
               [prev[(i + k - k // 2) % around] for i in range(k)])
@@ -228,12 +227,7 @@ def bridge(around: int, trunk: int, branch: int, short: int) -> KnitGraph:
     if around % 2 or around < 4 or not 1 <= short < k:
         raise ValueError("bridge: around must be even (at least 4) and 1 <= short < around / 2")
     gm = GraphMaker()
-    prev: list[int] = []
-    for y in range(trunk):
-        row = gm.row(around, float(y), closed=True)
-        if prev:
-            gm.connect(prev, row)
-        prev = row
+    prev = gm.tube(around, trunk)
     halves = []
     for off in (-(k // 2), k - k // 2):
         row = gm.row(k, float(trunk), closed=True)
