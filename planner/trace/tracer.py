@@ -170,8 +170,10 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
         warnings.append(f"{closed_wales} closed wale(s): the wale field winds around itself")
     progress("trace", 0.5, f"{len(lc)} course and {len(lw)} wale polylines; placing nodes")
     nodes = _nodes(mesh, pc, pw, fc, fw, min(period_c, period_w) * MERGE_TOL, grad)
-    graph, rows, faces, bary, n_inc, n_dec, w = _assemble(mesh, nodes, lc, lw)
+    graph, rows, keep, n_inc, n_dec, w = _assemble(mesh, nodes, lc, lw)
     warnings += w
+    nodes = {k: v[keep] for k, v in nodes.items()}
+    faces, bary = nodes["face"], nodes["bary"]
     row_of = order_places(graph.n, *rows)[0]
     row_ends = [(-1, -1)] * (int(row_of.max()) + 1 if graph.n else 0)
     if graph.n:  # each row takes the ends of the course polyline of its last node
@@ -417,14 +419,64 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
             wale_ends.append((ordl[cut[k]], ordl[cut[k + 1] - 1], born, dies))
     if touches:
         warnings.append(f"{touches} wale(s) touch a row and turn back (split there)")
+    wale_ends, dropped = _trim_lone(g, wale_ends)
     n_inc = n_dec = 0
     for first, last, born, dies in wale_ends:
         if dies != -1:  # wale dies at a centre going up: a decrease above ``last``
             n_dec += _join(g, last, up=True, where=_where(dies), warnings=warnings)
         if born != -1:  # wale born at a centre: an increase below ``first``
             n_inc += _join(g, first, up=False, where=_where(born), warnings=warnings)
+    keep = np.ones(n, dtype=bool)
+    keep[dropped] = False
+    g = _compact(g, keep)
     rows = _order_slots(g)
-    return g, rows, nodes["face"], nodes["bary"], n_inc, n_dec, warnings
+    return g, rows, keep, n_inc, n_dec, warnings
+
+
+def _trim_lone(g: KnitGraph, wale_ends: list[tuple[int, int, int, int]]
+               ) -> tuple[list[tuple[int, int, int, int]], list[int]]:
+    """Drop the lone nodes at the ends of wale segments: a node with no row links (its course
+    polyline crosses no other wale: a one-stitch row, e.g. a short course arc between a close
+    ±1 pair of course singular faces) that starts or ends its wale. It would be one stitch cast
+    on (or bound off) by itself; without it the next node along the wale starts (ends) the
+    segment instead, with the same birth (death) face, so it gets the increase (decrease)
+    fix-up or is cast on in place. Returns the trimmed segments and the dropped node ids;
+    their wale links are cut here (before any fix-up links them)."""
+    alone = ((g.row_in == NONE) & (g.row_out == NONE)).tolist()
+    out: list[tuple[int, int, int, int]] = []
+    dropped: list[int] = []
+    for first, last, born, dies in wale_ends:
+        while alone[first] and first != last:
+            dropped.append(first)
+            first = _cut_wale(g, first, up=True)
+        while alone[last] and first != last:
+            dropped.append(last)
+            last = _cut_wale(g, last, up=False)
+        if alone[first]:  # the whole segment is one lone node
+            dropped.append(first)
+            continue
+        out.append((first, last, born, dies))
+    return out, dropped
+
+
+def _cut_wale(g: KnitGraph, u: int, up: bool) -> int:
+    """Cut the wale link of u (one at most, before the fix-ups) to its successor (``up``) or
+    predecessor; returns that node."""
+    a, b = (g.col_out, g.col_in) if up else (g.col_in, g.col_out)
+    v = int(a[u, 0])
+    a[u, 0] = NONE
+    b[v, 0] = NONE
+    return v
+
+
+def _compact(g: KnitGraph, keep: np.ndarray) -> KnitGraph:
+    """The graph of the kept nodes, renumbered in order (links to dropped nodes are cut)."""
+    if keep.all():
+        return g
+    new = np.full(g.n + 1, NONE, dtype=np.int64)  # new[NONE] = NONE through index −1
+    new[:-1][keep] = np.arange(int(keep.sum()))
+    return KnitGraph(g.positions[keep], new[g.row_in[keep]], new[g.row_out[keep]],
+                     new[g.col_in[keep]], new[g.col_out[keep]])
 
 
 def _consecutive(poly: np.ndarray, par: np.ndarray, closed: np.ndarray
