@@ -12,7 +12,9 @@ on). The layout keeps as many loops in place as it can: the run split maximises 
 already on their run's bed, and the offsets L and M are the values most loops already agree on
 (each loop that agrees costs no transfer), among those that keep the edges aligned, stay on the
 bed and keep ``TUBE_GAP`` empty needles from the ``blocked`` homes of other tubes (so two tubes
-side by side, after a split, are not knit together).
+side by side, after a split, are not knit together). Ties go to the value nearest the
+``anchor``; a cycle whose loops agree on no place that fits goes to the free room nearest the
+loops' mean position (the anchor's, for a cast-on), so the loops that must move move least.
 """
 
 from __future__ import annotations
@@ -114,8 +116,12 @@ def layout_cycle(desired: list[list[Home]], *, anchor: int, needles: int,
             key = (score, -gaps, -abs(lo - centre_l))
             if best is None or key > best[0]:
                 best = (key, lo, mo)
-    if best is None:
-        # nothing near the loops fits: search outward from the centre for free room
+    placed = [p for d in desired for _, p in d]
+    if best is None or (placed and best[0][0] == 0):
+        # no place the loops agree on fits: the free room nearest the loops' mean position
+        # (the anchor's, for a cast-on), so the loops that must move move least
+        centre_l = round(sum(placed) / len(placed)) - a // 2 if placed else centre_l
+        best = None
         for dist in range(max_p + 1):
             for lo in (centre_l - dist, centre_l + dist):
                 for mo in m_window(lo):

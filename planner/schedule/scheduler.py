@@ -53,7 +53,7 @@ from planner.schedule.finish import bind_off, waste_and_drop
 from planner.schedule.layout import is_laid_out, layout_cycle
 from planner.schedule.needles import Home, home_of, needle_of, park_of
 from planner.schedule.rows import node_degrees, row_infos, yarn_order
-from planner.schedule.transfers import MovePlanner
+from planner.schedule.transfers import MovePlanner, estimate_transfers
 
 FINISHES = ("bind-off", "waste")
 MAX_FLOAT = 16  # needles the yarn may float to a row's first stitch; farther, a new yarn starts
@@ -362,36 +362,38 @@ class _Scheduler:
                 return [needle_of(*h) for h in homes]  # nothing moves (most rows)
         involved = {t for kind, x in post for t in ([x] if kind == "t" else ptoks[x])}
         involved |= {t for rest in remainders for t in rest}
-        lay = layout_cycle(desired, anchor=self._anchor(involved, len(post)),
-                           needles=self.profile.needles, blocked=self._blocked(involved),
-                           where=where)
-        targets: list[Needle] = []
+        for kind, x in post:
+            if kind == "n" and len(ptoks[x]) > self.profile.max_stacked:
+                raise ScheduleError(
+                    f"{where}: node {x} is a decrease (its {len(ptoks[x])} parent loops "
+                    f"stack on one needle) but the profile's max_stacked is "
+                    f"{self.profile.max_stacked}")
+        # the row's cycle laid out first (it keeps its parents' needles, a remainder moves
+        # aside) or the remainders first (the loops a branch leaves behind stay, the branch
+        # moves aside): whichever the quick plan says costs fewer transfers
+        options = []
+        failed: ScheduleError | None = None
+        for first in ((False, True) if remainders else (False,)):
+            try:
+                options.append(self._plan_layout(post, remainders, ptoks, involved, first,
+                                                 where))
+            except ScheduleError as exc:  # no room in this order: the other may have it
+                failed = failed or exc
+        if not options:
+            assert failed is not None
+            raise failed
+        _, post_homes, rest_homes = min(options, key=lambda o: o[0])
+        targets = [needle_of(*h) for h in post_homes]
         moves: list[tuple[Needle, Needle]] = []
         stack_ok: set[Needle] = set()
-        own: set[Home] = set(lay.homes)
-        for (kind, x), home in zip(post, lay.homes, strict=True):
-            dst = needle_of(*home)
-            targets.append(dst)
-            if kind == "t":
-                moves.append((self.tokens[x].needle, dst))
-            else:
-                for t in ptoks[x]:
-                    moves.append((self.tokens[t].needle, dst))
-                if len(ptoks[x]) > 1:
-                    if self.profile.max_stacked < len(ptoks[x]):
-                        raise ScheduleError(
-                            f"{where}: node {x} is a decrease (its {len(ptoks[x])} parent loops "
-                            f"stack on one needle) but the profile's max_stacked is "
-                            f"{self.profile.max_stacked}")
-                    stack_ok.add(dst)
+        for (kind, x), dst in zip(post, targets, strict=True):
+            for t in ([x] if kind == "t" else ptoks[x]):
+                moves.append((self.tokens[t].needle, dst))
+            if kind == "n" and len(ptoks[x]) > 1:
+                stack_ok.add(dst)
         remainder_targets: list[tuple[int, Needle]] = []
-        for rest in remainders:
-            blocked = self._blocked(involved) | own
-            lay_r = layout_cycle([[home_of(self.tokens[t].needle)] for t in rest],
-                                 anchor=self._anchor(involved, len(rest)),
-                                 needles=self.profile.needles, blocked=blocked, where=where)
-            own |= set(lay_r.homes)
-            for t, home in zip(rest, lay_r.homes, strict=True):
+        for rest, homes in zip(remainders, rest_homes, strict=True):
+            for t, home in zip(rest, homes, strict=True):
                 moves.append((self.tokens[t].needle, needle_of(*home)))
                 remainder_targets.append((t, needle_of(*home)))
         if any(s != d for s, d in moves):
@@ -405,6 +407,42 @@ class _Scheduler:
         for rest in remainders:
             self._add_cycle(rest)
         return targets
+
+    def _plan_layout(self, post: list[tuple[str, int]], remainders: list[list[int]],
+                     ptoks: dict[int, list[int]], involved: set[int], rest_first: bool,
+                     where: str) -> tuple[int, list[Home], list[list[Home]]]:
+        """(estimated transfers, homes of the row's slots, homes of each remainder's loops)
+        with the row's cycle laid out before the remainders, or after them."""
+        blocked = self._blocked(involved)
+        lim = self.profile.rack_limit
+        cost = 0
+
+        def lay(desired: list[list[Home]], sources: list[list[Needle]]) -> list[Home]:
+            nonlocal blocked, cost
+            homes = layout_cycle(desired, anchor=self._anchor(involved, len(desired)),
+                                 needles=self.profile.needles, blocked=blocked,
+                                 where=where).homes
+            blocked = blocked | set(homes)
+            cost += sum(estimate_transfers(n, needle_of(*h), lim)
+                        for src, h in zip(sources, homes, strict=True) for n in src)
+            return homes
+
+        def lay_row() -> list[Home]:
+            sources = [[self.tokens[t].needle for t in ([x] if kind == "t" else ptoks[x])]
+                       for kind, x in post]
+            return lay([self._desired(kind, x, ptoks) for kind, x in post], sources)
+
+        def lay_rest() -> list[list[Home]]:
+            return [lay([[home_of(self.tokens[t].needle)] for t in rest],
+                        [[self.tokens[t].needle] for t in rest]) for rest in remainders]
+
+        if rest_first:
+            rest_homes = lay_rest()
+            post_homes = lay_row()
+        else:
+            post_homes = lay_row()
+            rest_homes = lay_rest()
+        return cost, post_homes, rest_homes
 
     # -- knitting ----------------------------------------------------------------------------
     def _direction(self, needle: Needle, forward: bool) -> str:

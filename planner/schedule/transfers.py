@@ -85,6 +85,21 @@ def _chunks(d: int, step: int) -> list[int]:
     return [sign * (base + (1 if i < extra else 0)) for i in range(n)]
 
 
+def estimate_transfers(src: Needle, dst: Needle, limit: int) -> int:
+    """Transfers the quick plan of ``MovePlanner`` spends on one move when nothing is in the
+    way (a lower bound for a move the search must route): a cross is one, a shift along a bed
+    is a round trip of two per ``2·limit`` needles, a cross beyond ``limit`` shifts first."""
+    if src == dst:
+        return 0
+    if limit == 0:
+        return 1 if src.bed != dst.bed and cross_rack(src, dst) == 0 else 1 << 20
+    step = 2 * limit
+    if src.bed != dst.bed:
+        over = abs(cross_rack(src, dst)) - limit
+        return 1 + (2 * -(-over // step) if over > 0 else 0)
+    return 2 * -(-abs(dst.index - src.index) // step)
+
+
 class MovePlanner:
     """Runs transfer moves on a builder; ``loops`` maps needle -> loops it holds (kept up to
     date, shared with the caller)."""
