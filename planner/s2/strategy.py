@@ -31,7 +31,9 @@ Design of the many-integer solve (the paper used Gurobi, stopped early):
    the loop, the course pair nearest its wale path is cancelled (``_cancel_nearest``; rows
    re-route), or, with no course index within ``CLUSTER`` periods, the wale indices on and
    round its path move one face ring down in time (``refine.lower_units``: a decrease
-   above the last row round a pole has no node to decrease into).
+   above the last row round a pole has no node to decrease into), and at the next such
+   stall one ring up (a wale that runs over a protrusion tip, up one side and down the
+   other, needs a decrease inside the last rows instead); down and up alternate.
 2. **Continuous solve with all integers fixed**: the system matrix does not depend on the
    integers, so ``ConstrainedLeastSquares`` factorises it once per form and every integer
    assignment costs one refined back-solve.
@@ -302,6 +304,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         kc[course.col_of_face[has]] = start[has]
     kw = wale.optimise_rest(mesh, kw)
     kw_raw, refine_log, spread = kw, None, None
+    wale_shifts = 0  # stalled endless helices met so far (even: wales down, odd: up)
     if refine_rounds:
         sigma_w, obj_w, _ = wale.solve(kw)
         wmover = _Mover(wale, kw, sigma_w, obj_w)
@@ -389,15 +392,18 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             # an endless helix outlived the split: where no course index is near its wale
             # path, move the wale indices on and round the path one face ring down in time
             # (``refine.lower_units``; near course indices ``_cancel_nearest`` acts instead)
+            up = wale_shifts % 2 == 1  # down first; up next (a wale over a tip needs an end)
             lowered = _lower_wales(mesh, wale, course, kc, kw, sigma_w, obj_w, tr,
-                                   rep.helices, hf, centroid, CLUSTER * period_c)
+                                   rep.helices, -hf if up else hf, centroid,
+                                   CLUSTER * period_c)
+            wale_shifts += 1
             if lowered is not None:
                 kw, n_low = lowered
                 sigma_w, obj_w, res_w = wale.solve(kw)
                 kw_faces = wale.faces(kw)
                 entry.actions.append(f"a helix with no course singular ends keeps coming "
                                      f"back, no course index near it: {n_low} wale index "
-                                     f"units moved one ring down")
+                                     f"units moved one ring {'up' if up else 'down'}")
         # many helices need cancellations early to be gone within max_iterations
         cancel_first = it >= CANCEL_AFTER or (it > 0 and entry.helices > CANCEL_MANY)
         if stalled:
