@@ -1,5 +1,5 @@
-"""Small knit graphs built in code: tubes, tapers, heels, splits, merges, short rows across
-tubes and a helix (for tests and benchmarks).
+"""Small knit graphs built in code: tubes, tapers, heels, splits, side branches, merges,
+short rows across tubes and a helix (for tests and benchmarks).
 
 Conventions as in ``planner.knitgraph.graph``: rows run in ``row_out`` order, wale links go up
 (earlier to later), and in each col pair slot 0 is the node earlier along its row. Positions are
@@ -243,6 +243,24 @@ def bridge(around: int, trunk: int, branch: int, short: int) -> KnitGraph:
             nxt = gm.row(k, float(trunk + 2 + y), closed=True)
             gm.connect(below, nxt)
             below = nxt
+    return gm.graph()
+
+
+def side_branch(around: int, trunk: int, first: int, take: int, rows: int) -> KnitGraph:
+    """A tube of ``around`` nodes (``trunk`` rows) that a branch leaves: the ``take`` nodes
+    from index ``first`` of its top row (cyclic) go on as a tube of their own, the rest as a
+    tube of ``around - take``; ``rows`` rows each."""
+    if not 3 <= take <= around - 3:
+        raise ValueError("side_branch: 3 <= take <= around - 3 (both tubes need 3 nodes)")
+    gm = GraphMaker()
+    top = gm.tube(around, trunk)
+    ring = top[first % around:] + top[:first % around]
+    for part in (ring[:take], ring[take:]):
+        below = part
+        for y in range(rows):
+            row = gm.row(len(part), float(trunk + y), closed=True)
+            gm.connect(below, row)
+            below = row
     return gm.graph()
 
 

@@ -23,7 +23,10 @@ node) grouped in cycles (tubes) in yarn order, each laid on the beds by
    nodes without wale parents are cast on where they are (tucks on empty needles): a whole
    row as a tube or a sheet, or single nodes where the planner starts a wale;
 2. lay that cycle out near the present loops and move every loop that must move (decreases
-   stack here) with ``planner.schedule.transfers``, within the racking limit;
+   stack here) with ``planner.schedule.transfers``, within the racking limit; where a branch
+   leaves a tube, what is left of the tube is laid out too, before the row's cycle or after
+   it, whichever order the quick transfer plan (``transfers.estimate_transfers``) says costs
+   less: usually the loops left behind stay and the branch moves aside;
 3. knit course 1 and course 2: round in a spiral for a closed row; there and back for a short
    row with a tuck (or a miss where a tuck would overfill a needle) on the next needle at each
    turn so no hole opens;
