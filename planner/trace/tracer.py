@@ -421,11 +421,22 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
         warnings.append(f"{touches} wale(s) touch a row and turn back (split there)")
     wale_ends, dropped = _trim_lone(g, wale_ends)
     n_inc = n_dec = 0
+    stuck: list[tuple[int, str]] = []  # decreases with no free node above
     for first, last, born, dies in wale_ends:
         if dies != -1:  # wale dies at a centre going up: a decrease above ``last``
-            n_dec += _join(g, last, up=True, where=_where(dies), warnings=warnings)
+            done = _join(g, last, up=True)
+            n_dec += done == 1
+            if done == -1:
+                stuck.append((last, _where(dies)))
         if born != -1:  # wale born at a centre: an increase below ``first``
-            n_inc += _join(g, first, up=False, where=_where(born), warnings=warnings)
+            done = _join(g, first, up=False)
+            n_inc += done == 1
+            if done == -1:
+                warnings.append(f"wale born {_where(born)}: no node to increase from (cast on "
+                                "in place)")
+    d_inc, d_dec, lowered = _lower_stuck(g, stuck, warnings)
+    n_inc, n_dec = n_inc - d_inc, n_dec + d_dec
+    dropped += lowered
     keep = np.ones(n, dtype=bool)
     keep[dropped] = False
     g = _compact(g, keep)
@@ -499,10 +510,76 @@ def _consecutive(poly: np.ndarray, par: np.ndarray, closed: np.ndarray
     return np.concatenate([a, la[wrap]]), np.concatenate([b, fi[wrap]])
 
 
-def _join(g: KnitGraph, u: int, up: bool, where: str, warnings: list[str]) -> int:
+LOWER_ROWS = 3  # rows a stuck decrease may move down (``_lower_stuck``)
+
+
+def _lower_stuck(g: KnitGraph, stuck: list[tuple[int, str]], warnings: list[str]
+                 ) -> tuple[int, int, list[int]]:
+    """Move every stuck decrease down a row: a wale end u whose row neighbours' wale
+    successors all have two wale parents already (several wales end side by side) would be a
+    loop with no child inside the fabric, held on its needle until its tube is bound off. Such
+    a node is dropped from its row (its row neighbours are linked to each other), so its row
+    has the one stitch fewer the row above has, and each wale parent p of u loses that child:
+    p becomes the end of its wale and decreases into the successor of one of its own row
+    neighbours (u's row, where the slots are free); where p was an increase, the increase
+    and the wale end cancel. At most ``LOWER_ROWS`` rows down, else the warning stays.
+    Returns (increases removed, decreases made, dropped nodes)."""
+    d_inc = d_dec = 0
+    dropped: list[int] = []
+    for u0, where in stuck:
+        work = [(u0, 0)]
+        while work:
+            u, depth = work.pop()
+            if g.col_out[u, 0] != NONE:
+                continue
+            if depth == LOWER_ROWS:
+                warnings.append(f"wale ending {where}: no node to decrease into within "
+                                f"{LOWER_ROWS} rows (a loop with no child, held to the "
+                                "bind-off)")
+                continue
+            parents = [int(p) for p in g.col_in[u] if p != NONE]
+            _drop_from_row(g, u)
+            dropped.append(u)
+            d_dec -= len(parents) == 2  # u itself was a decrease
+            for p in parents:
+                _unlink(g, p, u)
+                if g.col_out[p, 0] != NONE:  # p was an increase: it and u's end cancel
+                    d_inc += 1
+                    continue
+                done = _join(g, p, up=True)
+                if done == 1:
+                    d_dec += 1
+                elif done == -1:
+                    work.append((p, depth + 1))
+                # done == 0: p's row neighbours have no children either: a top row
+    return d_inc, d_dec, dropped
+
+
+def _drop_from_row(g: KnitGraph, u: int) -> None:
+    """Take node u out of its row, linking its row neighbours to each other."""
+    a, b = int(g.row_in[u]), int(g.row_out[u])
+    g.row_in[u] = g.row_out[u] = NONE
+    if a == b:  # a closed row of two (or u alone): the other node is left alone
+        if a != NONE:
+            g.row_in[a] = g.row_out[a] = NONE
+        return
+    if a != NONE:
+        g.row_out[a] = b
+    if b != NONE:
+        g.row_in[b] = a
+
+
+def _unlink(g: KnitGraph, a: int, b: int) -> None:
+    """Remove the wale link a → b, keeping a present entry first in each pair."""
+    for arr, i, j in ((g.col_out, a, b), (g.col_in, b, a)):
+        rest = [int(x) for x in arr[i] if x != NONE and x != j]
+        arr[i] = rest + [NONE] * (2 - len(rest))
+
+
+def _join(g: KnitGraph, u: int, up: bool) -> int:
     """Link a wale end u to the nearest wale neighbour (above if ``up``, else below) of its
-    row neighbours that has a free slot; 1 if linked. No neighbour at all means u is in the
-    first or last row, where a wale just starts or ends."""
+    row neighbours that has a free slot: 1 if linked, −1 if every one is taken, 0 if there
+    is none at all (u is in the first or last row, where a wale just starts or ends)."""
     nbr, own = (g.col_out, g.col_in) if up else (g.col_in, g.col_out)
     near = [v for nb in _row_near(g, u) for v in nbr[nb].tolist() if v != NONE and v != u]
     # slot 0 fills first, so a free slot 1 means fewer than two links
@@ -514,10 +591,7 @@ def _join(g: KnitGraph, u: int, up: bool, where: str, warnings: list[str]) -> in
         else:
             _link(g, v, u)
         return 1
-    if near:
-        what = "decrease into" if up else "increase from"
-        warnings.append(f"wale {'ending' if up else 'born'} {where}: no node to {what}")
-    return 0
+    return -1 if near else 0
 
 
 def _nearest(pos: np.ndarray, u: int, cand: list[int]) -> int:
