@@ -19,6 +19,7 @@ loops' mean position (the anchor's, for a cast-on), so the loops that must move 
 
 from __future__ import annotations
 
+from bisect import bisect_left
 from collections import Counter
 from dataclasses import dataclass
 
@@ -80,18 +81,21 @@ def layout_cycle(desired: list[list[Home]], *, anchor: int, needles: int,
     max_p = needles // 2  # f(2p) <= needles
     max_q = (needles - 1) // 2  # b(2q+1) <= needles
 
+    taken = {bed: sorted(x for bd, x in blocked if bd == bed) for bed in "fb"}
+
+    def free(bed: str, lo: int, hi: int) -> bool:
+        """No blocked home on ``bed`` within lo … hi."""
+        xs = taken[bed]
+        i = bisect_left(xs, lo)
+        return i == len(xs) or xs[i] > hi
+
     def fits(lo: int, mo: int) -> bool:
         if lo < 1 or lo + a - 1 > max_p:
             return False
         if b and (mo < 0 or mo + b - 1 > max_q):
             return False
         g = TUBE_GAP
-        for bed, x in blocked:
-            if bed == "f" and lo - g <= x <= lo + a - 1 + g:
-                return False
-            if bed == "b" and b and mo - g <= x <= mo + b - 1 + g:
-                return False
-        return True
+        return free("f", lo - g, lo + a - 1 + g) and (not b or free("b", mo - g, mo + b - 1 + g))
 
     def m_window(lo: int) -> list[int]:
         if not b:

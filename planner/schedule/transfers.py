@@ -283,43 +283,49 @@ class MovePlanner:
         lo = max(1, min(src.index, dst.index) - 2 * lim - 4)
         hi = min(self.profile.needles, max(src.index, dst.index) + 2 * lim + 4)
         sliders = self.profile.sliders
-        best: dict[Needle, int] = {src: 0}
-        prev: dict[Needle, tuple[Needle, int]] = {}
-        heap = [(0, 0, src)]
+        # hooks are (bed, index) pairs here: the search visits thousands, Needle is slower
+        busy = {(n.bed, n.index) for n, c in self.loops.items() if c and lo <= n.index <= hi}
+        busy |= {(n.bed, n.index) for n in self._reserved if lo <= n.index <= hi}
+        start, goal = (src.bed, src.index), (dst.bed, dst.index)
+        busy.discard(goal)
+        best: dict[tuple[str, int], int] = {start: 0}
+        prev: dict[tuple[str, int], tuple[tuple[str, int], int]] = {}
+        heap = [(0, 0, start)]
         tick = 0
         while heap:
             cost, _, at = heapq.heappop(heap)
-            if at == dst:
+            if at == goal:
                 break
             if cost > best.get(at, cost):
                 continue
-            front = at.is_front
+            bed, index = at
+            front = bed[0] == "f"
             beds = ("b", "bs") if front else ("f", "fs")
-            if at.is_slider:
-                beds = ("b",) if front else ("f",)
+            if len(bed) == 2:  # a slider: back to the other bed's needles
+                beds = beds[:1]
             elif not sliders:
                 beds = beds[:1]
             for r in range(-lim, lim + 1):
-                idx = at.index - r if front else at.index + r
+                idx = index - r if front else index + r
                 if not lo <= idx <= hi:
                     continue
-                for bed in beds:
-                    nxt = Needle(bed, idx)
-                    if nxt != dst and (self.loops.get(nxt) or nxt in self._reserved):
+                c = cost + 1000 + r * r
+                for nb in beds:
+                    nxt = (nb, idx)
+                    if nxt in busy:
                         continue
-                    c = cost + 1000 + r * r
                     if c < best.get(nxt, 1 << 60):
                         best[nxt] = c
                         prev[nxt] = (at, r)
                         tick += 1
                         heapq.heappush(heap, (c, tick, nxt))
-        if dst not in prev:
+        if goal not in prev:
             return None
         legs: list[Leg] = []
-        at = dst
-        while at != src:
+        at = goal
+        while at != start:
             p, r = prev[at]
-            legs.append(Leg(r, p, at))
+            legs.append(Leg(r, Needle(*p), Needle(*at)))
             at = p
         return legs[::-1]
 
