@@ -31,8 +31,28 @@ Choices the paper leaves open, made here:
   polylines ending at a centre are the short-row ends and need no fix-up.
 * **Touches.** Where a wale crosses one course row twice in a row and one of the crossings is
   downward, it only touches the row and turns back (near wale singularities): no wale edge is
-  made there, and the two sides end as at a singular centre (same fix-up). Two upward
-  crossings of one row are a helix and stay linked, so the check reports it.
+  made there, and the two sides end as at a singular centre (same fix-up: a decrease into
+  the row above and an increase from the row below, or a cast-on in place), so nothing is
+  lost and the warning is information. Two upward crossings of one row are a helix and stay
+  linked, so the check reports it.
+* **Stuck decreases.** Where several wales end side by side, every wale successor of a wale
+  end's row neighbours can have two wale parents already. The end would be a loop with no
+  child inside the fabric (held on its needle until its tube is bound off, pulling the
+  fabric: a decrease lost). Instead the decrease moves down a row: that node is dropped from
+  its row (its row has the one stitch fewer that the row above has) and each of its wale
+  parents decreases into the successor of one of its own row neighbours, in the dropped
+  node's row, where slots are free; a parent that was an increase just loses that child
+  (increase and wale end cancel). At most ``LOWER_ROWS`` rows, else a warning says so.
+* **Lone nodes.** A node with no row links (a course polyline crossed by one wale only, e.g.
+  a short arc between a close ±1 pair of course singular faces) that starts or ends its wale
+  would be one stitch cast on or bound off by itself (the scheduler's separate cast-on and
+  long transfer). It is dropped: the wale then starts (ends) at its next node along the wale,
+  which gets the increase (decrease) fix-up or is cast on in place, as any wale start.
+  Lone nodes inside a wale (between two wale links) stay: a one-stitch row knitted in turn.
+* **Faces singular in both forms.** All course and wale curves of such a face meet at its
+  centre: a short row ends there where a wale ends or starts. Both are traced as elsewhere
+  (the node at the centre, when the two curves' shared end point is found, is the short
+  row's end and the wale's end), so the warning is information, not a loss.
 * **Slot order.** Where a node has two col_in or two col_out, slot 0 is the one earlier along
   the row direction.
 """
@@ -148,7 +168,8 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     both = np.nonzero((tex_c.face_k != 0) & (tex_w.face_k != 0))[0]
     warnings = []
     if len(both):
-        warnings.append(f"{len(both)} face(s) singular in both forms (e.g. face {both[0]})")
+        warnings.append(f"{len(both)} face(s) singular in both forms (e.g. face {both[0]}): "
+                        "a short row ends where a wale ends or starts (traced as both)")
     progress("trace", 0.2, "level curves")
     xc = edge_crossings(mesh, tex_c)
     pc = piece_arrays(mesh, tex_c, xc)
@@ -418,7 +439,9 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
             dies = pl.end_face if k == len(cut) - 2 else TOUCH
             wale_ends.append((ordl[cut[k]], ordl[cut[k + 1] - 1], born, dies))
     if touches:
-        warnings.append(f"{touches} wale(s) touch a row and turn back (split there)")
+        warnings.append(f"{touches} wale(s) touch a row and turn back (split there: the "
+                        "side ending there decreases into the row above, the side starting "
+                        "there increases from the row below or is cast on in place)")
     wale_ends, dropped = _trim_lone(g, wale_ends)
     n_inc = n_dec = 0
     stuck: list[tuple[int, str]] = []  # decreases with no free node above
