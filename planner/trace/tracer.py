@@ -507,6 +507,9 @@ def _compact(g: KnitGraph, keep: np.ndarray) -> KnitGraph:
     """The graph of the kept nodes, renumbered in order (links to dropped nodes are cut)."""
     if keep.all():
         return g
+    links = np.concatenate([g.row_in, g.row_out, g.col_in.ravel(), g.col_out.ravel()])
+    if (~keep[links[links != NONE]]).any():
+        raise TraceError("internal: a dropped node is still linked")
     new = np.full(g.n + 1, NONE, dtype=np.int64)  # new[NONE] = NONE through index −1
     new[:-1][keep] = np.arange(int(keep.sum()))
     return KnitGraph(g.positions[keep], new[g.row_in[keep]], new[g.row_out[keep]],
@@ -564,8 +567,9 @@ def _lower_stuck(g: KnitGraph, stuck: list[tuple[int, str]], warnings: list[str]
             _drop_from_row(g, u)
             dropped.append(u)
             d_dec -= len(parents) == 2  # u itself was a decrease
-            for p in parents:
+            for p in parents:  # all first: u must not be found as a free node below
                 _unlink(g, p, u)
+            for p in parents:
                 if g.col_out[p, 0] != NONE:  # p was an increase: it and u's end cancel
                     d_inc += 1
                     continue
