@@ -15,6 +15,9 @@ bed and keep ``TUBE_GAP`` empty needles from the ``blocked`` homes of other tube
 side by side, after a split, are not knit together). Ties go to the value nearest the
 ``anchor``; a cycle whose loops agree on no place that fits goes to the free room nearest the
 loops' mean position (the anchor's, for a cast-on), so the loops that must move move least.
+With ``weigh_splits`` the run split is chosen among all those that put equally many loops on
+their bed for the offsets most loops agree on (a tube left unbalanced by a branch keeps its
+loops in place); without, the first such split is taken.
 """
 
 from __future__ import annotations
@@ -39,31 +42,115 @@ class CycleLayout:
     front: int  # a, number of front slots
 
 
-def _split(m: int, want_front: np.ndarray, want_back: np.ndarray) -> tuple[int, int]:
-    """(start, a): front run = slots start … start+a-1 (cyclic); most slots on a bed they want."""
+def _splits(m: int, want_front: np.ndarray, want_back: np.ndarray) -> list[tuple[int, int]]:
+    """Every (start, a) with the most slots on a bed they want (front run = slots start …
+    start+a-1, cyclic), the larger front run first, then the lowest start."""
     if m == 1:
-        return 0, 1
+        return [(0, 1)]
     sizes = sorted({m // 2, (m + 1) // 2}, reverse=True)
     f2 = np.concatenate([[0], np.cumsum(np.concatenate([want_front, want_front]))])
     b2 = np.concatenate([[0], np.cumsum(np.concatenate([want_back, want_back]))])
     total_back = int(want_back.sum())
-    best = (-1, 0, 0)
     s = np.arange(m)
-    for a in sizes:
-        score = (f2[s + a] - f2[s]) + total_back - (b2[s + a] - b2[s])
-        i = int(np.argmax(score))
-        if score[i] > best[0]:
-            best = (int(score[i]), i, a)
-    return best[1], best[2]
+    scores = [(f2[s + a] - f2[s]) + total_back - (b2[s + a] - b2[s]) for a in sizes]
+    top = max(int(sc.max()) for sc in scores)
+    return [(int(i), a) for a, sc in zip(sizes, scores, strict=True)
+            for i in np.flatnonzero(sc == top)]
 
 
 def layout_cycle(desired: list[list[Home]], *, anchor: int, needles: int,
-                 blocked: set[Home], where: str) -> CycleLayout:
-    """Targets for a cycle; ``anchor`` is the logical centre used when no loop is placed yet."""
+                 blocked: set[Home], where: str, weigh_splits: bool = False) -> CycleLayout:
+    """Targets for a cycle; ``anchor`` is the logical centre used when no loop is placed yet.
+    ``weigh_splits``: of the run splits that put equally many loops on their bed, take the one
+    whose offsets keep most loops on their needles (else the first split)."""
     m = len(desired)
     want_f = np.array([any(bed == "f" for bed, _ in d) for d in desired], dtype=np.int64)
     want_b = np.array([any(bed == "b" for bed, _ in d) for d in desired], dtype=np.int64)
-    start, a = _split(m, want_f, want_b)
+    splits = _splits(m, want_f, want_b)
+    placed = [p for d in desired for _, p in d]
+    taken = {bed: sorted(x for bd, x in blocked if bd == bed) for bed in "fb"}
+    best: tuple | None = None
+    # of the splits that put equally many loops on their bed, the one whose offsets keep most
+    # loops on their needles (ties: the first; a cast-on, where every split ties, takes it)
+    for start, a in (splits if placed and weigh_splits else splits[:1]):
+        found = _offsets(desired, start, a, anchor, needles, taken)
+        if found is not None and (best is None or found[0][0] > best[0][0][0]):
+            best = (found, start, a)
+    if best is None or (placed and best[0][0][0] == 0):
+        # no place the loops agree on fits: the free room nearest the loops' mean position
+        # (the anchor's, for a cast-on), so the loops that must move move least
+        start, a = splits[0]
+        centre = (round(sum(placed) / len(placed)) if placed else anchor) - a // 2
+        found = _nearest_room(m, a, centre, needles, taken)
+        if found is None:
+            raise ScheduleError(f"{where}: a tube of {m} loops ({a} front, {m - a} back, half "
+                                f"gauge) does not fit on the bed of {needles} needles beside "
+                                "the other tubes; use a machine with more needles or a smaller "
+                                "model")
+        best = (found, start, a)
+    (_, lo, mo), start, a = best
+    b = m - a
+    homes: list[Home] = [("f", 0)] * m
+    for j in range(a):
+        homes[(start + j) % m] = ("f", lo + j)
+    for j in range(b):
+        homes[(start + a + j) % m] = ("b", mo + (b - 1 - j))
+    return CycleLayout(homes, start, a)
+
+
+class _Room:
+    """Where runs of a front slots and b back slots may go on the bed, beside ``taken``."""
+
+    def __init__(self, a: int, b: int, needles: int, taken: dict[str, list[int]]):
+        self.a, self.b, self.taken = a, b, taken
+        self.max_p = needles // 2  # f(2p) <= needles
+        self.max_q = (needles - 1) // 2  # b(2q+1) <= needles
+
+    def free(self, bed: str, lo: int, hi: int) -> bool:
+        """No blocked home on ``bed`` within lo … hi."""
+        xs = self.taken[bed]
+        i = bisect_left(xs, lo)
+        return i == len(xs) or xs[i] > hi
+
+    def fits(self, lo: int, mo: int) -> bool:
+        a, b, g = self.a, self.b, TUBE_GAP
+        if lo < 1 or lo + a - 1 > self.max_p:
+            return False
+        if b and (mo < 0 or mo + b - 1 > self.max_q):
+            return False
+        return self.free("f", lo - g, lo + a - 1 + g) and (
+            not b or self.free("b", mo - g, mo + b - 1 + g))
+
+    def m_window(self, lo: int) -> list[int]:
+        """Back offsets whose run ends line up with the front run at ``lo``."""
+        a, b = self.a, self.b
+        if not b:
+            return [lo]
+        out = []
+        for mo in range(lo - 3, lo + 3):
+            left = (2 * mo + 1) - 2 * lo
+            right = (2 * (mo + b - 1) + 1) - 2 * (lo + a - 1)
+            if abs(left) <= EDGE_SLACK and abs(right) <= EDGE_SLACK:
+                out.append(mo)
+        return out
+
+
+def _nearest_room(m: int, a: int, centre: int, needles: int, taken: dict[str, list[int]]
+                  ) -> tuple[tuple[int, ...], int, int] | None:
+    room = _Room(a, m - a, needles, taken)
+    for dist in range(room.max_p + 1):
+        for lo in (centre - dist, centre + dist):
+            for mo in room.m_window(lo):
+                if room.fits(lo, mo):
+                    return (0,), lo, mo
+    return None
+
+
+def _offsets(desired: list[list[Home]], start: int, a: int, anchor: int, needles: int,
+             taken: dict[str, list[int]]) -> tuple[tuple[int, int, int], int, int] | None:
+    """(key, L, M) for one run split: the offsets most loops agree on that fit; None if none
+    of the candidates fits."""
+    m = len(desired)
     b = m - a
     front = [(start + j) % m for j in range(a)]
     back = [(start + a + j) % m for j in range(b)]
@@ -77,76 +164,20 @@ def layout_cycle(desired: list[list[Home]], *, anchor: int, needles: int,
         for bed, q in desired[s]:
             if bed == "b":
                 hits_m[q - (b - 1 - j)] += 1
-
-    max_p = needles // 2  # f(2p) <= needles
-    max_q = (needles - 1) // 2  # b(2q+1) <= needles
-
-    taken = {bed: sorted(x for bd, x in blocked if bd == bed) for bed in "fb"}
-
-    def free(bed: str, lo: int, hi: int) -> bool:
-        """No blocked home on ``bed`` within lo … hi."""
-        xs = taken[bed]
-        i = bisect_left(xs, lo)
-        return i == len(xs) or xs[i] > hi
-
-    def fits(lo: int, mo: int) -> bool:
-        if lo < 1 or lo + a - 1 > max_p:
-            return False
-        if b and (mo < 0 or mo + b - 1 > max_q):
-            return False
-        g = TUBE_GAP
-        return free("f", lo - g, lo + a - 1 + g) and (not b or free("b", mo - g, mo + b - 1 + g))
-
-    def m_window(lo: int) -> list[int]:
-        if not b:
-            return [lo]
-        out = []
-        for mo in range(lo - 3, lo + 3):
-            left = (2 * mo + 1) - 2 * lo
-            right = (2 * (mo + b - 1) + 1) - 2 * (lo + a - 1)
-            if abs(left) <= EDGE_SLACK and abs(right) <= EDGE_SLACK:
-                out.append(mo)
-        return out
-
+    room = _Room(a, b, needles, taken)
     centre_l = anchor - a // 2
     cands_l = sorted(set(hits_l) | {mo + d for mo in hits_m for d in (-1, 0, 1)} | {centre_l})
     best: tuple | None = None
     for lo in cands_l:
-        for mo in m_window(lo):
-            if not fits(lo, mo):
+        for mo in room.m_window(lo):
+            if not room.fits(lo, mo):
                 continue
             score = hits_l[lo] + (hits_m[mo] if b else 0)
             gaps = abs((2 * mo + 1) - 2 * lo) + abs(2 * (mo + b - 1) + 1 - 2 * (lo + a - 1))
             key = (score, -gaps, -abs(lo - centre_l))
             if best is None or key > best[0]:
                 best = (key, lo, mo)
-    placed = [p for d in desired for _, p in d]
-    if best is None or (placed and best[0][0] == 0):
-        # no place the loops agree on fits: the free room nearest the loops' mean position
-        # (the anchor's, for a cast-on), so the loops that must move move least
-        centre_l = round(sum(placed) / len(placed)) - a // 2 if placed else centre_l
-        best = None
-        for dist in range(max_p + 1):
-            for lo in (centre_l - dist, centre_l + dist):
-                for mo in m_window(lo):
-                    if fits(lo, mo):
-                        best = ((0,), lo, mo)
-                        break
-                if best:
-                    break
-            if best:
-                break
-    if best is None:
-        raise ScheduleError(f"{where}: a tube of {m} loops ({a} front, {b} back, half gauge) "
-                            f"does not fit on the bed of {needles} needles beside the other "
-                            "tubes; use a machine with more needles or a smaller model")
-    _, lo, mo = best
-    homes: list[Home] = [("f", 0)] * m
-    for j, s in enumerate(front):
-        homes[s] = ("f", lo + j)
-    for j, s in enumerate(back):
-        homes[s] = ("b", mo + (b - 1 - j))
-    return CycleLayout(homes, start, a)
+    return best
 
 
 def is_laid_out(homes: list[Home]) -> bool:

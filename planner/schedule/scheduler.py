@@ -26,7 +26,11 @@ node) grouped in cycles (tubes) in yarn order, each laid on the beds by
    stack here) with ``planner.schedule.transfers``, within the racking limit; where a branch
    leaves a tube, what is left of the tube is laid out too, before the row's cycle or after
    it, whichever order the quick transfer plan (``transfers.estimate_transfers``) says costs
-   less: usually the loops left behind stay and the branch moves aside;
+   less: usually the loops left behind stay and the branch moves aside. The whole graph is
+   scheduled with the plain layouts and with the weighed ones (``layout_cycle``'s
+   ``weigh_splits``), and the weighed program is kept when it takes no more passes and no
+   more transfers (it keeps more loops in place, but its transfers may block each other at a
+   small racking limit, or take a pass more);
 3. knit course 1 and course 2: round in a spiral for a closed row; there and back for a short
    row with a tuck (or a miss where a tuck would overfill a needle) on the next needle at each
    turn so no hole opens;
@@ -109,8 +113,25 @@ def schedule_knitgraph(graph: KnitGraph, profile: MachineProfile, *, finish: str
     if finish not in FINISHES:
         raise ScheduleError(f"unknown finish {finish!r}; choose one of {', '.join(FINISHES)}")
     t0 = time.perf_counter()
-    s = _Scheduler(graph, profile, finish, progress)
-    s.run()
+    # both layout policies (see ``layout_cycle``'s ``weigh_splits``); the weighed program is
+    # kept only when it takes no more passes and no more transfers than the plain one
+    s = _Scheduler(graph, profile, finish, progress, weigh_splits=False)
+    try:
+        s.run()
+    except ScheduleError as exc:
+        plain_error: ScheduleError | None = exc
+    else:
+        plain_error = None
+    w = _Scheduler(graph, profile, finish, no_progress, weigh_splits=True)
+    try:
+        w.run()
+    except ScheduleError:
+        if plain_error is not None:
+            raise plain_error from None
+    else:
+        (wp, wx), (sp, sx) = _figures(w), _figures(s)
+        if plain_error is not None or (wp <= sp and wx <= sx):
+            s = w
     seconds = time.perf_counter() - t0
     b = s.b
     return ScheduleResult(b.program, graph.n, b.stitches, count_passes(b.program.instructions),
@@ -118,9 +139,14 @@ def schedule_knitgraph(graph: KnitGraph, profile: MachineProfile, *, finish: str
                           max(0, b.max_float), finish, s.node_ops)
 
 
+def _figures(s: _Scheduler) -> tuple[int, int]:
+    return count_passes(s.b.program.instructions), s.b.transfers
+
+
 class _Scheduler:
     def __init__(self, graph: KnitGraph, profile: MachineProfile, finish: str,
-                 progress: Progress):
+                 progress: Progress, *, weigh_splits: bool):
+        self.weigh_splits = weigh_splits
         self.g = graph
         self.profile = profile
         self.finish = finish
@@ -424,7 +450,7 @@ class _Scheduler:
             nonlocal blocked, cost
             homes = layout_cycle(desired, anchor=self._anchor(involved, len(desired)),
                                  needles=self.profile.needles, blocked=blocked,
-                                 where=where).homes
+                                 where=where, weigh_splits=self.weigh_splits).homes
             blocked = blocked | set(homes)
             cost += sum(estimate_transfers(n, needle_of(*h), lim)
                         for src, h in zip(sources, homes, strict=True) for n in src)
