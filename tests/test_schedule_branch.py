@@ -27,6 +27,7 @@ from planner.profile import MachineProfile
 from planner.schedule import ScheduleResult, schedule_knitgraph
 from planner.schedule import generators as gen
 from planner.schedule.fidelity import prove_fidelity
+from planner.schedule.layout import is_laid_out, layout_cycle
 
 
 def needle(result: ScheduleResult, v: int, course: int) -> Needle:
@@ -74,3 +75,22 @@ def test_rest_of_the_tube_stays_where_a_branch_leaves(profile, around, take):
     if profile.sliders:
         assert result.transfers < 2 * (around - take)
     assert result.transfers > 0  # the gap between the tubes is kept: something moved
+
+
+def test_weighed_split_keeps_the_unbalanced_rest_in_place():
+    """A tube of 24 (front 10…21, back 21…10) loses a branch of 8 front loops (10…17): the rest
+    has 4 front loops and 12 back. A balanced layout of 16 slots has runs of 8, so at least 4
+    back loops must cross to the front; the best keeps the 4 front loops and 8 back loops
+    (the back run) in place: 12 stay. Weighing the run splits finds it; the first split (the
+    front run from the first front loop) cannot line its runs up with both and keeps fewer."""
+    desired = [[("f", p)] for p in range(18, 22)] + [[("b", q)] for q in range(21, 9, -1)]
+
+    def stay(weigh: bool) -> int:
+        lay = layout_cycle(desired, anchor=16, needles=540, blocked=set(), where="t",
+                           weigh_splits=weigh)
+        assert is_laid_out(lay.homes) and len(set(lay.homes)) == len(desired)
+        return sum(1 for d, h in zip(desired, lay.homes, strict=True) if h == d[0])
+
+    front_loops, run = 4, len(desired) // 2
+    assert stay(True) == front_loops + run
+    assert stay(False) < stay(True)
