@@ -122,16 +122,18 @@ def schedule_knitgraph(graph: KnitGraph, profile: MachineProfile, *, finish: str
         plain_error: ScheduleError | None = exc
     else:
         plain_error = None
-    w = _Scheduler(graph, profile, finish, no_progress, weigh_splits=True)
-    try:
-        w.run()
-    except ScheduleError:
-        if plain_error is not None:
-            raise plain_error from None
-    else:
-        (wp, wx), (sp, sx) = _figures(w), _figures(s)
-        if plain_error is not None or (wp <= sp and wx <= sx):
-            s = w
+    if s.weighing_differs:  # else every layout is the same: the weighed run is this one
+        w = _Scheduler(graph, profile, finish, no_progress, weigh_splits=True)
+        try:
+            w.run()
+        except ScheduleError:
+            pass
+        else:
+            (wp, wx), (sp, sx) = _figures(w), _figures(s)
+            if plain_error is not None or (wp <= sp and wx <= sx):
+                s, plain_error = w, None
+    if plain_error is not None:
+        raise plain_error
     seconds = time.perf_counter() - t0
     b = s.b
     return ScheduleResult(b.program, graph.n, b.stitches, count_passes(b.program.instructions),
@@ -147,6 +149,7 @@ class _Scheduler:
     def __init__(self, graph: KnitGraph, profile: MachineProfile, finish: str,
                  progress: Progress, *, weigh_splits: bool):
         self.weigh_splits = weigh_splits
+        self.weighing_differs = False  # a plain layout the weighed policy would change
         self.g = graph
         self.profile = profile
         self.finish = finish
@@ -448,9 +451,12 @@ class _Scheduler:
 
         def lay(desired: list[list[Home]], sources: list[list[Needle]]) -> list[Home]:
             nonlocal blocked, cost
-            homes = layout_cycle(desired, anchor=self._anchor(involved, len(desired)),
-                                 needles=self.profile.needles, blocked=blocked,
-                                 where=where, weigh_splits=self.weigh_splits).homes
+            args = dict(anchor=self._anchor(involved, len(desired)),
+                        needles=self.profile.needles, blocked=blocked, where=where)
+            homes = layout_cycle(desired, **args, weigh_splits=self.weigh_splits).homes
+            if not self.weigh_splits and not self.weighing_differs:
+                self.weighing_differs = layout_cycle(desired, **args,
+                                                     weigh_splits=True).homes != homes
             blocked = blocked | set(homes)
             cost += sum(estimate_transfers(n, needle_of(*h), lim)
                         for src, h in zip(sources, homes, strict=True) for n in src)
