@@ -444,7 +444,6 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
                         "there increases from the row below or is cast on in place)")
     wale_ends, dropped = _trim_lone(g, wale_ends)
     n_inc = n_dec = 0
-    stuck: list[tuple[int, str]] = []  # decreases with no free node above
     todo: list[tuple[int, bool, int]] = []  # (node, up, face): a decrease, then an increase
     for first, last, born, dies in wale_ends:
         if dies != -1:  # wale dies at a centre going up: a decrease above ``last``
@@ -452,23 +451,29 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
         if born != -1:  # wale born at a centre: an increase below ``first``
             todo.append((first, False, born))
     while todo:  # ends with no wale neighbour yet are tried again once others are linked
-        again = []
-        for u, up, face in todo:
-            done = _join(g, u, up)
-            if done == 1:
-                n_dec += up
-                n_inc += not up
-            elif done == 0:
-                again.append((u, up, face))
-            elif up:
-                stuck.append((u, _where(face)))
-            else:
-                warnings.append(f"wale born {_where(face)}: no node to increase from (cast on "
-                                "in place)")
-        todo = again if len(again) < len(todo) else []
-    d_inc, d_dec, lowered = _lower_stuck(g, stuck, warnings)
-    n_inc, n_dec = n_inc - d_inc, n_dec + d_dec
-    dropped += lowered
+        gone = set(dropped)
+        todo = [t for t in todo if t[0] not in gone]
+        stuck: list[tuple[int, str]] = []  # decreases with no free node above
+        size = len(todo)
+        while todo:
+            again = []
+            for u, up, face in todo:
+                done = _join(g, u, up)
+                if done == 1:
+                    n_dec += up
+                    n_inc += not up
+                elif done == 0:
+                    again.append((u, up, face))
+                elif up:
+                    stuck.append((u, _where(face)))
+                else:
+                    warnings.append(f"wale born {_where(face)}: no node to increase from "
+                                    "(cast on in place)")
+            todo, left = (again if len(again) < len(todo) else []), again
+        d_inc, d_dec, lowered = _lower_stuck(g, stuck, warnings)
+        n_inc, n_dec = n_inc - d_inc, n_dec + d_dec
+        dropped += lowered
+        todo = left if len(left) < size else []  # lowering links new wale neighbours
     keep = np.ones(n, dtype=bool)
     keep[dropped] = False
     g = _compact(g, keep)
