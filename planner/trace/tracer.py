@@ -550,7 +550,7 @@ def _consecutive(poly: np.ndarray, par: np.ndarray, closed: np.ndarray
     return np.concatenate([a, la[wrap]]), np.concatenate([b, fi[wrap]])
 
 
-LOWER_ROWS = 3  # rows a stuck decrease may move down (``_lower_stuck``)
+LOWER_ROWS = 6  # rows a stuck decrease may move down (``_lower_stuck``)
 
 
 def _lower_stuck(g: KnitGraph, stuck: list[tuple[int, str]], warnings: list[str]
