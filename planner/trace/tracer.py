@@ -27,8 +27,11 @@ Choices the paper leaves open, made here:
   singular face: a wale ending there going up links its last node u to the nearest (3-D
   distance) wale successor of u's row neighbours (then of the next ones out) that still has a
   free col_in slot (a decrease); a wale starting there links the nearest wale predecessor of
-  the first node's row neighbours with a free col_out slot to it (an increase). Course
-  polylines ending at a centre are the short-row ends and need no fix-up.
+  the first node's row neighbours with a free col_out slot to it (an increase). An end
+  whose row neighbours have no wale neighbour at all is tried again once the other ends (and
+  the stuck decreases below) are linked: where two or three wales end in one face, those
+  links come from the other ends; still none means the first or last row. Course polylines
+  ending at a centre are the short-row ends and need no fix-up.
 * **Touches.** Where a wale crosses one course row twice in a row and one of the crossings is
   downward, it only touches the row and turns back (near wale singularities): no wale edge is
   made there, and the two sides end as at a singular centre (same fix-up: a decrease into
