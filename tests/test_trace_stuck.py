@@ -73,3 +73,15 @@ def test_stuck_wale_end_over_an_increase_cancels_it():
     _order_slots(h)
     rep = check_knitgraph(h)
     assert rep.ok and rep.increases == 0 and rep.decreases == 2
+
+
+def test_stuck_decrease_beyond_the_row_limit_stays_and_warns(monkeypatch):
+    import planner.trace.tracer as tracer
+
+    monkeypatch.setattr(tracer, "LOWER_ROWS", 0)
+    g = _rows()
+    warnings: list[str] = []
+    assert _lower_stuck(g, [(10, "in face 7")], warnings) == (0, 0, [])
+    assert warnings == ["wale ending in face 7: no node to decrease into within 0 rows (a loop "
+                        "with no child, held to the bind-off)"]
+    assert g.row_in[10] == 9 and (g.col_out[10] == NONE).all()
