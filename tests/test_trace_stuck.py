@@ -1,18 +1,15 @@
-"""A decrease with no free node above moves down a row (``tracer._lower_stuck``).
-
-Hand-made flat rows: row C (7 nodes) feeds row A (7 nodes) one to one; in row B above, the
-successors of A3's row neighbours (and of the next ones out) have two wale parents each, so
-the wale end A3 cannot decrease: left so, it would be a loop with no child held to the
-bind-off. Lowered, A3 leaves its row and C3 decreases into A2 or A4 instead.
+"""A stuck decrease (``tracer._join``): hand-made flat rows, row C (7 nodes) feeding row A
+(7 nodes) one to one; in row B above, the successors of A3's row neighbours (and of the next
+ones out) have two wale parents each, so the wale end A3 cannot decrease (−1, not 0: the
+tracer warns of a loop with no child instead of taking A3 for a top-row node).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from planner.knitgraph.check import check_knitgraph
 from planner.knitgraph.graph import NONE, KnitGraph
-from planner.trace.tracer import _compact, _join, _link, _lower_stuck, _order_slots
+from planner.trace.tracer import _join, _link
 
 
 def _rows() -> KnitGraph:
@@ -40,48 +37,6 @@ def test_stuck_wale_end_cannot_decrease():
     assert (g.col_out[10] == NONE).all()
 
 
-def test_stuck_decrease_moves_down_a_row():
+def test_wale_end_in_a_top_row_has_nothing_to_join():
     g = _rows()
-    warnings: list[str] = []
-    d_inc, d_dec, dropped = _lower_stuck(g, [(10, "in face 0")], warnings)
-    assert (d_inc, d_dec, dropped, warnings) == (0, 1, [10], [])
-    assert g.row_out[9] == 11 and g.row_in[11] == 9  # A2 and A4 now neighbours
-    assert g.col_out[3].tolist() == [11, NONE]  # C3 into A4, the nearer
-    keep = np.ones(g.n, dtype=bool)
-    keep[dropped] = False
-    h = _compact(g, keep)
-    _order_slots(h)  # as the tracer does last
-    rep = check_knitgraph(h)
-    assert rep.ok and h.n == 17 and rep.decreases == 3
-    assert not ((h.col_out == NONE).all(axis=1) & (h.positions[:, 1] < 2)).any()  # no held loop
-
-
-def test_stuck_wale_end_over_an_increase_cancels_it():
-    g = _rows()
-    # C3 increases into A3 and A4; C4 is taken out (its row neighbours C3, C5 joined)
-    g.col_out[4], g.col_in[11] = NONE, NONE
-    _link(g, 3, 11)
-    g.row_out[3], g.row_in[5] = 5, 3
-    g.row_in[4] = g.row_out[4] = NONE
-    warnings: list[str] = []
-    d_inc, d_dec, dropped = _lower_stuck(g, [(10, "in face 0")], warnings)
-    assert (d_inc, d_dec, dropped, warnings) == (1, 0, [10], [])
-    assert g.col_out[3].tolist() == [11, NONE]
-    keep = np.ones(g.n, dtype=bool)
-    keep[[4, 10]] = False
-    h = _compact(g, keep)
-    _order_slots(h)
-    rep = check_knitgraph(h)
-    assert rep.ok and rep.increases == 0 and rep.decreases == 2
-
-
-def test_stuck_decrease_beyond_the_row_limit_stays_and_warns(monkeypatch):
-    import planner.trace.tracer as tracer
-
-    monkeypatch.setattr(tracer, "LOWER_ROWS", 0)
-    g = _rows()
-    warnings: list[str] = []
-    assert _lower_stuck(g, [(10, "in face 7")], warnings) == (0, 0, [])
-    assert warnings == ["wale ending in face 7: no node to decrease into within 0 rows (a loop "
-                        "with no child, held to the bind-off)"]
-    assert g.row_in[10] == 9 and (g.col_out[10] == NONE).all()
+    assert _join(g, 15, up=True) == 0  # B0: no node of row B has a wale successor

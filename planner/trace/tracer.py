@@ -28,24 +28,24 @@ Choices the paper leaves open, made here:
   distance) wale successor of u's row neighbours (then of the next ones out) that still has a
   free col_in slot (a decrease); a wale starting there links the nearest wale predecessor of
   the first node's row neighbours with a free col_out slot to it (an increase). An end
-  whose row neighbours have no wale neighbour at all is tried again once the other ends (and
-  the stuck decreases below) are linked: where two or three wales end in one face, those
-  links come from the other ends; still none means the first or last row. Course polylines
-  ending at a centre are the short-row ends and need no fix-up.
+  whose row neighbours have no wale neighbour at all is tried again once the other ends are
+  linked (where two or three wales end in one face, those links come from the other ends);
+  still none means the first or last row. Course polylines ending at a centre are the
+  short-row ends and need no fix-up.
 * **Touches.** Where a wale crosses one course row twice in a row and one of the crossings is
   downward, it only touches the row and turns back (near wale singularities): no wale edge is
   made there, and the two sides end as at a singular centre (same fix-up: a decrease into
   the row above and an increase from the row below, or a cast-on in place), so nothing is
   lost and the warning is information. Two upward crossings of one row are a helix and stay
   linked, so the check reports it.
-* **Stuck decreases.** Where several wales end side by side, every wale successor of a wale
-  end's row neighbours can have two wale parents already. The end would be a loop with no
-  child inside the fabric (held on its needle until its tube is bound off, pulling the
-  fabric: a decrease lost). Instead the decrease moves down a row: that node is dropped from
-  its row (its row has the one stitch fewer that the row above has) and each of its wale
-  parents decreases into the successor of one of its own row neighbours, in the dropped
-  node's row, where slots are free; a parent that was an increase just loses that child
-  (increase and wale end cancel). At most ``LOWER_ROWS`` rows, else a warning says so.
+* **Stuck decreases** (left as they are). Where several wales end side by side (2-3 in one
+  face, or at a cap's tip), every wale successor of a wale end's row neighbours can have two
+  wale parents already. The end is then a loop with no child inside the fabric: the
+  scheduler holds it on its needle until its tube is bound off (a decrease lost, the row
+  above still has the one stitch fewer), and a warning names the face. Moving the decrease
+  down a row instead (dropping the end from its row, its parents decreasing into it) removes
+  the held loops on every shared mesh but changes the first trace of S2's endless-helix test
+  case (a hat at F = 0.35 traces helix-free), so it waits for that test to move.
 * **Lone nodes.** A node with no row links (a course polyline crossed by one wale only, e.g.
   a short arc between a close ±1 pair of course singular faces) that starts or ends its wale
   would be one stitch cast on or bound off by itself (the scheduler's separate cast-on and
@@ -454,29 +454,22 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
         if born != -1:  # wale born at a centre: an increase below ``first``
             todo.append((first, False, born))
     while todo:  # ends with no wale neighbour yet are tried again once others are linked
-        gone = set(dropped)
-        todo = [t for t in todo if t[0] not in gone]
-        stuck: list[tuple[int, str]] = []  # decreases with no free node above
-        size = len(todo)
-        while todo:
-            again = []
-            for u, up, face in todo:
-                done = _join(g, u, up)
-                if done == 1:
-                    n_dec += up
-                    n_inc += not up
-                elif done == 0:
-                    again.append((u, up, face))
-                elif up:
-                    stuck.append((u, _where(face)))
-                else:
-                    warnings.append(f"wale born {_where(face)}: no node to increase from "
-                                    "(cast on in place)")
-            todo, left = (again if len(again) < len(todo) else []), again
-        d_inc, d_dec, lowered = _lower_stuck(g, stuck, warnings)
-        n_inc, n_dec = n_inc - d_inc, n_dec + d_dec
-        dropped += lowered
-        todo = left if len(left) < size else []  # lowering links new wale neighbours
+        again = []
+        for u, up, face in todo:
+            done = _join(g, u, up)
+            if done == 1:
+                n_dec += up
+                n_inc += not up
+            elif done == 0:
+                again.append((u, up, face))
+            elif up:
+                warnings.append(f"wale ending {_where(face)}: no node to decrease into (a loop "
+                                "with no child, held on its needle to the bind-off: a decrease "
+                                "lost)")
+            else:
+                warnings.append(f"wale born {_where(face)}: no node to increase from (cast on "
+                                "in place)")
+        todo = again if len(again) < len(todo) else []
     keep = np.ones(n, dtype=bool)
     keep[dropped] = False
     g = _compact(g, keep)
@@ -551,73 +544,6 @@ def _consecutive(poly: np.ndarray, par: np.ndarray, closed: np.ndarray
     fi, la = order[first], order[last]
     wrap = closed[poly[fi]] & (fi != la)
     return np.concatenate([a, la[wrap]]), np.concatenate([b, fi[wrap]])
-
-
-LOWER_ROWS = 6  # rows a stuck decrease may move down (``_lower_stuck``)
-
-
-def _lower_stuck(g: KnitGraph, stuck: list[tuple[int, str]], warnings: list[str]
-                 ) -> tuple[int, int, list[int]]:
-    """Move every stuck decrease down a row: a wale end u whose row neighbours' wale
-    successors all have two wale parents already (several wales end side by side) would be a
-    loop with no child inside the fabric, held on its needle until its tube is bound off. Such
-    a node is dropped from its row (its row neighbours are linked to each other), so its row
-    has the one stitch fewer the row above has, and each wale parent p of u loses that child:
-    p becomes the end of its wale and decreases into the successor of one of its own row
-    neighbours (u's row, where the slots are free); where p was an increase, the increase
-    and the wale end cancel. At most ``LOWER_ROWS`` rows down, else the warning stays.
-    Returns (increases removed, decreases made, dropped nodes)."""
-    d_inc = d_dec = 0
-    dropped: list[int] = []
-    for u0, where in stuck:
-        work = [(u0, 0)]
-        while work:
-            u, depth = work.pop()
-            if g.col_out[u, 0] != NONE:
-                continue
-            if depth == LOWER_ROWS:
-                warnings.append(f"wale ending {where}: no node to decrease into within "
-                                f"{LOWER_ROWS} rows (a loop with no child, held to the "
-                                "bind-off)")
-                continue
-            parents = [int(p) for p in g.col_in[u] if p != NONE]
-            _drop_from_row(g, u)
-            dropped.append(u)
-            d_dec -= len(parents) == 2  # u itself was a decrease
-            for p in parents:  # all first: u must not be found as a free node below
-                _unlink(g, p, u)
-            for p in parents:
-                if g.col_out[p, 0] != NONE:  # p was an increase: it and u's end cancel
-                    d_inc += 1
-                    continue
-                done = _join(g, p, up=True)
-                if done == 1:
-                    d_dec += 1
-                elif done == -1:
-                    work.append((p, depth + 1))
-                # done == 0: p's row neighbours have no children either: a top row
-    return d_inc, d_dec, dropped
-
-
-def _drop_from_row(g: KnitGraph, u: int) -> None:
-    """Take node u out of its row, linking its row neighbours to each other."""
-    a, b = int(g.row_in[u]), int(g.row_out[u])
-    g.row_in[u] = g.row_out[u] = NONE
-    if a == b:  # a closed row of two (or u alone): the other node is left alone
-        if a != NONE:
-            g.row_in[a] = g.row_out[a] = NONE
-        return
-    if a != NONE:
-        g.row_out[a] = b
-    if b != NONE:
-        g.row_in[b] = a
-
-
-def _unlink(g: KnitGraph, a: int, b: int) -> None:
-    """Remove the wale link a → b, keeping a present entry first in each pair."""
-    for arr, i, j in ((g.col_out, a, b), (g.col_in, b, a)):
-        rest = [int(x) for x in arr[i] if x != NONE and x != j]
-        arr[i] = rest + [NONE] * (2 - len(rest))
 
 
 def _join(g: KnitGraph, u: int, up: bool) -> int:
