@@ -297,12 +297,7 @@ def spread_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, *, reach: int
         kf[b] += s
         moved += 1
         green.forget({int(f) for f in np.nonzero(source & (np.abs(kf) >= 2))[0]})
-    has = form.col_of_face >= 0
-    k = mover.k.copy()
-    k[form.col_of_face[has]] = kf[has]
-    sigma, e, _ = form.solve(k)
-    mover.k, mover.sigma, mover.energy = k, sigma, e
-    mover.gz = (form.w * (sigma - form.omega)) @ mover.Z
+    _settle(mover, form, kf)
     return moved
 
 
@@ -369,10 +364,16 @@ def lower_units(mover, sources: np.ndarray, movable: np.ndarray, nbr: sp.csr_mat
         moved += 1
     if not moved:
         return 0
+    _settle(mover, form, kf)
+    return moved
+
+
+def _settle(mover, form, kf: np.ndarray) -> None:
+    """Give the mover the face indices ``kf`` (F,), re-solved exactly, with its W(σ−ω)·z kept
+    current for its cached columns."""
     has = form.col_of_face >= 0
     k = mover.k.copy()
     k[form.col_of_face[has]] = kf[has]
     sigma, e, _ = form.solve(k)
     mover.k, mover.sigma, mover.energy = k, sigma, e
     mover.gz = (form.w * (sigma - form.omega)) @ mover.Z
-    return moved
