@@ -56,8 +56,9 @@ def _with_pair(mesh: Mesh, sigma: np.ndarray, P: float, a: int, b: int) -> np.nd
     return s
 
 
-@pytest.fixture(scope="module")
-def case():
+def analytic_tube():
+    """(mesh, dz form, angle form, face_at(z, angle)): the jittered tube and exact forms the
+    analytic trace tests put their singular pairs on."""
     mesh = cylinder(rings=16, around=24, radius=1.0, height=2.0, jitter=0.3, seed=2)
     v = mesh.vertices
     i, j = mesh.edges.T
@@ -68,10 +69,15 @@ def case():
     def face_at(z: float, a: float) -> int:
         return int(np.argmin((c[:, 2] - z) ** 2 + np.angle(np.exp(1j * (ca - a))) ** 2))
 
-    sc = _with_pair(mesh, v[j, 2] - v[i, 2], P_C, face_at(1.0, 0.3), face_at(1.0, 2.5))
-    sw = _with_pair(mesh, np.angle(np.exp(1j * (theta[j] - theta[i]))), P_W,
-                    face_at(0.6, -2.0), face_at(1.5, -2.0))
-    return mesh, sc, sw, v[:, 2]
+    return mesh, v[j, 2] - v[i, 2], np.angle(np.exp(1j * (theta[j] - theta[i]))), face_at
+
+
+@pytest.fixture(scope="module")
+def case():
+    mesh, dz, dangle, face_at = analytic_tube()
+    sc = _with_pair(mesh, dz, P_C, face_at(1.0, 0.3), face_at(1.0, 2.5))
+    sw = _with_pair(mesh, dangle, P_W, face_at(0.6, -2.0), face_at(1.5, -2.0))
+    return mesh, sc, sw, mesh.vertices[:, 2]
 
 
 def test_traced_graph_matches_its_fingerprint(case):

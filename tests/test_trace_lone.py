@@ -16,27 +16,16 @@ import pytest
 import planner.trace.tracer as tracer
 from planner.knitgraph.check import check_knitgraph
 from planner.knitgraph.graph import NONE, KnitGraph
-from planner.mesh.generate import cylinder
 from planner.trace import trace_knitgraph
-from tests.test_trace_fingerprint import P_C, P_W, _with_pair
+from tests.test_trace_fingerprint import P_C, P_W, _with_pair, analytic_tube
 
 
 @pytest.fixture(scope="module")
 def case():
-    mesh = cylinder(rings=16, around=24, radius=1.0, height=2.0, jitter=0.3, seed=2)
-    v = mesh.vertices
-    i, j = mesh.edges.T
-    theta = np.arctan2(v[:, 1], v[:, 0])
-    c = v[mesh.faces].mean(axis=1)
-    ca = np.arctan2(c[:, 1], c[:, 0])
-
-    def face_at(z: float, a: float) -> int:
-        return int(np.argmin((c[:, 2] - z) ** 2 + np.angle(np.exp(1j * (ca - a))) ** 2))
-
-    sc = _with_pair(mesh, v[j, 2] - v[i, 2], P_C, face_at(1.02, -2.1), face_at(1.02, -1.9))
-    sw = _with_pair(mesh, np.angle(np.exp(1j * (theta[j] - theta[i]))), P_W,
-                    face_at(1.6, -2.0), face_at(0.93, -2.0))
-    return mesh, sc, sw, v[:, 2]
+    mesh, dz, dangle, face_at = analytic_tube()
+    sc = _with_pair(mesh, dz, P_C, face_at(1.02, -2.1), face_at(1.02, -1.9))
+    sw = _with_pair(mesh, dangle, P_W, face_at(1.6, -2.0), face_at(0.93, -2.0))
+    return mesh, sc, sw, mesh.vertices[:, 2]
 
 
 def _lone(g: KnitGraph) -> np.ndarray:

@@ -127,7 +127,7 @@ def schedule_knitgraph(graph: KnitGraph, profile: MachineProfile, *, finish: str
         try:
             w.run()
         except ScheduleError:
-            pass
+            pass  # the weighed layouts jammed: the plain program (or its error) stands
         else:
             (wp, wx), (sp, sx) = _figures(w), _figures(s)
             if plain_error is not None or (wp <= sp and wx <= sx):
