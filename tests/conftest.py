@@ -1,19 +1,29 @@
-"""Shared fixtures: paths to the project root and to ``../shared`` (read-only test material)."""
+"""Shared fixtures. Test material lives in the repository (``tests/material.py``); the optional
+extra corpus ``../shared`` is reached only through the ``shared`` fixture, and only by tests
+marked ``corpus`` (run with ``-m corpus``): the default run never needs it, and a test that asks
+for ``shared`` without the mark is an error, not a silent dependency."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
+from material import SHARED
 
-ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared"
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if "shared" in getattr(item, "fixturenames", ()) and item.get_closest_marker(
+                "corpus") is None:
+            raise pytest.UsageError(
+                f"{item.nodeid} uses the ../shared corpus without @pytest.mark.corpus; "
+                "bundle what it needs in tests/data or mark it")
 
 
 @pytest.fixture(scope="session")
 def shared() -> Path:
     if not SHARED.is_dir():
-        pytest.fail(f"test material not found at {SHARED} (the ../shared folder beside the repo)")
+        pytest.skip(f"optional corpus not present at {SHARED} (cases marked corpus need it)")
     return SHARED
 
 

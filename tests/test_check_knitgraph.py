@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from material import KNITGRAPHS
 
 from planner.knitgraph import NONE, KnitGraph, read_knitgraph, write_knitgraph
 from planner.knitgraph.check import check_knitgraph
@@ -83,16 +84,16 @@ def test_plain_tube_is_knittable():
 
 
 @pytest.mark.parametrize("name", ["sock-cut.txt", "elbow.txt"])
-def test_shared_graphs_pass(shared, name):
-    g = read_knitgraph(shared / "knitgraphs" / name)
+def test_shared_graphs_pass(name):
+    g = read_knitgraph(KNITGRAPHS / name)
     rep = check_knitgraph(g)
     assert rep.ok, rep.lines()
     assert rep.nodes == g.n
     assert rep.increases + rep.decreases > 0  # both fixtures shape their tubes
 
 
-def test_swapped_increase_slots_are_reported(shared):
-    g = read_knitgraph(shared / "knitgraphs" / "sock-cut.txt")
+def test_swapped_increase_slots_are_reported():
+    g = read_knitgraph(KNITGRAPHS / "sock-cut.txt")
     i = int(np.nonzero((g.col_out != NONE).all(axis=1))[0][0])
     g.col_out[i] = g.col_out[i, ::-1]
     rep = check_knitgraph(g)
@@ -117,8 +118,8 @@ def test_duplicate_col_entry_is_reported():
     assert any(p.kind == "link" and p.node == 0 and "twice" in p.message for p in rep.problems)
 
 
-def test_cli_exit_codes(tmp_path, shared, capsys):
-    assert main(["check", str(shared / "knitgraphs" / "elbow.txt")]) == 0
+def test_cli_exit_codes(tmp_path, capsys):
+    assert main(["check", str(KNITGRAPHS / "elbow.txt")]) == 0
     assert "knittable" in capsys.readouterr().out
     path = tmp_path / "spiral.txt"
     write_knitgraph(spiral(), path)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from material import KNITGRAPHS
 from PIL import Image
 
 from planner.knitgraph import NONE, KnitGraph, read_knitgraph
@@ -49,8 +50,8 @@ def test_wrong_period_is_counted_outside():
         edge_stats(grid(), 0.0, 0.2)
 
 
-def test_shared_graph_statistics_are_plausible(shared):
-    g = read_knitgraph(shared / "knitgraphs" / "elbow.txt")
+def test_shared_graph_statistics_are_plausible():
+    g = read_knitgraph(KNITGRAPHS / "elbow.txt")
     ce = g.course_edges()
     lengths = np.linalg.norm(g.positions[ce[:, 1]] - g.positions[ce[:, 0]], axis=1)
     typical = float(np.median(lengths))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from material import KNITGRAPHS
 
 from planner.errors import KnitGraphFormatError
 from planner.knitgraph import parse_knitgraph, read_knitgraph
@@ -11,8 +12,8 @@ from planner.knitgraph.textio import format_knitgraph
 
 
 @pytest.mark.parametrize(("name", "nodes"), [("sock-cut.txt", 126), ("elbow.txt", 692)])
-def test_shared_graphs_read_and_round_trip(shared, name, nodes):
-    g = read_knitgraph(shared / "knitgraphs" / name)
+def test_shared_graphs_read_and_round_trip(name, nodes):
+    g = read_knitgraph(KNITGRAPHS / name)
     assert g.n == nodes
     g2 = parse_knitgraph(format_knitgraph(g))
     for a in ("row_in", "row_out", "col_in", "col_out"):

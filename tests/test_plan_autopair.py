@@ -1,4 +1,4 @@
-"""``plan --auto-pair`` end to end on the shared curved cylinder, the course-period convention
+"""``plan --auto-pair`` end to end on the curved cylinder (tests/data), the course-period convention
 in --help and report.json, and the constraints file's root loop."""
 
 from __future__ import annotations
@@ -7,19 +7,20 @@ import json
 
 import numpy as np
 import pytest
+from material import MESHES
 
 from planner.errors import InputError
 from planner.pipeline import PlanParams
 from station.cli import main
 
-CURVED = "meshes/generated/curved-cylinder-9x6.obj"
+CURVED = MESHES / "curved-cylinder-9x6.obj"
 P = 0.35
 
 
 @pytest.fixture(scope="module")
-def paired(shared, tmp_path_factory):
+def paired(tmp_path_factory):
     out = tmp_path_factory.mktemp("autopair")
-    code = main(["plan", str(shared / CURVED), "--start", "0", "--end", "1",
+    code = main(["plan", str(CURVED), "--start", "0", "--end", "1",
                  "--course-height", str(P), "--wale-width", str(P), "--strategy", "s1",
                  "--auto-pair", "--no-render", "--out", str(out)])
     return code, out
@@ -53,8 +54,8 @@ def test_auto_pair_plans_the_curved_cylinder_to_a_knittable_program(paired):
     assert (out / "program.k").is_file() and (out / "knitgraph.txt").is_file()
 
 
-def test_auto_pair_needs_s1_and_a_known_source(shared, tmp_path, capsys):
-    base = ["plan", str(shared / CURVED), "--start", "0", "--end", "1", "--course-height",
+def test_auto_pair_needs_s1_and_a_known_source(tmp_path, capsys):
+    base = ["plan", str(CURVED), "--start", "0", "--end", "1", "--course-height",
             str(P), "--wale-width", str(P), "--auto-pair", "--out", str(tmp_path)]
     assert main(base + ["--strategy", "s2"]) == 3
     assert "--auto-pair" in capsys.readouterr().err
@@ -74,8 +75,8 @@ def test_course_period_convention_in_help_and_report(paired, capsys):
     assert "machine courses" in (PlanParams.__doc__ or "")
 
 
-def test_file_without_root_loop_is_rooted_on_the_start_loop(shared, tmp_path, capsys):
-    base = ["plan", str(shared / CURVED), "--end", "0", "--start", "1", "--course-height",
+def test_file_without_root_loop_is_rooted_on_the_start_loop(tmp_path, capsys):
+    base = ["plan", str(CURVED), "--end", "0", "--start", "1", "--course-height",
             str(P), "--wale-width", str(P), "--forms-only", "--no-render"]
     opts = tmp_path / "opts.toml"
     opts.write_text("[options]\nboundary_tight = true\n")

@@ -115,6 +115,7 @@ def test_restore_reverts_when_every_trace_finds_a_helix(bend):
 
 
 @pytest.mark.slow
+@pytest.mark.corpus
 @pytest.mark.parametrize("factor, short_rows", [(0.5, 10), (0.25, 2)])
 def test_s2_is_helix_free_on_the_sock_at_the_fine_period(shared, factor, short_rows):
     from benchmarks.knitgraph import MODELS, _ends

@@ -6,6 +6,7 @@ import itertools
 
 import numpy as np
 import pytest
+from material import MESHES
 
 from planner.constraints import ConstraintSet, compile_system
 from planner.dec import energy_weights
@@ -76,11 +77,11 @@ def test_bound_counts_pinned_boundary_edges_in_full():
     assert lb <= e + 1e-12
 
 
-def test_s2_reports_the_region_bound_below_its_objective(shared):
+def test_s2_reports_the_region_bound_below_its_objective():
     from planner.mesh.load import load_mesh
     from planner.s2 import plan_s2
 
-    mesh = load_mesh(shared / "meshes" / "generated" / "hemisphere-7x32.obj")
+    mesh = load_mesh(MESHES / "hemisphere-7x32.obj")
     loops = sorted(mesh.loops, key=lambda lp: -lp.length)
     h = harmonic_time(mesh, [loops[0].id], [lp.id for lp in loops[1:]])
     oc, ow = guidance_forms(mesh, h)

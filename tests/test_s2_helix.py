@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from material import MESHES
 
 from planner.constraints import ConstraintSet, FaceIndex
 from planner.guidance import guidance_forms
@@ -92,10 +93,10 @@ def test_s2_needs_the_time_function(tube):
         plan_s2(mesh, oc, ow, None, PC, PW, time=h, start_course_indices=np.zeros(3))
 
 
-def test_s2_on_a_hemisphere_band_decreases_toward_the_pole(shared):
+def test_s2_on_a_hemisphere_band_decreases_toward_the_pole():
     from planner.mesh.load import load_mesh
 
-    mesh = load_mesh(shared / "meshes" / "generated" / "hemisphere-7x32.obj")
+    mesh = load_mesh(MESHES / "hemisphere-7x32.obj")
     equator = max(mesh.loops, key=lambda lp: lp.length)
     top = [lp.id for lp in mesh.loops if lp.id != equator.id]
     h = harmonic_time(mesh, [equator.id], top)

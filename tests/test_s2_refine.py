@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from material import MESHES
 
 from planner.constraints import ConstraintSet, compile_system
 from planner.dec import energy_weights
@@ -126,10 +127,10 @@ def test_a_dipole_is_cancelled_within_reach_in_one_round(tube):
     assert log.energy_after < log.energy_before
 
 
-def test_creations_add_the_indices_a_tapering_band_needs(shared):
+def test_creations_add_the_indices_a_tapering_band_needs():
     from planner.mesh.load import load_mesh
 
-    mesh = load_mesh(shared / "meshes" / "generated" / "hemisphere-7x32.obj")
+    mesh = load_mesh(MESHES / "hemisphere-7x32.obj")
     loops = sorted(mesh.loops, key=lambda lp: -lp.length)
     h = harmonic_time(mesh, [loops[0].id], [lp.id for lp in loops[1:]])
     _, ow = guidance_forms(mesh, h)

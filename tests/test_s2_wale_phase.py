@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from material import MESHES
 
 from planner.constraints import ConstraintSet, compile_system
 from planner.dec import d1, energy_weights
@@ -16,9 +17,9 @@ from planner.timefunction import harmonic_time
 
 
 @pytest.fixture(scope="module")
-def band(shared):
+def band():
     """The hemisphere band knitted from the equator: (mesh, h, ω_w, P = median edge)."""
-    mesh = load_mesh(shared / "meshes" / "generated" / "hemisphere-7x32.obj")
+    mesh = load_mesh(MESHES / "hemisphere-7x32.obj")
     loops = sorted(mesh.loops, key=lambda lp: -lp.length)
     h = harmonic_time(mesh, [loops[0].id], [lp.id for lp in loops[1:]])
     _, ow = guidance_forms(mesh, h)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 import pytest
+from material import KNITGRAPHS
 
 from planner.knitgraph import read_knitgraph
 from planner.knitgraph.graph import KnitGraph
@@ -185,8 +186,8 @@ def test_bad_finish_and_waste_without_second_carrier():
 
 @pytest.mark.parametrize("name", ["sock-cut", "elbow"])
 @pytest.mark.parametrize("finish", ["bind-off", "waste"])
-def test_shared_graphs(shared, name, finish):
-    g = read_knitgraph(shared / "knitgraphs" / f"{name}.txt")
+def test_shared_graphs(name, finish):
+    g = read_knitgraph(KNITGRAPHS / f"{name}.txt")
     result, fabric, _ = scheduled(g, finish=finish)
     assert result.max_rack <= 4
     assert max(len(lp.parents) for lp in fabric.loops) <= 2

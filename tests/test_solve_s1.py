@@ -8,6 +8,7 @@ import itertools
 import highspy
 import numpy as np
 import pytest
+from material import MESHES
 
 from planner import dec
 from planner.constraints import (
@@ -351,12 +352,12 @@ def test_relaxed_solve_reuses_one_factorisation():
     assert len(sol.integers) == m.n_faces + 1
 
 
-def test_shared_cylinder_with_the_pipeline_guidance_forms(shared):
+def test_shared_cylinder_with_the_pipeline_guidance_forms():
     from planner.guidance import guidance_forms
     from planner.mesh.load import load_mesh
     from planner.timefunction import harmonic_time
 
-    m = load_mesh(shared / "meshes" / "generated" / "cylinder-27x10.obj")
+    m = load_mesh(MESHES / "cylinder-27x10.obj")
     z = m.vertices[:, 2]
     bottom = min(m.loops, key=lambda lp: z[lp.vertices].mean())
     top = max(m.loops, key=lambda lp: z[lp.vertices].mean())

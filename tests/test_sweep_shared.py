@@ -20,6 +20,7 @@ def sim(tmp_path_factory, shared):
 
 @pytest.mark.slow
 @pytest.mark.integration
+@pytest.mark.corpus
 @pytest.mark.parametrize("model", MODELS)
 def test_plan_encode_send_knit_matches_at_median_edge_length(model, sim, tmp_path):
     [case] = cases([1.0], {model})

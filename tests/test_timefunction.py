@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from material import MESHES
 
 from planner.dec import laplacian
 from planner.mesh.generate import cap, cylinder
@@ -40,10 +41,10 @@ def test_boundary_values_and_harmonic_elsewhere():
     assert np.abs(r[m.loops[b].vertices]).max() > 1e-3  # the fixed rows carry the flux
 
 
-def test_free_loop_is_neumann(shared):
+def test_free_loop_is_neumann():
     from planner.mesh.load import load_mesh
 
-    m = load_mesh(shared / "meshes" / "misc-cactus.obj")
+    m = load_mesh(MESHES / "misc-cactus.obj")
     h = harmonic_time(m, [0], [1])
     fixed = np.r_[m.loops[0].vertices, m.loops[1].vertices]
     free = np.setdiff1d(np.arange(m.n_vertices), fixed)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
+from material import MESHES
 
 from planner.dec import d0
 from planner.guidance import guidance_forms
@@ -36,9 +37,9 @@ def _cactus_ends(mesh):
 
 
 @pytest.fixture(scope="module")
-def cactus(shared, tmp_path_factory):
+def cactus(tmp_path_factory):
     """The cactus planned with S2 at P = its median edge length (increases and decreases)."""
-    path = shared / "meshes" / "misc-cactus.obj"
+    path = MESHES / "misc-cactus.obj"
     mesh = load_mesh(path)
     start, ends = _cactus_ends(mesh)
     lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
@@ -58,9 +59,9 @@ class Case:
     relaxed: object
 
 
-def _s2_case(shared, name: str, factor: float) -> Case:
+def _s2_case(name: str, factor: float) -> Case:
     """S2 on a generated tube from its longer loop to the other (as benchmarks/knitgraph)."""
-    mesh = load_mesh(shared / "meshes" / "generated" / name)
+    mesh = load_mesh(MESHES / name)
     loops = sorted(mesh.loops, key=lambda lp: -lp.length)
     h = harmonic_time(mesh, [loops[0].id], [lp.id for lp in loops[1:]])
     oc, ow = guidance_forms(mesh, h)
@@ -71,17 +72,17 @@ def _s2_case(shared, name: str, factor: float) -> Case:
 
 
 @pytest.fixture(scope="module")
-def band(shared):
+def band():
     """Hemisphere band at P = its median edge: rows with wrong stitch counts (a closed row of
     4.9 P with 2 nodes); the unaccepted relaxation lowered the share 75.7 → 70.7 %."""
-    return _s2_case(shared, "hemisphere-7x32.obj", 1.0)
+    return _s2_case("hemisphere-7x32.obj", 1.0)
 
 
 @pytest.fixture(scope="module")
-def tube(shared):
+def tube():
     """Curved 6-sided cylinder at half its median edge: chords cut the facet corners; the
     unaccepted relaxation lowered the share 61.2 → 58.7 %."""
-    return _s2_case(shared, "curved-cylinder-9x6.obj", 0.5)
+    return _s2_case("curved-cylinder-9x6.obj", 0.5)
 
 
 @pytest.fixture(params=["cactus", "band", "tube"])

@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from material import MESHES
 
 from planner.guidance import guidance_forms
 from planner.mesh.load import load_mesh
@@ -19,10 +20,10 @@ from planner.trace.relax import _step, relax_rows
 
 
 @pytest.fixture(scope="module")
-def tube(shared):
+def tube():
     """S2 on the curved 6-sided cylinder at half its median edge (open and closed rows,
     increases and decreases)."""
-    mesh = load_mesh(shared / "meshes" / "generated" / "curved-cylinder-9x6.obj")
+    mesh = load_mesh(MESHES / "curved-cylinder-9x6.obj")
     loops = sorted(mesh.loops, key=lambda lp: -lp.length)
     h = harmonic_time(mesh, [loops[0].id], [lp.id for lp in loops[1:]])
     oc, ow = guidance_forms(mesh, h)

@@ -58,6 +58,17 @@ def curved_cylinder(rings: int = 9, around: int = 6, radius: float = 1.0,
     return build_mesh(np.array(verts), _tube_faces(rings, around))
 
 
+def hemisphere_band(rings: int = 7, around: int = 32, radius: float = 1.0,
+                    top_latitude: float = np.radians(75.0)) -> Mesh:
+    """Sphere band open at both ends: ``rings`` rings of ``around`` vertices from the equator
+    (loop at z=0) up to ``top_latitude`` (the paper's 7 × 32 "hemisphere", open at the pole)."""
+    lat = np.linspace(0.0, top_latitude, rings)
+    t = 2 * np.pi * np.arange(around) / around
+    verts = [[radius * np.cos(b) * np.cos(a), radius * np.cos(b) * np.sin(a), radius * np.sin(b)]
+             for b in lat for a in t]
+    return build_mesh(np.array(verts), _tube_faces(rings, around))
+
+
 def cap(rings: int = 8, around: int = 24, radius: float = 1.0) -> Mesh:
     """Closed-top hemisphere (a hat): rim at z=0, a single pole vertex at z=radius."""
     lat = np.linspace(0.0, np.pi / 2, rings + 1)[:-1]
