@@ -41,18 +41,21 @@ from typing import Any
 import numpy as np
 
 from planner.dec import d1, energy_weights
-from planner.errors import InputError, KnitStationError
+from planner.errors import KnitStationError
 from planner.export.forms import PlanForms, write_forms
 from planner.export.report import FormReport, PlanReport, write_report
 from planner.guidance import guidance_forms
 from planner.mesh.load import load_mesh
 from planner.mesh.record import Mesh
+from planner.params import (  # noqa: F401  (re-exported: the pipeline's public names)
+    MACHINE_COURSES_PER_ROW,
+    PAIR_SOURCES,
+    STRATEGIES,
+    PlanParams,
+)
 from planner.progress import Progress, no_progress
 from planner.timefunction import harmonic_time
 
-STRATEGIES = ("s1", "s2")
-MACHINE_COURSES_PER_ROW = 2  # the scheduler knits each knit-graph node twice (two loops)
-PAIR_SOURCES = ("s2", "knoppel")  # where --auto-pair takes its singular triangles from
 INTEGRALITY_TOL = 1e-9  # |d1σ/P − k| allowed in forms.npz
 CLOSURE_TOL = 1e-6  # edge mismatch of the integrated texture, in periods
 
@@ -66,64 +69,6 @@ class NotKnittableError(PlanError):
     user's choices (constraints, periods, strategy), so it exits like bad input."""
 
     exit_code = 3
-
-
-@dataclass(frozen=True)
-class PlanParams:
-    """What ``knit-station plan`` takes besides the mesh and the output folder.
-
-    ``course_height`` is the course period ``P_c``: the spacing of knit-graph rows, not of
-    machine courses. The scheduler knits every node as ``MACHINE_COURSES_PER_ROW`` = 2 machine
-    courses, so a machine course is ``P_c / 2`` tall (for 2 mm courses pass 4 mm).
-    ``wale_width`` is the wale period ``P_w``, one needle's column. ``auto_pair`` (S1 only)
-    takes singular faces from ``pair_source`` and joins them automatically
-    (``planner.s2.autopair``) instead of using the constraints file's alone. ``relax`` writes
-    the relaxed embedding (``planner.trace.relax``: nodes slid along their course rows so
-    stitches are evenly spaced, kept where that does not lower the share of edges within
-    10 %; topology unchanged) instead of the raw level-set positions."""
-
-    start: tuple[int, ...]
-    end: tuple[int, ...] = ()
-    end_vertex: int | None = None
-    end_vertices: tuple[int, ...] = ()  # several end vertices (a glove's fingertips)
-    end_tips: bool = False  # end at every protrusion tip, found by planner.ends
-    course_height: float = 4.0  # mm, = P_c
-    wale_width: float = 4.0  # mm, = P_w
-    constraints: str | None = None  # TOML constraints file
-    scale: float = 1.0  # mesh units → mm
-    strategy: str = "s1"
-    auto_pair: bool = False  # S1 only: singular faces from pair_source, paired automatically
-    pair_source: str = "s2"  # "s2" (helix-free S2 first) or "knoppel" (its start only)
-    profile: str | None = None  # machine profile TOML for scheduling (None: the default)
-    render: bool = True  # write stripes.png / knitgraph.png
-    knit: bool = True  # run trace, check and schedule when they exist
-    relax: bool = True  # slide nodes along their rows for even spacing (planner.trace.relax)
-
-    def __post_init__(self) -> None:
-        for key in ("course_height", "wale_width", "scale"):
-            v = getattr(self, key)
-            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
-                raise InputError(f"plan: {key.replace('_', '-')} = {v!r} must be a positive "
-                                 "number (millimetres)" if key != "scale" else
-                                 f"plan: scale = {v!r} must be a positive number")
-        if self.strategy not in STRATEGIES:
-            raise InputError(f"plan: unknown strategy {self.strategy!r} (use "
-                             f"{' or '.join(STRATEGIES)})")
-        if self.auto_pair and self.strategy != "s1":
-            raise InputError("plan: --auto-pair pairs singular faces for S1; use it with "
-                             "--strategy s1 (S2 places them itself)")
-        ends = [name for name, given in (("--end", bool(self.end)),
-                                         ("--end-vertex", self.end_vertex is not None
-                                          or bool(self.end_vertices)),
-                                         ("--end-tips", self.end_tips)) if given]
-        if len(ends) > 1:
-            raise InputError(f"plan: give one way to end the knit, not {' and '.join(ends)}")
-        if self.end_vertex is not None and self.end_vertices:
-            raise InputError("plan: give end vertices as end_vertex (one) or end_vertices "
-                             "(several), not both")
-        if self.pair_source not in PAIR_SOURCES:
-            raise InputError(f"plan: unknown pair source {self.pair_source!r} (use "
-                             f"{' or '.join(PAIR_SOURCES)})")
 
 
 @dataclass

@@ -34,6 +34,12 @@ def build_parser() -> argparse.ArgumentParser:
         prog="knit-station",
         description="Plan, schedule, encode and knit garment meshes on a V-bed knitting machine.",
     )
+    # also accepted before the sub-command (``knit-station --config C worker``); their own
+    # dests, because a sub-parser's defaults would overwrite values parsed before it
+    parser.add_argument("--config", dest="global_config", metavar="FILE",
+                        help="station config TOML, for the commands that read one")
+    parser.add_argument("--data-root", dest="global_data_root", metavar="DIR",
+                        help="queue database and job folders (overrides data_root)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for mod in _command_modules():
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=getattr(mod, "DESCRIPTION",
@@ -43,17 +49,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _merge_globals(args: argparse.Namespace) -> argparse.Namespace:
+    """Options given before the sub-command fill the sub-command's own where it left them
+    unset (the one after the sub-command wins)."""
+    for name in ("config", "data_root"):
+        given = getattr(args, f"global_{name}", None)
+        if given is not None and getattr(args, name, None) is None:
+            setattr(args, name, given)
+    return args
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     run = getattr(args, "_run", None)
     if run is None:
-        ui = next((m for m in _command_modules() if m.NAME == "ui"), None)
-        if ui is None:
+        if not any(m.NAME == "ui" for m in _command_modules()):
             parser.print_help()
             return exit_codes.USAGE
-        args = parser.parse_args(["ui"])
+        args = parser.parse_args([*(argv if argv is not None else sys.argv[1:]), "ui"])
         run = args._run
+    args = _merge_globals(args)
     try:
         return int(run(args) or 0)
     except KnitStationError as exc:

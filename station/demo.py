@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from planner.errors import KnitStationError, MachineError
-from planner.pipeline import PlanParams
+from planner.params import PlanParams
 from planner.progress import Progress, no_progress
 from station.config import StationConfig
 from station.data import DEMO_MESH

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from planner.errors import KnitStationError
-from planner.pipeline import PlanParams
+from planner.params import PlanParams
 from planner.progress import Progress
 
 

@@ -52,6 +52,7 @@ from dataclasses import dataclass, field
 from planner.knitgraph.graph import NONE, KnitGraph
 from planner.knitout.bed import count_passes
 from planner.knitout.program import Needle, Program
+from planner.params import FINISHES  # noqa: F401  (defined there: the CLI reads it cheaply)
 from planner.profile import MachineProfile
 from planner.progress import Progress, no_progress
 from planner.schedule.builder import Builder, node_tag
@@ -62,7 +63,6 @@ from planner.schedule.needles import Home, home_of, needle_of, park_of
 from planner.schedule.rows import node_degrees, row_infos, yarn_order
 from planner.schedule.transfers import MovePlanner, estimate_transfers
 
-FINISHES = ("bind-off", "waste")
 MAX_FLOAT = 16  # needles the yarn may float to a row's first stitch; farther, a new yarn starts
 
 

@@ -9,8 +9,6 @@ from __future__ import annotations
 import argparse
 import json
 
-from planner.knitgraph import read_knitgraph
-from planner.knitgraph.check import check_knitgraph
 from station import exit_codes
 
 NAME = "check"
@@ -25,6 +23,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from planner.knitgraph import read_knitgraph
+    from planner.knitgraph.check import check_knitgraph
+
     graph = read_knitgraph(args.knitgraph)
     report = check_knitgraph(graph)
     if args.json:

@@ -14,11 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from drivers.shima import decode_dat, dump_dat, encode_dat
-from drivers.shima.errors import DatFormatError
 from planner.errors import InputError
-from planner.knitout import knitout_text, read_knitout
-from planner.profile import load_profile
 from station import exit_codes
 
 NAME = "dat"
@@ -53,6 +49,11 @@ def _write(path: Path, data: bytes) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from drivers.shima import decode_dat, dump_dat, encode_dat
+    from drivers.shima.errors import DatFormatError
+    from planner.knitout import knitout_text, read_knitout
+    from planner.profile import load_profile
+
     profile = load_profile(args.profile)
     if args.decode or args.dump:
         data = _read_bytes(args.file)

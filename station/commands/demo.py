@@ -13,11 +13,9 @@ import argparse
 import time
 from pathlib import Path
 
-from planner.progress import StderrProgress
 from station import exit_codes
 from station.config import add_config_arguments, config_from_args
 from station.data import DEMO_MESH
-from station.demo import DEMO_PARAMS, run_demo
 
 NAME = "demo"
 HELP = "plan, encode and knit the bundled sleeve on the simulator; print a summary"
@@ -36,6 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from planner.progress import StderrProgress
+    from station.demo import DEMO_PARAMS, run_demo
+
     out = args.out
     if out is None:
         out = config_from_args(args).data_root / "demo" / time.strftime("%Y%m%dT%H%M%SZ",

@@ -13,10 +13,13 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import TYPE_CHECKING
 
-from drivers.session import MachineSession, open_port
 from planner.errors import InputError
 from station.commands._bar import ProgressBar
+
+if TYPE_CHECKING:
+    from drivers.session import MachineSession
 
 NAME = "machine"
 HELP = "machine status and job control (start, pause, resume, abort) over the link"
@@ -59,6 +62,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from drivers.session import MachineSession, open_port
+
     if args.action == "ports":
         return _list_ports()
     url = port_url(args)
@@ -84,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _print_status(session: MachineSession, info) -> None:
+
     st = session.status()
     print(f"machine   {info.model}, gauge {info.gauge}, {info.needles} needles, "
           f"firmware {info.firmware}, protocol {info.protocol}")

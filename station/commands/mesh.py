@@ -11,8 +11,6 @@ from __future__ import annotations
 import argparse
 import json
 
-from planner.mesh.facts import mesh_facts
-from planner.mesh.load import load_mesh
 from station import exit_codes
 
 NAME = "mesh"
@@ -27,6 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from planner.mesh.facts import mesh_facts
+    from planner.mesh.load import load_mesh
+
     facts = mesh_facts(load_mesh(args.mesh, scale=args.scale))
     if args.json:
         print(json.dumps(facts))

@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import argparse
 
-from planner.pipeline import PAIR_SOURCES, STRATEGIES, PlanParams, plan_mesh
-from planner.progress import StderrProgress
+from planner.params import PAIR_SOURCES, STRATEGIES
 from station import exit_codes
 
 NAME = "plan"
@@ -110,6 +109,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from planner.pipeline import PlanParams, plan_mesh
+    from planner.progress import StderrProgress
+
     params = PlanParams(start=args.start, end=args.end or (), **end_vertex_params(args),
                         course_height=args.course_height, wale_width=args.wale_width,
                         constraints=args.constraints, scale=args.scale, strategy=args.strategy,

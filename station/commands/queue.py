@@ -13,13 +13,15 @@ import argparse
 import json
 import time
 from dataclasses import asdict
+from typing import TYPE_CHECKING
 
-from planner.pipeline import PAIR_SOURCES, STRATEGIES, PlanParams
+from planner.params import PAIR_SOURCES, STRATEGIES, PlanParams
 from station import exit_codes
 from station.commands.plan import end_vertex_params, loop_list, positive, vertex_list
 from station.config import add_config_arguments, config_from_args
-from station.jobs import Job
-from station.queue import JobQueue
+
+if TYPE_CHECKING:
+    from station.jobs import Job
 
 NAME = "queue"
 HELP = "add, list, cancel, retry, reorder jobs; pause or resume the queue"
@@ -98,6 +100,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _line(job: Job) -> str:
+
     course = f"{job.last_course}/{job.total_courses}" if job.total_courses else "-"
     return (f"{job.id:5d}  {job.name[:24]:<24} {job.state.value:<12} {job.priority:4d}  "
             f"{job.copies_done}/{job.copies:<3} {course:>9}  {job.reason}")
@@ -108,6 +111,8 @@ def _stamp(t: float) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from station.queue import JobQueue
+
     cfg = config_from_args(args)
     with JobQueue(cfg.data_root) as q:
         a = args.action

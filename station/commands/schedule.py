@@ -13,12 +13,7 @@ import argparse
 import json
 import time
 
-from planner.knitgraph import read_knitgraph
-from planner.knitout.writer import write_knitout
-from planner.profile import load_profile
-from planner.progress import StderrProgress
-from planner.schedule import FINISHES, schedule_knitgraph
-from planner.schedule.fidelity import check_program, prove_fidelity
+from planner.params import FINISHES
 from station import exit_codes
 
 NAME = "schedule"
@@ -39,6 +34,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from planner.knitgraph import read_knitgraph
+    from planner.knitout.writer import write_knitout
+    from planner.profile import load_profile
+    from planner.progress import StderrProgress
+    from planner.schedule import schedule_knitgraph
+    from planner.schedule.fidelity import check_program, prove_fidelity
+
     progress = StderrProgress()
     progress("read", None, args.knitgraph)
     graph = read_knitgraph(args.knitgraph)

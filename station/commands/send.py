@@ -12,7 +12,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from drivers.session import MachineSession, RetryPolicy, open_port
 from planner.errors import InputError
 from station.commands._bar import ProgressBar
 from station.commands.machine import add_port_arguments, port_url
@@ -33,6 +32,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from drivers.session import MachineSession, RetryPolicy, open_port
+
     try:
         data = args.file.read_bytes()
     except OSError as exc:

@@ -13,7 +13,6 @@ from pathlib import Path
 from station import exit_codes
 from station.commands.worker import make_worker
 from station.config import add_config_arguments, config_from_args
-from station.stages import plan_folder
 
 NAME = "ui"
 HELP = "the operator UI (machine, queue, planner, log); the default with no command"
@@ -31,6 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from station.stages import plan_folder
     from station.tui.app import KnitStationApp  # Textual loads only for the UI
 
     cfg = config_from_args(args)

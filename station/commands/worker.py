@@ -12,14 +12,14 @@ machine or link problem; 130 stopped by a signal.
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
-from planner.progress import StderrProgress
 from station import exit_codes
 from station.config import StationConfig, add_config_arguments, config_from_args
-from station.queue import JobQueue
-from station.session_link import open_machine
-from station.stages import plan_job
-from station.worker import Worker, WorkerOptions, WorkerSummary, install_signal_handlers
+
+if TYPE_CHECKING:
+    from station.queue import JobQueue
+    from station.worker import Worker, WorkerSummary
 
 NAME = "worker"
 HELP = "run the job queue unattended: plan, transfer, knit (stops cleanly on SIGTERM)"
@@ -40,6 +40,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def make_worker(cfg: StationConfig, queue: JobQueue, *, unattended: bool = False,
                 once: bool = False, progress=None) -> Worker:
     """The production worker for ``cfg``: the real planner and the configured machine."""
+    from station.session_link import open_machine
+    from station.stages import plan_job
+    from station.worker import Worker, WorkerOptions
+
     options = WorkerOptions(transfer_retries=cfg.transfer_retries,
                             poll_seconds=cfg.poll_seconds, idle_timeout=cfg.idle_timeout,
                             unattended=unattended, exit_when_empty=once)
@@ -48,6 +52,7 @@ def make_worker(cfg: StationConfig, queue: JobQueue, *, unattended: bool = False
 
 
 def exit_code(summary: WorkerSummary) -> int:
+
     if summary.signalled:
         return exit_codes.INTERRUPTED
     if summary.failed and summary.paused:
@@ -56,6 +61,10 @@ def exit_code(summary: WorkerSummary) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    from planner.progress import StderrProgress
+    from station.queue import JobQueue
+    from station.worker import install_signal_handlers
+
     cfg = config_from_args(args)
     with JobQueue(cfg.data_root) as queue:
         worker = make_worker(cfg, queue, unattended=args.unattended, once=args.once,

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields
 
 from planner.errors import InputError
-from planner.pipeline import PlanParams
+from planner.params import PlanParams
 from station.jobs.state import JobState
 
 

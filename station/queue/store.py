@@ -20,7 +20,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from planner.errors import InputError
-from planner.pipeline import PlanParams
+from planner.params import PlanParams
 from station.jobs import (
     HELD_BY_WORKER,
     RUNNABLE,

@@ -13,7 +13,7 @@ from textual.screen import ModalScreen
 from textual.widgets import Button, Checkbox, DirectoryTree, Input, Label, Select
 
 from planner.errors import InputError
-from planner.pipeline import PAIR_SOURCES, STRATEGIES, PlanParams
+from planner.params import PAIR_SOURCES, STRATEGIES, PlanParams
 from station.jobs import Job
 from station.tui.widgets.param_fields import ParamField, loop_ids, positive_number
 

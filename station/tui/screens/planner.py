@@ -32,7 +32,7 @@ from planner.errors import InputError, KnitStationError
 from planner.knitgraph import read_knitgraph
 from planner.mesh.facts import mesh_facts
 from planner.mesh.load import load_mesh
-from planner.pipeline import PAIR_SOURCES, STRATEGIES, PlanParams
+from planner.params import PAIR_SOURCES, STRATEGIES, PlanParams
 from station.tui.screens.dialogs import FilePickerDialog
 from station.tui.widgets.param_fields import ParamField, positive_number
 from station.tui.widgets.preview import (
