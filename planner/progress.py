@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import sys
 import time
+import weakref
 from collections.abc import Callable
 from typing import TextIO
 
@@ -20,13 +21,52 @@ def no_progress(stage: str, fraction: float | None, message: str) -> None:
 
 
 class StderrProgress:
-    """Prints ``[  1.23s] stage  45%  message`` lines to a stream (stderr by default)."""
+    """Prints ``[  1.23s] stage  45%  message`` lines to a stream (stderr by default).
 
-    def __init__(self, stream: TextIO | None = None):
+    On a terminal every report is printed. Elsewhere (a log file, a pipe, CI) a stage prints at
+    most one line per ``interval`` seconds: the newest report is held back and printed when the
+    interval has passed, when another stage starts, or when the reporter is flushed or
+    collected, so each stage still ends with its last message."""
+
+    def __init__(self, stream: TextIO | None = None, *, interval: float = 1.0,
+                 live: bool | None = None):
         self.stream = stream if stream is not None else sys.stderr
         self.t0 = time.monotonic()
+        if live is None:
+            isatty = getattr(self.stream, "isatty", None)
+            live = bool(isatty and isatty())
+        self.live = live
+        self.interval = interval
+        # held-back state in a dict the finaliser can reach without keeping ``self`` alive
+        self._held: dict = {"stage": None, "line": None, "printed": -float("inf"),
+                            "stream": self.stream}
+        weakref.finalize(self, _print_held, self._held)
 
     def __call__(self, stage: str, fraction: float | None, message: str) -> None:
         pct = "    " if fraction is None else f"{100 * fraction:3.0f}%"
-        dt = time.monotonic() - self.t0
-        print(f"[{dt:7.2f}s] {stage:<10} {pct} {message}", file=self.stream, flush=True)
+        now = time.monotonic()
+        line = f"[{now - self.t0:7.2f}s] {stage:<10} {pct} {message}"
+        if self.live:
+            print(line, file=self.stream, flush=True)
+            return
+        held = self._held
+        if stage != held["stage"]:
+            _print_held(held)
+            held.update(stage=stage, printed=now)  # the interval counts from the stage's start
+        held["line"] = line
+        if now - held["printed"] >= self.interval:
+            _print_held(held)
+            held["printed"] = now
+
+    def flush(self) -> None:
+        """Print the report held back, if any (the end of the last stage)."""
+        _print_held(self._held)
+
+
+def _print_held(held: dict) -> None:
+    if held["line"] is not None:
+        try:
+            print(held["line"], file=held["stream"], flush=True)
+        except ValueError:  # the stream was closed first (interpreter exit)
+            pass
+        held["line"] = None

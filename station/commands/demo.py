@@ -44,6 +44,8 @@ def run(args: argparse.Namespace) -> int:
     progress = None if args.quiet else StderrProgress()
     kw = {"progress": progress} if progress is not None else {}
     s = run_demo(out, mesh=args.mesh, params=DEMO_PARAMS, sim_speed=args.sim_speed, **kw)
+    if progress is not None:
+        progress.flush()
     print(f"knitted job {s.job_id} on the bundled simulator: {s.stitches} stitches, "
           f"{s.courses} courses, {s.passes} carriage passes")
     print(f"seconds: planning {s.plan_seconds:.2f}, knitting {s.knit_seconds:.2f}, "

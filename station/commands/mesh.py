@@ -2,7 +2,8 @@
 
 Prints vertex and face counts and one line per boundary loop (id, vertex count, length,
 centroid) so an operator or a script can choose ``--start`` / ``--end`` for ``plan``. ``--json``
-prints ``{"vertices", "faces", "loops": [{"id", "vertices", "length", "centroid"}]}``. A mesh
+prints ``{"vertices", "faces", "loops": [{"id", "vertices", "length", "centroid"}], "bbox":
+{"min", "max", "size"}, "area", "median_edge"}`` (mm, mm², mm: ``planner.mesh.size``). A mesh
 that cannot be planned is refused with the reason (exit 3).
 """
 
@@ -14,6 +15,10 @@ import json
 from station import exit_codes
 
 NAME = "mesh"
+
+
+def plural(n: int, word: str) -> str:
+    return f"{n} {word}{'' if n == 1 else 's'}"
 HELP = "show a mesh's size and boundary loops (to choose --start / --end for plan)"
 
 
@@ -27,13 +32,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from planner.mesh.facts import mesh_facts
     from planner.mesh.load import load_mesh
+    from planner.mesh.size import size_facts
 
-    facts = mesh_facts(load_mesh(args.mesh, scale=args.scale))
+    mesh = load_mesh(args.mesh, scale=args.scale)
+    facts = {**mesh_facts(mesh), **size_facts(mesh)}
     if args.json:
         print(json.dumps(facts))
         return exit_codes.OK
     print(f"{args.mesh}: {facts['vertices']} vertices, {facts['faces']} faces, "
-          f"{len(facts['loops'])} boundary loops (lengths in mm)")
+          f"{plural(len(facts['loops']), 'boundary loop')} (lengths in mm)")
+    sx, sy, sz = facts["bbox"]["size"]
+    print(f"  size {sx:.1f} × {sy:.1f} × {sz:.1f} mm, area {facts['area']:.1f} mm², "
+          f"median edge {facts['median_edge']:.3g} mm")
     for lp in facts["loops"]:
         x, y, z = lp["centroid"]
         print(f"  loop {lp['id']}: {lp['vertices']:5d} vertices  length {lp['length']:10.3f}  "

@@ -13,11 +13,13 @@ Loop ids come from ``knit-station mesh MESH``.
 from __future__ import annotations
 
 import argparse
+import sys
 
 from planner.params import PAIR_SOURCES, STRATEGIES
 from station import exit_codes
 
 NAME = "plan"
+PREVIEWS = ("stripes.png", "knitgraph.png")  # pictures to look at (the rest is data)
 HELP = "plan a mesh: stripe forms, pictures, knit graph and program (see `mesh` for loop ids)"
 
 
@@ -109,6 +111,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from planner.mesh.size import period_warnings
     from planner.pipeline import PlanParams, plan_mesh
     from planner.progress import StderrProgress
 
@@ -118,8 +121,13 @@ def run(args: argparse.Namespace) -> int:
                         auto_pair=args.auto_pair, pair_source=args.pair_source,
                         profile=args.profile, render=not args.no_render,
                         knit=not args.forms_only, relax=not args.no_relax)
-    result = plan_mesh(args.mesh, params, args.out, StderrProgress())
+    progress = StderrProgress()
+    result = plan_mesh(args.mesh, params, args.out, progress)
+    progress.flush()
     r = result.report
+    rows = result.check.rows if result.check is not None else None
+    for warning in period_warnings(result.mesh, params.course_height, params.wale_width, rows):
+        print(f"knit-station: warning: {warning}", file=sys.stderr)
     for form, fr in r.forms.items():
         print(f"{form}: objective {fr.objective:.6g}, {fr.integers} integers, "
               f"{len(fr.singular_faces)} singular faces, max residual {fr.max_residual:.2e}"
@@ -132,5 +140,8 @@ def run(args: argparse.Namespace) -> int:
         print(result.check.lines(limit=0)[0])
     for stage, why in r.skipped.items():
         print(f"skipped {stage}: {why}")
-    print(f"wrote {', '.join(sorted(p.name for p in result.artefacts.values()))} to {args.out}")
+    names = sorted(p.name for p in result.artefacts.values())
+    previews = [n for n in names if n in PREVIEWS]
+    print(f"wrote {', '.join(n for n in names if n not in PREVIEWS)} to {args.out}"
+          + (f"; previews: {', '.join(previews)}" if previews else ""))
     return exit_codes.OK

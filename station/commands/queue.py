@@ -1,6 +1,7 @@
 """``knit-station queue ACTION``: the persistent job queue from the command line.
 
-Actions: ``add MESH`` (copies the mesh into a new job folder), ``list`` (``--json`` for
+Actions: ``add MESH`` (copies the mesh into a new job folder; ``add --garment NAME [--set
+KEY=VALUE …]`` queues a bundled garment with its own plan arguments), ``list`` (``--json`` for
 scripts), ``show JOB`` (state history), ``cancel JOB``, ``retry JOB [--from-course N]
 [--replan]``, ``move JOB --by N``, ``priority JOB N``, ``copies JOB N``, ``pause``, ``resume``.
 Exit codes: 0 done, 3 bad input (no such job, an action the job's state does not allow, a bad
@@ -11,12 +12,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import tempfile
 import time
 from dataclasses import asdict
+from pathlib import Path
 from typing import TYPE_CHECKING
 
+from planner.errors import InputError
 from planner.params import PAIR_SOURCES, STRATEGIES, PlanParams
 from station import exit_codes
+from station.commands.garment import add_garment_arguments
 from station.commands.plan import end_vertex_params, loop_list, positive, vertex_list
 from station.config import add_config_arguments, config_from_args
 
@@ -39,14 +44,15 @@ def add_plan_arguments(p: argparse.ArgumentParser) -> None:
                      help="end at one vertex (a cap) or several (fingertips)")
     end.add_argument("--end-tips", action="store_true",
                      help="end at every protrusion tip (as knit-station plan --end-tips)")
-    p.add_argument("--course-height", type=positive, default=4.0, metavar="MM",
-                   help="course height in mm (default 4)")
-    p.add_argument("--wale-width", type=positive, default=4.0, metavar="MM",
-                   help="wale width in mm (default 4)")
+    p.add_argument("--course-height", type=positive, metavar="MM",
+                   help="course height in mm (default 4, or the garment's)")
+    p.add_argument("--wale-width", type=positive, metavar="MM",
+                   help="wale width in mm (default 4, or the garment's)")
     p.add_argument("--scale", type=positive, default=1.0, metavar="S",
                    help="multiply mesh coordinates by S to get mm (default 1)")
     p.add_argument("--constraints", metavar="FILE", help="constraints file (copied into the job)")
-    p.add_argument("--strategy", choices=STRATEGIES, default="s1", help="planner strategy")
+    p.add_argument("--strategy", choices=STRATEGIES,
+                   help="planner strategy (default s1, or s2 for a --garment)")
     p.add_argument("--auto-pair", action="store_true",
                    help="with --strategy s1: take singular faces from --pair-source and pair "
                         "them automatically (as knit-station plan --auto-pair)")
@@ -59,16 +65,59 @@ def params_from_args(args: argparse.Namespace) -> PlanParams:
     vertex_end = args.end_vertex is not None or args.end_tips
     end = args.end if args.end is not None else (() if vertex_end else (1,))
     return PlanParams(start=args.start, end=end, **end_vertex_params(args),
-                      course_height=args.course_height, wale_width=args.wale_width,
-                      scale=args.scale, constraints=args.constraints, strategy=args.strategy,
+                      course_height=args.course_height or 4.0,
+                      wale_width=args.wale_width or 4.0, scale=args.scale,
+                      constraints=args.constraints, strategy=args.strategy or "s1",
                       auto_pair=args.auto_pair, pair_source=args.pair_source)
+
+
+def garment_params(plan: dict, args: argparse.Namespace) -> PlanParams:
+    """A garment's own plan arguments; periods, strategy and the rest as given on the line.
+    Its start and ends come from the garment (its loop numbering), not from the flags."""
+    ends = ({"end": tuple(plan["end"])} if plan["end"]
+            else {"end_vertices": tuple(plan["end_vertices"])})
+    return PlanParams(start=tuple(plan["start"]), **ends,
+                      course_height=args.course_height or plan["course_height"],
+                      wale_width=args.wale_width or plan["wale_width"],
+                      constraints=args.constraints, strategy=args.strategy or "s2",
+                      auto_pair=args.auto_pair, pair_source=args.pair_source)
+
+
+def _add(q, args: argparse.Namespace) -> Job:
+    if (args.mesh is None) == (args.garment is None):
+        raise InputError("queue add: give a MESH file or --garment NAME (one of them)")
+    if args.garment is None:
+        if args.settings:
+            raise InputError("queue add: --set changes a --garment's measurements")
+        return q.add(args.mesh, name=args.name, params=params_from_args(args),
+                     profile=args.profile, copies=args.copies, priority=args.priority)
+    from station.commands.garment import settings_dict, write_garment
+
+    given = [flag for flag, value in (("--start", args.start != (0,)), ("--end", args.end),
+                                      ("--end-vertex", args.end_vertex),
+                                      ("--end-tips", args.end_tips),
+                                      ("--scale", args.scale != 1.0)) if value]
+    if given:
+        raise InputError(f"queue add --garment: the garment sets its start, ends and units; "
+                         f"drop {' '.join(given)}")
+    with tempfile.TemporaryDirectory(prefix="knit-garment-") as tmp:
+        plan = write_garment(args.garment, settings_dict(args.settings),
+                             Path(tmp) / f"{args.garment}.obj")
+        return q.add(plan["mesh"], name=args.name or args.garment,
+                     params=garment_params(plan, args), profile=args.profile,
+                     copies=args.copies, priority=args.priority)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser)
     sub = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
-    p = sub.add_parser("add", help="queue a mesh as a new job")
-    p.add_argument("mesh", metavar="MESH", help="OBJ, PLY, STL or OFF file (copied into the job)")
+    p = sub.add_parser("add", help="queue a mesh (or a bundled garment) as a new job")
+    p.add_argument("mesh", metavar="MESH", nargs="?",
+                   help="OBJ, PLY, STL or OFF file (copied into the job)")
+    p.add_argument("--garment", metavar="NAME",
+                   help="queue a bundled garment instead of a mesh (`knit-station garment` "
+                        "lists them); with --set KEY=VALUE for its measurements")
+    add_garment_arguments(p)
     p.add_argument("--name", help="job name (letters, digits, - _ .; default: the file's stem)")
     p.add_argument("--profile", metavar="TOML", help="machine profile (copied into the job)")
     p.add_argument("--copies", type=int, default=1, metavar="N", help="knit N copies")
@@ -117,8 +166,7 @@ def run(args: argparse.Namespace) -> int:
     with JobQueue(cfg.data_root) as q:
         a = args.action
         if a == "add":
-            job = q.add(args.mesh, name=args.name, params=params_from_args(args),
-                        profile=args.profile, copies=args.copies, priority=args.priority)
+            job = _add(q, args)
             print(f"queued job {job.id} {job.name} in {q.folder(job)}")
         elif a == "list":
             jobs = q.jobs()

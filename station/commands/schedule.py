@@ -57,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
                                "links as in the graph")
     progress("write", None, args.out)
     write_knitout(result.program, args.out)
+    progress.flush()
     if args.json:
         print(json.dumps(figures))
     else:
