@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -49,16 +50,37 @@ PAPER = {  # Table 1: strategy, V, F, integers, seconds
     "sock": ("S2", 279, 538, 98, "21"), "cactus": ("S2", 391, 736, 738, "35"),
     "bunny": ("S2", 2669, 5228, 5230, "287"), "cylinder": ("S1", 270, 580, 3, "< 1"),
 }
-# name, file, how to pick the start/end (see _ends)
+BUNDLED = ROOT / "tests" / "data" / "meshes"
+# name, file, how to pick the start/end (see _ends). Bundled meshes always; the sock and the
+# bunny come from the optional ../shared corpus when it is present; every bundled garment.
 MODELS = [
-    ("curved-cylinder", "generated/curved-cylinder-9x6.obj", "loops"),
-    ("cylinder", "generated/cylinder-27x10.obj", "loops"),
-    ("hemisphere", "generated/hemisphere-7x32.obj", "loops"),
-    ("hemisphere-bff", "hemisphere-bff.obj", "vertex"),
-    ("sock", "derived/sock2-tri.obj", "vertex"),
-    ("cactus", "misc-cactus.obj", "cactus"),
-    ("bunny", "derived/bunny-open-base.obj", "vertex"),
+    ("curved-cylinder", BUNDLED / "curved-cylinder-9x6.obj", "loops"),
+    ("cylinder", BUNDLED / "cylinder-27x10.obj", "loops"),
+    ("hemisphere", BUNDLED / "hemisphere-7x32.obj", "loops"),
+    ("hemisphere-bff", BUNDLED / "hemisphere-bff.obj", "vertex"),
+    ("cactus", BUNDLED / "misc-cactus.obj", "cactus"),
 ]
+if SHARED.is_dir():
+    MODELS += [("sock", SHARED / "derived" / "sock2-tri.obj", "vertex"),
+               ("bunny", SHARED / "derived" / "bunny-open-base.obj", "vertex")]
+MODELS += [(f"garment-{g}", Path(tempfile.gettempdir()) / "knit-station-bench" / f"{g}.obj",
+            f"garment:{g}") for g in ("sleeve", "sock", "mitten", "glove", "hat", "sweater")]
+
+
+def garment_file(path: Path, name: str) -> Path:
+    """Write garment ``name`` (default measurements) to ``path``."""
+    from planner.garments import make_garment
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(make_garment(name).obj_text(), encoding="utf-8")
+    return path
+
+
+def model_mesh(rel: Path, how: str):
+    """Load a model of ``MODELS`` (writing a garment's mesh first)."""
+    if how.startswith("garment:"):
+        garment_file(rel, how.split(":", 1)[1])
+    return load_mesh(rel)
 
 
 def _ends(mesh, how, tips: bool = True):
@@ -66,6 +88,11 @@ def _ends(mesh, how, tips: bool = True):
     protrusion tip (``planner.ends``, as ``plan --end-tips``); ``tips=False`` keeps the single
     vertex farthest along the surface (the first session's choice)."""
     loops = mesh.loops
+    if how.startswith("garment:"):  # the garment's own plan arguments
+        from planner.garments import make_garment
+
+        g = make_garment(how.split(":", 1)[1])
+        return g.start, g.end, (g.end_vertices or None)
     if how == "loops":  # start on the longer loop (the hemisphere band starts at the equator)
         order = sorted(loops, key=lambda lp: -lp.length)
         return [order[0].id], [lp.id for lp in order[1:]], None
@@ -93,7 +120,7 @@ def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int 
     for name, rel, how in MODELS:
         if names and name not in names:
             continue
-        mesh = load_mesh(SHARED / rel)
+        mesh = model_mesh(rel, how)
         start, end, vtx = _ends(mesh, how, tips)
         h = harmonic_time(mesh, start, end, vtx)
         oc, ow = guidance_forms(mesh, h)

@@ -35,14 +35,17 @@ ROOT = Path(__file__).resolve().parents[1]
 # package: put the repository root there instead (``python -m benchmarks.<name>`` needs none).
 sys.path[:] = [str(ROOT)] + [p for p in sys.path if Path(p or ".").resolve() != ROOT / "benchmarks"]
 
+BUNDLED = ROOT / "tests" / "data" / "meshes"
+SHARED_MESHES = ROOT.parent / "shared" / "meshes"  # the optional corpus, used when present
 MESHES = {
-    "cylinder": "generated/cylinder-27x10.obj",
-    "curved cylinder": "generated/curved-cylinder-9x6.obj",
-    "hemisphere": "generated/hemisphere-7x32.obj",
-    "hemisphere-bff": "hemisphere-bff.obj",
-    "sock2-tri": "derived/sock2-tri.obj",
-    "cactus": "misc-cactus.obj",
-    "bunny-open-base": "derived/bunny-open-base.obj",
+    "cylinder": BUNDLED / "cylinder-27x10.obj",
+    "curved cylinder": BUNDLED / "curved-cylinder-9x6.obj",
+    "hemisphere": BUNDLED / "hemisphere-7x32.obj",
+    "hemisphere-bff": BUNDLED / "hemisphere-bff.obj",
+    "cactus": BUNDLED / "misc-cactus.obj",
+    **({"sock2-tri": SHARED_MESHES / "derived" / "sock2-tri.obj",
+        "bunny-open-base": SHARED_MESHES / "derived" / "bunny-open-base.obj"}
+       if SHARED_MESHES.is_dir() else {}),
 }
 
 
@@ -122,11 +125,10 @@ def main() -> None:
     if args.big_child:
         big_child(args.big_faces, args.big_child)
         return
-    shared = ROOT.parent / "shared" / "meshes"
     print(f"{'mesh':<16} {'V':>5} {'F':>5} {'int':>3} {'solve s':>8} {'compile s':>9} "
           f"{'obj course':>11} {'obj wale':>10} optimal residual/P")
     for name, rel in MESHES.items():
-        r = bench_mesh(shared / rel, args.repeat)
+        r = bench_mesh(rel, args.repeat)
         print(f"{name:<16} {r['V']:>5} {r['F']:>5} {r['integers']:>3} {r['solve_s']:>8.4f} "
               f"{r['compile_s']:>9.3f} {r['obj_course']:>11.5g} {r['obj_wale']:>10.5g} "
               f"{str(r['optimal']):>7} {r['residual']:.1e}")

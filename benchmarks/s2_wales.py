@@ -24,12 +24,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks.knitgraph import MODELS, SHARED, _ends  # noqa: E402
+from benchmarks.knitgraph import MODELS, _ends, model_mesh  # noqa: E402
 from planner.constraints import ConstraintSet, compile_system  # noqa: E402
 from planner.dec import energy_weights  # noqa: E402
 from planner.guidance import guidance_forms  # noqa: E402
 from planner.knitgraph.stats import edge_stats  # noqa: E402
-from planner.mesh.load import load_mesh  # noqa: E402
 from planner.s2 import plan_s2  # noqa: E402
 from planner.s2.knoppel import phase_wale, stripe_form  # noqa: E402
 from planner.s2.refine import face_neighbours, refine_indices  # noqa: E402
@@ -60,7 +59,7 @@ def run(factors: list[float], names: set[str] | None, full: bool) -> None:
     for name, rel, how in MODELS:
         if names and name not in names:
             continue
-        mesh = load_mesh(SHARED / rel)
+        mesh = model_mesh(rel, how)
         start, end, vtx = _ends(mesh, how)
         h = harmonic_time(mesh, start, end, vtx)
         oc, ow = guidance_forms(mesh, h)

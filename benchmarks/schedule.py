@@ -31,7 +31,7 @@ from planner.schedule import ScheduleError, schedule_knitgraph  # noqa: E402
 from planner.schedule import generators as gen  # noqa: E402
 from planner.schedule.fidelity import check_program, prove_fidelity  # noqa: E402
 
-SHARED = ROOT.parent / "shared" / "knitgraphs"
+SHARED = ROOT / "tests" / "data" / "knitgraphs"  # the paper author's AutoKnit graphs
 # AutoKnit's scheduler on the same graphs (issue 4): seconds, passes, transfers, max |rack|
 AUTOKNIT = {
     "sock-cut": (0.17, 123, 81, 2),

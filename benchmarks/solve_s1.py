@@ -38,9 +38,10 @@ from planner.mesh.load import load_mesh  # noqa: E402
 from planner.solve import solve_form  # noqa: E402
 from planner.timefunction import harmonic_time  # noqa: E402
 
-MESHES = ["generated/cylinder-27x10.obj", "generated/curved-cylinder-9x6.obj",
-          "generated/hemisphere-7x32.obj", "derived/sock2-tri.obj", "misc-cactus.obj",
-          "derived/bunny-open-base.obj"]
+# found in the folder given, by file name (the bundled folder holds the first four; the
+# ../shared corpus all six, under generated/ and derived/)
+MESHES = ["cylinder-27x10.obj", "curved-cylinder-9x6.obj", "hemisphere-7x32.obj",
+          "misc-cactus.obj", "sock2-tri.obj", "bunny-open-base.obj"]
 
 
 def setup(mesh):
@@ -56,7 +57,10 @@ def main(root: Path) -> None:
     print(f"{'mesh':<22} {'V':>5} {'F':>5} {'E':>5} | form    K  compile s  solve s (med 5)"
           "  objective   max res/P  proven")
     for name in MESHES:
-        mesh = load_mesh(root / name)
+        found = sorted(root.rglob(name))
+        if not found:
+            continue
+        mesh = load_mesh(found[0])
         wc, ww = setup(mesh)
         w = dec.energy_weights(mesh)
         height = float(np.ptp(mesh.vertices[:, 2])) or 1.0
@@ -81,6 +85,7 @@ def main(root: Path) -> None:
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("meshes", nargs="?", type=Path, default=ROOT.parent / "shared" / "meshes",
-                    help="the shared meshes folder (default ../shared/meshes)")
+    ap.add_argument("meshes", nargs="?", type=Path, default=ROOT / "tests" / "data" / "meshes",
+                    help="a folder holding the meshes named in MESHES (default: the bundled "
+                         "tests/data/meshes; ../shared/meshes for the whole corpus)")
     main(ap.parse_args().meshes)

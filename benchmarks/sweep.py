@@ -47,10 +47,9 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.knitgraph import MODELS, SHARED, _ends
+from benchmarks.knitgraph import MODELS, SHARED, _ends, model_mesh
 from planner.knitgraph import read_knitgraph
 from planner.knitout import read_knitout
-from planner.mesh.load import load_mesh
 from planner.profile import MachineProfile
 from simulators.passes import course_count, split_passes
 
@@ -94,7 +93,7 @@ def cases(factors: list[float], names: set[str] | None = None) -> list[Case]:
     for name, rel, how in MODELS:
         if names and name not in names:
             continue
-        mesh = load_mesh(SHARED / rel)
+        mesh = model_mesh(rel, how)
         start, end, vtx = _ends(mesh, how)
         lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
         median = float(np.median(lengths))

@@ -25,6 +25,7 @@ from planner.errors import KnitStationError
 from planner.profile import load_profile
 from simulators.faults import FaultConfigError, FaultPlan, load_faults, with_overrides
 from simulators.server import start_simulator
+from simulators.speed import DEFAULT_SPEED
 
 
 def _address(text: str) -> tuple[str, int]:
@@ -52,8 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="throttle the pty to this baud rate (default: unthrottled)")
     p.add_argument("--profile", help="machine profile TOML (default SWG091N2)")
     p.add_argument("--store", help="keep every committed file under its name in DIR")
-    p.add_argument("--speed", type=float, default=20.0,
-                   help="carriage passes per second (default 20; 0 = as fast as possible)")
+    p.add_argument("--speed", type=float, default=DEFAULT_SPEED,
+                   help=f"carriage passes per second (default {DEFAULT_SPEED:g}, as the station "
+                        "config's sim_speed; 0 = as fast as possible)")
     p.add_argument("--fabric", help="write the fabric made (loops and parents, JSON) here at "
                                     "the end of each job")
     p.add_argument("--protocol-version", type=_version, default=None, metavar="MAJOR.MINOR",

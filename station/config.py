@@ -26,6 +26,7 @@ from pathlib import Path
 
 from planner.errors import InputError
 from planner.tomlio import read_toml
+from simulators.speed import DEFAULT_SPEED
 
 
 class ConfigError(InputError):
@@ -56,7 +57,7 @@ class StationConfig:
     transfer_retries: int = 3
     poll_seconds: float = 0.5
     idle_timeout: float = 600.0
-    sim_speed: float = 100.0
+    sim_speed: float = DEFAULT_SPEED
     source: str = "defaults"
 
     @property
