@@ -254,8 +254,16 @@ def test_cli_mesh_json(tube, capsys):
     _, obj, mesh = tube
     assert main(["mesh", str(obj), "--json", "--scale", "2"]) == 0
     facts = json.loads(capsys.readouterr().out)
-    assert set(facts) == {"vertices", "faces", "loops"}
+    assert set(facts) == {"vertices", "faces", "loops", "bbox", "area", "median_edge"}
     assert (facts["vertices"], facts["faces"]) == (mesh.n_vertices, mesh.n_faces)
+    # size in mm after --scale, against trimesh's own area and bounds
+    import trimesh
+
+    ref = trimesh.Trimesh(2 * mesh.vertices, mesh.faces, process=False)
+    assert facts["area"] == pytest.approx(ref.area)
+    assert facts["bbox"]["size"] == pytest.approx(list(ref.extents))
+    assert facts["bbox"]["min"] == pytest.approx(list(ref.bounds[0]))
+    assert facts["median_edge"] == pytest.approx(float(np.median(ref.edges_unique_length)))
     for lp, ref in zip(facts["loops"], mesh.loops, strict=True):
         assert set(lp) == {"id", "vertices", "length", "centroid"}
         assert lp["length"] == pytest.approx(2 * ref.length)
