@@ -7,21 +7,28 @@ host resends them); chunks before it are duplicates and ignored. ``commit`` is i
 same name and content, so a commit repeated after a lost reply stores the file once.
 
 With ``store`` set, every committed file is also written to ``store/NAME`` byte for byte
-(temporary file, fsync, rename), so a test can compare what arrived.
+(temporary file, fsync, rename), so a test can compare what arrived. The store never follows a
+link inside that folder: its temporary files are its own (random name, ``O_EXCL`` and
+``O_NOFOLLOW``, mode 0600), so a link planted at ``.NAME.part`` or ``NAME`` cannot make an upload
+overwrite a file elsewhere.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import hashlib
 import os
+import secrets
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from drivers.link.error_codes import ErrorCode
+from drivers.session.names import name_problem, rule
 from planner.errors import MachineError
 
-#: Names a file may have on the machine: no path separators, no leading dot, ≤ 64 bytes.
-MAX_NAME = 64
+#: How the store creates its temporary files: a new file only, never through a link.
+_CREATE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
 
 
 class StoreError(MachineError):
@@ -33,10 +40,10 @@ class StoreError(MachineError):
 
 
 def check_name(name: str) -> str:
-    if not name or len(name.encode("utf-8")) > MAX_NAME or name.startswith(".") \
-            or any(c in name for c in "/\\\0") or name in (".", ".."):
-        raise StoreError(f"file name {name!r} is not allowed: 1..{MAX_NAME} bytes, no '/', "
-                         "'\\' or NUL, not starting with '.'", code=ErrorCode.BAD_NAME)
+    problem = name_problem(name)
+    if problem is not None:
+        raise StoreError(f"file name {name!r} is not allowed: {problem} ({rule()})",
+                         code=ErrorCode.BAD_NAME)
     return name
 
 
@@ -109,7 +116,7 @@ class FileStore:
                              code=ErrorCode.VERIFY_MISMATCH)
         file = Committed(name, bytes(part.data), got)
         if self.store is not None:
-            _write_atomic(self.store / name, file.data)
+            _write_atomic(self.store, name, file.data)
         del self.partials[name]
         self.files[name] = file
         self.commit_log.append((name, got))
@@ -126,11 +133,41 @@ class FileStore:
         return part
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.part")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+def _write_atomic(store: Path, name: str, data: bytes) -> None:
+    """Write ``store/name`` so no planted link can redirect it: the temporary file is one the
+    store makes itself (a random name, ``O_CREAT | O_EXCL | O_NOFOLLOW``, mode 0600), all
+    names are looked up relative to the store's own directory handle, and the rename replaces
+    whatever sits at ``name`` (a link there is replaced, its target never written)."""
+    try:
+        store.mkdir(mode=0o700, parents=True, exist_ok=True)
+        dir_fd = os.open(store, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+    except OSError as exc:
+        raise StoreError(f"{name}: cannot open the store {store}: {exc.strerror}",
+                         code=ErrorCode.STORAGE_FULL) from None
+    tmp = None
+    try:
+        fd = -1
+        for _ in range(16):  # a clash with a planted name is retried under a new name
+            tmp = f".{name}.{secrets.token_hex(8)}.part"
+            try:
+                fd = os.open(tmp, _CREATE, 0o600, dir_fd=dir_fd)
+                break
+            except FileExistsError:
+                continue
+        if fd < 0:
+            raise FileExistsError(errno.EEXIST, "no free temporary name", tmp)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, name, src_dir_fd=dir_fd, dst_dir_fd=dir_fd)
+        tmp = None
+        os.fsync(dir_fd)  # the rename itself survives a power cut
+    except OSError as exc:
+        raise StoreError(f"{name}: cannot write it into the store {store}: {exc.strerror}",
+                         code=ErrorCode.STORAGE_FULL) from None
+    finally:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp, dir_fd=dir_fd)
+        os.close(dir_fd)

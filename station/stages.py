@@ -82,6 +82,9 @@ def _child(stage: PlanStage, request: PlanRequest, conn, parent_pid: int | None 
     # parent stops it) and Ctrl-C in the terminal is the parent's to handle.
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # This process only writes the job's folder: every file it makes is born private (0600),
+    # whatever umask the station was started with.
+    os.umask(0o077)
     if parent_pid is not None:
         _die_with_parent(parent_pid)
     def progress(name: str, fraction: float | None, message: str) -> None:
@@ -197,5 +200,12 @@ def plan_folder(mesh: Path, params: PlanParams, out: Path, profile: Path | None,
 
 
 def plan_job(request: PlanRequest, progress: Progress) -> PlanOutcome:
-    """``plan_folder`` for a queued job (what ``knit-station worker`` runs in its child)."""
-    return plan_folder(request.mesh, request.params, request.folder, request.profile, progress)
+    """``plan_folder`` for a queued job (what ``knit-station worker`` runs in its child); the
+    folder is sealed afterwards (files 0600, folders 0700), whichever process ran it."""
+    from station.jobs.private import seal_folder
+
+    try:
+        return plan_folder(request.mesh, request.params, request.folder, request.profile,
+                           progress)
+    finally:
+        seal_folder(request.folder)

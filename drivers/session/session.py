@@ -44,12 +44,13 @@ from drivers.session.events import (
     SessionEvent,
     UploadCommitted,
 )
+from drivers.session.names import check_file_name
 from drivers.session.records import JobResult, MachineInfo, MachineStatus, UploadResult
 from drivers.session.retry import RetryPolicy
 from drivers.session.states import SessionState, StateMachine
 from drivers.session.upload import MAX_LOSSES, Upload
 from drivers.session.upload import RECOVERABLE as _RECOVERABLE
-from planner.errors import MachineError
+from planner.errors import InputError, MachineError
 from planner.progress import Progress, no_progress
 
 log = logging.getLogger("drivers.session")
@@ -61,6 +62,8 @@ DEVICE_TO_SESSION = {D.IDLE: S.IDLE, D.UPLOADING: S.UPLOADING, D.READY: S.READY,
                      D.FAULT: S.FAULT}
 #: Seconds without any message while waiting for a job before the session asks for status.
 TICKLE = 1.0
+#: The largest course START can carry (a u32).
+MAX_COURSE = 2**32 - 1
 #: How an error message names each request.
 _REQUESTS = {m.Hello: "identification", m.UploadBegin: "upload", m.UploadVerify: "verification",
              m.UploadCommit: "commit", m.Start: "start", m.Pause: "pause", m.Resume: "resume",
@@ -397,6 +400,7 @@ class MachineSession:
         ``FileRejectedError`` when the machine refuses the file as a program, ``UploadError``
         when its verification does not match, ``MachineGoneError`` when it is unreachable.
         """
+        check_file_name(name)  # before any byte: the machine would refuse it anyway
         with self._lock:
             self._require_link()
             self._sm.require({S.IDLE, S.READY, S.FINISHED, S.FAULT, S.UPLOADING}, "upload",
@@ -421,6 +425,11 @@ class MachineSession:
     # -- job control -------------------------------------------------------------------------
     def start(self, name: str = "", from_course: int = 0) -> None:
         """Knit ``name`` (default: the file last committed or selected) from a course."""
+        if name:
+            check_file_name(name)
+        if from_course > MAX_COURSE:  # START carries it as a u32
+            raise InputError(f"from course {from_course} is past the largest course the "
+                             f"machine can be asked for ({MAX_COURSE})")
         with self._lock:
             self._require_link()
             self._sm.require({S.READY, S.FINISHED, S.FAULT, S.IDLE}, "start",

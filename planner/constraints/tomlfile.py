@@ -37,7 +37,6 @@ A surface point is ``{face = f, bary = [b0, b1, b2]}`` (on the face's corners),
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -57,6 +56,7 @@ from planner.constraints.records import (
 )
 from planner.constraints.system import ConstraintSet
 from planner.mesh.record import Mesh
+from planner.tomlio import read_toml
 
 OPTIONS = {"root_loop": int, "boundary_alignment": bool, "boundary_tight": bool,
            "wale_closure": bool}
@@ -72,15 +72,9 @@ KEYS = {
 def load_constraints(path: str | FsPath, mesh: Mesh) -> ConstraintSet:
     """Read and check a constraints file against ``mesh`` (ids are checked when compiled)."""
     path = FsPath(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConstraintError(f"{path}: cannot read the constraints file ({exc.strerror})") \
-            from exc
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConstraintError(f"{path}: not valid TOML: {exc}") from exc
+    # the shared reader: a file that is not UTF-8 is a ConstraintError naming the byte, not a
+    # UnicodeDecodeError (which the worker used to report as an internal error)
+    data = read_toml(path, ConstraintError, "the constraints file")
     return parse_constraints(data, mesh, str(path))
 
 

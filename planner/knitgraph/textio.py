@@ -14,6 +14,8 @@ import numpy as np
 from planner.errors import KnitGraphFormatError
 from planner.knitgraph.graph import NONE, KnitGraph
 
+#: Largest node id a file may hold (ids are line indices; numpy stores them as int64).
+MAX_ID = 2**62
 COLUMNS = ("id", "x", "y", "z", "row_in", "row_out", "col_in0", "col_in1", "col_out0", "col_out1")
 
 
@@ -40,10 +42,11 @@ def parse_knitgraph(text: str, source: str | None = None) -> KnitGraph:
             raise KnitGraphFormatError(
                 f"expected {len(COLUMNS)} columns ({' '.join(COLUMNS)}), got {len(words)}",
                 line=lineno, path=source)
+        node_id, *ints = (_node_id(w, col, lineno, source)
+                          for w, col in zip(words[:1] + words[4:], COLUMNS[:1] + COLUMNS[4:],
+                                            strict=True))
         try:
-            node_id = int(words[0])
             xyz = tuple(float(w) for w in words[1:4])
-            ints = [int(w) for w in words[4:]]
         except ValueError as exc:
             raise KnitGraphFormatError(f"not a number: {exc}", line=lineno, path=source) from None
         if node_id != len(pos):
@@ -71,6 +74,23 @@ def parse_knitgraph(text: str, source: str | None = None) -> KnitGraph:
     g = KnitGraph(np.array(pos), arr[:, 0], arr[:, 1], arr[:, 2:4], arr[:, 4:6])
     _check_mutual(g, where, source)
     return g
+
+
+def _node_id(word: str, column: str, lineno: int, source: str | None) -> int:
+    """A node id or -1; refuses words that are no integer or lie past any possible id (an
+    int64 overflow in numpy, and ``int()``'s 4300-digit limit, used to be tracebacks)."""
+    try:
+        value = int(word) if len(word) <= 20 else None
+    except ValueError:
+        value = None
+    if value is None:
+        raise KnitGraphFormatError(f"{column} = {word[:24]!r}{'…' if len(word) > 24 else ''} is "
+                                   "not an integer node id (-1 for none)", line=lineno,
+                                   path=source)
+    if not NONE <= value <= MAX_ID:
+        raise KnitGraphFormatError(f"{column} = {value} is out of range (node ids are 0.."
+                                   f"{MAX_ID}, -1 for none)", line=lineno, path=source)
+    return value
 
 
 def _check_mutual(g: KnitGraph, where: list[int], source: str | None) -> None:

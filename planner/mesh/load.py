@@ -24,7 +24,13 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from planner.mesh.record import Mesh, build_mesh
-from planner.mesh.validate import EmptyMeshError, MeshError, MeshFormatError, validate_triangles
+from planner.mesh.validate import (
+    EmptyMeshError,
+    MeshError,
+    MeshFormatError,
+    check_magnitude,
+    validate_triangles,
+)
 
 FORMATS = ("obj", "ply", "stl", "off")
 MERGE_TOLERANCE = 1e-9
@@ -61,8 +67,20 @@ def read_triangles(path: str | Path) -> Triangles:
                               "binary nor a text file of that format") from exc
     except Exception as exc:  # trimesh raises many kinds for malformed files
         raise MeshFormatError(f"{p}: cannot read as .{ext}: {exc}") from exc
-    vertices = np.asarray(getattr(tm, "vertices", np.empty((0, 3))), dtype=float).reshape(-1, 3)
-    faces = np.asarray(getattr(tm, "faces", np.empty((0, 3))), dtype=np.int64).reshape(-1, 3)
+    try:
+        vertices = np.asarray(getattr(tm, "vertices", np.empty((0, 3))), dtype=float)
+        faces = np.asarray(getattr(tm, "faces", np.empty((0, 3))), dtype=np.int64)
+    except (ValueError, TypeError, OverflowError) as exc:  # ragged rows, ids past int64
+        raise MeshFormatError(f"{p}: cannot read as .{ext}: vertex or face rows are not "
+                              f"numbers ({exc})") from None
+    if vertices.size and (vertices.ndim != 2 or vertices.shape[1] != 3):
+        raise MeshFormatError(f"{p}: cannot read as .{ext}: vertices must have 3 coordinates "
+                              f"each; the reader found an array of shape {vertices.shape} "
+                              "(a vertex line with fewer or more numbers?)")
+    if faces.size and (faces.ndim != 2 or faces.shape[1] != 3):
+        raise MeshFormatError(f"{p}: cannot read as .{ext}: faces came out with shape "
+                              f"{faces.shape}, not triangles")
+    vertices, faces = vertices.reshape(-1, 3), faces.reshape(-1, 3)
     if len(faces) == 0:
         raise EmptyMeshError(f"{p}: no faces could be read as .{ext} ({len(vertices)} vertices);"
                              " the file is not a surface mesh of that format or is damaged")
@@ -105,7 +123,10 @@ def load_mesh(path: str | Path, *, scale: float = 1.0,
     Raises a ``MeshError`` subclass naming the problem."""
     if not (isinstance(scale, int | float) and math.isfinite(scale) and scale > 0):
         raise MeshError(f"scale {scale!r} is not a positive number (mesh units → millimetres)")
-    tri = merge_vertices(read_triangles(path), merge_tolerance)
+    raw = read_triangles(path)
+    # before merging: the neighbour search squares distances, which overflow near 1e154
+    check_magnitude(raw.vertices, str(path), "mesh units")
+    tri = merge_vertices(raw, merge_tolerance)
     vertices = tri.vertices * float(scale)
     validate_triangles(vertices, tri.faces, source=str(path))
     return build_mesh(vertices, tri.faces)

@@ -4,8 +4,9 @@ Each failure raises a specific ``MeshError`` subclass whose message says what is
 (vertex / edge / face ids, at most ``SHOW`` of them) and how to fix it. Checks, in order:
 
 1. ``EmptyMeshError``: no vertices or no faces.
-2. ``DegenerateGeometryError``: NaN/inf coordinates, face indices out of range, a face that uses
-   a vertex twice, or a face whose area is ≤ ``AREA_TOLERANCE`` · (bounding-box diagonal)².
+2. ``DegenerateGeometryError``: NaN/inf coordinates or beyond ±``MAX_COORDINATE``, face
+   indices out of range, a face that uses a vertex twice, or a face whose area is
+   ≤ ``AREA_TOLERANCE`` · (bounding-box diagonal)².
 3. ``NonManifoldError``: an edge shared by more than two faces, or a vertex whose faces do not
    form one fan (a pinch; this also covers a vertex on two boundary loops).
 4. ``OrientationError``: two faces that traverse their shared edge in the same direction.
@@ -23,6 +24,8 @@ from scipy.sparse.csgraph import connected_components
 from planner.errors import InputError
 
 AREA_TOLERANCE = 1e-14
+#: Largest coordinate accepted (1000 km in mm): far past any garment, far below overflow.
+MAX_COORDINATE = 1e9
 SHOW = 5
 
 
@@ -86,12 +89,26 @@ def validate_triangles(vertices: np.ndarray, faces: np.ndarray, *, source: str =
     _check_boundary_and_genus(F, source)
 
 
+def check_magnitude(V: np.ndarray, source: str, unit: str = "mm") -> None:
+    """Refuse coordinates beyond ±``MAX_COORDINATE``: a garment is metres at most, and squared
+    lengths of larger values overflow (a damaged number such as 1e308, or a wrong unit)."""
+    with np.errstate(invalid="ignore"):
+        big = np.nonzero((np.abs(V) > MAX_COORDINATE).any(axis=1))[0]
+    if len(big):
+        value = float(np.abs(V[big[0]]).max())
+        raise DegenerateGeometryError(
+            f"{source}: coordinates beyond ±{MAX_COORDINATE:g} {unit} at "
+            f"{_ids(big, 'vertices')} (e.g. {value:g}); the file is damaged or not in "
+            "millimetres (convert with --scale)")
+
+
 def _check_geometry(V: np.ndarray, F: np.ndarray, source: str) -> None:
     bad_v = np.nonzero(~np.isfinite(V).all(axis=1))[0]
     if len(bad_v):
         raise DegenerateGeometryError(f"{source}: NaN or infinite coordinates at "
                                       f"{_ids(bad_v, 'vertices')}; fix or remove them in the "
                                       "modeller")
+    check_magnitude(V, source)
     out = np.nonzero(((F < 0) | (F >= len(V))).any(axis=1))[0]
     if len(out):
         raise DegenerateGeometryError(f"{source}: vertex ids out of range (0..{len(V) - 1}) "

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from drivers.session import MachineSession, RetryPolicy, open_port
+from drivers.session.names import check_file_name
 from planner.errors import InputError
 from station.commands._bar import ProgressBar
 from station.commands.machine import add_port_arguments, port_url
@@ -37,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
         data = args.file.read_bytes()
     except OSError as exc:
         raise InputError(f"{args.file}: cannot read the file to send: {exc.strerror}") from None
-    name = args.name or args.file.name
+    name = check_file_name(args.name or args.file.name)  # before the port is even opened
     if args.retries < 0:
         raise InputError(f"--retries {args.retries}: must be 0 or more")
     bar = ProgressBar(sys.stderr)

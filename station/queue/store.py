@@ -10,6 +10,7 @@ cancel is seen by the worker as a failed compare on its next step. Each change i
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sqlite3
 import threading
@@ -35,7 +36,9 @@ from station.jobs import (
     resolve_job_folder,
 )
 from station.jobs.folders import check_job_name
+from station.jobs.private import FILE_MODE, copy_private, make_private_folder
 from station.jobs.state import CANCELLABLE, RETRYABLE
+from station.queue.limits import COPIES, COURSE, PRIORITY, check_range, in_id_range
 from station.queue.schema import migrate
 
 DB_NAME = "queue.sqlite3"
@@ -85,7 +88,7 @@ class JobQueue:
         self.path = self.data_root / DB_NAME
         self._clock = clock
         try:
-            (self.data_root / "jobs").mkdir(parents=True, exist_ok=True)
+            make_private_folder(self.data_root / "jobs", exist_ok=True)
         except OSError as exc:
             raise InputError(f"data root {self.data_root}: cannot create it: {exc.strerror}; "
                              "set data_root in the config to a writable folder") from None
@@ -101,6 +104,9 @@ class JobQueue:
             raise InputError(f"{self.path}: not a usable queue database ({exc}); move it away "
                              "or point data_root elsewhere") from None
         migrate(self._conn, str(self.path))
+        # the queue names every job's files: private like the folders (SQLite gives its -wal
+        # and -shm files the database file's mode)
+        os.chmod(self.path, FILE_MODE)
 
     # -- plumbing -----------------------------------------------------------------------------
 
@@ -130,6 +136,8 @@ class JobQueue:
             return self._conn.execute(sql, tuple(args)).fetchall()
 
     def _row(self, conn: sqlite3.Connection, job_id: int) -> Job:
+        if not in_id_range(job_id):  # SQLite would raise OverflowError binding it
+            raise JobNotFound(f"no job {job_id} in {self.path} (see `knit-station queue list`)")
         row = conn.execute(f"SELECT {_COLUMNS} FROM jobs WHERE id = ?", (job_id,)).fetchone()
         if row is None:
             raise JobNotFound(f"no job {job_id} in {self.path} (see `knit-station queue list`)")
@@ -166,8 +174,8 @@ class JobQueue:
                 raise InputError(f"{src}: no such {what} file"
                                  + ("; give the path of an OBJ/PLY/STL/OFF" if what == "mesh"
                                     else ""))
-        if copies < 1:
-            raise InputError(f"copies = {copies}: must be at least 1")
+        check_range(copies, "copies", COPIES)
+        check_range(priority, "priority", PRIORITY, "higher runs first")
         name = check_job_name(name if name is not None else mesh.stem)
         stored = replace(params, profile=None, constraints="constraints.toml"
                          if params.constraints is not None else None)
@@ -187,10 +195,10 @@ class JobQueue:
             path = resolve_job_folder(self.data_root, folder)
             # The files are copied inside the transaction: if copying fails the row is rolled
             # back, so there is never a queued job without its inputs.
-            path.mkdir(parents=True, exist_ok=False)
+            make_private_folder(path)
             try:
                 for target, src in copies_in.items():
-                    shutil.copyfile(src, path / target)
+                    copy_private(src, path / target)
             except OSError as exc:
                 shutil.rmtree(path, ignore_errors=True)
                 raise InputError(f"{exc.filename}: cannot copy into {path}: "
@@ -273,7 +281,7 @@ class JobQueue:
         if job.state not in RETRYABLE:
             raise JobStateError(f"job {job_id}: is {job.state.value}; only failed, cancelled or "
                                 "interrupted jobs can be retried")
-        course = 0 if from_course is None else from_course
+        course = 0 if from_course is None else check_range(from_course, "from course", COURSE)
         if course < 0 or (job.total_courses and course >= job.total_courses):
             raise InputError(f"job {job_id}: from course {course} is outside 0.."
                              f"{max(job.total_courses - 1, 0)}")
@@ -304,10 +312,12 @@ class JobQueue:
             return self._row(conn, job_id)
 
     def set_priority(self, job_id: int, priority: int) -> Job:
-        return self.update(job_id, priority=int(priority))
+        return self.update(job_id, priority=check_range(priority, "priority", PRIORITY,
+                                                        "higher runs first"))
 
     def set_copies(self, job_id: int, copies: int) -> Job:
         job = self.get(job_id)
+        check_range(copies, "copies", COPIES)
         if copies < max(1, job.copies_done):
             raise InputError(f"job {job_id}: copies = {copies} must be at least "
                              f"{max(1, job.copies_done)} (copies already knitted)")

@@ -1,0 +1,40 @@
+"""Every reader is total: damaged files, flags and link bytes give a result or a one-line
+project error with the right exit code, never a traceback (issue 13, item 6).
+
+The default run tries a few dozen cases per reader (seconds); the slow campaign tries 1,000 per
+reader (``-m slow``). ``python -m benchmarks.fuzz`` prints the counts. Targets and mutations:
+``tests/fuzz_targets.py``, ``tests/fuzz_mutations.py``.
+"""
+
+from __future__ import annotations
+
+import pytest
+from fuzz_targets import Target, check, targets
+from hypothesis import HealthCheck, given, settings
+
+TARGETS = {t.name: t for t in targets()}
+QUICK = 30
+CAMPAIGN = 1000
+_SETTINGS = dict(deadline=None, derandomize=False, database=None,
+                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                        HealthCheck.filter_too_much])
+
+
+def _run(target: Target, examples: int) -> None:
+    @settings(max_examples=examples, **_SETTINGS)
+    @given(case=target.cases())
+    def one(case):
+        check(target, case)
+
+    one()
+
+
+@pytest.mark.parametrize("name", sorted(TARGETS))
+def test_reader_is_total(name):
+    _run(TARGETS[name], QUICK)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(TARGETS))
+def test_reader_campaign(name):
+    _run(TARGETS[name], CAMPAIGN)
