@@ -4,7 +4,9 @@
 mutations: bit flips, a byte overwritten, truncation, a slice deleted or repeated, random bytes
 inserted; for text formats also a number replaced by a huge, tiny, non-finite or over-long
 integer token, the whole file re-encoded (UTF-16, Latin-1, a BOM) or an invalid UTF-8 sequence
-inserted; for binary formats also a 2-, 4- or 8-byte field overwritten with an extreme integer.
+inserted, a word replaced by a tricky or another word of the file, whole lines deleted,
+repeated or swapped; for binary formats also a 2-, 4- or 8-byte field overwritten with an
+extreme integer.
 Starting from valid files keeps most cases deep inside the reader (past the magic and the
 header), where the untested branches are; pure random bytes are drawn as well.
 """
@@ -119,9 +121,45 @@ def extreme_field(draw: Draw, data: bytearray) -> bytearray:
     return data
 
 
+#: Words that are almost right: needles past the bed or negative, beds that do not exist,
+#: carriers no machine has, a quarter racking, empty and over-long words.
+TRICKY_WORDS = (b"f0", b"b-1", b"f999999999999999999999", b"x12", b"fs3", b"bs-2", b"0.25",
+                b"-", b"+", b"11", b"0", b"-1", b"1e308", b"nan", b"\"", b"[", b"]", b"{", b"=",
+                b"true", b"free", b"#", b";", b"x" * 300)
+_WORD = re.compile(rb"[^\s]+")
+
+
+def replace_word(draw: Draw, data: bytearray) -> bytearray:
+    """Replace one word by a tricky word or by another word of the same file (a splice)."""
+    words = list(_WORD.finditer(bytes(data)))
+    if not words:
+        return data
+    m = words[draw(st.integers(0, len(words) - 1))]
+    other = words[draw(st.integers(0, len(words) - 1))].group()
+    data[m.start():m.end()] = draw(st.sampled_from(TRICKY_WORDS + (other,)))
+    return data
+
+
+def shuffle_lines(draw: Draw, data: bytearray) -> bytearray:
+    """Delete, repeat or swap whole lines (the syntax stays valid, the meaning does not)."""
+    lines = bytes(data).split(b"\n")
+    if len(lines) < 2:
+        return data
+    i, j = (draw(st.integers(0, len(lines) - 1)) for _ in range(2))
+    how = draw(st.sampled_from(("delete", "repeat", "swap")))
+    if how == "delete":
+        del lines[i]
+    elif how == "repeat":
+        lines.insert(j, lines[i])
+    else:
+        lines[i], lines[j] = lines[j], lines[i]
+    return bytearray(b"\n".join(lines))
+
+
 COMMON: tuple[Mutation, ...] = (flip_bits, overwrite_byte, truncate, delete_slice, repeat_slice,
                                 insert_bytes)
-TEXT: tuple[Mutation, ...] = COMMON + (extreme_number, extreme_number, reencode, bad_utf8)
+TEXT: tuple[Mutation, ...] = COMMON + (extreme_number, extreme_number, reencode, bad_utf8,
+                                       replace_word, replace_word, shuffle_lines)
 BINARY: tuple[Mutation, ...] = COMMON + (extreme_field, extreme_field)
 
 

@@ -30,10 +30,17 @@ from planner.errors import InputError, KnitStationError, MachineError
 @dataclass(frozen=True)
 class Target:
     name: str
-    cases: Callable[[], st.SearchStrategy]  # built on first use (seeds may be costly)
+    seeds: Callable[[], list]  # valid cases (the reader accepts each); built on first use
     run: Callable[[object], object]  # calls the reader on one case
     error: type[KnitStationError]  # what a refusal must raise
     exit_code: int
+    text: bool = True  # damage seeds as text (numbers, words, encodings) or as binary
+    strategy: Callable[[], st.SearchStrategy] | None = None  # instead of damaged seeds
+
+    def cases(self) -> st.SearchStrategy:
+        if self.strategy is not None:
+            return self.strategy()
+        return damaged(self.seeds(), text=self.text)
 
 
 @functools.cache
@@ -81,9 +88,9 @@ def _mesh_target(ext: str) -> Target:
     from planner.mesh.load import load_mesh
     from planner.mesh.validate import MeshError
 
-    return Target(f"mesh .{ext}",
-                  lambda: damaged(_mesh_seeds(ext), text=ext in ("obj", "off")),
-                  lambda data: load_mesh(_as_file(f"case.{ext}", data)), MeshError, 3)
+    return Target(f"mesh .{ext}", lambda: _mesh_seeds(ext),
+                  lambda data: load_mesh(_as_file(f"case.{ext}", data)), MeshError, 3,
+                  text=ext in ("obj", "off"))
 
 
 # -- knit graph, knitout, .dat ------------------------------------------------------------------
@@ -106,11 +113,12 @@ def _read_knitgraph(data: bytes):
 def _knitout_seed() -> str:
     from simulators.samples import tube_program
 
-    extra = ("rack 1\nxfer f2 b1\nrack 0.25\nrack 0\nx-stitch-number 7\nstitch 5 5\n"
+    extra = ("rack 1\nxfer f2 b1\nrack 0.25\nrack 0\nx-stitch-number 7\nstitch 10 15\n"
              "x-speed-number 3\nx-presser-mode on\nsplit + f4 b4 3\nmiss - f6 3\namiss f8\n"
-             "pause\n;a comment\nx-vendor-extension 1 2\n")
+             "pause\n;a comment\n")
     lines = tube_program(width=4, courses=3).splitlines(keepends=True)
-    return "".join(lines[:-8]) + extra + "".join(lines[-8:])
+    # before outhook and the drops; the split left a loop on b4
+    return "".join(lines[:-9]) + extra + "".join(lines[-9:]) + "drop b4\n"
 
 
 def _knitout_seeds() -> list[bytes]:
@@ -178,13 +186,13 @@ to = {vertex = 20}
 
 [[helix_elimination]]
 form = "wale"
-cycle = [6, 7, 8, 9, 10, 11]
+cycle = [10, 11, 12, 13, 14, 15, 16, 17, 18, 19]
 
 [[placement]]
 point = {face = 30, bary = [0.3, 0.3, 0.4]}
 
 [[alignment]]
-points = [{edge = [6, 7], t = 0.5}, {edge = [7, 13], t = 0.25}]
+points = [{edge = [6, 7], t = 0.5}, {edge = [7, 17], t = 0.25}]
 """
 
 
@@ -329,6 +337,7 @@ def _message_seeds() -> list[tuple[int, bytes]]:
     out = [m.encode(s) for s in samples]
     out.append((Control.REJECT, pack_reject(3, 0x22, 9, "bad")))
     out.append((Control.SYNC, SyncInfo(1, 0, 77, 0, 0, 0, 0, 3, 16, 4096).pack()))
+    out.append((Control.SYNC_ACK, SyncInfo(1, 0, 78, 77, 5, 9, 4, 3, 16, 4096, 1).pack()))
     return out
 
 
@@ -344,11 +353,12 @@ def _messages(draw) -> tuple[int, bytes]:
 def _read_message(case: tuple[int, bytes]):
     """Decode a received payload of ``kind`` (application message or link control)."""
     from drivers.link import messages as m
-    from drivers.link.control import Control, SyncInfo
+    from drivers.link.control import Control, Decision, SyncInfo
 
     kind, payload = case
     if kind in (Control.SYNC, Control.SYNC_ACK):
-        return SyncInfo.unpack(payload)
+        info = SyncInfo.unpack(payload)
+        return Decision(info.decision)  # what the link does with an accepted SYNC_ACK
     return m.decode(kind, payload)
 
 
@@ -367,20 +377,20 @@ def targets() -> list[Target]:
 
     return [
         *(_mesh_target(ext) for ext in ("obj", "ply", "stl", "off")),
-        Target("knit graph", lambda: damaged(_knitgraph_seeds()), _read_knitgraph,
-               KnitGraphFormatError, 3),
-        Target("knitout", lambda: damaged(_knitout_seeds()), _read_knitout, KnitoutError, 3),
-        Target(".dat", lambda: damaged(_dat_seeds(), text=False), _read_dat, InputError, 3),
-        Target("constraints TOML", lambda: damaged([CONSTRAINTS_SEED]), _read_constraints,
+        Target("knit graph", _knitgraph_seeds, _read_knitgraph, KnitGraphFormatError, 3),
+        Target("knitout", _knitout_seeds, _read_knitout, KnitoutError, 3),
+        Target(".dat", _dat_seeds, _read_dat, InputError, 3, text=False),
+        Target("constraints TOML", lambda: [CONSTRAINTS_SEED], _read_constraints,
                ConstraintError, 3),
-        Target("profile TOML", lambda: damaged([PROFILE_SEED]), _read_profile, ProfileError, 3),
-        Target("config TOML", lambda: damaged([CONFIG_SEED]), _read_config, ConfigError, 3),
-        Target("queue integers", lambda: st.tuples(st.sampled_from(QUEUE_ACTIONS),
-                                                   QUEUE_INTEGERS),
-               _queue_action, InputError, 3),
-        Target("link frames", lambda: damaged(_frame_seeds(), text=False), _read_frames,
-               MachineError, 4),
-        Target("link messages", _messages, _read_message, _link_error(), 4),
+        Target("profile TOML", lambda: [PROFILE_SEED], _read_profile, ProfileError, 3),
+        Target("config TOML", lambda: [CONFIG_SEED], _read_config, ConfigError, 3),
+        Target("queue integers", lambda: [("add --priority", 5), ("add --copies", 2),
+                                          ("priority", -3), ("move --by", 2)],
+               _queue_action, InputError, 3,
+               strategy=lambda: st.tuples(st.sampled_from(QUEUE_ACTIONS), QUEUE_INTEGERS)),
+        Target("link frames", _frame_seeds, _read_frames, MachineError, 4, text=False),
+        Target("link messages", _message_seeds, _read_message, _link_error(), 4,
+               strategy=_messages),
     ]
 
 

@@ -38,3 +38,19 @@ def test_reader_is_total(name):
 @pytest.mark.parametrize("name", sorted(TARGETS))
 def test_reader_campaign(name):
     _run(TARGETS[name], CAMPAIGN)
+
+
+@pytest.mark.parametrize("name", sorted(TARGETS))
+def test_seeds_are_accepted(name):
+    """The damage starts from inputs the reader accepts, so cases reach past its first check."""
+    target = TARGETS[name]
+    for seed in target.seeds():
+        target.run(seed)
+
+
+def test_frame_seeds_decode_to_frames():
+    from drivers.link.frame import Frame, FrameDecoder
+
+    for seed in TARGETS["link frames"].seeds():
+        events = FrameDecoder().feed(seed)
+        assert events and all(isinstance(e, Frame) for e in events)

@@ -31,6 +31,7 @@ class Decision(enum.IntEnum):
 
 
 _SYNC = struct.Struct(">BBIIHHHBBHB")
+_DECISIONS = frozenset(int(d) for d in Decision)
 
 
 @dataclass(frozen=True)
@@ -60,7 +61,11 @@ class SyncInfo:
         if len(payload) < _SYNC.size:
             # an older or foreign layout: keep only the frozen version prefix
             return cls(payload[0], payload[1], 0, 0, 0, 0, 0, 0, 1, 0, Decision.REFUSED)
-        return cls(*_SYNC.unpack_from(payload))  # later minor versions may append fields
+        info = cls(*_SYNC.unpack_from(payload))  # later minor versions may append fields
+        if info.decision not in _DECISIONS:  # a damaged frame with a good CRC, or a bad peer
+            raise MessageFormatError(f"SYNC decision {info.decision} is not one of "
+                                     f"{sorted(_DECISIONS)}", kind=Control.SYNC)
+        return info
 
 
 _REJECT = struct.Struct(">HBH")
