@@ -4,7 +4,8 @@ Every reader of outside input (``tests/fuzz_targets.py``: meshes in four formats
 knitout, ``.dat``, constraints / profile / config TOML, queue integers, link frames and
 messages) gets ``--cases`` hypothesis-generated damaged inputs (``tests/fuzz_mutations.py``).
 Each case ends as *accepted* (the reader gave a result), *refused* (the project's error, one
-line, the right exit code) or *traceback* (anything else: a bug). Target: 0 tracebacks.
+line, the right exit code) or *traceback* (any other exception, a refusal of several lines or
+the wrong exit code, or a library logging a traceback on the way: a bug). Target: 0.
 
     .venv/bin/python -m benchmarks.fuzz [--cases 1000] [--only NAME] [--seed N]
 
@@ -17,7 +18,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,7 +39,7 @@ class Tally:
 
 def campaign(target, cases: int, seed: int) -> Tally:
     """Run ``cases`` cases of ``target``; nothing escapes (every end is counted)."""
-    from fuzz_targets import check
+    from fuzz_targets import outcome
     from hypothesis import HealthCheck, Phase, given, settings
     from hypothesis import seed as hyp_seed
 
@@ -50,18 +50,13 @@ def campaign(target, cases: int, seed: int) -> Tally:
               suppress_health_check=list(HealthCheck))
     @given(case=target.cases())
     def one(case):
-        try:
-            target.run(case)
-        except target.error:
-            try:
-                check(target, case)  # the same assertions as the test suite
-                tally.refused += 1
-            except AssertionError as exc:
-                _bad(tally, case, f"AssertionError: {exc}")
-        except Exception:  # noqa: BLE001 - counting them is the point
-            _bad(tally, case, traceback.format_exc(limit=-3))
-        else:
+        how, detail = outcome(target, case)
+        if how == "accepted":
             tally.accepted += 1
+        elif how == "refused":
+            tally.refused += 1
+        else:
+            _bad(tally, case, detail)
 
     t0 = time.perf_counter()
     one()

@@ -15,7 +15,9 @@ constraints also compiled against their mesh (what ``plan`` does next).
 from __future__ import annotations
 
 import functools
+import logging
 import tempfile
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -394,15 +396,50 @@ def targets() -> list[Target]:
     ]
 
 
-def check(target: Target, case: object) -> None:
-    """Run one case: a result, or the target's error with a one-line message and exit code.
-    Any other exception propagates (that is the traceback the suite hunts)."""
+class _LoggedTracebacks(logging.Handler):
+    """Collects log records that carry a traceback (a library logging one to stderr is a
+    traceback in front of the operator, even when the reader then refuses cleanly)."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.WARNING)
+        self.records: list[logging.LogRecord] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        if record.exc_info:
+            self.records.append(record)
+
+
+def outcome(target: Target, case: object) -> tuple[str, str]:
+    """How one case ends: ``("accepted", "")``, ``("refused", message)`` or
+    ``("traceback", what went wrong)`` (an exception the reader should not let out, a
+    refusal that breaks the message rules, or a traceback logged on the way)."""
+    handler = _LoggedTracebacks()
+    root = logging.getLogger()
+    root.addHandler(handler)
     try:
         target.run(case)
     except target.error as exc:
         message = str(exc)
-        assert message.strip(), f"{target.name}: empty error message ({type(exc).__name__})"
-        assert "\n" not in message, f"{target.name}: message of several lines: {message!r}"
-        assert exc.exit_code == target.exit_code, (
-            f"{target.name}: {type(exc).__name__} exits {exc.exit_code}, expected "
-            f"{target.exit_code}: {message}")
+        problem = ("empty error message" if not message.strip()
+                   else "message of several lines" if "\n" in message
+                   else f"exit code {exc.exit_code}, expected {target.exit_code}"
+                   if exc.exit_code != target.exit_code else "")
+        if problem:
+            return "traceback", f"{target.name}: {problem}: {type(exc).__name__}: {message!r}"
+        result = ("refused", message)
+    except Exception:  # noqa: BLE001 - classifying them is the point
+        return "traceback", traceback.format_exc(limit=-4)
+    else:
+        result = ("accepted", "")
+    finally:
+        root.removeHandler(handler)
+    if handler.records:
+        r = handler.records[0]
+        return "traceback", f"logged a traceback: {r.name}: {r.getMessage()}"
+    return result
+
+
+def check(target: Target, case: object) -> None:
+    """Assert one case ends as a result or a proper refusal (the suite's test body)."""
+    how, detail = outcome(target, case)
+    assert how != "traceback", detail

@@ -14,7 +14,10 @@
 
 from __future__ import annotations
 
+import logging
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -61,7 +64,8 @@ def read_triangles(path: str | Path) -> Triangles:
     if p.stat().st_size == 0:
         raise EmptyMeshError(f"{p}: the file is empty")
     try:
-        tm = trimesh.load(str(p), file_type=ext, process=False, force="mesh")
+        with _trimesh_quiet():
+            tm = trimesh.load(str(p), file_type=ext, process=False, force="mesh")
     except ImportError as exc:  # trimesh's text fallback for undecodable bytes
         raise MeshFormatError(f"{p}: cannot read as .{ext}: the file is neither a valid "
                               "binary nor a text file of that format") from exc
@@ -85,6 +89,23 @@ def read_triangles(path: str | Path) -> Triangles:
         raise EmptyMeshError(f"{p}: no faces could be read as .{ext} ({len(vertices)} vertices);"
                              " the file is not a surface mesh of that format or is damaged")
     return Triangles(vertices, faces)
+
+
+@contextmanager
+def _trimesh_quiet() -> Iterator[None]:
+    """trimesh logs its own recoveries (e.g. "failed to extract face_normals") as warnings with
+    a traceback, which Python prints on stderr in front of the operator; the planner computes
+    its own normals and reports a file it cannot use as one line, so they are muted while a
+    file is read, and so are numpy's warnings about the NaNs trimesh makes of damaged rows
+    (validation names those rows)."""
+    log = logging.getLogger("trimesh")
+    old = log.level
+    log.setLevel(logging.CRITICAL)
+    try:
+        with np.errstate(all="ignore"):
+            yield
+    finally:
+        log.setLevel(old)
 
 
 def merge_vertices(tri: Triangles, tolerance: float = MERGE_TOLERANCE) -> Triangles:
