@@ -15,6 +15,7 @@ import argparse
 import sys
 
 from drivers.session import MachineSession, open_port
+from drivers.session.names import check_file_name
 from planner.errors import InputError
 from station.commands._bar import ProgressBar
 
@@ -61,6 +62,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.action == "ports":
         return _list_ports()
+    if args.action == "start" and args.name:
+        check_file_name(args.name)  # before the port is opened: nothing is sent for a bad name
     url = port_url(args)
     session = MachineSession(open_port(url), port=url)
     with session:

@@ -277,11 +277,13 @@ class JobQueue:
         With its ``.dat`` still in the folder (and ``replan`` false) it goes to ``planned`` and
         knits again from ``from_course`` (default: the start); otherwise it is planned again.
         """
+        if from_course is not None:
+            check_range(from_course, "from course", COURSE)
         job = self.get(job_id)
         if job.state not in RETRYABLE:
             raise JobStateError(f"job {job_id}: is {job.state.value}; only failed, cancelled or "
                                 "interrupted jobs can be retried")
-        course = 0 if from_course is None else check_range(from_course, "from course", COURSE)
+        course = 0 if from_course is None else from_course
         if course < 0 or (job.total_courses and course >= job.total_courses):
             raise InputError(f"job {job_id}: from course {course} is outside 0.."
                              f"{max(job.total_courses - 1, 0)}")
