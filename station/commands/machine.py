@@ -15,6 +15,11 @@ import argparse
 import sys
 from typing import TYPE_CHECKING
 
+<<<<<<< HEAD
+=======
+from drivers.session import MachineSession, open_port
+from drivers.session.names import check_file_name
+>>>>>>> issue-13b
 from planner.errors import InputError
 from station.commands._bar import ProgressBar
 
@@ -66,6 +71,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.action == "ports":
         return _list_ports()
+    if args.action == "start" and args.name:
+        check_file_name(args.name)  # before the port is opened: nothing is sent for a bad name
     url = port_url(args)
     session = MachineSession(open_port(url), port=url)
     with session:

@@ -33,12 +33,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from drivers.session import MachineSession, RetryPolicy, open_port
+    from drivers.session.names import check_file_name
 
     try:
         data = args.file.read_bytes()
     except OSError as exc:
         raise InputError(f"{args.file}: cannot read the file to send: {exc.strerror}") from None
-    name = args.name or args.file.name
+    name = check_file_name(args.name or args.file.name)  # before the port is even opened
     if args.retries < 0:
         raise InputError(f"--retries {args.retries}: must be 0 or more")
     bar = ProgressBar(sys.stderr)
