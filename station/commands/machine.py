@@ -15,11 +15,6 @@ import argparse
 import sys
 from typing import TYPE_CHECKING
 
-<<<<<<< HEAD
-=======
-from drivers.session import MachineSession, open_port
-from drivers.session.names import check_file_name
->>>>>>> issue-13b
 from planner.errors import InputError
 from station.commands._bar import ProgressBar
 
@@ -68,6 +63,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from drivers.session import MachineSession, open_port
+    from drivers.session.names import check_file_name
 
     if args.action == "ports":
         return _list_ports()
