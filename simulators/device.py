@@ -303,9 +303,11 @@ class DeviceLoop:
         state = STATE_CODES[st.state]
         if part is not None and st.state in ("idle", "ready", "finished", "fault"):
             state = m.DeviceState.UPLOADING
+        held = self.machine.files.files.get(st.file)
+        digest = bytes.fromhex(held.sha256) if held is not None else bytes(32)
         return m.StatusReport(state, st.file, st.course, st.courses, st.pass_,
                               _carrier_codes(st.carriers), len(part.data) if part else 0,
-                              st.fault_code)
+                              st.fault_code, digest, st.fault_course, st.fault_reason[:1000])
 
     def _begin(self, msg: m.UploadBegin) -> m.UploadReady:
         offset = self.machine.begin_upload(msg.name, msg.size, msg.sha256.hex())

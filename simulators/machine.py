@@ -78,6 +78,7 @@ class MachineStatus:
     carriers: tuple[str, ...]
     fault_code: int = 0
     fault_reason: str = ""
+    fault_course: int = 0
 
 
 #: ``BedError.rule`` -> the machine-fault code reported for it.
@@ -267,6 +268,7 @@ class SimulatedMachine:
             pass_=job.next if job else 0, passes=len(job.passes) if job else 0,
             carriers=job.carriers if job else (),
             fault_code=int(fault.code) if fault else 0, fault_reason=fault.reason if fault else "",
+            fault_course=fault.course if fault else 0,
         )
 
     def reboot(self) -> None:

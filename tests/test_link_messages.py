@@ -95,7 +95,7 @@ def test_ident_is_extensible_but_version_checked():
     kind, payload = encode(Ident(1, 3, "SWG", 15, 540, "fw", 1000))
     assert decode(kind, payload + b"future fields") == Ident(1, 3, "SWG", 15, 540, "fw", 1000)
     check_version(Ident(1, 7, "SWG", 15, 540, "fw", 1000))  # minor differences are fine
-    with pytest.raises(ProtocolVersionError, match="speaks protocol 2.0, this host 1.0"):
+    with pytest.raises(ProtocolVersionError, match="speaks protocol 2.0, this host 1.1"):
         check_version(Ident(2, 0, "SWG", 15, 540, "fw 9", 1000))
 
 

@@ -80,7 +80,7 @@ def test_send_exit_4_on_a_version_mismatch_with_one_line(sim, program, capsys):
     h = sim(version=(2, 0))
     assert main(["send", str(program), "--port", h.url]) == 4
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "protocol 2.0" in err[0] and "1.0" in err[0]
+    assert len(err) == 1 and "protocol 2.0" in err[0] and "1.1" in err[0]
 
 
 def test_bad_port_and_bad_arguments(program, capsys):

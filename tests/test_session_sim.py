@@ -38,7 +38,7 @@ class Sim:
     """A simulator in this process plus a session on it, closed at the end of the test."""
 
     def __init__(self, tmp_path=None, faults: FaultPlan | None = None, speed=None,
-                 version=(1, 0), timeout=2.0, retry=FAST):
+                 version=(1, 1), timeout=2.0, retry=FAST):
         self.machine = SimulatedMachine(store=tmp_path, speed=speed)
         self.device = DeviceLoop(self.machine, faults, version=version).start()
         self.events: list = []
@@ -75,7 +75,7 @@ def sim(tmp_path):
 def test_a_whole_job_walks_the_states_and_reports_every_course(sim, tmp_path):
     s = sim()
     info = s.session.connect()
-    assert (info.model, info.needles, info.protocol) == ("SWG091N2", 540, "1.0")
+    assert (info.model, info.needles, info.protocol) == ("SWG091N2", 540, "1.1")
     data = tube_program(4, 5).encode()
     result = s.session.upload("tube.k", data)
     assert result.size == len(data) and result.sha256 == hashlib.sha256(data).hexdigest()
@@ -116,7 +116,7 @@ def test_version_mismatch_is_one_error_and_no_hang(sim):
     with pytest.raises(ProtocolVersionError) as info:
         s.session.connect()
     assert time.monotonic() - t0 < 2.0
-    assert "2.0" in str(info.value) and "1.0" in str(info.value)
+    assert "2.0" in str(info.value) and "1.1" in str(info.value)
     assert s.opens == 1 and s.of(LinkLost) == []  # no retry loop
     assert s.session.state is S.DISCONNECTED
 

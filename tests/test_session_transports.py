@@ -53,7 +53,7 @@ def test_the_same_session_over_every_transport(kind, tmp_path):
                              retry=RetryPolicy(attempts=4, first_delay=0.02))
     try:
         info = session.connect()
-        assert info.model == "SWG091N2" and info.protocol == "1.0"
+        assert info.model == "SWG091N2" and info.protocol == "1.1"
         data = tube_program(20, 300).encode()  # ~150 kB, 602 courses
         result = session.upload("job.k", data)
         # one resume; a reopen may need a second try while the OS releases the old port lock

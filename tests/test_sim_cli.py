@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import signal
-import subprocess
 import sys
 import time
 
@@ -13,21 +11,7 @@ import pytest
 from drivers.session import KnitProgress, MachineSession, RetryPolicy, open_port
 from simulators.cli import main
 from simulators.samples import tube_program
-
-
-def launch(*args: str) -> tuple[subprocess.Popen, str]:
-    proc = subprocess.Popen([sys.executable, "-m", "simulators.cli", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    line = proc.stdout.readline().strip()
-    if not line.startswith("port: "):
-        proc.kill()
-        raise AssertionError(f"no address line: {line!r} {proc.stderr.read()}")
-    return proc, line.removeprefix("port: ")
-
-
-def stop(proc: subprocess.Popen) -> int:
-    proc.send_signal(signal.SIGTERM)
-    return proc.wait(timeout=10)
+from simproc import launch, stop
 
 
 def run_job(url: str, data: bytes) -> list:

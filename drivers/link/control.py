@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from drivers.link.errors import MessageFormatError
 
-PROTOCOL_VERSION = (1, 0)  # (major, minor): a different major is refused
+PROTOCOL_VERSION = (1, 1)  # (major, minor): a different major is refused
 FIRST_APP_KIND = 0x10
 
 

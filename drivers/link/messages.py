@@ -288,7 +288,8 @@ class StatusRequest(_Msg):
 @dataclass(frozen=True)
 class StatusReport(_Msg):
     KIND: ClassVar[int] = 0x41
-    LAYOUT: ClassVar[tuple[str, ...]] = ("B", _STR, "I", "I", "I", _LIST8, "Q", "H")
+    LAYOUT: ClassVar[tuple[str, ...]] = ("B", _STR, "I", "I", "I", _LIST8, "Q", "H", _SHA, "I",
+                                         _STR)
     state: int  # DeviceState
     file: str  # selected / knitting file, "" if none
     course: int  # last completed course, 0 before the first
@@ -297,6 +298,9 @@ class StatusReport(_Msg):
     carriers: tuple[int, ...]  # carriers in
     upload_offset: int  # bytes held of the upload in progress
     fault: int  # error code of the last fault, 0 if none
+    sha256: bytes = bytes(32)  # digest of ``file`` as the machine holds it (zeros if none)
+    fault_course: int = 0  # course the last fault stopped in (0 if none)
+    fault_reason: str = ""  # the machine's words for the last fault
 
 
 @dataclass(frozen=True)

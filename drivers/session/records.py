@@ -31,6 +31,15 @@ class MachineStatus:
     fault_code: int = 0
     fault_reason: str = ""
     fault_course: int = 0
+    sha256: str = ""  # hex digest of ``file`` as the machine holds it ("" if none)
+
+    def to_dict(self) -> dict[str, object]:
+        """The report for scripts (``machine status --json``) and the worker's reconcile."""
+        return {"state": self.state, "file": self.file, "sha256": self.sha256,
+                "course": self.course, "courses": self.courses, "pass": self.pass_,
+                "carriers": list(self.carriers), "upload_offset": self.upload_offset,
+                "fault": {"code": self.fault_code, "reason": self.fault_reason,
+                          "course": self.fault_course} if self.fault_code else None}
 
 
 @dataclass(frozen=True)

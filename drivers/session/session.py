@@ -22,6 +22,7 @@ import logging
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from drivers.link import messages as m
@@ -298,9 +299,8 @@ class MachineSession:
                                     carriers))
             st = self._status
             if st is not None:
-                self._status = MachineStatus(st.state, st.file, msg.course, msg.courses,
-                                             msg.passes, carriers, st.upload_offset,
-                                             st.fault_code, st.fault_reason, st.fault_course)
+                self._status = replace(st, course=msg.course, courses=msg.courses,
+                                       pass_=msg.passes, carriers=carriers)
         elif isinstance(msg, m.FaultEvent):
             self._fault = MachineFault(now, msg.code, msg.reason, msg.course)
             self._emit(self._fault)
@@ -339,11 +339,12 @@ class MachineSession:
             if fault is not None and fault.code == rep.fault:
                 reason, course = fault.reason, fault.course
             else:
-                reason, course = describe(rep.fault), rep.course + 1
+                reason = rep.fault_reason or describe(rep.fault)
+                course = rep.fault_course or rep.course + 1
         self._status = MachineStatus(
             D(rep.state).name.lower(), rep.file, rep.course, rep.courses, rep.passes,
             tuple(str(c) for c in rep.carriers), rep.upload_offset, rep.fault,
-            reason or "", course or 0)
+            reason or "", course or 0, rep.sha256.hex() if any(rep.sha256) else "")
         if rep.file:
             self._file = rep.file
         return self._status

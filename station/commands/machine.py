@@ -12,9 +12,12 @@ on success, 4 when the machine refuses or cannot be reached.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+from dataclasses import asdict
 
 from drivers.session import MachineSession, open_port
+from drivers.session.records import MachineInfo
 from planner.errors import InputError
 from station.commands._bar import ProgressBar
 
@@ -45,6 +48,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     status = sub.add_parser("status", help="print the machine state and link counters")
     add_port_arguments(status)
+    status.add_argument("--json", action="store_true",
+                        help="one JSON object: machine, state, file, sha256, course, courses, "
+                             "fault, link (for scripts)")
     start = sub.add_parser("start", help="start knitting the selected or named file")
     add_port_arguments(start)
     start.add_argument("name", nargs="?", default="", help="file in machine memory")
@@ -66,7 +72,10 @@ def run(args: argparse.Namespace) -> int:
     with session:
         info = session.connect()
         if args.action == "status":
-            _print_status(session, info)
+            if args.json:
+                print(json.dumps(status_document(session, info)))
+            else:
+                _print_status(session, info)
         elif args.action == "start":
             if args.from_course < 0:
                 raise InputError(f"--from-course {args.from_course}: must be 0 or more")
@@ -83,15 +92,20 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_status(session: MachineSession, info) -> None:
+def status_document(session: MachineSession, info: MachineInfo) -> dict:
+    """What ``status --json`` prints: the machine's own report, its identity, link counters."""
+    return {"machine": asdict(info), **session.status().to_dict(), "link": session.stats()}
+
+
+def _print_status(session: MachineSession, info: MachineInfo) -> None:
     st = session.status()
     print(f"machine   {info.model}, gauge {info.gauge}, {info.needles} needles, "
           f"firmware {info.firmware}, protocol {info.protocol}")
     print(f"state     {st.state}")
-    print(f"file      {st.file or '-'}")
+    print(f"file      {st.file or '-'}" + (f" (sha256 {st.sha256})" if st.sha256 else ""))
     if st.courses:
         carriers = " ".join(st.carriers) or "-"
-        print(f"progress  course {st.course} of {st.courses}, pass {st.pass_} of {st.passes}, "
+        print(f"progress  course {st.course} of {st.courses}, {st.pass_} passes done, "
               f"carriers {carriers}")
     if st.fault_reason:
         print(f"fault     {st.fault_reason} (code {st.fault_code}, course {st.fault_course})")
