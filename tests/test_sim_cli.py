@@ -7,11 +7,11 @@ import sys
 import time
 
 import pytest
+from simproc import launch, stop
 
 from drivers.session import KnitProgress, MachineSession, RetryPolicy, open_port
 from simulators.cli import main
 from simulators.samples import tube_program
-from simproc import launch, stop
 
 
 def run_job(url: str, data: bytes) -> list:
