@@ -2,7 +2,7 @@
 
     knit-sim --serial [--baud 115200]        # prints the pty path to open
     knit-sim --tcp 127.0.0.1:7000            # prints socket://127.0.0.1:7000 (PORT 0: any)
-    options: --profile FILE --store DIR --speed PASSES_PER_S --fabric FILE.json
+    options: --profile FILE --store DIR --speed PASSES_PER_S --fabric FILE.json --journal F
     faults:  --faults FILE.toml, --corrupt RATE --drop RATE --disconnect-every BYTES
              --disconnects N --stall-at BYTES --stall-seconds S --reboot-at BYTES
              --yarn-break-at COURSE --seed N (flags override the file)
@@ -56,6 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="carriage passes per second (default 20; 0 = as fast as possible)")
     p.add_argument("--fabric", help="write the fabric made (loops and parents, JSON) here at "
                                     "the end of each job")
+    p.add_argument("--journal", help="append one JSON line per job start, finish and fault "
+                                     "(file, sha256, course) to this file")
     p.add_argument("--protocol-version", type=_version, default=None, metavar="MAJOR.MINOR",
                    help="claim another protocol version (to test a host's refusal)")
     f = p.add_argument_group("fault injection")
@@ -96,7 +98,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         faults = fault_plan(args)
         profile = load_profile(args.profile)
         options = dict(store=args.store, faults=faults, speed=args.speed or None,
-                       fabric_out=args.fabric)
+                       fabric_out=args.fabric, journal=args.journal)
         if args.protocol_version is not None:
             options["version"] = args.protocol_version
         if args.serial:

@@ -147,7 +147,7 @@ class SimulatedMachine:
     def __init__(self, profile: MachineProfile | None = None, *, store: str | Path | None = None,
                  speed: float | None = None, yarn_break_at: int | None = None,
                  capacity: int = CAPACITY, firmware: str = FIRMWARE,
-                 fabric_out: str | Path | None = None,
+                 fabric_out: str | Path | None = None, journal: str | Path | None = None,
                  clock: Callable[[], float] = time.monotonic):
         if speed is not None and speed <= 0:
             raise ValueError(f"speed must be > 0 passes per second (or None), got {speed}")
@@ -156,6 +156,7 @@ class SimulatedMachine:
         self.speed = speed
         self.firmware = firmware
         self.fabric_out = Path(fabric_out) if fabric_out is not None else None
+        self.journal = Path(journal) if journal is not None else None
         self.clock = clock
         self.yarn_break_at = yarn_break_at
         self.state = "idle"
@@ -228,6 +229,18 @@ class SimulatedMachine:
                               code=self.fault.code) from None
         self.state = "knitting"
         self._credit, self._last = 0.0, self.clock()
+        self._note("start", from_course=max(from_course, 1))
+
+    def _note(self, event: str, **fields: object) -> None:
+        """One JSON line in the journal: what the machine did, for tests and benchmarks to
+        compare with what a host believes (an independent record of every job run)."""
+        if self.journal is None:
+            return
+        held = self.files.files.get(self.selected)
+        line = {"event": event, "file": self.selected,
+                "sha256": held.sha256 if held is not None else "", **fields}
+        with open(self.journal, "a", encoding="utf-8") as f:
+            f.write(json.dumps(line) + "\n")
 
     def _program(self, name: str) -> Program:
         """The decoded program of a committed file (decoded once, on its first start)."""
@@ -320,6 +333,7 @@ class SimulatedMachine:
         if job.done:
             self.state = "finished"
             self._write_fabric()
+            self._note("finished", course=job.course, courses=job.courses)
             events.append(JobDone(job.name, job.courses))
         return events
 
@@ -327,6 +341,7 @@ class SimulatedMachine:
         self.state = "fault"
         self.fault = JobFault(code, reason, course)
         self._write_fabric()
+        self._note("fault", code=int(code), course=course, reason=reason)
         return self.fault
 
     def fabric(self):

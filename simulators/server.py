@@ -64,11 +64,13 @@ def start_simulator(profile: MachineProfile | None = None, *, kind: str = "tcp",
                     speed: float | None = None, name: str | None = None,
                     host: str = "127.0.0.1", port: int = 0, baudrate: int | None = None,
                     version: tuple[int, int] = PROTOCOL_VERSION,
-                    fabric_out: str | Path | None = None) -> SimulatorHandle:
+                    fabric_out: str | Path | None = None,
+                    journal: str | Path | None = None) -> SimulatorHandle:
     """Start a simulated machine behind an endpoint of ``kind`` (see the module docstring)."""
     if kind not in KINDS:
         raise ValueError(f"simulator endpoint {kind!r} unknown; use one of {', '.join(KINDS)}")
-    machine = SimulatedMachine(profile, store=store, speed=speed, fabric_out=fabric_out)
+    machine = SimulatedMachine(profile, store=store, speed=speed, fabric_out=fabric_out,
+                               journal=journal)
     device = DeviceLoop(machine, faults, version=version)
     handle = SimulatorHandle("", kind, machine, device)
     if kind == "tcp":

@@ -1,8 +1,9 @@
 """What the worker needs from a machine, as one small interface (``MachineLink``).
 
 The worker never talks to a transport: it asks a ``MachineLink`` whether the machine is idle,
-uploads a ``.dat`` under a name, knits it from a course while being told about each finished
-course, and reads a snapshot (link state, health counters) to publish for the UI. The real
+uploads a ``.dat`` under a name, starts it from a course and follows it while being told about
+each finished course, asks what the machine holds and does (start-up reconciliation), and
+reads a snapshot (link state, health counters) to publish for the UI. The real
 implementation wraps ``drivers.session.MachineSession`` (``station.session_link``); tests of
 the worker's control flow may pass their own object with these methods.
 """
@@ -13,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from drivers.session.records import MachineStatus
 from planner.errors import MachineError
 
 
@@ -50,10 +52,17 @@ class MachineLink(Protocol):
         """Transfer ``data`` as ``name`` and return once the machine verified and committed it.
         Raises ``MachineError`` on failure (the worker retries)."""
 
-    def knit(self, name: str, *, from_course: int, on_course: Callable[[int, int], None],
-             should_stop: Callable[[], bool]) -> int:
-        """Knit ``name`` from ``from_course`` (0 = start); calls ``on_course(course, courses)``
-        after each finished course; returns the number of courses. Raises ``KnitStopped`` when
+    def machine_status(self) -> MachineStatus:
+        """The machine's own report: state, file and its SHA-256, course, fault."""
+
+    def start(self, name: str, *, from_course: int) -> None:
+        """Start ``name`` from ``from_course`` (0 = start); returns once the machine
+        acknowledged it (``MachineError`` if it refused or could not be reached)."""
+
+    def follow(self, name: str, *, from_course: int, on_course: Callable[[int, int], None],
+               should_stop: Callable[[], bool]) -> int:
+        """Follow the running job ``name``; calls ``on_course(course, courses)`` after each
+        finished course; returns the number of courses. Raises ``KnitStopped`` when
         ``should_stop()`` turned true, ``MachineError`` with a ``course`` attribute on a fault."""
 
     def close(self) -> None: ...

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from drivers.session import MachineSession, RetryPolicy, SessionState
 from drivers.session.events import KnitProgress, SessionEvent
+from drivers.session.records import MachineStatus
 from planner.errors import MachineError
 from planner.profile import MachineProfile, load_profile
 from station.config import StationConfig
@@ -60,11 +61,18 @@ class SessionLink:
 
         self.session.upload(name, data, progress=progress)
 
-    def knit(self, name: str, *, from_course: int, on_course: Callable[[int, int], None],
-             should_stop: Callable[[], bool]) -> int:
+    def machine_status(self) -> MachineStatus:
+        return self.session.status()
+
+    def start(self, name: str, *, from_course: int) -> None:
         self._events.clear()
-        last = max(from_course - 1, 0)
         self.session.start(name, from_course=from_course)
+
+    def follow(self, name: str, *, from_course: int, on_course: Callable[[int, int], None],
+               should_stop: Callable[[], bool]) -> int:
+        last = max(from_course - 1, 0)
+        if self.session.state not in (S.KNITTING, S.PAUSED, S.FINISHED, S.FAULT):
+            self.session.status()  # re-attached after a restart: learn the machine's state
         while True:
             while self._events:
                 ev = self._events.pop(0)

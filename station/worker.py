@@ -2,8 +2,10 @@
 
 One worker per data root (an exclusive ``flock`` on ``<root>/worker.lock``); holding it is what
 makes start-up recovery safe: any job still *held by a worker* in the database belongs to a
-worker that died, so it becomes ``interrupted`` and, unless ``unattended``, the queue is paused
-for the operator. Interrupted jobs are never resumed automatically: the operator chooses
+worker that died. A job it left on the machine (transferring, ready, knitting) is settled by the
+machine's own report (``station.reconcile``: followed, done, sent again, or interrupted at the
+course the machine names); any other held job, and one the machine cannot be asked about,
+becomes ``interrupted`` and, unless ``unattended``, the queue is paused for the operator. Interrupted jobs are never resumed automatically: the operator chooses
 (``queue retry JOB [--from-course N]``).
 
 Per job: ``queued -> planning`` (the stage runs in a child process) ``-> planned``; then wait
@@ -38,6 +40,7 @@ from planner.progress import Progress, no_progress
 from station.jobs import Job, JobState, JobStateError
 from station.machine_link import KnitStopped, LinkSnapshot, MachineLink
 from station.queue import JobQueue
+from station.reconcile import ON_MACHINE, decide, program_digest, program_name
 from station.stages import PlanRequest, PlanStage, PlanStopped, ProcessPlanRunner
 
 S = JobState
@@ -62,7 +65,8 @@ class WorkerOptions:
 class WorkerSummary:
     done: list[int] = field(default_factory=list)
     failed: list[int] = field(default_factory=list)
-    recovered: list[int] = field(default_factory=list)
+    recovered: list[int] = field(default_factory=list)  # left interrupted at start-up
+    reconciled: list[int] = field(default_factory=list)  # settled by the machine's report
     stopped: str = ""  # why run() returned
     paused: str = ""  # the queue's pause reason when run() returned ("" = not paused)
     signalled: bool = False  # stopped by request_stop (a signal or the UI)
@@ -134,18 +138,22 @@ class Worker:
         summary = WorkerSummary()
         self._acquire_lock()
         try:
-            recovered = self.queue.recover_interrupted("worker restarted after a crash")
-            summary.recovered = [j.id for j in recovered]
+            follow = self._reconcile(summary)
+            recovered = self.queue.recover_interrupted("worker restarted after a crash",
+                                                       keep=[j.id for j in follow])
+            summary.recovered += [j.id for j in recovered]
             for job in recovered:
                 self.queue.log("worker", f"job {job.id} {job.name}: interrupted ({job.reason})",
                                level="warning", job_id=job.id)
             if self.options.unattended:
                 if self.queue.paused:
                     self.queue.resume("worker started with --unattended")
-            elif recovered:
-                self.queue.pause(f"{len(recovered)} job(s) were interrupted by a crash; check "
-                                 "the machine, retry them, then resume the queue")
+            elif summary.recovered:
+                self.queue.pause(f"{len(summary.recovered)} job(s) were interrupted by a crash; "
+                                 "check the machine, retry them, then resume the queue")
             self.queue.log("worker", f"worker started (pid {os.getpid()})")
+            for job in follow:  # jobs the machine still knits: follow them before anything new
+                self._count(summary, job, self._follow(self._link, job, program_name(job)))
             self._loop(summary)
             summary.paused = self.queue.pause_reason if self.queue.paused else ""
         finally:
@@ -189,10 +197,65 @@ class Worker:
             except JobStateError as exc:  # someone else changed the job: theirs wins
                 self.queue.log("worker", f"job {job.id}: left alone: {exc}", job_id=job.id)
                 continue
-            if end is S.DONE:
-                summary.done.append(job.id)
-            elif end is S.FAILED:
-                summary.failed.append(job.id)
+            self._count(summary, job, end)
+
+    @staticmethod
+    def _count(summary: WorkerSummary, job: Job, end: JobState) -> None:
+        if end is S.DONE:
+            summary.done.append(job.id)
+        elif end is S.FAILED:
+            summary.failed.append(job.id)
+
+    # -- start-up: ask the machine about jobs a dead worker left on it -----------------------
+
+    def _reconcile(self, summary: WorkerSummary) -> list[Job]:
+        """Apply ``station.reconcile.decide`` to every job left transferring, ready or
+        knitting; returns the jobs to follow (the machine still knits them)."""
+        held = [j for j in self.queue.jobs(ON_MACHINE)]
+        if not held:
+            return []
+        report, unreachable = None, ""
+        try:
+            self._link = self._link or self._connect()
+            report = self._link.machine_status()
+        except KnitStationError as exc:
+            unreachable = str(exc)
+            self._drop_link()
+        follow = []
+        for job in held:
+            try:
+                digest = program_digest(self.queue.folder(job) / job.artefacts.get("dat", ""))
+            except OSError:
+                digest = ""  # no program file: it cannot be the machine's
+            verdict = decide(job, report, digest, unreachable=unreachable)
+            self.queue.log("worker", f"job {job.id} {job.name}: {verdict.reason}",
+                           level="info" if verdict.action in ("follow", "done") else "warning",
+                           job_id=job.id)
+            if verdict.action == "follow":
+                if job.state is not S.KNITTING:
+                    job = self.queue.transition(job.id, S.KNITTING, verdict.reason,
+                                                expect=job.state, last_course=verdict.course)
+                else:
+                    job = self.queue.update(job.id, expect=S.KNITTING, reason=verdict.reason,
+                                            last_course=verdict.course)
+                follow.append(job)
+                summary.reconciled.append(job.id)
+            elif verdict.action == "done":
+                if job.state is S.READY:
+                    job = self.queue.transition(job.id, S.KNITTING, "started by the worker "
+                                                "that died", expect=S.READY)
+                self._count(summary, job, self._knitted(job, verdict.courses, None,
+                                                        verdict.reason))
+                summary.reconciled.append(job.id)
+            elif verdict.action == "resend":
+                self.queue.transition(job.id, S.PLANNED, verdict.reason, expect=job.state)
+                summary.reconciled.append(job.id)
+            else:
+                course = {} if verdict.course is None else {"last_course": verdict.course}
+                self.queue.transition(job.id, S.INTERRUPTED, verdict.reason, expect=job.state,
+                                      **course)
+                summary.recovered.append(job.id)
+        return follow
 
     # -- planning -----------------------------------------------------------------------------
 
@@ -320,7 +383,7 @@ class Worker:
             self.queue.transition(job.id, S.FAILED, f"{dat_path}: cannot read: {exc.strerror}",
                                   expect=S.TRANSFERRING)
             return S.FAILED
-        name = f"job{job.id:05d}.dat"
+        name = program_name(job)
         try:
             self._transfer(link, job, name, data)
         except _Stop:
@@ -340,6 +403,16 @@ class Worker:
                                   expect=S.READY)
             return S.PLANNED
         start = job.start_course
+        try:
+            link.start(name, from_course=start)
+        except MachineError as exc:  # refused or unreachable: nothing was knitted
+            why = f"the machine did not start {name}: {exc}"
+            self.queue.transition(job.id, S.FAILED, why, expect=S.READY)
+            self.queue.pause(f"job {job.id}: {why}")
+            self._drop_link()
+            return S.FAILED
+        # recorded only once the machine acknowledged the start: a worker that dies before
+        # this line leaves the job ready, and the next one asks the machine (station.reconcile)
         job = self.queue.transition(job.id, S.KNITTING, f"knitting from course {start}"
                                     if start else "knitting", expect=S.READY,
                                     last_course=start)
@@ -400,8 +473,8 @@ class Worker:
             return self._stop.is_set() or cancelled[0]
 
         try:
-            courses = link.knit(name, from_course=first, on_course=on_course,
-                                should_stop=should_stop)
+            courses = link.follow(name, from_course=first, on_course=on_course,
+                                  should_stop=should_stop)
         except KnitStopped as exc:
             if cancelled[0]:
                 self.queue.log("worker", f"job {job.id}: knitting stopped at course "
@@ -425,17 +498,23 @@ class Worker:
                 self._set_status(stage="fault", job=job, course=course, link=link, force=True)
             return S.FAILED
         seconds = self._clock() - t0
+        return self._knitted(job, courses, seconds,
+                             f"knitted {courses} courses in {seconds:.1f} s")
+
+    def _knitted(self, job: Job, courses: int, seconds: float | None, why: str) -> JobState:
+        """The machine finished a copy of ``job`` (knitting): the next copy, or done."""
         job = self.queue.get(job.id)
         copies_done = job.copies_done + 1
-        stats = dict(job.stats) | {"knit_seconds": seconds, "courses": courses}
+        stats = dict(job.stats) | {"courses": courses}
+        if seconds is not None:
+            stats["knit_seconds"] = seconds
         if copies_done < job.copies:
-            self.queue.transition(job.id, S.PLANNED, f"copy {copies_done} of {job.copies} done",
-                                  expect=S.KNITTING, copies_done=copies_done, start_course=0,
-                                  last_course=courses, stats=stats)
+            self.queue.transition(job.id, S.PLANNED, f"copy {copies_done} of {job.copies} "
+                                  f"done: {why}", expect=S.KNITTING, copies_done=copies_done,
+                                  start_course=0, last_course=courses, stats=stats)
             return S.PLANNED
-        self.queue.transition(job.id, S.DONE, f"knitted {courses} courses in {seconds:.1f} s",
-                              expect=S.KNITTING, copies_done=copies_done, last_course=courses,
-                              stats=stats)
+        self.queue.transition(job.id, S.DONE, why, expect=S.KNITTING,
+                              copies_done=copies_done, last_course=courses, stats=stats)
         self.queue.log("worker", f"job {job.id} {job.name}: done", job_id=job.id)
         return S.DONE
 

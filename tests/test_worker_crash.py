@@ -1,5 +1,6 @@
-"""kill -9 of the worker (and its planning child) at each stage: the job becomes interrupted,
-the queue starts paused, the job can be resumed, nothing is lost and nothing is done twice."""
+"""kill -9 of the worker (and its planning child) at each stage: the job becomes interrupted
+(or, caught sending, is sent again once the machine says it knits nothing), the queue starts
+paused, the job can be resumed, nothing is lost and nothing is done twice."""
 
 from __future__ import annotations
 
@@ -87,9 +88,16 @@ def test_kill_9_at_each_stage(tmp_path, stage):
         j = q.get(first.id)
         if stage == "planned":  # a runnable state: nothing was held, nothing to recover
             assert summary.recovered == [] and j.state is S.DONE
+        elif stage == "transferring":  # the machine (asked) knits nothing: sent again, knitted
+            assert summary.recovered == [] and summary.reconciled == [first.id]
+            assert j.state is S.DONE and not q.paused
+            assert any("was transferring" in h.reason and "sending it again" in h.reason
+                       for h in q.history(first.id))
         else:
             assert summary.recovered == [first.id]
             assert j.state is S.INTERRUPTED and f"was {stage}" in j.reason
+            if stage == "knitting":  # the stand-in machine holds nothing: no course invented
+                assert "machine state unknown" in j.reason and "course" not in j.reason
             assert q.paused and summary.done == []
             assert q.get(second.id).state is S.QUEUED  # not lost, not started
             q.retry(first.id)

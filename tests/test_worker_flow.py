@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from drivers.session.records import MachineStatus
 from planner.errors import InputError, MachineError
 from station.jobs import JobState
 from station.machine_link import KnitStopped, LinkSnapshot
@@ -72,9 +73,16 @@ class ScriptedLink:
         on_progress(len(data), len(data))
         self.uploads.append(name)
 
-    def knit(self, name, *, from_course, on_course, should_stop):
+    def machine_status(self):
+        # a fresh stand-in machine holds nothing (what a restarted worker asks first)
+        return MachineStatus(state=self.state, file="", course=0, courses=0, pass_=0,
+                             carriers=(), upload_offset=0)
+
+    def start(self, name, *, from_course):
         self.starts.append((name, from_course))
         self.state = "knitting"
+
+    def follow(self, name, *, from_course, on_course, should_stop):
         try:
             for course in range(from_course + 1, COURSES + 1):
                 if should_stop():

@@ -319,14 +319,16 @@ class JobQueue:
             return job
         return None
 
-    def recover_interrupted(self, reason: str) -> list[Job]:
-        """Mark every job held by a (dead) worker ``interrupted``; call only while holding the
-        worker lock, so no live worker owns them. Keeps ``last_course``."""
+    def recover_interrupted(self, reason: str, keep: Iterable[int] = ()) -> list[Job]:
+        """Mark every job held by a (dead) worker ``interrupted`` except those in ``keep``
+        (the new worker follows them); call only while holding the worker lock, so no live
+        worker owns them. Keeps ``last_course``."""
         out = []
+        kept = set(keep)
         with self._write() as conn:
             rows = conn.execute(f"SELECT {_COLUMNS} FROM jobs").fetchall()
             for job in map(_job, rows):
-                if job.state in HELD_BY_WORKER:
+                if job.state in HELD_BY_WORKER and job.id not in kept:
                     why = f"{reason} (was {job.state.value}"
                     why += f", at course {job.last_course})" if job.state in (
                         JobState.KNITTING, JobState.READY) else ")"
