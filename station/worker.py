@@ -5,8 +5,9 @@ makes start-up recovery safe: any job still *held by a worker* in the database b
 worker that died. A job it left on the machine (transferring, ready, knitting) is settled by the
 machine's own report (``station.reconcile``: followed, done, sent again, or interrupted at the
 course the machine names); any other held job, and one the machine cannot be asked about,
-becomes ``interrupted`` and, unless ``unattended``, the queue is paused for the operator. Interrupted jobs are never resumed automatically: the operator chooses
-(``queue retry JOB [--from-course N]``).
+becomes ``interrupted`` and, unless ``unattended``, the queue is paused for the operator.
+Interrupted jobs are never resumed automatically: the operator chooses (``queue retry JOB
+[--from-course N]``).
 
 Per job: ``queued -> planning`` (the stage runs in a child process) ``-> planned``; then wait
 for the machine to be idle, ``-> transferring`` (retried up to ``transfer_retries`` times)
