@@ -5,7 +5,7 @@
     options: --profile FILE --store DIR --speed PASSES_PER_S --fabric FILE.json --journal F
     faults:  --faults FILE.toml, --corrupt RATE --drop RATE --disconnect-every BYTES
              --disconnects N --stall-at BYTES --stall-seconds S --reboot-at BYTES
-             --yarn-break-at COURSE --seed N (flags override the file)
+             --yarn-break-at COURSE --bad-frames-every BYTES --seed N (flags override the file)
 
 The first line on stdout is the address (``port: PATH_OR_URL``), flushed, so a script or test
 can read it; the simulator then serves until SIGINT / SIGTERM and exits 0. Bad flags or files
@@ -74,6 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="power-cycle once after BYTES received")
     f.add_argument("--yarn-break-at", type=int, metavar="COURSE",
                    help="the yarn breaks when this course is reached")
+    f.add_argument("--bad-frames-every", type=int, metavar="BYTES",
+                   help="send two malformed frames after every BYTES received")
     f.add_argument("--seed", type=int, help="random seed of corruption and loss")
     p.add_argument("-v", "--verbose", action="store_true", help="log link and state changes")
     return p
@@ -85,7 +87,7 @@ def fault_plan(args: argparse.Namespace) -> FaultPlan:
                           disconnect_every=args.disconnect_every, disconnects=args.disconnects,
                           stall_at=args.stall_at, stall_seconds=args.stall_seconds,
                           reboot_at=args.reboot_at, yarn_break_at=args.yarn_break_at,
-                          seed=args.seed)
+                          bad_frames_every=args.bad_frames_every, seed=args.seed)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

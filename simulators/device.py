@@ -11,7 +11,8 @@ after the next connection, so a host that reconnects still hears about a fault.
 Fault plan (``simulators.faults``): byte rates and ``disconnect_every`` act on each connection
 through ``FaultyTransport``; ``stall_at`` makes the device stop reading for ``stall_seconds``
 once; ``reboot_at`` power-cycles the machine once (the job is lost, the link starts over, bytes
-already acknowledged stay); ``yarn_break_at`` is handed to the machine.
+already acknowledged stay); ``yarn_break_at`` is handed to the machine; ``bad_frames_every``
+sends malformed frames (a short REJECT, a truncated STATUS_REPORT) every so many bytes.
 """
 
 from __future__ import annotations
@@ -89,6 +90,9 @@ class DeviceLoop:
         self.bytes_in = 0
         self.connections = 0
         self.reboots = 0
+        self._next_bad = self.faults.bad_frames_every or 0  # bytes in at the next bad frames
+        self._bad_due = 0  # malformed frame pairs to send
+        self.bad_frames_sent = 0
         self._stall_pending = self.faults.stall_at is not None
         self._reboot_pending = self.faults.reboot_at is not None
         self._stall_until = 0.0
@@ -135,6 +139,9 @@ class DeviceLoop:
             self._stall_pending = False
             self._stall_until = time.monotonic() + f.stall_seconds
             log.info("fault: stall for %.2fs after %d bytes", f.stall_seconds, self.bytes_in)
+        while self._next_bad and self.bytes_in >= self._next_bad:
+            self._next_bad += f.bad_frames_every or 0
+            self._bad_due += 1
         if self._reboot_pending and self.bytes_in >= (f.reboot_at or 0):
             self._reboot_pending = False
             self._reboot_now = True
@@ -167,6 +174,7 @@ class DeviceLoop:
                     self._handle(link, msg.kind, msg.payload)
                 self._tick()
                 self._flush_events(link)
+                self._send_bad_frames(link)
             except LinkError as exc:
                 log.info("device: connection lost (%s)", exc)
                 self._drop_connection()
@@ -194,6 +202,15 @@ class DeviceLoop:
         self._transport = None
         if self.on_drop is not None and self._incoming.empty():
             self.on_drop()
+
+    def _send_bad_frames(self, link: ReliableLink) -> None:
+        """Fault ``bad_frames_every``: a REJECT with a 2-byte payload (shorter than its 5-byte
+        header) and a STATUS_REPORT cut after its state byte."""
+        while self._bad_due:
+            self._bad_due -= 1
+            link.send_reject_payload(b"\x01\x01")
+            link.send(m.StatusReport.KIND, b"\x01", timeout=2.0)
+            self.bad_frames_sent += 2
 
     def _reboot(self) -> None:
         """Power cycle: machine job lost, link state lost (the host sees a RESET)."""

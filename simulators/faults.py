@@ -14,6 +14,8 @@ TOML layout (every key optional; unknown keys are an error)::
     stall_seconds = 1.0
     reboot_at = 3000000       # the device power-cycles once (job lost, acked bytes kept)
     yarn_break_at = 12        # the yarn breaks when the machine reaches this course
+    bad_frames_every = 50000  # after every 50 kB received: a REJECT shorter than 5 bytes and a
+                              # truncated STATUS_REPORT (a host must count and resync, go on)
     seed = 0                  # makes corruption and drops reproducible
 """
 
@@ -40,6 +42,7 @@ class FaultPlan:
     stall_seconds: float = 1.0
     reboot_at: int | None = None
     yarn_break_at: int | None = None
+    bad_frames_every: int | None = None
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -48,7 +51,7 @@ class FaultPlan:
             if not 0.0 <= rate < 1.0:
                 raise FaultConfigError(f"fault {key} = {rate} must be a rate in [0, 1)")
         for key in ("disconnect_every", "disconnects", "stall_at", "reboot_at",
-                    "yarn_break_at"):
+                    "yarn_break_at", "bad_frames_every"):
             value = getattr(self, key)
             if value is not None and value < (1 if key != "stall_at" else 0):
                 raise FaultConfigError(f"fault {key} = {value} must be a positive count")

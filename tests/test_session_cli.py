@@ -37,7 +37,7 @@ def test_send_exits_0_once_the_machine_confirmed_the_file(sim, program, tmp_path
     out, err = capsys.readouterr()
     data = program.read_bytes()
     assert out.startswith(f"committed sock.k: {len(data)} bytes, sha256 ")
-    assert "(1 resumes)" in out
+    assert "goodput " in out and "kB/s" in out and ", 1 resumes, 0 resyncs" in out
     assert "upload" in err and "100%" in err
     assert (tmp_path / "store" / "sock.k").read_bytes() == data
     assert main(["machine", "status", "--port", h.url]) == 0

@@ -222,6 +222,14 @@ class ReliableLink:
                         self._stats.messages_out += 1
                         return
 
+    def send_reject_payload(self, payload: bytes) -> None:
+        """Send one link REJECT frame carrying ``payload`` as it is (unchecked): the simulator's
+        fault injection uses it to send malformed frames a host must survive."""
+        with self._lock:
+            self._stats.rejected_sent += 1
+            self._enqueue(Frame(Control.REJECT, 0, self._rx_next, bytes(payload),
+                                epoch=self._epoch, fec=self._stats.fec_active))
+
     def receive(self, timeout: float) -> Message | None:
         """The next message in order, or None after ``timeout``; raises once the link broke and
         everything received before has been taken."""

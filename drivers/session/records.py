@@ -48,6 +48,14 @@ class UploadResult:
     size: int
     sha256: str  # hex, as the machine reported it at verification
     resumes: int  # reconnects the upload survived
+    seconds: float = 0.0  # from the first UPLOAD_BEGIN to the commit's reply
+    resyncs: int = 0  # times the offset was asked again (bytes lost, malformed frames)
+    malformed: int = 0  # malformed frames from the machine during the upload
+
+    @property
+    def goodput(self) -> float:
+        """File bytes per second over the whole upload (retries and reconnects included)."""
+        return self.size / self.seconds if self.seconds > 0 else 0.0
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,13 @@ from typing import Any
 
 from drivers.link import messages as m
 from drivers.link.error_codes import ErrorCode, ErrorGroup, describe, group_of
-from drivers.link.errors import LinkDisconnected, LinkError, LinkTimeout, ProtocolVersionError
+from drivers.link.errors import (
+    LinkDisconnected,
+    LinkError,
+    LinkTimeout,
+    MessageFormatError,
+    ProtocolVersionError,
+)
 from drivers.link.reliable import ReliableLink
 from drivers.link.transport import Transport
 from drivers.session.errors import (
@@ -62,6 +68,9 @@ DEVICE_TO_SESSION = {D.IDLE: S.IDLE, D.UPLOADING: S.UPLOADING, D.READY: S.READY,
                      D.FAULT: S.FAULT}
 #: Seconds without any message while waiting for a job before the session asks for status.
 TICKLE = 1.0
+#: Requests the machine treats the same when repeated: re-sent after a malformed frame.
+_REPEATABLE = frozenset({m.Hello, m.UploadBegin, m.UploadVerify, m.UploadCommit,
+                         m.StatusRequest, m.Bye})
 #: How an error message names each request.
 _REQUESTS = {m.Hello: "identification", m.UploadBegin: "upload", m.UploadVerify: "verification",
              m.UploadCommit: "commit", m.Start: "start", m.Pause: "pause", m.Resume: "resume",
@@ -98,6 +107,8 @@ class MachineSession:
         self.reconnects = 0
         self._last_rx = time.monotonic()
         self._stray_error: m.Error | None = None  # an error reply to a request not waited for
+        self.malformed = 0  # malformed frames the machine sent (counted, then resynchronised)
+        self._malformed_pending = False
 
     # -- events and state --------------------------------------------------------------------
     @property
@@ -254,10 +265,16 @@ class MachineSession:
         return self._await(msg, expect)
 
     def _await(self, msg: Any, expect: type) -> Any:
-        """Wait for the reply of type ``expect`` to the request ``msg`` (already sent)."""
+        """Wait for the reply of type ``expect`` to the request ``msg`` (already sent). If a
+        malformed frame arrives meanwhile it may have been the reply: a request that is safe to
+        repeat is sent again (the resync), any other waits for its state to show."""
         deadline = time.monotonic() + self.timeout
         while True:
             got = self._receive(min(0.1, max(0.0, deadline - time.monotonic())))
+            if got is None and type(msg) in _REPEATABLE and self.take_malformed():
+                self._send(msg)
+                deadline = time.monotonic() + self.timeout
+                continue
             if got is None:
                 if time.monotonic() >= deadline:
                     raise LinkTimeout(f"no reply to {type(msg).__name__} within "
@@ -273,11 +290,26 @@ class MachineSession:
             self._on_message(got)
 
     def _receive(self, timeout: float) -> Any:
+        """The next message, or None; a malformed one is counted and dropped (never raised:
+        one bad frame from the device must not end an upload or a job)."""
         assert self._link is not None
-        got = m.receive_message(self._link, timeout)
+        try:
+            got = m.receive_message(self._link, timeout)
+        except MessageFormatError as exc:
+            self.malformed += 1
+            self._malformed_pending = True
+            self._last_rx = time.monotonic()
+            log.warning("session: malformed frame from the machine (%s); resynchronising", exc)
+            return None
         if got is not None:
             self._last_rx = time.monotonic()
         return got
+
+    def take_malformed(self) -> bool:
+        """True (once) if a malformed frame arrived since the last call: the caller asks the
+        machine again for what it may have missed (the upload offset, a reply)."""
+        pending, self._malformed_pending = self._malformed_pending, False
+        return pending
 
     def _device_error(self, err: m.Error, msg: Any) -> MachineError:
         name = getattr(msg, "name", "")
@@ -391,10 +423,13 @@ class MachineSession:
             self._robust(once)
 
     # -- upload ------------------------------------------------------------------------------
-    def upload(self, name: str, data: bytes, progress: Progress = no_progress) -> UploadResult:
+    def upload(self, name: str, data: bytes, progress: Progress = no_progress, *,
+               deadline: float | None = None) -> UploadResult:
         """Send ``data`` as ``name``; returns once the machine verified and committed it.
 
-        Resumes from the machine's acknowledged offset after each reconnect; raises
+        Resumes from the machine's acknowledged offset after each reconnect (gives up after
+        ``MAX_STALLS`` failures in a row without progress, or after ``deadline`` seconds in
+        all, default ``default_deadline(len(data))``); raises
         ``FileRejectedError`` when the machine refuses the file as a program, ``UploadError``
         when its verification does not match, ``MachineGoneError`` when it is unreachable.
         """
@@ -405,7 +440,7 @@ class MachineSession:
             digest = hashlib.sha256(data).digest()
             self._uploading = name
             self._move(S.UPLOADING, f"sending {name} ({len(data)} bytes)")
-            job = Upload(self, name, data, digest, progress)
+            job = Upload(self, name, data, digest, progress, deadline)
             try:
                 result = job.run()
             except BaseException:

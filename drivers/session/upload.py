@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import time
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 from drivers.link import messages as m
@@ -30,9 +31,21 @@ if TYPE_CHECKING:
 log = logging.getLogger("drivers.session")
 #: Bytes of chunks between two asynchronous status polls (progress from the machine's offset).
 POLL_BYTES = 64 * 1024
-#: Link losses one upload may survive in all (each loss has its own retry budget).
+#: Link losses (and resynchronisations) in a row *without progress* one upload survives: a
+#: connection that moved the machine's offset resets the count, so a long file over a line
+#: that drops every few kB still finishes; a line that moves nothing gives up soon.
+MAX_STALLS = 16
+#: Link losses one other operation (status, start, ...) may survive (each has its own retries).
 MAX_LOSSES = 64
+#: Overall time an upload may take, seconds, besides this per byte (a few kB/s at worst).
+DEADLINE_BASE = 120.0
+DEADLINE_PER_BYTE = 1 / 2000
 RECOVERABLE = (LinkDisconnected, LinkTimeout)
+
+
+def default_deadline(size: int) -> float:
+    """Seconds an upload of ``size`` bytes may take in all before it gives up."""
+    return DEADLINE_BASE + size * DEADLINE_PER_BYTE
 
 
 class _Resync(Exception):
@@ -43,32 +56,52 @@ class Upload:
     """One upload: begin → chunks from the device's offset → verify → commit, resumable."""
 
     def __init__(self, session: MachineSession, name: str, data: bytes, digest: bytes,
-                 progress: Progress):
+                 progress: Progress, deadline: float | None = None):
         self.s = session
         self.name = name
         self.data = data
         self.digest = digest
         self.progress = progress
+        self.deadline = default_deadline(len(data)) if deadline is None else deadline
         self.resumes = 0
+        self.resyncs = 0
         self.committing = False
         self.acked = 0
 
     def run(self) -> UploadResult:
         s = self.s
-        for _ in range(MAX_LOSSES):
+        t0 = time.monotonic()
+        stalls, mark = 0, -1  # failures in a row without progress, offset at the last one
+        malformed0 = s.malformed
+        while True:
             try:
-                return self._attempt()
+                return replace(self._attempt(), seconds=time.monotonic() - t0,
+                               resyncs=self.resyncs, malformed=s.malformed - malformed0)
             except _Resync as exc:
                 log.info("session: upload of %s resynchronised: %s", self.name, exc)
-                continue
+                self.resyncs += 1
+                failure = f"resynchronisation ({exc})"
             except RECOVERABLE as exc:
                 log.info("session: upload of %s interrupted at %d bytes (%s)", self.name,
                          self.acked, exc)
-                s._reconnect(f"link lost: {exc}")
+                failure = f"link loss ({exc})"
+            stalls = 0 if self.acked > mark else stalls + 1
+            mark = max(mark, self.acked)
+            elapsed = time.monotonic() - t0
+            if stalls >= MAX_STALLS:
+                raise MachineGoneError(
+                    f"the upload of {self.name} made no progress over {MAX_STALLS} connections "
+                    f"in a row (stuck at {self.acked} of {len(self.data)} bytes; last: "
+                    f"{failure}); the line is too poor to use")
+            if elapsed > self.deadline:
+                raise MachineGoneError(
+                    f"the upload of {self.name} did not finish within {self.deadline:g} s "
+                    f"({self.acked} of {len(self.data)} bytes, {self.resumes} resumes); "
+                    "check the line, then send again (it resumes where it stopped)")
+            if failure.startswith("link loss"):
+                s._reconnect(f"link lost: {failure}")
                 s._move(SessionState.UPLOADING, f"resuming {self.name}")
                 self.resumes += 1
-        raise MachineGoneError(f"the link broke {MAX_LOSSES} times during the upload of "
-                               f"{self.name}")
 
     def _report(self, offset: int, resumed: bool = False) -> None:
         self.acked = max(self.acked, offset) if not resumed else offset
@@ -91,7 +124,9 @@ class Upload:
                     f"{report.sha256.hex()[:16]}…, the file has {size} bytes with "
                     f"{self.digest.hex()[:16]}…; send it again under a new name")
             self._report(size)
-        self.committing = True  # from here a reconnect re-sends the commit, not the data
+        if not self.committing:
+            self.committing = True  # from here a reconnect re-sends the commit, not the data
+            self.acked = size + 1  # reaching the commit is progress too
         s._call(m.UploadCommit(self.name), m.Ok)
         return UploadResult(self.name, size, self.digest.hex(), self.resumes)
 
@@ -142,6 +177,8 @@ class Upload:
             self._check_stray()
 
     def _check_stray(self) -> None:
+        if self.s.take_malformed():
+            raise _Resync("a malformed frame came from the machine; asking for its offset")
         err = self.s._stray_error
         if err is None:
             return

@@ -1,9 +1,11 @@
 """``knit-station send FILE --port URL``: transfer a program to the machine, verified and committed.
 
 The upload is chunked by byte offset, resumes after a lost link from the last offset the machine
-acknowledged, and ends with the machine reporting length and SHA-256 before the commit. Exit 0
-only when the machine confirmed the committed file; 3 when the file cannot be read or the
-machine refuses it as a program; 4 when the link or the machine fails.
+acknowledged (it gives up only after 16 connections in a row that moved nothing, or after the
+``--deadline``; malformed frames from the machine are counted and answered with a resync), and
+ends with the machine reporting length and SHA-256 before the commit; it prints the goodput and
+the retries. Exit 0 only when the machine confirmed the committed file; 3 when the file cannot
+be read or the machine refuses it as a program; 4 when the link or the machine fails.
 """
 
 from __future__ import annotations
@@ -30,6 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="start knitting once the file is committed and wait for the end")
     parser.add_argument("--retries", type=int, default=5, metavar="N",
                         help="reconnect attempts per link loss before giving up (default 5)")
+    parser.add_argument("--deadline", type=float, default=None, metavar="SECONDS",
+                        help="give up the upload after this long in all (default: 120 s + "
+                             "1 s per 2 kB)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -40,16 +45,20 @@ def run(args: argparse.Namespace) -> int:
     name = args.name or args.file.name
     if args.retries < 0:
         raise InputError(f"--retries {args.retries}: must be 0 or more")
+    if args.deadline is not None and not args.deadline > 0:
+        raise InputError(f"--deadline {args.deadline}: must be a positive number of seconds")
     bar = ProgressBar(sys.stderr)
     url = port_url(args)
     session = MachineSession(open_port(url), port=url, retry=RetryPolicy(attempts=args.retries))
     with session:
         info = session.connect()
         bar.note(f"connected: {info.model} {info.needles} needles, firmware {info.firmware}")
-        result = session.upload(name, data, progress=bar)
+        result = session.upload(name, data, progress=bar, deadline=args.deadline)
         bar.done()
-        print(f"committed {result.name}: {result.size} bytes, sha256 {result.sha256}"
-              + (f" ({result.resumes} resumes)" if result.resumes else ""))
+        print(f"committed {result.name}: {result.size} bytes, sha256 {result.sha256}")
+        print(f"goodput {result.goodput / 1000:.1f} kB/s ({result.seconds:.2f} s), "
+              f"{result.resumes} resumes, {result.resyncs} resyncs, {result.malformed} "
+              f"malformed frames, {session.stats().get('retransmits', 0)} retransmits")
         if args.start:
             session.start(name)
             done = session.wait_finished(progress=bar)
