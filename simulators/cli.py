@@ -2,10 +2,10 @@
 
     knit-sim --serial [--baud 115200]        # prints the pty path to open
     knit-sim --tcp 127.0.0.1:7000            # prints socket://127.0.0.1:7000 (PORT 0: any)
-    options: --profile FILE --store DIR --speed PASSES_PER_S --fabric FILE.json
+    options: --profile FILE --store DIR --speed PASSES_PER_S --fabric FILE.json --journal F
     faults:  --faults FILE.toml, --corrupt RATE --drop RATE --disconnect-every BYTES
              --disconnects N --stall-at BYTES --stall-seconds S --reboot-at BYTES
-             --yarn-break-at COURSE --seed N (flags override the file)
+             --yarn-break-at COURSE --bad-frames-every BYTES --seed N (flags override the file)
 
 The first line on stdout is the address (``port: PATH_OR_URL``), flushed, so a script or test
 can read it; the simulator then serves until SIGINT / SIGTERM and exits 0. Bad flags or files
@@ -58,6 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "config's sim_speed; 0 = as fast as possible)")
     p.add_argument("--fabric", help="write the fabric made (loops and parents, JSON) here at "
                                     "the end of each job")
+    p.add_argument("--journal", help="append one JSON line per job start, finish and fault "
+                                     "(file, sha256, course) to this file")
     p.add_argument("--protocol-version", type=_version, default=None, metavar="MAJOR.MINOR",
                    help="claim another protocol version (to test a host's refusal)")
     f = p.add_argument_group("fault injection")
@@ -74,6 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="power-cycle once after BYTES received")
     f.add_argument("--yarn-break-at", type=int, metavar="COURSE",
                    help="the yarn breaks when this course is reached")
+    f.add_argument("--bad-frames-every", type=int, metavar="BYTES",
+                   help="send two malformed frames after every BYTES received")
     f.add_argument("--seed", type=int, help="random seed of corruption and loss")
     p.add_argument("-v", "--verbose", action="store_true", help="log link and state changes")
     return p
@@ -85,7 +89,7 @@ def fault_plan(args: argparse.Namespace) -> FaultPlan:
                           disconnect_every=args.disconnect_every, disconnects=args.disconnects,
                           stall_at=args.stall_at, stall_seconds=args.stall_seconds,
                           reboot_at=args.reboot_at, yarn_break_at=args.yarn_break_at,
-                          seed=args.seed)
+                          bad_frames_every=args.bad_frames_every, seed=args.seed)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -98,7 +102,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         faults = fault_plan(args)
         profile = load_profile(args.profile)
         options = dict(store=args.store, faults=faults, speed=args.speed or None,
-                       fabric_out=args.fabric)
+                       fabric_out=args.fabric, journal=args.journal)
         if args.protocol_version is not None:
             options["version"] = args.protocol_version
         if args.serial:

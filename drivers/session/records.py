@@ -31,6 +31,15 @@ class MachineStatus:
     fault_code: int = 0
     fault_reason: str = ""
     fault_course: int = 0
+    sha256: str = ""  # hex digest of ``file`` as the machine holds it ("" if none)
+
+    def to_dict(self) -> dict[str, object]:
+        """The report for scripts (``machine status --json``) and the worker's reconcile."""
+        return {"state": self.state, "file": self.file, "sha256": self.sha256,
+                "course": self.course, "courses": self.courses, "pass": self.pass_,
+                "carriers": list(self.carriers), "upload_offset": self.upload_offset,
+                "fault": {"code": self.fault_code, "reason": self.fault_reason,
+                          "course": self.fault_course} if self.fault_code else None}
 
 
 @dataclass(frozen=True)
@@ -39,6 +48,14 @@ class UploadResult:
     size: int
     sha256: str  # hex, as the machine reported it at verification
     resumes: int  # reconnects the upload survived
+    seconds: float = 0.0  # from the first UPLOAD_BEGIN to the commit's reply
+    resyncs: int = 0  # times the offset was asked again (bytes lost, malformed frames)
+    malformed: int = 0  # malformed frames from the machine during the upload
+
+    @property
+    def goodput(self) -> float:
+        """File bytes per second over the whole upload (retries and reconnects included)."""
+        return self.size / self.seconds if self.seconds > 0 else 0.0
 
 
 @dataclass(frozen=True)
