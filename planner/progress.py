@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import sys
 import time
-import weakref
 from collections.abc import Callable
 from typing import TextIO
 
@@ -25,8 +24,9 @@ class StderrProgress:
 
     On a terminal every report is printed. Elsewhere (a log file, a pipe, CI) a stage prints at
     most one line per ``interval`` seconds: the newest report is held back and printed when the
-    interval has passed, when another stage starts, or when the reporter is flushed or
-    collected, so each stage still ends with its last message."""
+    interval has passed, when another stage starts, or on ``flush()``, which a command calls
+    when its work is done so the last stage ends with its last message. (Not at collection:
+    after a failure the error line must stay the last line.)"""
 
     def __init__(self, stream: TextIO | None = None, *, interval: float = 1.0,
                  live: bool | None = None):
@@ -37,10 +37,8 @@ class StderrProgress:
             live = bool(isatty and isatty())
         self.live = live
         self.interval = interval
-        # held-back state in a dict the finaliser can reach without keeping ``self`` alive
         self._held: dict = {"stage": None, "line": None, "printed": -float("inf"),
                             "stream": self.stream}
-        weakref.finalize(self, _print_held, self._held)
 
     def __call__(self, stage: str, fraction: float | None, message: str) -> None:
         pct = "    " if fraction is None else f"{100 * fraction:3.0f}%"

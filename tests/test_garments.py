@@ -118,8 +118,9 @@ def test_queue_add_garment_queues_its_plan_arguments(tmp_path, capsys):
     assert mesh.n_vertices == built.mesh.n_vertices
     assert main(["queue", "--data-root", root, "add", "--garment", "sock", "--end", "1"]) == 3
     assert "drop --end" in capsys.readouterr().err
-    assert main(["queue", "--data-root", root, "add", "x.obj", "--garment", "sock"]) == 3
-    assert "one of them" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:
+        main(["queue", "--data-root", root, "add", "x.obj", "--garment", "sock"])
+    assert info.value.code == 2 and "one of them" in capsys.readouterr().err
 
 
 def test_the_demo_sleeve_is_the_sleeve_garment():

@@ -117,10 +117,12 @@ class MeshBuilder:
         return Ring(self._add(pts), np.asarray(centre, float), t, e1, tuple(map(float, radii)))
 
     def sweep(self, ring: Ring, path: np.ndarray, radii: np.ndarray, blend: int = 3,
-              recount: bool = False) -> Ring:
+              recount: bool = False, facing: np.ndarray | None = None) -> Ring:
         """Extend ``ring`` along ``path`` (points after the ring's centre) with ``radii`` (one
         ``(rx, ry)`` per point); rings are spaced as the path is, frames transported without
-        twist. The first ``blend`` rings ease the vertex angles from the start ring's (uneven
+        twist; ``facing`` keeps every ring square to that direction instead (a sheared tube,
+        e.g. a gusset that widens to one side without tilting its rings). The first ``blend``
+        rings ease the vertex angles from the start ring's (uneven
         after a split) to even spacing. ``recount`` lets the vertex count follow the
         circumference after the blend (a zipper strip where it changes)."""
         path = np.asarray(path, float).reshape(-1, 3)
@@ -133,7 +135,7 @@ class MeshBuilder:
         for s, (c, r) in enumerate(zip(path, radii, strict=True)):
             # central differences: the ring's plane halves the bend at its centre
             ahead = centres[min(s + 2, len(path))]
-            tangent = _unit(ahead - centres[s])
+            tangent = _unit(ahead - centres[s]) if facing is None else _unit(facing)
             e1 = _transport(prev.e1, prev.direction, tangent)
             w = min(1.0, (s + 1) / blend) if blend > 0 else 1.0
             if recount and w >= 1.0:
@@ -156,8 +158,9 @@ class MeshBuilder:
     def split(self, ring: Ring, x: float, rise: float | None = None) -> tuple[Ring, Ring]:
         """Split ``ring`` along the seam at offset ``x`` (along ``e1``, in mm from the centre):
         returns ``(low, high)``, the child on the ``-e1`` side and the one on the ``+e1`` side.
-        ``rise`` lifts the seam's middle along ``T`` (default: one edge length)."""
-        rise = self.edge if rise is None else rise
+        ``rise`` lifts the seam's middle along ``T`` (default: 0.4 edge, well below the child's
+        first ring an edge further on, so no face folds over the crotch)."""
+        rise = 0.4 * self.edge if rise is None else rise
         v = self.vertices
         p = v[ring.ids] - ring.centre
         px, py = p @ ring.e1, p @ ring.e2
@@ -179,12 +182,14 @@ class MeshBuilder:
         high_ids = np.array(high + list(sid[::-1]), dtype=np.int64)
         children = []
         for ids in (low_ids, high_ids):
-            pts = self.vertices[ids]
-            c = pts.mean(axis=0)
-            q = pts - c
-            rx = float(np.abs(q @ ring.e1).max())
-            ry = float(np.abs(q @ ring.e2).max())
-            children.append(Ring(ids, c, ring.direction, ring.e1, (max(rx, 1e-3), max(ry, 1e-3))))
+            # the child's ellipse spans its ring's extent across the tube (not the vertex mean,
+            # which the seam's many vertices would pull toward the crotch)
+            q = self.vertices[ids] - ring.centre
+            x, y, t = q @ ring.e1, q @ ring.e2, q @ ring.direction
+            c = (ring.centre + 0.5 * (x.min() + x.max()) * ring.e1
+                 + 0.5 * (y.min() + y.max()) * ring.e2 + t.mean() * ring.direction)
+            radii = (max(0.5 * float(np.ptp(x)), 1e-3), max(0.5 * float(np.ptp(y)), 1e-3))
+            children.append(Ring(ids, c, ring.direction, ring.e1, radii))
         return children[0], children[1]
 
     def cap(self, ring: Ring, length: float | None = None) -> int:

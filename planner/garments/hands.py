@@ -32,12 +32,18 @@ def _ellipse(circumference: float) -> tuple[float, float]:
 
 
 def _tube(b: MeshBuilder, ring: Ring, direction, turn_to, length: float, bend: float,
-          radius_end: tuple[float, float], recount: bool = False) -> Ring:
+          radius_end: tuple[float, float], recount: bool = False,
+          drift: np.ndarray | None = None) -> Ring:
+    """A tube segment whose half axes go linearly to ``radius_end``; ``drift`` moves its
+    centre sideways by that much over its length (a gusset that widens on one side)."""
     n = max(2, round(length / b.edge))
     path = arc_path(ring.centre, direction, turn_to, length, bend, n)
     f = np.linspace(0, 1, n + 1)[1:, None]
     radii = (1 - f) * np.array(ring.radii) + f * np.array(radius_end)
-    return b.sweep(ring, path, radii, recount=recount)
+    if drift is None:
+        return b.sweep(ring, path, radii, recount=recount)
+    return b.sweep(ring, path + f * np.asarray(drift, float), radii, recount=recount,
+                   facing=ring.direction)
 
 
 def _palm(b: MeshBuilder, v: Mapping[str, float]) -> tuple[Ring, Ring, np.ndarray]:
@@ -50,7 +56,9 @@ def _palm(b: MeshBuilder, v: Mapping[str, float]) -> tuple[Ring, Ring, np.ndarra
     r_thumb = v["thumb_circumference"] / (2 * np.pi)
     # the palm at the thumb's base holds the hand and the thumb side by side
     gusset = (hand[0] + 1.2 * r_thumb, hand[1])
-    ring = _tube(b, ring, UP, SIDE, 3 * r_thumb, 0.0, gusset)
+    # widen on the thumb's side only: the little-finger edge stays straight
+    ring = _tube(b, ring, UP, SIDE, 3 * r_thumb, 0.0, gusset,
+                 drift=(gusset[0] - _ellipse(v["wrist_circumference"])[0]) * SIDE)
     hand_ring, thumb_ring = b.split(ring, gusset[0] - 2.2 * r_thumb)
     return hand_ring, thumb_ring, cuff
 

@@ -50,8 +50,9 @@ def _sleeve(b: MeshBuilder, ring: Ring, outward: np.ndarray, v: Mapping[str, flo
     r_wrist = v["wrist_circumference"] / (2 * math.pi)
     # up out of the armhole, then turn outward and down to slope like a laid-flat sleeve
     ring = _tube(b, ring, UP, outward, 1.5 * r_arm, 0.0, (r_arm, r_arm), recount=False)
-    turn = 0.5 * math.pi * 1.2 * r_arm
-    ring = _tube(b, ring, UP, outward, turn, math.radians(120), (r_arm, r_arm))
+    bend = math.radians(120)
+    turn = bend * 1.6 * r_arm  # centreline radius 1.6 r: the inside of the turn keeps 0.6 r
+    ring = _tube(b, ring, UP, outward, turn, bend, (r_arm, r_arm))
     rest = max(v["sleeve_length"] - turn, b.edge)
     return _tube(b, ring, ring.direction, UP, rest, 0.0, (r_wrist, r_wrist))
 

@@ -85,7 +85,8 @@ def garment_params(plan: dict, args: argparse.Namespace) -> PlanParams:
 
 def _add(q, args: argparse.Namespace) -> Job:
     if (args.mesh is None) == (args.garment is None):
-        raise InputError("queue add: give a MESH file or --garment NAME (one of them)")
+        # a usage mistake, answered like argparse's own (usage line, exit 2)
+        args.add_parser.error("give a MESH file or --garment NAME (one of them)")
     if args.garment is None:
         if args.settings:
             raise InputError("queue add: --set changes a --garment's measurements")
@@ -118,6 +119,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="queue a bundled garment instead of a mesh (`knit-station garment` "
                         "lists them); with --set KEY=VALUE for its measurements")
     add_garment_arguments(p)
+    p.set_defaults(add_parser=p)
     p.add_argument("--name", help="job name (letters, digits, - _ .; default: the file's stem)")
     p.add_argument("--profile", metavar="TOML", help="machine profile (copied into the job)")
     p.add_argument("--copies", type=int, default=1, metavar="N", help="knit N copies")

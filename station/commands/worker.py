@@ -66,11 +66,14 @@ def run(args: argparse.Namespace) -> int:
     from station.worker import install_signal_handlers
 
     cfg = config_from_args(args)
+    progress = StderrProgress() if args.verbose else None
     with JobQueue(cfg.data_root) as queue:
         worker = make_worker(cfg, queue, unattended=args.unattended, once=args.once,
-                             progress=StderrProgress() if args.verbose else None)
+                             progress=progress)
         install_signal_handlers(worker)
         summary = worker.run()
+    if progress is not None:
+        progress.flush()
     print(f"worker stopped ({summary.stopped}): {len(summary.done)} done, "
           f"{len(summary.failed)} failed, {len(summary.recovered)} interrupted at start-up"
           + (f"; queue paused: {summary.paused}" if summary.paused else ""))
