@@ -116,6 +116,8 @@ def test_queue_add_garment_queues_its_plan_arguments(tmp_path, capsys):
     assert list(job["params"]["end_vertices"]) == built.end_vertices
     mesh = load_mesh(f"{job['folder']}/mesh.obj")
     assert mesh.n_vertices == built.mesh.n_vertices
+    assert main(["queue", "--data-root", root, "show", str(job["id"])]) == 0
+    assert "/garments/mitten-" in capsys.readouterr().out  # the history names the source
     assert main(["queue", "--data-root", root, "add", "--garment", "sock", "--end", "1"]) == 3
     assert "drop --end" in capsys.readouterr().err
     with pytest.raises(SystemExit) as info:

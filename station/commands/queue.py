@@ -11,8 +11,8 @@ name or mesh path), 1 anything unexpected. A running worker notices every change
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
-import tempfile
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -83,7 +83,7 @@ def garment_params(plan: dict, args: argparse.Namespace) -> PlanParams:
                       auto_pair=args.auto_pair, pair_source=args.pair_source)
 
 
-def _add(q, args: argparse.Namespace) -> Job:
+def _add(q, args: argparse.Namespace, data_root: Path) -> Job:
     if (args.mesh is None) == (args.garment is None):
         # a usage mistake, answered like argparse's own (usage line, exit 2)
         args.add_parser.error("give a MESH file or --garment NAME (one of them)")
@@ -101,12 +101,15 @@ def _add(q, args: argparse.Namespace) -> Job:
     if given:
         raise InputError(f"queue add --garment: the garment sets its start, ends and units; "
                          f"drop {' '.join(given)}")
-    with tempfile.TemporaryDirectory(prefix="knit-garment-") as tmp:
-        plan = write_garment(args.garment, settings_dict(args.settings),
-                             Path(tmp) / f"{args.garment}.obj")
-        return q.add(plan["mesh"], name=args.name or args.garment,
-                     params=garment_params(plan, args), profile=args.profile,
-                     copies=args.copies, priority=args.priority)
+    # the generated mesh is kept under the data root, named by its measurements, so the job's
+    # history says where it came from
+    settings = settings_dict(args.settings)
+    tag = hashlib.sha256(json.dumps(sorted(settings.items())).encode()).hexdigest()[:10]
+    plan = write_garment(args.garment, settings,
+                         data_root / "garments" / f"{args.garment}-{tag}.obj")
+    return q.add(plan["mesh"], name=args.name or args.garment,
+                 params=garment_params(plan, args), profile=args.profile,
+                 copies=args.copies, priority=args.priority)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -168,7 +171,7 @@ def run(args: argparse.Namespace) -> int:
     with JobQueue(cfg.data_root) as q:
         a = args.action
         if a == "add":
-            job = _add(q, args)
+            job = _add(q, args, cfg.data_root)
             print(f"queued job {job.id} {job.name} in {q.folder(job)}")
         elif a == "list":
             jobs = q.jobs()
