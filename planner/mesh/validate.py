@@ -22,6 +22,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from planner.errors import InputError
+from planner.text import plural
 
 AREA_TOLERANCE = 1e-14
 #: Largest coordinate accepted (1000 km in mm): far past any garment, far below overflow.
@@ -228,6 +229,6 @@ def _check_boundary_and_genus(F: np.ndarray, source: str) -> None:
     genus = (2 - n_loops - chi) // 2
     if genus > 0:
         raise TopologyError(
-            f"{source}: the surface has {genus} handle(s) (genus {genus}, {n_loops} boundary "
-            "loops); the planner supports genus-0 surfaces (tubes, caps, branching tubes): cut "
+            f"{source}: the surface has {plural(genus, 'handle')} (genus {genus}, "
+            f"{plural(n_loops, 'boundary loop')}); the planner supports genus-0 surfaces (tubes, caps, branching tubes): cut "
             "each handle open in the modeller")

@@ -111,6 +111,7 @@ from planner.s2.refine import (
 from planner.s2.restore import RestoreLog, restore_pairs
 from planner.solve import ConstrainedLeastSquares, solve_form
 from planner.solve.relaxed import fixed_rows
+from planner.text import plural
 from planner.trace import TraceResult, trace_knitgraph, wale_levels
 
 NEAREST = 8  # candidate faces per move kind
@@ -456,8 +457,8 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
             _, e_new, _ = course.solve(restart)
             if (_balanced(kf_new, cycles), e_new) < (_balanced(kf_old, cycles), mover.energy):
                 kc = restart
-                entry.actions.append(f"Knöppel restart with {len(cycles)} cycle(s) balanced "
-                                     f"better (energy {e_new:.6g})")
+                entry.actions.append(f"Knöppel restart with {plural(len(cycles), 'cycle')} "
+                                     f"balanced better (energy {e_new:.6g})")
     restore_log = None
     if restore_rounds and removed and not rep.helices:
         progress("s2", 0.96, f"re-inserting up to {len(removed)} cancelled pairs")

@@ -71,6 +71,7 @@ from planner.knitgraph.check import earlier_along_row
 from planner.knitgraph.graph import NONE, KnitGraph, order_places
 from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
+from planner.text import plural
 from planner.trace.arclength import along, flat_arcs
 from planner.trace.curves import Piece, PieceArrays, edge_crossings, piece_arrays
 from planner.trace.polylines import FlatParts, Polyline, chain_ends, chain_flat, flat_parts
@@ -171,8 +172,8 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     both = np.nonzero((tex_c.face_k != 0) & (tex_w.face_k != 0))[0]
     warnings = []
     if len(both):
-        warnings.append(f"{len(both)} face(s) singular in both forms (e.g. face {both[0]}): "
-                        "a short row ends where a wale ends or starts (traced as both)")
+        warnings.append(f"{plural(len(both), 'face')} singular in both forms (e.g. face "
+                        f"{both[0]}): a short row ends where a wale ends or starts (traced as both)")
     progress("trace", 0.2, "level curves")
     xc = edge_crossings(mesh, tex_c)
     pc = piece_arrays(mesh, tex_c, xc)
@@ -191,7 +192,8 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     fw = _orient(lw, fw, score_w)
     closed_wales = sum(pl.closed for pl in lw)
     if closed_wales:
-        warnings.append(f"{closed_wales} closed wale(s): the wale field winds around itself")
+        warnings.append(f"{plural(closed_wales, 'closed wale')}: the wale field winds around "
+                        "itself")
     progress("trace", 0.5, f"{len(lc)} course and {len(lw)} wale polylines; placing nodes")
     nodes = _nodes(mesh, pc, pw, fc, fw, min(period_c, period_w) * MERGE_TOL, grad)
     graph, rows, keep, n_inc, n_dec, w = _assemble(mesh, nodes, lc, lw)
@@ -442,7 +444,7 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
             dies = pl.end_face if k == len(cut) - 2 else TOUCH
             wale_ends.append((ordl[cut[k]], ordl[cut[k + 1] - 1], born, dies))
     if touches:
-        warnings.append(f"{touches} wale(s) touch a row and turn back (split there: the "
+        warnings.append(f"{plural(touches, 'wale')} touch a row and turn back (split there: the "
                         "side ending there decreases into the row above, the side starting "
                         "there increases from the row below or is cast on in place)")
     wale_ends, dropped = _trim_lone(g, wale_ends)

@@ -12,13 +12,11 @@ from __future__ import annotations
 import argparse
 import json
 
+from planner.text import plural
 from station import exit_codes
 
 NAME = "mesh"
 
-
-def plural(n: int, word: str) -> str:
-    return f"{n} {word}{'' if n == 1 else 's'}"
 HELP = "show a mesh's size and boundary loops (to choose --start / --end for plan)"
 
 

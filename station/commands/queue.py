@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 from planner.errors import InputError
 from planner.params import PAIR_SOURCES, STRATEGIES, PlanParams
+from planner.text import plural
 from station import exit_codes
 from station.commands.garment import add_garment_arguments
 from station.commands.plan import end_vertex_params, loop_list, positive, vertex_list
@@ -182,7 +183,7 @@ def run(args: argparse.Namespace) -> int:
                                            for j in jobs]}))
             else:
                 state = f"paused: {q.pause_reason}" if q.paused else "running"
-                print(f"queue {q.path} ({state}), {len(jobs)} job(s)")
+                print(f"queue {q.path} ({state}), {plural(len(jobs), 'job')}")
                 print("   id  name                     state        prio  copies   course  "
                       "reason")
                 for job in jobs:
