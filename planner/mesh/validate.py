@@ -230,5 +230,5 @@ def _check_boundary_and_genus(F: np.ndarray, source: str) -> None:
     if genus > 0:
         raise TopologyError(
             f"{source}: the surface has {plural(genus, 'handle')} (genus {genus}, "
-            f"{plural(n_loops, 'boundary loop')}); the planner supports genus-0 surfaces (tubes, caps, branching tubes): cut "
-            "each handle open in the modeller")
+            f"{plural(n_loops, 'boundary loop')}); the planner supports genus-0 surfaces "
+            "(tubes, caps, branching tubes): cut each handle open in the modeller")

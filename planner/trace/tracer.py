@@ -173,7 +173,8 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     warnings = []
     if len(both):
         warnings.append(f"{plural(len(both), 'face')} singular in both forms (e.g. face "
-                        f"{both[0]}): a short row ends where a wale ends or starts (traced as both)")
+                        f"{both[0]}): a short row ends where a wale ends or starts (traced as "
+                        "both)")
     progress("trace", 0.2, "level curves")
     xc = edge_crossings(mesh, tex_c)
     pc = piece_arrays(mesh, tex_c, xc)
