@@ -17,6 +17,18 @@ TOML layout (all keys optional; unknown keys are an error, so a typo is not sile
     speed_number = 0
     speed_range = [0, 15]
     sliders = true
+    hook_side = "right"   # where the yarn inserting hook holds a new yarn's end
+    hook_reach = 5        # needles beyond the first stitch the hook itself occupies
+    max_float = 20        # longest float, in needle slots between a yarn's consecutive loops
+
+Yarn-hook and carrier defaults (a profile without these keys gets them): an SWG brings every
+carrier in from its ``hook_side`` (``"right"``): the hook holds the yarn end just beyond the
+yarn's first stitch, so the first pass after ``inhook`` runs away from the hook (leftward), no
+stitch is made on the hook's side of that first stitch until ``releasehook``, and no needle
+within ``hook_reach`` (5) needles beyond the first stitch is used at all while the hook is there.
+``max_float`` (20 slots) is the longest float a yarn may make between consecutive loops
+(a slot is a front needle's index, or a back needle's index plus the racking); the scheduler
+cuts and re-inserts (or routes) the yarn rather than float farther.
 """
 
 from __future__ import annotations
@@ -28,6 +40,7 @@ from planner.errors import ProfileError
 from planner.tomlio import read_toml
 
 SWG_CARRIERS = tuple(str(c) for c in range(1, 11))
+HOOK_SIDES = ("right", "left")
 
 
 @dataclass(frozen=True)
@@ -43,6 +56,9 @@ class MachineProfile:
     speed_number: int = 0
     speed_range: tuple[int, int] = (0, 15)
     sliders: bool = True
+    hook_side: str = "right"
+    hook_reach: int = 5
+    max_float: int = 20
 
     def __post_init__(self) -> None:
         def bad(key: str, message: str) -> ProfileError:
@@ -55,6 +71,13 @@ class MachineProfile:
                       "limit is 8)")
         if not (1 <= self.max_stacked <= 4):
             raise bad("max_stacked", f"= {self.max_stacked} is out of range 1..4")
+        if self.hook_side not in HOOK_SIDES:
+            raise bad("hook_side", f"= {self.hook_side!r}; choose {' or '.join(HOOK_SIDES)}")
+        if not (0 <= self.hook_reach <= 50):
+            raise bad("hook_reach", f"= {self.hook_reach} is out of range 0..50 needles")
+        if not (2 <= self.max_float <= self.needles):
+            raise bad("max_float", f"= {self.max_float} is out of range 2..{self.needles} "
+                      "(needles)")
         if not self.carriers or len(set(self.carriers)) != len(self.carriers):
             raise bad("carriers", "must be a non-empty list of distinct names")
         for key in ("stitch_range", "speed_range"):
@@ -67,6 +90,11 @@ class MachineProfile:
         if not (self.speed_range[0] <= self.speed_number <= self.speed_range[1]):
             raise bad("speed_number", f"= {self.speed_number} is outside speed_range "
                       f"{list(self.speed_range)}")
+
+    @property
+    def hook_sign(self) -> int:
+        """+1 when the hook works from the right (first pass leftward), -1 from the left."""
+        return 1 if self.hook_side == "right" else -1
 
     def to_dict(self) -> dict:
         d = asdict(self)

@@ -23,6 +23,18 @@ Rules (conventions of ``planner.knitout.program``: back needle ``b n`` faces ``f
   operation. One carrier set at a time on the yarn inserting hook; ``releasehook`` names
   exactly that set after it formed at least one loop; ``outhook`` needs a free hook, ``out`` a
   carrier not on the hook; a carrier taken out must have formed a loop.
+* Yarn inserting hook (``profile.hook_side``, ``hook_reach``; the SWG's is at the right): the
+  hook holds a new yarn's end just beyond the yarn's first stitch, so the first loop the hooked
+  set forms must be made moving away from the hook (``-`` for a right hook); until
+  ``releasehook`` no carrier may stitch or miss on the hook's side of that first stitch (the
+  hook and the yarn end are there), and no needle within ``hook_reach`` needles beyond it may
+  transfer or drop. Positions are slots: a front needle's index, a back needle's index plus
+  the racking.
+* Floats: a loop formed more than ``profile.max_float`` slots from the carrier's previous loop
+  (while that loop is still on a needle) is a long float the machine would snag. A carrier's
+  yarn is one strand across ``outhook`` and a later ``inhook``, as in the peer model
+  (``planner.knitout.peer``): a carrier brought back in must start near its last loop that is
+  still held, or another carrier is used.
 * Racking: |R| <= profile.rack_limit; the fraction of R is 0 or 0.25 (quarter pitch, for
   two-bed passes). Transfers (``xfer`` / split) need an integer racking, needles on opposite
   sides (hook to hook or hook to slider of the other bed, never slider to slider) and aligned:
@@ -60,8 +72,8 @@ MAX_PLATED = 2
 
 
 #: ``BedError.rule`` values: which machine rule an instruction broke.
-RULES = ("carrier", "hook", "needle", "slider", "rack", "transfer", "stack", "drop", "range",
-         "direction", "end")
+RULES = ("carrier", "hook", "float", "needle", "slider", "rack", "transfer", "stack", "drop",
+         "range", "direction", "end")
 
 
 class BedError(KnitoutError):
@@ -155,6 +167,9 @@ class VirtualBed:
         self._in: dict[str, bool] = {}  # carrier -> has formed a loop since it came in
         self._hook: tuple[str, ...] = ()
         self._hook_used = False
+        self._hook_first: tuple[float, Needle] | None = None  # slot and needle of its first loop
+        self._where: dict[int, Needle] = {}  # loop id -> needle holding it (live loops only)
+        self._last_loop: dict[str, int] = {}  # carrier -> its yarn's latest loop
         self._passes = PassCounter()
         self._op_index = 0
         self._line = 0
@@ -267,19 +282,80 @@ class VirtualBed:
             raise self._fail(ins, f"{n} loops on {needle}; the machine holds at most "
                              f"{self.profile.max_stacked} per needle", "stack")
 
+    def _slot(self, needle: Needle) -> float:
+        return needle.index + (0.0 if needle.is_front else self.racking)
+
+    def _beyond_first(self, needle: Needle) -> float:
+        """How far ``needle`` lies on the hook's side of the hooked yarn's first stitch (slots;
+        <= 0: on the working side); 0 when the hook holds nothing or has not been placed."""
+        if not self._hook or self._hook_first is None:
+            return 0.0
+        return (self._slot(needle) - self._hook_first[0]) * self.profile.hook_sign
+
+    def _check_hook_stitch(self, ins: Instruction, needle: Needle, forms: bool) -> None:
+        """The yarn inserting hook rules for a stitch or miss (module docstring)."""
+        if not self._hook:
+            return
+        side = self.profile.hook_side
+        if self._hook_first is None:
+            if forms and set(ins.carriers) & set(self._hook):
+                away = "-" if side == "right" else "+"
+                if ins.direction != away:
+                    raise self._fail(ins, f"carriers {' '.join(self._hook)} are on the yarn "
+                                     f"inserting hook at the {side}, so their first pass must "
+                                     f"run away from it ('{away}'), not '{ins.direction}'; "
+                                     f"start the course at its {side} end", "hook")
+            return
+        if self._beyond_first(needle) > 0:
+            first = self._hook_first[1]
+            raise self._fail(ins, f"{needle} is {side} of {first}, the first stitch of carriers "
+                             f"{' '.join(self._hook)} on the yarn inserting hook; "
+                             f"'releasehook {' '.join(self._hook)}' before working there",
+                             "hook")
+
+    def _check_hook_reach(self, ins: Instruction, needle: Needle) -> None:
+        if 0 < self._beyond_first(needle) <= self.profile.hook_reach:
+            raise self._fail(ins, f"{needle} is within the yarn inserting hook's reach "
+                             f"({self.profile.hook_reach} needles {self.profile.hook_side} of "
+                             f"{self._hook_first[1]}); 'releasehook' first", "hook")
+
+    def _check_float(self, ins: Instruction, needle: Needle, carriers: tuple[str, ...]) -> None:
+        for c in carriers:
+            last = self._where.get(self._last_loop.get(c, -1))
+            if last is None:
+                continue
+            span = abs(self._slot(needle) - self._slot(last))
+            if span > self.profile.max_float:
+                raise self._fail(ins, f"carrier {c} would float {span:g} needles from its last "
+                                 f"loop on {last} to {needle}; the profile's max_float is "
+                                 f"{self.profile.max_float}: knit the row from its near end, "
+                                 "or bring a fresh carrier in near it", "float")
+
     def _form(self, ins: Instruction, needle: Needle, kind: str, parents: tuple[int, ...],
               carriers: tuple[str, ...]) -> int:
+        self._check_hook_stitch(ins, needle, forms=True)
+        self._check_float(ins, needle, carriers)
         loop = Loop(len(self.fabric.loops), needle, carriers, kind, parents, self._op_index,
                     self._line, self._passes.passes - 1)
         self.fabric.loops.append(loop)
         for c in carriers:
             self._in[c] = True
+            self._last_loop[c] = loop.id
         if self._hook and set(carriers) & set(self._hook):
             self._hook_used = True
+            if self._hook_first is None:
+                self._hook_first = (self._slot(needle), needle)
+        if kind == "knit":
+            for p in parents:
+                self._where.pop(p, None)  # pulled through: off the needle, into the fabric
+        self._where[loop.id] = needle
         return loop.id
 
     def _drop(self, ins: Instruction, needle: Needle) -> None:
+        self._check_hook_reach(ins, needle)
         loops = self._loops.pop(needle, [])
+        for lid in loops:
+            self._where.pop(lid, None)
         for lid in loops:
             loop = self.fabric.loops[lid]
             still_in = [c for c in loop.carriers if c in self._in]
@@ -308,9 +384,13 @@ class VirtualBed:
             raise self._fail(ins, f"{src} and {dst} are not aligned at racking {int(r)} "
                              f"(b{back.index} faces f{back.index + int(r)}); rack "
                              f"{front.index - back.index} to transfer between them", "transfer")
+        self._check_hook_reach(ins, src)
+        self._check_hook_reach(ins, dst)
         moved = self._loops.pop(src, [])
         if moved:
             self._loops.setdefault(dst, []).extend(moved)
+            for lid in moved:
+                self._where[lid] = dst
         self.fabric.transfers += 1
         self._check_stack(ins, dst)
 
@@ -332,6 +412,7 @@ class VirtualBed:
         self._op_in(ins)
         self._hook = tuple(ins.carriers)
         self._hook_used = False
+        self._hook_first = None
 
     def _op_releasehook(self, ins: Instruction) -> None:
         cs = self._check_carriers(ins, must_be_in=False)
@@ -345,6 +426,7 @@ class VirtualBed:
             raise self._fail(ins, f"releasehook before carriers {' '.join(cs)} made a stitch; "
                              "knit at least one loop first", "hook")
         self._hook = ()
+        self._hook_first = None
 
     def _take_out(self, ins: Instruction) -> None:
         cs = self._check_carriers(ins, must_be_in=False)
@@ -422,9 +504,10 @@ class VirtualBed:
         self._loops[needle] = [self._form(ins, needle, "split", parents, cs)]
 
     def _op_miss(self, ins: Instruction) -> None:
-        self._check_needle(ins, ins.needle)
+        needle = self._check_needle(ins, ins.needle)
         self._check_direction(ins)
         self._check_carriers(ins, must_be_in=True)
+        self._check_hook_stitch(ins, needle, forms=False)
 
     def _op_drop(self, ins: Instruction) -> None:
         self._drop(ins, self._check_needle(ins, ins.needle))
