@@ -34,6 +34,7 @@ class Builder:
         self.hooked: str | None = None
         self.pending: str | None = None
         self.hook_used = False
+        self._hook_first: tuple[int, str] | None = None  # slot and direction of its 1st stitch
         self.transfers = 0
         self.max_rack = 0
         self.stitches = 0
@@ -67,6 +68,25 @@ class Builder:
         if self.hooked is not None and self.hook_used:
             self.append(Instruction("releasehook", carriers=(self.hooked,)))
             self.hooked = None
+            self._hook_first = None
+
+    @property
+    def away_from_hook(self) -> str:
+        """The direction of a new yarn's first pass (away from the yarn inserting hook)."""
+        return "-" if self.profile.hook_side == "right" else "+"
+
+    def fresh(self, carrier: str) -> bool:
+        """True while ``carrier`` waits for its ``inhook`` (its next stitch is its first)."""
+        return self.pending == carrier
+
+    def _release_before(self, direction: str, needle: Needle) -> None:
+        """Release the hook as soon as the yarn's first pass ends: before a stitch that turns
+        back, or one on the hook's side of the first stitch (the hook is there)."""
+        if self.hooked is None or not self.hook_used or self._hook_first is None:
+            return
+        slot, first_dir = self._hook_first
+        if direction != first_dir or (needle.index - slot) * self.profile.hook_sign > 0:
+            self.release()
 
     def outhook(self, carrier: str) -> None:
         if self.pending == carrier:
@@ -80,13 +100,15 @@ class Builder:
     def _stitch(self, op: str, direction: str, needle: Needle, carrier: str, tag: str,
                 needle2: Needle | None = None) -> int:
         self.rack(0)
+        self._release_before(direction, needle)
         if self.pending == carrier:
             self.append(Instruction("inhook", carriers=(carrier,)))
             self.pending = None
             self.hooked = carrier
             self.hook_used = False
-        if self.hooked == carrier:
+        if self.hooked == carrier and op != "miss" and not self.hook_used:
             self.hook_used = True
+            self._hook_first = (needle.index, direction)
         pos = self._last_pos.get(carrier)
         if pos is not None and pos[0] == needle.bed:
             self.max_float = max(self.max_float, abs(needle.index - pos[1]) - 2)

@@ -56,13 +56,18 @@ def alternate_beds(mover: MovePlanner, needles: list[Needle]) -> list[Needle]:
 
 
 def bind_off(b: Builder, mover: MovePlanner, loops: dict[Needle, int], needles: list[Needle],
-             carrier: str) -> None:
-    """Chain bind-off of one tube (closing if it is a cap); takes the carrier out."""
+             carrier: str, *, away: str | None = None) -> None:
+    """Chain bind-off of one tube (closing if it is a cap); takes the carrier out. ``away``:
+    the yarn is fresh and its first pass must run that way (away from the yarn inserting
+    hook), so a cap closes in that direction (mirrored: the same chain)."""
     closing = len(needles) <= CAP_CLOSE
+    cap_dir = "+"
     if closing:
         needles = zigzag(needles)
+        if away == "-":
+            needles, cap_dir = needles[::-1], "-"
     b.comment(f"{'closing ' if closing else ''}bind-off of {len(needles)} loops")
-    dirs = ["+" if closing else forward(n) for n in needles]
+    dirs = [cap_dir if closing else forward(n) for n in needles]
     if not closing:
         needles = alternate_beds(mover, needles)
     for i, n in enumerate(needles):

@@ -505,27 +505,9 @@ class _Scheduler:
         m = len(post)
         info = self.infos[r]
         kind_text = "closed" if closed else "short row"
-        yslot = self._slot_of_yarn(post, targets)
         ops1: dict[int, int] = {}
         ops2: dict[int, int] = {}
-        if closed:
-            if yslot < 0:
-                start = min(range(m), key=lambda i: (targets[i].bed != "f", targets[i].index))
-            else:
-                start = (yslot + 1) % m if self.yarn.forward else yslot
-            course1 = [(start + i) % m for i in range(m)]
-            course2 = course1
-            fwd1 = fwd2 = True
-        else:
-            if yslot < 0:
-                fwd1 = True
-            else:
-                d0 = min((yslot - arc[0]) % m, (arc[0] - yslot) % m)
-                d1 = min((yslot - arc[-1]) % m, (arc[-1] - yslot) % m)
-                fwd1 = d0 <= d1
-            course1 = arc if fwd1 else arc[::-1]
-            course2 = course1[::-1]
-            fwd2 = not fwd1
+        course1, course2, fwd1, fwd2 = self._courses(post, arc, targets, closed)
         first = targets[course1[0]]
         y = self.yarn.needle
         if y is not None and abs(first.index - y.index) > MAX_FLOAT:
@@ -535,6 +517,7 @@ class _Scheduler:
             self._end_yarn()
             self._start_yarn(self.main)
             c = self.main
+            course1, course2, fwd1, fwd2 = self._courses(post, arc, targets, closed)
         self.b.comment(f"row {r} ({kind_text}, {len(info.nodes)} nodes): course 1 of 2")
         if has_parents:
             for i in course1:
@@ -594,6 +577,40 @@ class _Scheduler:
         self.yarn.forward = fwd2
         self.yarn.needle = targets[course2[-1]]
 
+    def _courses(self, post: list[tuple[str, int]], arc: list[int], targets: list[Needle],
+                 closed: bool) -> tuple[list[int], list[int], bool, bool]:
+        """Slot order and travel direction of the row's two courses. The yarn goes on from
+        where it is; a fresh yarn (its ``inhook`` still to come) starts at the end that lets
+        its first pass run away from the yarn inserting hook (``MachineProfile.hook_side``)."""
+        m = len(post)
+        fresh = self.yarn.carrier is not None and self.b.fresh(self.yarn.carrier)
+        yslot = -1 if fresh else self._slot_of_yarn(post, targets)
+        away = self.b.away_from_hook
+        sign = self.profile.hook_sign
+        if closed:
+            if fresh:  # the hook-most slot whose stitch runs away from the hook
+                ok = [i for i in range(m) if self._direction(targets[i], True) == away]
+                start = max(ok or range(m), key=lambda i: targets[i].index * sign)
+            elif yslot < 0:
+                start = min(range(m), key=lambda i: (targets[i].bed != "f", targets[i].index))
+            else:
+                start = (yslot + 1) % m if self.yarn.forward else yslot
+            course1 = [(start + i) % m for i in range(m)]
+            return course1, course1, True, True
+        if fresh:
+            def score(fwd: bool) -> tuple[bool, int]:
+                n = targets[arc[0] if fwd else arc[-1]]
+                return self._direction(n, fwd) == away, n.index * sign
+            fwd1 = max((True, False), key=score)
+        elif yslot < 0:
+            fwd1 = True
+        else:
+            d0 = min((yslot - arc[0]) % m, (arc[0] - yslot) % m)
+            d1 = min((yslot - arc[-1]) % m, (arc[-1] - yslot) % m)
+            fwd1 = d0 <= d1
+        course1 = arc if fwd1 else arc[::-1]
+        return course1, course1[::-1], fwd1, not fwd1
+
     def _turn(self, post: list[tuple[str, int]], end: int, forward: bool) -> None:
         """Tuck on the loop beyond a short row's end (a miss where a tuck could overfill)."""
         m = len(post)
@@ -643,18 +660,22 @@ class _Scheduler:
             self._end_yarn()
         m = len(toks)
         start = 0
-        if mine:
+        if mine and self.finish == "bind-off":
             iz = next(i for i, t in enumerate(toks) if self.tokens[t].owner == self.yarn.last)
             start = (iz + 1) % m if self.yarn.forward else iz
         else:
-            start = min(range(m), key=lambda i: (self.tokens[toks[i]].needle.bed != "f",
-                                                 self.tokens[toks[i]].needle.index))
+            # a fresh yarn: start on the hook-most loop knit away from the yarn inserting hook
+            away, sign = self.b.away_from_hook, self.profile.hook_sign
+            ok = [i for i in range(m)
+                  if self._direction(self.tokens[toks[i]].needle, True) == away]
+            start = max(ok or range(m), key=lambda i: self.tokens[toks[i]].needle.index * sign)
         order = [toks[(start + i) % m] for i in range(m)]
         needles = [self.tokens[t].needle for t in order]
         if self.finish == "bind-off":
             if not mine:
                 self._start_yarn(self.main)
-            bind_off(self.b, self.mover, self.loops, needles, self.main)
+            bind_off(self.b, self.mover, self.loops, needles, self.main,
+                     away=self.b.away_from_hook if not mine else None)
         else:
             self._end_yarn()
             assert self.waste is not None
