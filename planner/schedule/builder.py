@@ -39,6 +39,9 @@ class Builder:
         self.max_rack = 0
         self.stitches = 0
         self._last_pos: dict[str, tuple[str, int]] = {}
+        # needle holding each carrier's latest loop while it is still on a needle (the bed and
+        # the peer measure a float from there, across outhook and inhook: one strand per carrier)
+        self.held: dict[str, Needle] = {}
         self.max_float = 0  # longest run of needles a yarn crossed without a stitch (pitches)
         self.append(Instruction("x-stitch-number", value=profile.stitch_number))
         self.append(Instruction("x-speed-number", value=profile.speed_number))
@@ -100,6 +103,11 @@ class Builder:
     def _stitch(self, op: str, direction: str, needle: Needle, carrier: str, tag: str,
                 needle2: Needle | None = None) -> int:
         self.rack(0)
+        if self.pending == carrier and op != "miss" and direction != self.away_from_hook:
+            # the carrier comes in from the hook's side, so a yarn's first loop is made moving
+            # away from the hook; where the row runs the other way (a short row whose ends both
+            # start toward the hook) the yarn turns at that first loop after the hook lets go
+            direction = self.away_from_hook
         self._release_before(direction, needle)
         if self.pending == carrier:
             self.append(Instruction("inhook", carriers=(carrier,)))
@@ -109,6 +117,8 @@ class Builder:
         if self.hooked == carrier and op != "miss" and not self.hook_used:
             self.hook_used = True
             self._hook_first = (needle.index, direction)
+        if op != "miss":
+            self._track(op, needle, needle2, carrier)
         pos = self._last_pos.get(carrier)
         if pos is not None and pos[0] == needle.bed:
             self.max_float = max(self.max_float, abs(needle.index - pos[1]) - 2)
@@ -135,9 +145,47 @@ class Builder:
         self.release()  # never rack or transfer with a yarn end on the hook
         self.append(Instruction("xfer", needle=src, needle2=dst))
         self.transfers += 1
+        self._move_held(src, dst)
 
     def drop(self, needle: Needle) -> None:
         self.append(Instruction("drop", needle=needle))
+        self._move_held(needle, None)
+
+    # -- where each carrier's latest loop is ---------------------------------------------------
+    def _move_held(self, src: Needle, dst: Needle | None) -> None:
+        for c, n in list(self.held.items()):
+            if n == src:
+                if dst is None:
+                    del self.held[c]
+                else:
+                    self.held[c] = dst
+
+    def _track(self, op: str, needle: Needle, needle2: Needle | None, carrier: str) -> None:
+        if op == "knit":
+            self._move_held(needle, None)  # the loops there are pulled through
+        elif op == "split" and needle2 is not None:
+            self._move_held(needle, needle2)
+        self.held[carrier] = needle
+
+    def float_from_held(self, carrier: str, needle: Needle) -> int:
+        """Slots ``carrier``'s yarn would float from its latest loop still on a needle to a
+        stitch on ``needle`` (0 if none is held); stitches are made at racking 0."""
+        last = self.held.get(carrier)
+        return 0 if last is None else abs(needle.index - last.index)
+
+    def carrier_for(self, needle: Needle, carriers: tuple[str, ...]) -> str | None:
+        """The first of ``carriers`` whose yarn can start a stitch on ``needle`` without a
+        float beyond the profile's maximum (None: every one would float too far)."""
+        for c in carriers:
+            if self.float_from_held(c, needle) <= self.profile.max_float:
+                return c
+        return None
+
+    def switch_pending(self, carrier: str) -> None:
+        """Let a yarn waiting for its ``inhook`` come in on ``carrier`` instead."""
+        assert self.pending is not None
+        self.pending = carrier
+        self.program.headers.setdefault(f"Yarn-{carrier}", "main")
 
 
 def node_tag(node: int, course: int) -> str:

@@ -31,6 +31,17 @@ def forward(needle: Needle) -> str:
     return "+" if needle.bed == "f" else "-"
 
 
+def yarn_directions(needles: list[Needle], away: str | None) -> tuple[list[Needle], list[str]]:
+    """Needles in knitting order and the direction of each: round the tube in yarn order, or,
+    for a fresh yarn (``away``: the direction its first pass must run) whose first loop would
+    be knit toward the hook (a tube on one bed), round the other way."""
+    dirs = [forward(n) for n in needles]
+    if away is not None and dirs and dirs[0] != away:
+        flip = {"+": "-", "-": "+"}
+        needles, dirs = needles[::-1], [flip[d] for d in dirs[::-1]]
+    return needles, dirs
+
+
 def zigzag(needles: list[Needle]) -> list[Needle]:
     """Front and back loops alternately, left to right (the closing order of a cap)."""
     front = sorted((n for n in needles if n.bed == "f"), key=lambda n: n.index)
@@ -67,8 +78,10 @@ def bind_off(b: Builder, mover: MovePlanner, loops: dict[Needle, int], needles: 
         if away == "-":
             needles, cap_dir = needles[::-1], "-"
     b.comment(f"{'closing ' if closing else ''}bind-off of {len(needles)} loops")
-    dirs = [cap_dir if closing else forward(n) for n in needles]
-    if not closing:
+    if closing:
+        dirs = [cap_dir] * len(needles)
+    else:
+        needles, dirs = yarn_directions(needles, away)
         needles = alternate_beds(mover, needles)
     for i, n in enumerate(needles):
         b.knit(dirs[i], n, carrier)
@@ -85,11 +98,13 @@ def bind_off(b: Builder, mover: MovePlanner, loops: dict[Needle, int], needles: 
 
 def waste_and_drop(b: Builder, loops: dict[Needle, int], needles: list[Needle],
                    carrier: str) -> None:
-    """Waste-yarn courses over the tube, waste yarn out, then drop every needle."""
+    """Waste-yarn courses over the tube (a fresh yarn: its first pass runs away from the
+    hook), waste yarn out, then drop every needle."""
     b.comment(f"waste yarn over {len(needles)} loops, then drop")
+    needles, dirs = yarn_directions(needles, b.away_from_hook)
     for k in range(WASTE_COURSES):
-        for n in needles:
-            b.knit(forward(n), n, carrier)
+        for n, d in zip(needles, dirs, strict=True):
+            b.knit(d, n, carrier)
             loops[n] = 1
         if k == 0:
             b.release()

@@ -215,6 +215,24 @@ class _Scheduler:
         self.yarn = _Yarn(carrier)
         self.yarns += 1
 
+    def _pick_carrier(self, first: list[Needle], where: str) -> str:
+        """The carrier a fresh yarn comes in on: the main one, or, where that carrier's yarn
+        still holds a loop too far from the first stitches (each carrier's yarn is one strand,
+        see ``planner.knitout.bed``), the first main-yarn carrier that is near enough."""
+        assert self.yarn.carrier is not None
+        mains = tuple(c for c in self.profile.carriers if c != self.waste)
+        ok = [c for c in mains
+              if all(self.b.float_from_held(c, n) <= self.profile.max_float for n in first)]
+        if not ok:
+            raise ScheduleError(f"{where}: every carrier's yarn holds a loop more than "
+                                f"{self.profile.max_float} needles (the profile's max_float) "
+                                f"from {first[0]}, where a new yarn must start; raise max_float "
+                                "or add carriers to the profile")
+        if ok[0] != self.yarn.carrier:
+            self.b.switch_pending(ok[0])
+            self.yarn.carrier = ok[0]
+        return ok[0]
+
     def _end_yarn(self) -> None:
         if self.yarn.carrier is not None:
             self.b.outhook(self.yarn.carrier)
@@ -510,14 +528,17 @@ class _Scheduler:
         course1, course2, fwd1, fwd2 = self._courses(post, arc, targets, closed)
         first = targets[course1[0]]
         y = self.yarn.needle
-        if y is not None and abs(first.index - y.index) > MAX_FLOAT:
+        span = max(abs(first.index - y.index) if y is not None else 0,
+                   self.b.float_from_held(c, first))
+        if not self.b.fresh(c) and span > min(MAX_FLOAT, self.profile.max_float):
             # the row starts far from where the yarn is: a fresh yarn rather than a long float
-            self.b.comment(f"row {r} starts {abs(first.index - y.index)} needles from the "
-                           "yarn: new yarn")
+            self.b.comment(f"row {r} starts {span} needles from the yarn: new yarn")
             self._end_yarn()
             self._start_yarn(self.main)
             c = self.main
             course1, course2, fwd1, fwd2 = self._courses(post, arc, targets, closed)
+        if self.b.fresh(c):
+            c = self._pick_carrier([targets[i] for i in course1[:2]], f"knit-graph row {r}")
         self.b.comment(f"row {r} ({kind_text}, {len(info.nodes)} nodes): course 1 of 2")
         if has_parents:
             for i in course1:
@@ -672,9 +693,12 @@ class _Scheduler:
         order = [toks[(start + i) % m] for i in range(m)]
         needles = [self.tokens[t].needle for t in order]
         if self.finish == "bind-off":
+            carrier = self.yarn.carrier
             if not mine:
                 self._start_yarn(self.main)
-            bind_off(self.b, self.mover, self.loops, needles, self.main,
+                carrier = self._pick_carrier(needles[:2] + needles[-1:], "bind-off")
+            assert carrier is not None
+            bind_off(self.b, self.mover, self.loops, needles, carrier,
                      away=self.b.away_from_hook if not mine else None)
         else:
             self._end_yarn()
