@@ -155,8 +155,10 @@ def test_planned_graphs(name):
     assert result.max_float <= MAX_FLOAT
 
 
-def far_short_row(around: int = 40, start: int = 12, length: int = 6) -> KnitGraph:
-    """A tube whose short rows sit half way round from where the course in the round ends."""
+def far_short_row(around: int = 40, start: int = 0, length: int = 6) -> KnitGraph:
+    """A tube whose short rows sit half way round from where the course in the round ends
+    (the yarn comes in at the back's right end, away from the hook, and ends its rounds at the
+    front's right end; nodes 0.. are the front's left end)."""
     gm = GraphMaker()
     below = _tube_rows(gm, around, 2)[-1]
     top = list(below)
