@@ -75,9 +75,8 @@ class MachineProfile:
             raise bad("hook_side", f"= {self.hook_side!r}; choose {' or '.join(HOOK_SIDES)}")
         if not (0 <= self.hook_reach <= 50):
             raise bad("hook_reach", f"= {self.hook_reach} is out of range 0..50 needles")
-        if not (2 <= self.max_float <= self.needles):
-            raise bad("max_float", f"= {self.max_float} is out of range 2..{self.needles} "
-                      "(needles)")
+        if not (1 <= self.max_float <= 2000):
+            raise bad("max_float", f"= {self.max_float} is out of range 1..2000 needles")
         if not self.carriers or len(set(self.carriers)) != len(self.carriers):
             raise bad("carriers", "must be a non-empty list of distinct names")
         for key in ("stitch_range", "speed_range"):

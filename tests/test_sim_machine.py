@@ -169,7 +169,8 @@ def test_machine_rule_stops_the_job_naming_course_and_line():
     m.start()
     fault = run_to_end(m)[-1]
     assert isinstance(fault, JobFault) and fault.code == E.RACK_LIMIT
-    assert fault.course == 4 and "rack" in fault.reason and "t.k:" in fault.reason
+    # the hook lets go after the first (back, leftward) cast-on pass: the rack is in course 2
+    assert fault.course == 2 and "rack" in fault.reason and "t.k:10:" in fault.reason
 
 
 def test_speed_paces_passes_and_pause_holds():
@@ -247,8 +248,8 @@ def test_a_damaged_dat_is_refused_at_start_with_the_decoders_reason():
     assert info.value.code in (E.BAD_RUN_LENGTH, E.BAD_SIZE) and "bad.dat" in str(info.value)
 
 
-START = ";!knitout-2\n;;Carriers: 1 2 3 4 5 6 7 8 9 10\ninhook 3\ntuck + f2 3\ntuck + f4 3\n" \
-        "knit - f4 3\nknit - f2 3\nreleasehook 3\n"  # courses 1 and 2
+START = ";!knitout-2\n;;Carriers: 1 2 3 4 5 6 7 8 9 10\ninhook 3\ntuck - f4 3\ntuck - f2 3\n" \
+        "releasehook 3\nknit + f2 3\nknit + f4 3\n"  # courses 1 and 2 (in leftward first)
 
 
 @pytest.mark.parametrize("body, code, words", [
