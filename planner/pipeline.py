@@ -36,7 +36,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -49,6 +49,10 @@ from planner.mesh.load import load_mesh
 from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
 from planner.timefunction import harmonic_time
+
+if TYPE_CHECKING:
+    from planner.knitout.program import Program
+    from planner.profile import MachineProfile
 
 STRATEGIES = ("s1", "s2")
 MACHINE_COURSES_PER_ROW = 2  # the scheduler knits each knit-graph node twice (two loops)
@@ -440,9 +444,28 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
     from planner.profile import load_profile
     from planner.schedule import schedule_knitgraph
 
+    profile = load_profile(params.profile)
     with st.stage("schedule", "scheduling onto the V-bed"):
-        sched = schedule_knitgraph(graph, load_profile(params.profile), progress=progress)
+        sched = schedule_knitgraph(graph, profile, progress=progress)
         write_knitout(sched.program, out / "program.k")
         result.program = sched
         result.artefacts["program"] = out / "program.k"
         report.extra["schedule"] = sched.figures()
+    _peer_stage(report, st, sched.program, profile)
+
+
+def _peer_stage(report: PlanReport, st: _Stages, program: Program,
+                profile: MachineProfile) -> None:
+    """The peer oracle's verdict on ``program.k`` (``planner.knitout.peer``) as
+    ``extra.peer_check``, so an operator sees whether an independent machine model accepts it;
+    skipped (and said so) where the peer packages are not installed."""
+    from planner.knitout import knitout_text
+    from planner.knitout.peer import peer_available, peer_check
+
+    if not peer_available():
+        report.skipped["peer_check"] = ("knitout-interpreter and virtual-knitting-machine are "
+                                        "not installed (pip install -e '.[test]')")
+        return
+    with st.stage("peer_check", "second opinion: the peer machine model runs program.k"):
+        verdict = peer_check(knitout_text(program), profile)
+        report.extra["peer_check"] = verdict.report_dict()

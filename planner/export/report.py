@@ -12,6 +12,11 @@ Layout::
      "artefacts": {"forms": "forms.npz", ...},       # file names inside DIR
      "skipped": {"stage": "why"}}                    # later stages that did not run
 
+``extra.peer_check`` (when the peer packages are installed, ``planner.knitout.peer``): ``ok``,
+``summary``, ``errors`` and the first ``warnings`` (``kind``, ``line``, ``message``),
+``warning_counts`` per kind, ``hook_or_float_warnings``, ``passes``, ``adapted_lines``,
+``versions``.
+
 Per form: ``period``, ``objective`` (Σ_e w_e(σ_e − ω_e)²), ``integers`` (count of integer
 unknowns), ``integer_values`` (label → value), ``singular_faces`` (ids with k ≠ 0),
 ``max_residual`` (largest |A σ + C k − b| over every constraint row), ``max_residual_row``

@@ -84,6 +84,18 @@ class PeerVerdict:
         d["summary"] = self.summary()
         return d
 
+    def report_dict(self, limit: int = 20) -> dict:
+        """For ``report.json``: counts per kind, the errors, the first ``limit`` warnings."""
+        kinds: dict[str, int] = {}
+        for w in self.warnings:
+            kinds[w.kind] = kinds.get(w.kind, 0) + 1
+        return {"ok": self.ok, "summary": self.summary(), "errors": [asdict(e) for e in
+                                                                   self.errors],
+                "warning_counts": kinds, "hook_or_float_warnings":
+                len(self.hook_or_float_warnings),
+                "warnings": [asdict(w) for w in self.warnings[:limit]], "passes": self.passes,
+                "adapted_lines": self.adapted, "versions": self.versions}
+
 
 def peer_available() -> bool:
     """True if both peer packages can be imported."""
