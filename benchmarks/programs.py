@@ -39,8 +39,8 @@ from planner.knitout.program import Program
 from planner.mesh.load import load_mesh
 from planner.pipeline import PlanParams, plan_mesh
 from planner.profile import MachineProfile
-from planner.schedule import schedule_knitgraph
 from planner.schedule import generators as gen
+from planner.schedule import schedule_knitgraph
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data"
@@ -58,20 +58,6 @@ MESH_PLANS: dict[str, PlanParams] = {
     "misc-cactus": PlanParams(start=(0,), end=(1, 2), course_height=0.45, wale_width=0.45,
                               strategy="s2", render=False),
 }
-
-#: the generated graphs of the scheduler tests (planner.schedule.generators)
-GENERATED: dict[str, Callable[[], KnitGraph]] = {
-    "gen-tube": lambda: gen.tube(12, 6),
-    "gen-taper": lambda: gen.taper([16, 14, 12, 10, 8]),
-    "gen-heel": lambda: gen.heel(16, 3, [8, 6, 4], 3),
-    "gen-split": lambda: gen.split(16, 4, 4),
-    "gen-cactus": lambda: gen.cactus(16, 3, 4, 4),
-    "gen-merge": lambda: gen.merge(8, 3, 3),
-    "gen-bridge": lambda: gen.bridge(16, 3, 3, 2),
-    "gen-side-branch": lambda: gen.side_branch(16, 3, 2, 6, 3),
-    "gen-lone-start": lambda: gen.lone_start(12, 3, 5),
-}
-
 
 @dataclass
 class Row:
@@ -92,7 +78,7 @@ class Row:
 def graph_cases() -> Iterator[tuple[str, Callable[[], KnitGraph]]]:
     for path in sorted((DATA / "knitgraphs").glob("*.txt")) + sorted(DATA.glob("schedule-*.txt")):
         yield path.stem, (lambda p=path: read_knitgraph(p))
-    yield from GENERATED.items()
+    yield from ((f"gen-{name}", make) for name, make in gen.SAMPLES.items())
 
 
 def judge(row: Row, program: Program, profile: MachineProfile) -> Row:

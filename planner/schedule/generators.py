@@ -10,6 +10,7 @@ a cylinder of radius ``width / (2π)`` (one unit per stitch round the tube), one
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -297,3 +298,18 @@ def helix(around: int, turns: int) -> KnitGraph:
     for i in range(around, len(row)):
         gm.wale(row[i - around], row[i])
     return gm.graph()
+
+
+#: one small graph of each kind, by name: the programs the suite and ``benchmarks.programs``
+#: run through the virtual bed and the peer oracle
+SAMPLES: dict[str, Callable[[], KnitGraph]] = {
+    "tube": lambda: tube(12, 6),
+    "taper": lambda: taper([16, 14, 12, 10, 8]),
+    "heel": lambda: heel(16, 3, [8, 6, 4], 3),
+    "split": lambda: split(16, 4, 4),
+    "cactus": lambda: cactus(16, 3, 4, 4),
+    "merge": lambda: merge(8, 3, 3),
+    "bridge": lambda: bridge(16, 3, 3, 2),
+    "side-branch": lambda: side_branch(16, 3, 2, 6, 3),
+    "lone-start": lambda: lone_start(12, 3, 5),
+}
