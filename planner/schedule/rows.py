@@ -102,21 +102,62 @@ def _helix_error(graph: KnitGraph) -> HelixError:
                       "with helix elimination (the stripes must be helix-free)")
 
 
+#: an open row of at most this many nodes is a *small* row: never knit on a yarn of its own
+SMALL_ROW = 3
+
+
 def yarn_order(infos: list[RowInfo], graph: KnitGraph) -> list[RowStep]:
     """Every row once, each after its parent rows (see the module docstring). Rows left
     waiting on each other are a helix (the row digraph has a cycle): refused with the helix
-    named by ``planner.knitgraph.helix``."""
+    named by ``planner.knitgraph.helix``.
+
+    A small row (an open row of at most ``SMALL_ROW`` nodes with a row above it, e.g. a lone
+    node cast on to start a wale, or a short row of two or three stitches beside a split) is
+    *deferred*: it is knit just before the first of its child rows, by the yarn that goes on
+    into that row, so it is never knit on a yarn of its own (a yarn end to weave in for two
+    or three stitches, and a yarn that starts or ends far from where the next row needs it)."""
     waiting = [len(info.parents) for info in infos]
-    stack = [r for r in range(len(infos) - 1, -1, -1) if waiting[r] == 0]
     done = [False] * len(infos)
+    deferred: set[int] = set()  # small rows waiting to go just before a child row
+    stack: list[int] = []
     order: list[RowStep] = []
     last: int | None = None
+
+    def small(r: int) -> bool:
+        info = infos[r]
+        return not info.closed and len(info.nodes) <= SMALL_ROW and bool(info.children)
+
+    def ready(r: int) -> None:  # every parent row of r is done (or deferred)
+        if small(r):
+            deferred.add(r)
+            release(r)
+        else:
+            stack.append(r)
+
+    def release(r: int) -> None:  # r is done (or deferred): its children wait on it no more
+        for c in sorted(infos[r].children, reverse=True):
+            waiting[c] -= 1
+            if waiting[c] == 0:
+                ready(c)
+
+    def emit_deferred_below(r: int, new_yarn: bool) -> bool:
+        for d in sorted(p for p in infos[r].parents if p in deferred and not done[p]):
+            new_yarn = emit_deferred_below(d, new_yarn)
+            done[d] = True
+            order.append(RowStep(d, new_yarn))
+            new_yarn = False
+        return new_yarn
+
+    for r in range(len(infos) - 1, -1, -1):
+        if waiting[r] == 0:
+            ready(r)
     while stack or last is not None:
         nxt = None
         if last is not None:
-            ready = [c for c in infos[last].children if waiting[c] == 0 and not done[c]]
-            if ready:
-                nxt = min(ready, key=lambda c: (infos[c].closed, len(infos[c].nodes), c))
+            cands = [c for c in infos[last].children
+                     if waiting[c] == 0 and not done[c] and c not in deferred]
+            if cands:
+                nxt = min(cands, key=lambda c: (infos[c].closed, len(infos[c].nodes), c))
         new_yarn = nxt is None
         if nxt is None:
             while stack and done[stack[-1]]:
@@ -124,13 +165,17 @@ def yarn_order(infos: list[RowInfo], graph: KnitGraph) -> list[RowStep]:
             if not stack:
                 break
             nxt = stack.pop()
+        # the deferred small rows below this row (and theirs) go first, on its yarn
+        new_yarn = emit_deferred_below(nxt, new_yarn)
         done[nxt] = True
         order.append(RowStep(nxt, new_yarn))
-        for c in sorted(infos[nxt].children, reverse=True):
-            waiting[c] -= 1
-            if waiting[c] == 0:
-                stack.append(c)
+        release(nxt)
         last = nxt
+    for d in sorted(deferred):  # small rows whose child rows were never knit
+        if not done[d]:
+            emit_deferred_below(d, True)
+            done[d] = True
+            order.append(RowStep(d, True))
     if len(order) != len(infos):
         raise _helix_error(graph)
     return order
