@@ -38,10 +38,15 @@ node) grouped in cycles (tubes) in yarn order, each laid on the beds by
    chain bind-off by default (a cap's small top closes), or waste yarn then drop.
 
 Yarns: the main carrier is the profile's first, brought in with ``inhook`` for each yarn of the
-yarn order (and again when a row starts more than ``MAX_FLOAT`` needles from the yarn, e.g. a
-short row on the far side of the tube, so no long float forms), released after its first
-stitches (always before a transfer), taken out with
-``outhook``. The waste yarn, for the waste finish, is the last carrier.
+yarn order (and again when a row starts more than ``MAX_FLOAT`` needles from the yarn, or from
+the yarn's last loop still held, e.g. a short row on the far side of the tube, so no long float
+forms), taken out with ``outhook``. The yarn inserting hook (``MachineProfile.hook_side``)
+holds a new yarn's end beyond its first stitch, so a fresh yarn starts where its first pass
+runs away from the hook (``_courses``; a first loop made toward it is turned by the builder)
+and ``releasehook`` comes when that pass ends (always before a transfer). A carrier's yarn is
+one strand across ``outhook`` and ``inhook`` (as on the bed and the peer model), so a fresh
+yarn comes in on the first main carrier with no held loop more than ``max_float`` needles from
+where it starts (``_pick_carrier``). The waste yarn, for the waste finish, is the last carrier.
 """
 
 from __future__ import annotations
