@@ -121,7 +121,7 @@ def test_knit_graph_and_program(planned):
     _, out, _, _ = planned
     rep = json.loads((out / "report.json").read_text())
     assert rep["skipped"] == {}
-    assert [s["name"] for s in rep["stages"]][7:] == ["trace", "check", "schedule"]
+    assert [s["name"] for s in rep["stages"]][7:] == ["trace", "check", "schedule", "peer_check"]
     graph = read_knitgraph(out / "knitgraph.txt")
     assert graph.n == rep["extra"]["trace"]["nodes"] > 0
     assert rep["extra"]["check"]["ok"] is True and rep["extra"]["check"]["open_rows"] == 0
