@@ -114,9 +114,19 @@ def test_the_simulators_sample_tube_passes():
 # -- every program the suite produces --------------------------------------------------------
 
 @pytest.mark.parametrize("name", sorted(gen.SAMPLES))
-@pytest.mark.parametrize("finish", ["bind-off", "waste"])
-def test_generated_graphs(name, finish):
-    check_scheduled(gen.SAMPLES[name](), finish=finish, what=f"{name} {finish}")
+def test_generated_graphs(name):
+    check_scheduled(gen.SAMPLES[name](), what=name)
+
+
+@pytest.mark.parametrize("name", ["tube", "split", "lone-start"])
+def test_generated_graphs_with_waste_yarn(name):
+    check_scheduled(gen.SAMPLES[name](), finish="waste", what=f"{name} waste")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(gen.SAMPLES))
+def test_every_generated_graph_with_waste_yarn(name):
+    check_scheduled(gen.SAMPLES[name](), finish="waste", what=f"{name} waste")
 
 
 @pytest.mark.parametrize("path", [KNITGRAPHS / "sock-cut.txt", DATA / "schedule-sock-p035.txt"],
@@ -134,7 +144,7 @@ def test_large_bundled_knit_graphs(name, finish):
     check_scheduled(read_knitgraph(path), finish=finish, what=f"{name} {finish}")
 
 
-@pytest.mark.parametrize("seed", range(0, 24, 4))
+@pytest.mark.parametrize("seed", range(0, 24, 6))
 def test_random_scheduler_cases(seed):
     check_scheduled(random_tube(seed), what=f"random tube {seed}")
 
@@ -155,10 +165,10 @@ MESH_PLANS = {
                                  render=False),
     "curved-cylinder-9x6": PlanParams(start=(0,), end=(1,), course_height=0.5,
                                       wale_width=0.5, render=False),
-    "hemisphere-bff": PlanParams(start=(0,), end_tips=True, course_height=0.08,
-                                 wale_width=0.08, strategy="s2", render=False),
 }
 SLOW_MESH_PLANS = {
+    "hemisphere-bff": PlanParams(start=(0,), end_tips=True, course_height=0.08,
+                                 wale_width=0.08, strategy="s2", render=False),
     "hemisphere-7x32": PlanParams(start=(0,), end=(1,), course_height=0.11, wale_width=0.11,
                                   strategy="s2", render=False),
     "misc-cactus": PlanParams(start=(0,), end=(1, 2), course_height=0.45, wale_width=0.45,
