@@ -173,14 +173,6 @@ class Builder:
         last = self.held.get(carrier)
         return 0 if last is None else abs(needle.index - last.index)
 
-    def carrier_for(self, needle: Needle, carriers: tuple[str, ...]) -> str | None:
-        """The first of ``carriers`` whose yarn can start a stitch on ``needle`` without a
-        float beyond the profile's maximum (None: every one would float too far)."""
-        for c in carriers:
-            if self.float_from_held(c, needle) <= self.profile.max_float:
-                return c
-        return None
-
     def switch_pending(self, carrier: str) -> None:
         """Let a yarn waiting for its ``inhook`` come in on ``carrier`` instead."""
         assert self.pending is not None
