@@ -130,6 +130,21 @@ def run_mesh(name: str, mesh: Path, params: PlanParams, profile: MachineProfile)
     return judge(row, sched.program, profile)
 
 
+def garment_cases(work: Path) -> Iterator[tuple[str, Path, PlanParams]]:
+    """Each bundled garment at its default measurements, planned with the arguments
+    ``knit-station garment NAME`` gives ``plan`` (S2, as ``benchmarks.garments``)."""
+    garments = importlib.import_module("planner.garments")
+    for name in garments.GARMENTS:
+        g = garments.make_garment(name)
+        path = work / f"{name}.obj"
+        path.write_text(g.obj_text(), encoding="utf-8")
+        a = g.plan_arguments(path)
+        ends = {"end": tuple(a["end"])} if a["end"] else {"end_vertices": tuple(a["end_vertices"])}
+        yield f"garment/{name}", path, PlanParams(
+            start=tuple(a["start"]), **ends, course_height=a["course_height"],
+            wale_width=a["wale_width"], strategy="s2", render=False)
+
+
 def corpus_cases() -> Iterator[tuple[str, Path, PlanParams]]:
     from benchmarks.knitgraph import MODELS, SHARED, _ends
 
@@ -174,7 +189,10 @@ def main() -> None:
     if importlib.util.find_spec("planner.garments") is None:
         print("(planner.garments is not on this branch: the bundled garments are skipped)")
     else:
-        print("(planner.garments exists: add its garments here once its interface is fixed)")
+        with tempfile.TemporaryDirectory() as work:
+            for name, path, params in garment_cases(Path(work)):
+                if wanted(name):
+                    show(run_mesh(name, path, params, profile))
     for name, make in graph_cases():
         if wanted(name):
             show(run_graph(name, make, profile, args.finish))
