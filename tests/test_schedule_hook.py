@@ -82,3 +82,13 @@ def test_far_rows_take_a_fresh_carrier_not_a_long_float(max_float):
     assert len(carriers) >= 2
     assert all(result.program.headers[f"Yarn-{c}"] == "main" for c in carriers)
     assert carrier_floats(result.program) <= max_float
+
+
+def test_one_carrier_and_a_far_row_is_a_clear_error():
+    # the only carrier's yarn still holds its last loop half way round the tube: re-using it
+    # there is the long float the peer and the bed refuse; the message says what to change
+    from planner.schedule import ScheduleError, schedule_knitgraph
+
+    with pytest.raises(ScheduleError, match=r"every carrier's yarn holds a loop more than 20 "
+                                            r"needles .* raise max_float or add carriers"):
+        schedule_knitgraph(far_short_row(), MachineProfile(carriers=("1",)))
