@@ -169,7 +169,9 @@ def peer_check(text: str, profile: MachineProfile | None = None) -> PeerVerdict:
             return super()._execute_and_add_instruction(instruction)
 
     def record(message, category, filename, lineno, file=None, line=None):  # noqa: ARG001
-        found.append(PeerIssue(category.__name__, current[0], " ".join(str(message).split())))
+        kind = category.__name__
+        text = " ".join(str(message).split()).removeprefix(f"{kind}:").strip()
+        found.append(PeerIssue(kind, current[0], text))
 
     errors: list[PeerIssue] = []
     passes: int | None = None
