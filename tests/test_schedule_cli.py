@@ -20,6 +20,8 @@ def test_schedule_writes_a_checked_program(tmp_path, capsys):
     figures = json.loads(captured.out)
     assert figures["nodes"] == 28 and figures["passes"] > 0
     assert "wale" in figures["fidelity"]
+    assert figures["peer_check"].startswith("peer accepts the program") and \
+        "no warnings" in figures["peer_check"]
     assert "schedule" in captured.err and "fidelity" in captured.err and "bed" in captured.err
     program = read_knitout(out)
     assert program.headers["Machine"] == "SWG091N2"

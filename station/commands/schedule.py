@@ -1,10 +1,12 @@
 """``knit-station schedule KNITGRAPH --out program.k``: knit graph -> V-bed knitout.
 
 Stages, each reported on stderr: read the graph, schedule it for the machine profile (default
-SWG091N2), check the program on the virtual bed, prove the fabric equals the graph, write the
-knitout. The figures (stitches, passes, transfers, max |rack|, seconds) go to stdout (``--json``
-for a machine-readable line). A graph that cannot be knit (helix, too wide, racking) exits 3
-with the row named; nothing is written then.
+SWG091N2), check the program on the virtual bed, prove the fabric equals the graph, run it
+through the peer machine model when its packages are installed (``planner.knitout.peer``; its
+one-line verdict is the ``peer_check`` figure), write the knitout. The figures (stitches,
+passes, transfers, max |rack|, seconds) go to stdout (``--json`` for a machine-readable line).
+A graph that cannot be knit (helix, too wide, racking) exits 3 with the row named; nothing is
+written then.
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ import json
 import time
 
 from planner.knitgraph import read_knitgraph
-from planner.knitout.writer import write_knitout
+from planner.knitout.peer import peer_available, peer_check
+from planner.knitout.writer import knitout_text, write_knitout
 from planner.profile import load_profile
 from planner.progress import StderrProgress
 from planner.schedule import FINISHES, schedule_knitgraph
@@ -53,6 +56,9 @@ def run(args: argparse.Namespace) -> int:
         figures["check_seconds"] = round(time.perf_counter() - t0, 4)
         figures["fidelity"] = (f"{report.wale_links} wale and {report.course_links} course "
                                "links as in the graph")
+        if peer_available():
+            progress("peer_check", None, "the peer machine model runs the program")
+            figures["peer_check"] = peer_check(knitout_text(result.program), profile).summary()
     progress("write", None, args.out)
     write_knitout(result.program, args.out)
     if args.json:
