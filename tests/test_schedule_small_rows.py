@@ -75,3 +75,13 @@ def test_small_rows_go_right_before_a_child_row_in_every_order():
 def test_a_heel_topped_by_two_stitches_is_knit_on_one_yarn():
     result, _ = proved(gen.heel(16, 3, [8, 6, 4, 2], 3))
     assert result.yarns == 1
+
+
+@pytest.mark.slow
+def test_planned_bunny_short_rows_beside_each_other_share_yarns():
+    # schedule-bunny-tips: four short rows (6, 46, 3 and 2 nodes) on one course before the next
+    # round; before issue 11 the 3- and 2-stitch rows and a lone cast-on node each had a yarn
+    g = read_knitgraph(DATA / "schedule-bunny-tips.txt")
+    result, _ = proved(g)
+    pieces = yarn_pieces(result.program)
+    assert all(len(p) > SMALL_ROW for p in pieces), sorted(len(p) for p in pieces)[:5]

@@ -34,6 +34,7 @@ class RowInfo:
 class RowStep:
     row: int
     new_yarn: bool  # the yarn of the previous step does not continue into this row
+    deferred: bool = False  # a small row knit just before its child row (see yarn_order)
 
 
 def _links_sound(g: KnitGraph, rows: list[list[int]]) -> bool:
@@ -144,7 +145,7 @@ def yarn_order(infos: list[RowInfo], graph: KnitGraph) -> list[RowStep]:
         for d in sorted(p for p in infos[r].parents if p in deferred and not done[p]):
             new_yarn = emit_deferred_below(d, new_yarn)
             done[d] = True
-            order.append(RowStep(d, new_yarn))
+            order.append(RowStep(d, new_yarn, deferred=True))
             new_yarn = False
         return new_yarn
 

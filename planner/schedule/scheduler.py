@@ -64,7 +64,7 @@ from planner.schedule.errors import ScheduleError
 from planner.schedule.finish import bind_off, waste_and_drop
 from planner.schedule.layout import is_laid_out, layout_cycle
 from planner.schedule.needles import Home, home_of, needle_of, park_of
-from planner.schedule.rows import node_degrees, row_infos, yarn_order
+from planner.schedule.rows import RowStep, node_degrees, row_infos, yarn_order
 from planner.schedule.transfers import MovePlanner, estimate_transfers
 
 FINISHES = ("bind-off", "waste")
@@ -198,7 +198,10 @@ class _Scheduler:
     def run(self) -> None:
         order = yarn_order(self.infos, self.g)
         self.progress("schedule", 0.0, f"{self.g.n} nodes in {len(order)} rows")
-        for k, step in enumerate(order):
+        for k in range(len(order)):
+            if order[k].deferred and (k == 0 or not order[k - 1].deferred):
+                order[k:] = self._nearest_first(order[k:])
+            step = order[k]
             if step.new_yarn or self.yarn.carrier is None:
                 self._end_yarn()
                 self._start_yarn(self.main)
@@ -214,6 +217,36 @@ class _Scheduler:
             raise ScheduleError(f"{left} loops are still live after the last row: their wale "
                                 "children were never knit (the graph is not connected upward)")
         self.progress("schedule", 1.0, f"{len(self.b.program.instructions)} instructions")
+
+    def _nearest_first(self, steps: list[RowStep]) -> list[RowStep]:
+        """The leading run of deferred small rows in the order the yarn meets them: each
+        time the one whose parent loops are nearest the yarn (rows cast on from nothing last:
+        they join their child row where it reaches them), so the yarn goes from one to the
+        next instead of being cut for each. A row waits for its deferred parent rows."""
+        run = 0
+        while run < len(steps) and steps[run].deferred:
+            run += 1
+        left = [s.row for s in steps[:run]]
+        at = self.yarn.needle
+        out: list[RowStep] = []
+        while left:
+            free = [r for r in left if not self.infos[r].parents & set(left)]
+            r = min(free, key=lambda r: (self._distance(r, at), left.index(r)))
+            left.remove(r)
+            out.append(RowStep(r, steps[0].new_yarn if not out else False, deferred=True))
+            at = next(reversed(self._parent_needles(r)), at)
+        return out + steps[run:]
+
+    def _parent_needles(self, r: int) -> list[Needle]:
+        return [self.tokens[t].needle for v in self.infos[r].nodes
+                for t in self.by_child.get(v, [])]
+
+    def _distance(self, r: int, at: Needle | None) -> float:
+        """Needles from ``at`` to the nearest parent loop of row ``r`` (inf: it has none)."""
+        needles = self._parent_needles(r)
+        if not needles:
+            return float("inf")
+        return 0.0 if at is None else min(abs(n.index - at.index) for n in needles)
 
     def _start_yarn(self, carrier: str) -> None:
         self.b.inhook(carrier)
