@@ -83,5 +83,5 @@ def test_planned_bunny_short_rows_beside_each_other_share_yarns():
     # round; before issue 11 the 3- and 2-stitch rows and a lone cast-on node each had a yarn
     g = read_knitgraph(DATA / "schedule-bunny-tips.txt")
     result, _ = proved(g)
-    pieces = yarn_pieces(result.program)
+    pieces = [p for p in yarn_pieces(result.program) if p]  # bind-off yarns knit no node
     assert all(len(p) > SMALL_ROW for p in pieces), sorted(len(p) for p in pieces)[:5]
