@@ -38,10 +38,15 @@ node) grouped in cycles (tubes) in yarn order, each laid on the beds by
    chain bind-off by default (a cap's small top closes), or waste yarn then drop.
 
 Yarns: the main carrier is the profile's first, brought in with ``inhook`` for each yarn of the
-yarn order (and again when a row starts more than ``MAX_FLOAT`` needles from the yarn, e.g. a
-short row on the far side of the tube, so no long float forms), released after its first
-stitches (always before a transfer), taken out with
-``outhook``. The waste yarn, for the waste finish, is the last carrier.
+yarn order (and again when a row starts more than ``MAX_FLOAT`` needles from the yarn, or from
+the yarn's last loop still held, e.g. a short row on the far side of the tube, so no long float
+forms), taken out with ``outhook``. The yarn inserting hook (``MachineProfile.hook_side``)
+holds a new yarn's end beyond its first stitch, so a fresh yarn starts where its first pass
+runs away from the hook (``_courses``; a first loop made toward it is turned by the builder)
+and ``releasehook`` comes when that pass ends (always before a transfer). A carrier's yarn is
+one strand across ``outhook`` and ``inhook`` (as on the bed and the peer model), so a fresh
+yarn comes in on the first main carrier with no held loop more than ``max_float`` needles from
+where it starts (``_pick_carrier``). The waste yarn, for the waste finish, is the last carrier.
 """
 
 from __future__ import annotations
@@ -60,7 +65,7 @@ from planner.schedule.errors import ScheduleError
 from planner.schedule.finish import bind_off, waste_and_drop
 from planner.schedule.layout import is_laid_out, layout_cycle
 from planner.schedule.needles import Home, home_of, needle_of, park_of
-from planner.schedule.rows import node_degrees, row_infos, yarn_order
+from planner.schedule.rows import RowStep, node_degrees, row_infos, yarn_order
 from planner.schedule.transfers import MovePlanner, estimate_transfers
 
 MAX_FLOAT = 16  # needles the yarn may float to a row's first stitch; farther, a new yarn starts
@@ -193,7 +198,10 @@ class _Scheduler:
     def run(self) -> None:
         order = yarn_order(self.infos, self.g)
         self.progress("schedule", 0.0, f"{self.g.n} nodes in {len(order)} rows")
-        for k, step in enumerate(order):
+        for k in range(len(order)):
+            if order[k].deferred and (k == 0 or not order[k - 1].deferred):
+                order[k:] = self._nearest_first(order[k:])
+            step = order[k]
             if step.new_yarn or self.yarn.carrier is None:
                 self._end_yarn()
                 self._start_yarn(self.main)
@@ -210,10 +218,58 @@ class _Scheduler:
                                 "children were never knit (the graph is not connected upward)")
         self.progress("schedule", 1.0, f"{len(self.b.program.instructions)} instructions")
 
+    def _nearest_first(self, steps: list[RowStep]) -> list[RowStep]:
+        """The leading run of deferred small rows in the order the yarn meets them: each
+        time the one whose parent loops are nearest the yarn (rows cast on from nothing last:
+        they join their child row where it reaches them), so the yarn goes from one to the
+        next instead of being cut for each. A row waits for its deferred parent rows."""
+        run = 0
+        while run < len(steps) and steps[run].deferred:
+            run += 1
+        left = [s.row for s in steps[:run]]
+        at = self.yarn.needle
+        out: list[RowStep] = []
+        while left:
+            free = [r for r in left if not self.infos[r].parents & set(left)]
+            r = min(free, key=lambda r: (self._distance(r, at), left.index(r)))
+            left.remove(r)
+            out.append(RowStep(r, steps[0].new_yarn if not out else False, deferred=True))
+            at = next(reversed(self._parent_needles(r)), at)
+        return out + steps[run:]
+
+    def _parent_needles(self, r: int) -> list[Needle]:
+        return [self.tokens[t].needle for v in self.infos[r].nodes
+                for t in self.by_child.get(v, [])]
+
+    def _distance(self, r: int, at: Needle | None) -> float:
+        """Needles from ``at`` to the nearest parent loop of row ``r`` (inf: it has none)."""
+        needles = self._parent_needles(r)
+        if not needles:
+            return float("inf")
+        return 0.0 if at is None else min(abs(n.index - at.index) for n in needles)
+
     def _start_yarn(self, carrier: str) -> None:
         self.b.inhook(carrier)
         self.yarn = _Yarn(carrier)
         self.yarns += 1
+
+    def _pick_carrier(self, first: list[Needle], where: str) -> str:
+        """The carrier a fresh yarn comes in on: the main one, or, where that carrier's yarn
+        still holds a loop too far from the first stitches (each carrier's yarn is one strand,
+        see ``planner.knitout.bed``), the first main-yarn carrier that is near enough."""
+        assert self.yarn.carrier is not None
+        mains = tuple(c for c in self.profile.carriers if c != self.waste)
+        ok = [c for c in mains
+              if all(self.b.float_from_held(c, n) <= self.profile.max_float for n in first)]
+        if not ok:
+            raise ScheduleError(f"{where}: every carrier's yarn holds a loop more than "
+                                f"{self.profile.max_float} needles (the profile's max_float) "
+                                f"from {first[0]}, where a new yarn must start; raise max_float "
+                                "or add carriers to the profile")
+        if ok[0] != self.yarn.carrier:
+            self.b.switch_pending(ok[0])
+            self.yarn.carrier = ok[0]
+        return ok[0]
 
     def _end_yarn(self) -> None:
         if self.yarn.carrier is not None:
@@ -505,36 +561,22 @@ class _Scheduler:
         m = len(post)
         info = self.infos[r]
         kind_text = "closed" if closed else "short row"
-        yslot = self._slot_of_yarn(post, targets)
         ops1: dict[int, int] = {}
         ops2: dict[int, int] = {}
-        if closed:
-            if yslot < 0:
-                start = min(range(m), key=lambda i: (targets[i].bed != "f", targets[i].index))
-            else:
-                start = (yslot + 1) % m if self.yarn.forward else yslot
-            course1 = [(start + i) % m for i in range(m)]
-            course2 = course1
-            fwd1 = fwd2 = True
-        else:
-            if yslot < 0:
-                fwd1 = True
-            else:
-                d0 = min((yslot - arc[0]) % m, (arc[0] - yslot) % m)
-                d1 = min((yslot - arc[-1]) % m, (arc[-1] - yslot) % m)
-                fwd1 = d0 <= d1
-            course1 = arc if fwd1 else arc[::-1]
-            course2 = course1[::-1]
-            fwd2 = not fwd1
+        course1, course2, fwd1, fwd2 = self._courses(post, arc, targets, closed)
         first = targets[course1[0]]
         y = self.yarn.needle
-        if y is not None and abs(first.index - y.index) > MAX_FLOAT:
+        span = max(abs(first.index - y.index) if y is not None else 0,
+                   self.b.float_from_held(c, first))
+        if not self.b.fresh(c) and span > min(MAX_FLOAT, self.profile.max_float):
             # the row starts far from where the yarn is: a fresh yarn rather than a long float
-            self.b.comment(f"row {r} starts {abs(first.index - y.index)} needles from the "
-                           "yarn: new yarn")
+            self.b.comment(f"row {r} starts {span} needles from the yarn: new yarn")
             self._end_yarn()
             self._start_yarn(self.main)
             c = self.main
+            course1, course2, fwd1, fwd2 = self._courses(post, arc, targets, closed)
+        if self.b.fresh(c):
+            c = self._pick_carrier([targets[i] for i in course1[:2]], f"knit-graph row {r}")
         self.b.comment(f"row {r} ({kind_text}, {len(info.nodes)} nodes): course 1 of 2")
         if has_parents:
             for i in course1:
@@ -594,6 +636,40 @@ class _Scheduler:
         self.yarn.forward = fwd2
         self.yarn.needle = targets[course2[-1]]
 
+    def _courses(self, post: list[tuple[str, int]], arc: list[int], targets: list[Needle],
+                 closed: bool) -> tuple[list[int], list[int], bool, bool]:
+        """Slot order and travel direction of the row's two courses. The yarn goes on from
+        where it is; a fresh yarn (its ``inhook`` still to come) starts at the end that lets
+        its first pass run away from the yarn inserting hook (``MachineProfile.hook_side``)."""
+        m = len(post)
+        fresh = self.yarn.carrier is not None and self.b.fresh(self.yarn.carrier)
+        yslot = -1 if fresh else self._slot_of_yarn(post, targets)
+        away = self.b.away_from_hook
+        sign = self.profile.hook_sign
+        if closed:
+            if fresh:  # the hook-most slot whose stitch runs away from the hook
+                ok = [i for i in range(m) if self._direction(targets[i], True) == away]
+                start = max(ok or range(m), key=lambda i: targets[i].index * sign)
+            elif yslot < 0:
+                start = min(range(m), key=lambda i: (targets[i].bed != "f", targets[i].index))
+            else:
+                start = (yslot + 1) % m if self.yarn.forward else yslot
+            course1 = [(start + i) % m for i in range(m)]
+            return course1, course1, True, True
+        if fresh:
+            def score(fwd: bool) -> tuple[bool, int]:
+                n = targets[arc[0] if fwd else arc[-1]]
+                return self._direction(n, fwd) == away, n.index * sign
+            fwd1 = max((True, False), key=score)
+        elif yslot < 0:
+            fwd1 = True
+        else:
+            d0 = min((yslot - arc[0]) % m, (arc[0] - yslot) % m)
+            d1 = min((yslot - arc[-1]) % m, (arc[-1] - yslot) % m)
+            fwd1 = d0 <= d1
+        course1 = arc if fwd1 else arc[::-1]
+        return course1, course1[::-1], fwd1, not fwd1
+
     def _turn(self, post: list[tuple[str, int]], end: int, forward: bool) -> None:
         """Tuck on the loop beyond a short row's end (a miss where a tuck could overfill)."""
         m = len(post)
@@ -643,18 +719,25 @@ class _Scheduler:
             self._end_yarn()
         m = len(toks)
         start = 0
-        if mine:
+        if mine and self.finish == "bind-off":
             iz = next(i for i, t in enumerate(toks) if self.tokens[t].owner == self.yarn.last)
             start = (iz + 1) % m if self.yarn.forward else iz
         else:
-            start = min(range(m), key=lambda i: (self.tokens[toks[i]].needle.bed != "f",
-                                                 self.tokens[toks[i]].needle.index))
+            # a fresh yarn: start on the hook-most loop knit away from the yarn inserting hook
+            away, sign = self.b.away_from_hook, self.profile.hook_sign
+            ok = [i for i in range(m)
+                  if self._direction(self.tokens[toks[i]].needle, True) == away]
+            start = max(ok or range(m), key=lambda i: self.tokens[toks[i]].needle.index * sign)
         order = [toks[(start + i) % m] for i in range(m)]
         needles = [self.tokens[t].needle for t in order]
         if self.finish == "bind-off":
+            carrier = self.yarn.carrier
             if not mine:
                 self._start_yarn(self.main)
-            bind_off(self.b, self.mover, self.loops, needles, self.main)
+                carrier = self._pick_carrier(needles[:2] + needles[-1:], "bind-off")
+            assert carrier is not None
+            bind_off(self.b, self.mover, self.loops, needles, carrier,
+                     away=self.b.away_from_hook if not mine else None)
         else:
             self._end_yarn()
             assert self.waste is not None
