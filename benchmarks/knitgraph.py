@@ -87,7 +87,8 @@ def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int 
     head = (f"{'model':16} {'strat':5} {'V':>5} {'F':>5} {'ints':>6} {'sec':>6} {'it':>3} "
             f"{'hel0':>4} {'hel':>4} {'<10%':>6} {'crs':>6} {'wal':>6} {'srf':>6} {'crs':>6} "
             f"{'wal':>6} {'rlx':>6} {'crs':>6} {'wal':>6} {'rsc':>6} {'slide':>5} {'rsec':>5} "
-            f"{'nodes':>6} {'P':>7} {'obj':>9} {'lb':>9} ok   | paper: V F ints sec")
+            f"{'nodes':>6} {'dead':>4} {'mend':>4} {'P':>7} {'obj':>9} {'lb':>9} ok   "
+            "| paper: V F ints sec")
     print(head)
     print("-" * len(head))
     for name, rel, how in MODELS:
@@ -109,6 +110,7 @@ def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int 
         ss = edge_stats(res.trace.graph, P, P, lengths=res.trace.surface_lengths())
         rel = relax_rows(mesh, res.trace, P, P)
         sr = edge_stats(rel.graph(res.trace.graph), P, P)
+        mended = sum(w.startswith("dead end") for w in res.trace.warnings)
         paper = PAPER.get(name)
         ref = f"{paper[1]} {paper[2]} {paper[3]} {paper[4]} ({paper[0]})" if paper else "-"
         ints = res.course_system.n_integers
@@ -120,7 +122,8 @@ def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int 
               f"{100 * ss.wale.within:5.1f}% {100 * sr.within:5.1f}% "
               f"{100 * sr.course.within:5.1f}% {100 * sr.wale.within:5.1f}% "
               f"{100 * rel.surface['course_within_10pct']:5.1f}% {rel.max_slide:5.2f} "
-              f"{rel.seconds:5.2f} {res.trace.graph.n:6d} {P:7.3g} "
+              f"{rel.seconds:5.2f} {res.trace.graph.n:6d} {len(res.check.dead_ends):4d} "
+              f"{mended:4d} {P:7.3g} "
               f"{res.objective:9.4g} {res.lower_bound:9.3g} {'yes' if res.check.ok else 'NO '}"
               f"  | {ref}", flush=True)
 

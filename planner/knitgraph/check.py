@@ -8,7 +8,9 @@ A graph is knittable here when:
 2. every row (connected component of row links) is a simple cycle or an open chain;
 3. where a node has two col_out (an increase) or two col_in (a decrease) in the same row, slot 0
    is the one earlier along the row direction;
-4. wale edges join different rows and the row digraph is a DAG (``planner.knitgraph.helix``).
+4. wale edges join different rows and the row digraph is a DAG (``planner.knitgraph.helix``);
+5. no dead ends: every node of a row that goes on has a wale child
+   (``planner.knitgraph.deadends``).
 
 ``check_knitgraph`` never raises on a bad graph: it lists every problem in the report, so one
 run shows everything to fix. ``CheckReport.ok`` is the verdict.
@@ -20,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planner.knitgraph.deadends import dead_ends
 from planner.knitgraph.graph import NONE, KnitGraph, order_places
 from planner.knitgraph.helix import Helix, find_helices
 
@@ -41,10 +44,13 @@ class CheckReport:
     decreases: int
     problems: list[Problem] = field(default_factory=list)
     helices: list[Helix] = field(default_factory=list)
+    # nodes with no wale child in a row that goes on (rule 5), with the row of each
+    dead_ends: list[int] = field(default_factory=list)
+    dead_end_rows: list[int] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
-        return not self.problems and not self.helices
+        return not self.problems and not self.helices and not self.dead_ends
 
     def lines(self, limit: int = 20) -> list[str]:
         """Human-readable summary, then at most ``limit`` problems and every helix."""
@@ -58,6 +64,14 @@ class CheckReport:
             out.append(f"  ... and {len(self.problems) - limit} more problems")
         for h in self.helices:
             out.append("  helix: " + h.describe())
+        if self.dead_ends:
+            shown = ", ".join(f"{v} (row {r})" for v, r in
+                              zip(self.dead_ends[:limit], self.dead_end_rows, strict=False))
+            more = f" and {len(self.dead_ends) - limit} more" if len(self.dead_ends) > limit \
+                else ""
+            out.append(f"  dead ends: {len(self.dead_ends)} node(s) with no wale child in a "
+                       f"row that goes on (a dropped stitch; re-plan, or link each to a node "
+                       f"above): node {shown}{more}")
         return out
 
     def to_dict(self) -> dict:
@@ -90,10 +104,16 @@ def check_knitgraph(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = N
         problems += _row_problems(graph, rows)
         problems += _slot_problems(graph, *order_places(graph.n, order, lengths))
     helices = find_helices(graph, row_ends) if not problems else []
+    dead: list[int] = []
+    dead_rows: list[int] = []
+    if not problems:
+        row_id = order_places(graph.n, order, lengths)[0]
+        dead = dead_ends(graph, row_id).tolist()
+        dead_rows = row_id[dead].tolist()
     n_inc = int(np.sum((graph.col_out != NONE).sum(axis=1) == 2))
     n_dec = int(np.sum((graph.col_in != NONE).sum(axis=1) == 2))
     return CheckReport(graph.n, len(rows), closed, len(rows) - closed, n_inc, n_dec,
-                       problems, helices)
+                       problems, helices, dead, dead_rows)
 
 
 def _link_problems(g: KnitGraph) -> list[Problem]:

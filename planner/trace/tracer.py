@@ -74,6 +74,7 @@ from planner.progress import Progress, no_progress
 from planner.trace.arclength import along, flat_arcs
 from planner.trace.curves import Piece, PieceArrays, edge_crossings, piece_arrays
 from planner.trace.polylines import FlatParts, Polyline, chain_ends, chain_flat, flat_parts
+from planner.trace.reroute import repair_dead_ends
 from planner.trace.texture import StripeTexture, TraceError, integrate, lifted_values
 
 MERGE_TOL = 1e-7  # × min(P_c, P_w)
@@ -462,16 +463,16 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
                 n_inc += not up
             elif done == 0:
                 again.append((u, up, face))
-            elif up:
-                warnings.append(f"wale ending {_where(face)}: no node to decrease into (a loop "
-                                "with no child, held on its needle to the bind-off: a decrease "
-                                "lost)")
-            else:
+            elif not up:  # (a decrease with every slot above taken: repaired below)
                 warnings.append(f"wale born {_where(face)}: no node to increase from (cast on "
                                 "in place)")
         todo = again if len(again) < len(todo) else []
+    fix = repair_dead_ends(g, _join, lambda u: f"in face {int(nodes['face'][u])}")
+    warnings += fix.lines
+    n_inc, n_dec = n_inc + fix.increases, n_dec + fix.decreases
     keep = np.ones(n, dtype=bool)
     keep[dropped] = False
+    keep[fix.dropped] = False
     g = _compact(g, keep)
     rows = _order_slots(g)
     return g, rows, keep, n_inc, n_dec, warnings
