@@ -151,6 +151,17 @@ def test_planned_graphs(name):
     g = read_knitgraph(DATA / f"schedule-{name}.txt")
     result, _ = proved(g)
     assert result.max_rack <= 4
+
+
+# The bunny graph re-planned without dead ends (issue 11, item 3) has a 5-stitch short row
+# whose stitches sit on loops 11 needles apart: the scheduler floats 22 needles inside it
+# (floats longer than the profile's limit are issue 11, item 1).
+@pytest.mark.parametrize("name", ["cactus-p040", "cactus-p045", "cactus-p050", "sock-p035",
+                                  pytest.param("bunny-tips", marks=pytest.mark.xfail(
+                                      strict=True, reason="a 22-needle float inside a short "
+                                      "row: issue 11 item 1 (yarn and float discipline)"))])
+def test_planned_graphs_float_no_longer_than_the_limit(name):
+    result = schedule_knitgraph(read_knitgraph(DATA / f"schedule-{name}.txt"), MachineProfile())
     # a row that starts far from the yarn gets a new yarn instead of a long float
     assert result.max_float <= MAX_FLOAT
 

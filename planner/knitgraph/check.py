@@ -85,6 +85,7 @@ class CheckReport:
                          "wale_path": [list(e) for e in h.wale_path],
                          "birth_faces": h.birth_faces, "death_faces": h.death_faces}
                         for h in self.helices],
+            "dead_ends": list(self.dead_ends), "dead_end_rows": list(self.dead_end_rows),
         }
 
 

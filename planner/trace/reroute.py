@@ -11,7 +11,8 @@ or near a cap's tip). Left so, u's loop is a dropped stitch. Two repairs, tried 
    turn, one step further. The walk ends at the first child with a free slot, which becomes
    the decrease. Every link stays between the same two rows and no two wale links cross, so
    the row graph (and with it every helix verdict S2 acts on) is unchanged: the wales between
-   u and the free slot lean by one stitch, and the decrease moves there.
+   u and the free slot lean by one stitch, and the decrease moves there. (Where c decreases
+   s and the node on u's other side, over u, u takes s's place in c and s walks on.)
 2. **Move the decrease down a row** (``lower``), where the row above has no free slot within
    reach (its stitches are all decreases already, e.g. the last rows of a cap): u leaves its
    row (its row neighbours are linked to each other, so its row has the one stitch fewer that
@@ -94,9 +95,10 @@ def shift_plan(g: KnitGraph, u: int, direction: int) -> list[tuple[int, int, int
     no free slot lies within ``SHIFT_REACH`` nodes or the links there are not a plain
     staircase (a child with a parent that is not the next node along)."""
     step = g.row_out if direction > 0 else g.row_in
+    back = int((g.row_in if direction > 0 else g.row_out)[u])
     ops: list[tuple[int, int, int]] = []
     p, s = u, int(step[u])
-    for _ in range(SHIFT_REACH):
+    for k in range(SHIFT_REACH):
         if s == NONE or s == u:
             return None
         kids = _children(g, s)
@@ -108,6 +110,11 @@ def shift_plan(g: KnitGraph, u: int, direction: int) -> list[tuple[int, int, int
             return None
         if len(parents) == 1:
             return ops + [(p, c, 1)]
+        if k == 0 and back not in (NONE, s) and set(parents) == {s, back}:
+            # c decreases s and the node behind u, over u: u takes s's place in it
+            ops += [(s, c, -1), (u, c, 1)]
+            p, s = s, int(step[s])
+            continue
         nxt = int(step[s])
         if len(kids) == 2 or nxt == NONE or nxt == u or set(parents) != {s, nxt}:
             return None
