@@ -381,6 +381,23 @@ def _export(result: PlanResult, params: PlanParams) -> None:
                             "stripes.png for the seam")
 
 
+def _degenerate_hint(tr: Any, params: PlanParams, mesh: Mesh) -> str:
+    """What to change when the traced graph is empty or a single course (one line)."""
+    ends = params.end_tips or params.end_vertex is not None or bool(params.end_vertices)
+    for form, lines in (("wale", tr.wale_polylines), ("course", tr.course_polylines)):
+        if lines == 0:
+            why = f"the {form} form has no level curve on the mesh"
+            if params.strategy == "s1" and ends and not params.auto_pair:
+                return (f"{why}: S1 places no singular face itself, and a mesh ending at a "
+                        "vertex needs one at each tip (the wales meet there); use --auto-pair "
+                        "or --strategy s2, or give the tips' face indices in --constraints")
+            return f"{why}: give --constraints with its singular faces, or use --strategy s2"
+    size = float(np.ptp(mesh.vertices, axis=0).max()) if mesh.n_vertices else 0.0
+    return (f"the periods (--course-height {params.course_height:g}, --wale-width "
+            f"{params.wale_width:g} mm) are too coarse for a mesh {size:.3g} mm across: "
+            "choose smaller ones")
+
+
 def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: Progress,
                  traced: tuple[Any, Any] | None) -> None:
     """Trace (unless S2 already did) → check → schedule → ``program.k``."""
@@ -428,6 +445,9 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
         report.extra["check"] = chk.to_dict()
     if not chk.ok:
         report.skipped["schedule"] = "the knit graph is not knittable"
+        if chk.degenerate:
+            raise NotKnittableError(f"the knit graph cannot be knitted: {chk.degenerate}; "
+                                    + _degenerate_hint(tr, params, mesh))
         if params.strategy == "s2":
             hint = ("S2 stopped with helices left: try a coarser --course-height/--wale-width, "
                     "another --end loop or vertex, or add helix-elimination constraints")

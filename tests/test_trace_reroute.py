@@ -68,6 +68,39 @@ def test_top_row_nodes_are_not_dead_ends():
     assert all((g.col_out[v] == NONE).all() for v in b)
 
 
+def test_a_stretch_left_outside_short_rows_at_the_top_is_bound_off_not_dead():
+    # a tube course, then a stack of two short rows over 6 and 4 of its 10 stitches, the end:
+    # the 4 stitches outside the stack (and the first short row's two ends) are the top edge
+    gm = GraphMaker()
+    r = gm.row(10, 0.0, closed=True)
+    s1 = gm.row(6, 1.0, closed=False)
+    s2 = gm.row(4, 2.0, closed=False)
+    for j, v in enumerate(s1):
+        gm.wale(r[2 + j], v)
+    for j, v in enumerate(s2):
+        gm.wale(s1[1 + j], v)
+    g = gm.graph()
+    rep = check_knitgraph(g)
+    assert rep.ok and rep.dead_ends == [], rep.lines()
+
+
+def test_a_cast_on_stitch_at_a_short_row_end_under_a_course_is_dead():
+    # the cactus at P = 0.40 (before the repair): a short row (3) whose last stitch has no
+    # parent and no child, while the course above runs on over it
+    gm = GraphMaker()
+    r = gm.row(8, 0.0, closed=True)
+    s = gm.row(3, 1.0, closed=False)
+    gm.wale(r[0], s[0])
+    gm.wale(r[1], s[1])
+    top = gm.row(7, 2.0, closed=True)
+    gm.wale(s[0], top[0])
+    gm.wale(s[1], top[0])
+    for j in range(2, 8):
+        gm.wale(r[j], top[j - 1])
+    g = gm.graph()
+    assert check_knitgraph(g).dead_ends == [s[2]]
+
+
 def test_stuck_decrease_shifts_along_its_row_to_the_free_slot():
     # B1 = {A2, A3}, B2 = {A5, A6}, B3 = {A7}: A4 is stuck, the only free slot is B3's
     g, _, a, b = _three_rows([(0, 0), (1, 0), (2, 1), (3, 1), (5, 2), (6, 2), (7, 3)], 4)

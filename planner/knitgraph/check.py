@@ -10,7 +10,9 @@ A graph is knittable here when:
    is the one earlier along the row direction;
 4. wale edges join different rows and the row digraph is a DAG (``planner.knitgraph.helix``);
 5. no dead ends: every node of a row that goes on has a wale child
-   (``planner.knitgraph.deadends``).
+   (``planner.knitgraph.deadends``);
+6. not degenerate: some node, and at least two rows joined by a wale link
+   (``planner.knitgraph.degenerate``).
 
 ``check_knitgraph`` never raises on a bad graph: it lists every problem in the report, so one
 run shows everything to fix. ``CheckReport.ok`` is the verdict.
@@ -23,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.knitgraph.deadends import dead_ends
+from planner.knitgraph.degenerate import degenerate_cause
 from planner.knitgraph.graph import NONE, KnitGraph, order_places
 from planner.knitgraph.helix import Helix, find_helices
 
@@ -47,10 +50,12 @@ class CheckReport:
     # nodes with no wale child in a row that goes on (rule 5), with the row of each
     dead_ends: list[int] = field(default_factory=list)
     dead_end_rows: list[int] = field(default_factory=list)
+    degenerate: str | None = None  # why the graph is too small to knit (rule 6)
 
     @property
     def ok(self) -> bool:
-        return not self.problems and not self.helices and not self.dead_ends
+        return (not self.problems and not self.helices and not self.dead_ends
+                and self.degenerate is None)
 
     def lines(self, limit: int = 20) -> list[str]:
         """Human-readable summary, then at most ``limit`` problems and every helix."""
@@ -58,6 +63,8 @@ class CheckReport:
                 f"{self.open_rows} open), {self.increases} increases, {self.decreases} "
                 f"decreases: " + ("knittable" if self.ok else "NOT knittable"))
         out = [head]
+        if self.degenerate:
+            out.append(f"  degenerate: {self.degenerate}")
         for p in self.problems[:limit]:
             out.append(f"  {p.kind}: node {p.node}: {p.message}")
         if len(self.problems) > limit:
@@ -86,6 +93,7 @@ class CheckReport:
                          "birth_faces": h.birth_faces, "death_faces": h.death_faces}
                         for h in self.helices],
             "dead_ends": list(self.dead_ends), "dead_end_rows": list(self.dead_end_rows),
+            "degenerate": self.degenerate,
         }
 
 
@@ -114,7 +122,8 @@ def check_knitgraph(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = N
     n_inc = int(np.sum((graph.col_out != NONE).sum(axis=1) == 2))
     n_dec = int(np.sum((graph.col_in != NONE).sum(axis=1) == 2))
     return CheckReport(graph.n, len(rows), closed, len(rows) - closed, n_inc, n_dec,
-                       problems, helices, dead, dead_rows)
+                       problems, helices, dead, dead_rows,
+                       degenerate_cause(graph) if link_ok else None)
 
 
 def _link_problems(g: KnitGraph) -> list[Problem]:

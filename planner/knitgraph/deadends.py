@@ -1,11 +1,15 @@
-"""Dead-end stitches: a node with no wale child in a row that goes on.
+"""Dead-end stitches: a node with no wale child under fabric that goes on.
 
-A row *goes on* when at least one of its nodes has a wale child (the fabric continues above
-it). A node of such a row without a child of its own is a loop nothing is knit through: in
-the fabric a dropped stitch (a ladder waiting to run), and AutoKnit's scheduler refuses it. The
-nodes of a row where no node has a child are the top of a tube and are bound off: they are
-not dead ends. Counted by ``check_knitgraph``; the tracer's repair pass
-(``planner.trace.reroute``) removes them.
+A node u without a wale child is a loop nothing is knit through. At the top edge of the fabric
+that is the normal end of a wale: the loop is bound off (a tube's last row, or the stretch of a
+row left outside a stack of short rows at the top, which the bind-off takes with them). It is
+a **dead end** when the fabric closes over it: walking u's row, the childless stretch holding
+u is bounded by nodes l and r that have children, and the row above runs from a child of l to
+a child of r over the stretch (the same node, or at most one node more along the row than the
+stretch is long). The tracer makes such a node where a decrease found no free stitch above
+(several wales ending side by side); in the fabric it is a dropped stitch held under the rows
+above, a ladder waiting to run, and AutoKnit's scheduler refuses it. Counted by
+``check_knitgraph``; the tracer's repair pass (``planner.trace.reroute``) removes them.
 """
 
 from __future__ import annotations
@@ -16,12 +20,34 @@ from planner.knitgraph.graph import NONE, KnitGraph
 
 
 def dead_ends(graph: KnitGraph, row_of: np.ndarray | None = None) -> np.ndarray:
-    """Ids (ascending) of the nodes with no wale child in a row that goes on. ``row_of``:
-    ``graph.row_of()`` when the caller has it already."""
+    """Ids (ascending) of the dead ends (module docstring). ``row_of``: ``graph.row_of()``
+    when the caller has it already."""
     if graph.n == 0:
         return np.zeros(0, dtype=np.int64)
     rid = graph.row_of() if row_of is None else np.asarray(row_of, dtype=np.int64)
     has_child = (graph.col_out != NONE).any(axis=1)
     goes_on = np.zeros(int(rid.max()) + 1, dtype=bool)
     np.logical_or.at(goes_on, rid, has_child)
-    return np.flatnonzero(~has_child & goes_on[rid]).astype(np.int64)
+    suspects = np.flatnonzero(~has_child & goes_on[rid]).tolist()
+    if not suspects:
+        return np.zeros(0, dtype=np.int64)
+    row_in, row_out = graph.row_in.tolist(), graph.row_out.tolist()
+    kids = [[c for c in pair if c != NONE] for pair in graph.col_out.tolist()]
+    return np.array([u for u in suspects if _covered(u, row_in, row_out, kids)],
+                    dtype=np.int64)
+
+
+def _covered(u: int, row_in: list[int], row_out: list[int], kids: list[list[int]]) -> bool:
+    """Whether the row above runs on over u's childless stretch (module docstring): the child
+    of a bounding node nearest the stretch has a row neighbour on the stretch's side."""
+    left, right = u, u
+    while not kids[left] and row_in[left] not in (NONE, u):
+        left = row_in[left]
+    while not kids[right] and row_out[right] not in (NONE, u):
+        right = row_out[right]
+    for bound, toward in ((left, row_out), (right, row_in)):
+        mine = kids[bound]
+        near = [c for c in mine if toward[c] not in mine]  # an increase: its child nearer u
+        if near and toward[near[0]] != NONE:
+            return True
+    return False
