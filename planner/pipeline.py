@@ -302,7 +302,8 @@ def _auto_pair(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray, cset: Any,
                   for (a, b), d in zip(r.pairs, r.reeb_distance, strict=True)],
         "level_sets": [{"label": c.label, "vertices": list(getattr(c.path, "vertices", ()))}
                        for c in added if isinstance(c, LevelSet)],
-        "face_indices": len([c for c in added if not isinstance(c, LevelSet)])}
+        "face_indices": len([c for c in added if not isinstance(c, LevelSet)]),
+        "helix_joins": [list(j) for j in r.helix_joins]}
     return systems, solved, (r.trace, r.check)
 
 
@@ -448,12 +449,20 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
         if chk.degenerate:
             raise NotKnittableError(f"the knit graph cannot be knitted: {chk.degenerate}; "
                                     + _degenerate_hint(tr, params, mesh))
-        if params.strategy == "s2":
+        if params.auto_pair:
+            hint = ("S1 with the auto-paired faces and the joins of each helical stripe's ends "
+                    "still has helices: use --strategy s2 (it moves singular faces), another "
+                    "--course-height/--wale-width, or --pair-source "
+                    + ("knoppel" if params.pair_source == "s2" else "s2"))
+        elif params.strategy == "s2":
             hint = ("S2 stopped with helices left: try a coarser --course-height/--wale-width, "
                     "another --end loop or vertex, or add helix-elimination constraints")
         else:
             hint = ("helices need level-set or helix-elimination constraints, --auto-pair, or "
                     "--strategy s2")
+        if chk.dead_ends and not chk.helices:
+            hint = ("the tracer could not move these decreases to a free stitch: try another "
+                    "--course-height/--wale-width")
         raise NotKnittableError("the knit graph is not knittable: " + "; ".join(chk.lines(limit=5))
                         + f" (see report.json; {hint})")
     from planner.knitout import write_knitout

@@ -15,12 +15,20 @@
    touches the two faces only at corners, so it avoids the singular interiors); faces that
    share a corner are already joined and get none. The wale
    indices are kept as found. Then ``planner.solve.solve_s1`` solves exactly.
+5. **Values from S2** (``source="s2"``): each pair's level set takes the value ∫γσ that S2's
+   helix-free course form has along γ, not 0: with 0, S1's energy minimum may wind a course
+   round a tube between two pairs (the sock with ``--end-tips``: one helix; the bunny: two),
+   while S2's form, which satisfies the same face indices, is then a feasible point that has
+   none.
+6. **Helix joins**: a helix left after the solve names the faces where its stripe is born and
+   dies; those two are joined by a further level set (value 0) and S1 solves again, at most
+   ``HELIX_ROUNDS`` times (``AutoPairResult.helix_joins``; the plan's report lists them).
 """
 
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -48,6 +56,10 @@ class AutoPairResult:
     check: CheckReport
     source: str
     seconds: float
+    helix_joins: list[tuple[int, int]] = field(default_factory=list)  # (birth, death) faces
+
+
+HELIX_ROUNDS = 4  # S1 re-solves that join the two ends of each helical stripe left
 
 
 def reeb_distances(mesh: Mesh, time: np.ndarray, faces_a: np.ndarray, faces_b: np.ndarray,
@@ -137,10 +149,56 @@ def auto_pair_s1(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         if path[0] != path[1]:
             entries.append(LevelSet(VertexPath(path), 0.0, "course",
                                     f"autopair level set {n} (faces {a}, {b})"))
-    cs = replace(cset, entries=tuple(entries))
-    progress("autopair", 0.3, f"S1 with {len(pairs)} pairs")
-    sol = solve_s1(mesh, omega_c, omega_w, cs, period_c, period_w, progress=progress)
-    tr = trace_knitgraph(mesh, sol.course.sigma, sol.wale.sigma, period_c, period_w,
-                         time=time, progress=progress)
-    rep = check_knitgraph(tr.graph, tr.row_ends)
-    return AutoPairResult(pairs, dist, cs, sol, tr, rep, source, _time.perf_counter() - t0)
+    if source == "s2":  # the level sets keep the values S2's helix-free form has on them
+        entries = _s2_values(mesh, cset, entries, s2.sigma_c, period_c)
+    joined = {frozenset(p) for p in pairs}
+    joins: list[tuple[int, int]] = []
+    for rnd in range(HELIX_ROUNDS + 1):
+        cs = replace(cset, entries=tuple(entries))
+        progress("autopair", 0.3 + 0.6 * rnd / (HELIX_ROUNDS + 1),
+                 f"S1 with {len(pairs)} pairs and {len(joins)} helix joins")
+        sol = solve_s1(mesh, omega_c, omega_w, cs, period_c, period_w, progress=progress)
+        tr = trace_knitgraph(mesh, sol.course.sigma, sol.wale.sigma, period_c, period_w,
+                             time=time, progress=progress)
+        rep = check_knitgraph(tr.graph, tr.row_ends)
+        new = _helix_joins(rep, joined) if rnd < HELIX_ROUNDS else []
+        if not new:
+            break
+        for a, b in new:
+            joined.add(frozenset((a, b)))
+            joins.append((a, b))
+            path = _corner_path(mesh, a, b)
+            if path[0] != path[1]:
+                entries.append(LevelSet(VertexPath(path), 0.0, "course",
+                                        f"autopair helix join {len(joins)} (faces {a}, {b})"))
+    return AutoPairResult(pairs, dist, cs, sol, tr, rep, source, _time.perf_counter() - t0,
+                          joins)
+
+
+def _s2_values(mesh: Mesh, cset: ConstraintSet, entries: list, sigma: np.ndarray,
+               period: float) -> list:
+    """The pair level sets with value ∫γσ of S2's course form instead of 0."""
+    from planner.constraints import compile_system
+
+    system = compile_system(mesh, replace(cset, entries=tuple(entries)), "course", period)
+    value = {}
+    for r, lab in enumerate(system.row_labels):
+        if lab.startswith("autopair level set"):
+            value[lab.split(":")[0]] = float((system.A[r] @ sigma).ravel()[0])
+    out = []
+    for c in entries:
+        if isinstance(c, LevelSet) and c.label in value:
+            c = replace(c, value=value[c.label])
+        out.append(c)
+    return out
+
+
+def _helix_joins(rep: CheckReport, joined: set[frozenset[int]]) -> list[tuple[int, int]]:
+    """(birth face, death face) of every helical stripe whose two ends are not joined yet."""
+    out = []
+    for h in rep.helices:
+        for a in h.birth_faces[:1]:
+            for b in h.death_faces[:1]:
+                if a != b and frozenset((a, b)) not in joined:
+                    out.append((a, b))
+    return list(dict.fromkeys(out))
