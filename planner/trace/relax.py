@@ -70,9 +70,15 @@ Conventions and choices:
     them, so every row state is feasible.
   - *node stage*: each node takes, among its candidates that keep the order with its row
     neighbours (the gap floors above) and the open row's ends, the one maximising Q over its
-    own edges, when that beats its current one. Nodes move one colour of a greedy colouring
-    at a time (nodes of one colour share no edge, so their gains add exactly); passes until
-    none moves.
+    own edges, when that beats its current one. Its candidates also include its current arc
+    moved by each of ``NUDGES`` (±0.05 … ±0.25 P_w), up to ``NUDGE_ROUNDS`` stages, each
+    nudging from where the last left: the relaxations move whole rows smoothly, but a
+    decrease's two parents squeezed a little closer (course edge 0.92 instead of 1) bring
+    both of its wale edges within 10 % (√(1 + 0.5²) = 1.118 at the ideal half-stitch
+    offset); the wale share rises 0.9–2.7 points on bunny, sock and cactus, the course
+    share may give a little (one course edge traded for a wale edge raises Q too). Nodes
+    move one colour of a greedy colouring at a time (nodes of one colour share no edge, so
+    their gains add exactly); passes until none moves.
   Every accepted move changes only the edges it scores and raises their Q, so the total Q
   rises strictly at each move: the result is a fixed point, reached in finitely many moves,
   and **the share of all edges within 10 % (course edges along the surface) is never below
@@ -118,6 +124,9 @@ from planner.trace.tracer import TraceResult
 
 MATCH_TOL = 1e-6  # × P_w: a traced node must lie this close to its rebuilt polyline
 WALE_WEIGHTS = (0.03, 0.1, 0.3, 1.0, 3.0)  # one relaxation each (module docstring)
+# node-stage candidates: the row-stage arc moved by these (P_w; module docstring)
+NUDGES = (-0.25, -0.2, -0.15, -0.1, -0.05, 0.05, 0.1, 0.15, 0.2, 0.25)
+NUDGE_ROUNDS = 2  # node stages, each with the nudges of the state the last one left
 MAX_PASSES = 100  # acceptance passes (a safeguard: every move raises a bounded total)
 
 
@@ -226,7 +235,8 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
                course_weight: float = 1.0, wale_weights: tuple[float, ...] = WALE_WEIGHTS,
                anchor_weight: float = 0.05, iterations: int = 3, min_gap: float = 0.05,
                end_margin: float = 0.01, steps: int = 4, accept: bool = True,
-               nodes: bool = True, max_slide: float = 1.0) -> RelaxedEmbedding:
+               nodes: bool = True, max_slide: float = 1.0,
+               nudges: tuple[float, ...] = NUDGES) -> RelaxedEmbedding:
     """Slide every node along its course polyline (module docstring): one least-squares
     relaxation per wale weight (closed rows toward L / N spacing, open rows toward
     ``period_w``), then per-row and per-node acceptance, so the share of edges
@@ -234,7 +244,8 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
     falls.
     ``accept=False`` keeps the relaxation with the first wale weight as it is (for comparison);
     ``nodes=False`` stops after the row stage; ``max_slide`` (P_w) caps every candidate's
-    slide. Figures returned are
+    slide; ``nudges`` (P_w) are the node stage's extra candidates (() for none). Figures
+    returned are
     in units of ``period_w``. Raises ``RelaxError`` for bad parameters or a trace whose
     polylines do not match its nodes."""
     t0 = time.perf_counter()
@@ -307,9 +318,17 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
         node_passes = 0
         if nodes:
             floors = [np.minimum(gp, min_gap) for gp in gaps]
-            nodes_moved, node_passes = _accept_nodes(rows, line, closed, Lp, x, cpos, E,
-                                                     target, choice, floors, lower, upper,
-                                                     along)
+            start = choice.copy()
+            for _ in range(NUDGE_ROUNDS if nudges else 1):  # nudged from the last state
+                x, cpos = _nudged(curves, line, closed, Lp, s0, x, cpos, choice, P,
+                                  max_slide, tuple(nudges))
+                before = choice.copy()
+                _, more = _accept_nodes(rows, line, closed, Lp, x, cpos, E, target, choice,
+                                        floors, lower, upper, along)
+                node_passes += more
+                if np.array_equal(choice, before):
+                    break
+            nodes_moved = int(np.sum(choice != start))
         s = x[choice, np.arange(n)]
         passes = (row_passes, node_passes)
     face, bary, pos, _ = curves.at(line, _wrap(s, line, closed, Lp) * P)
@@ -615,6 +634,20 @@ def _candidates(curves: _Curves, rows, line, closed, Lp, s0, solutions, P, steps
     C, n = x.shape  # every candidate read at once
     pos = curves.points(np.tile(line, C), _wrap(x.ravel(), np.tile(line, C), closed, Lp) * P)
     return x, pos.reshape(C, n, 3)
+
+
+def _nudged(curves: _Curves, line, closed, Lp, s0, x, pos, choice, P, max_slide, nudges):
+    """The candidates with ``nudges`` added for the node stage: every node's current arc
+    moved by each nudge (a nudge past ``max_slide`` from the traced arc stays put)."""
+    if not nudges:
+        return x, pos
+    n = len(s0)
+    base = x[choice, np.arange(n)]
+    xn = np.stack([base + d for d in nudges])
+    xn = np.where(np.abs(xn - s0) <= max_slide, xn, base)
+    k = len(nudges)
+    pn = curves.points(np.tile(line, k), _wrap(xn.ravel(), np.tile(line, k), closed, Lp) * P)
+    return np.concatenate([x, xn]), np.concatenate([pos, pn.reshape(k, n, 3)])
 
 
 def _score(rel: np.ndarray, valid: np.ndarray | None = None):
