@@ -218,3 +218,21 @@ def test_check_command_exits_3_naming_the_dead_end(dead_end_file):
     assert out.returncode == 3, out.stdout + out.stderr
     assert "NOT knittable" in out.stdout
     assert f"node {node} (row " in out.stdout and "dead ends: 1 node(s)" in out.stdout
+
+
+def test_plan_refuses_dead_ends_the_repair_cannot_mend(tmp_path, monkeypatch, capsys):
+    """With the repair given no reach (a stand-in for a case it cannot mend), the cap's dead
+    ends reach the knit check: ``plan`` exits 3 naming them, and schedules nothing."""
+    import planner.trace.reroute as reroute
+    from station.cli import main
+
+    monkeypatch.setattr(reroute, "SHIFT_REACH", 0)
+    monkeypatch.setattr(reroute, "LOWER_ROWS", 0)
+    out = tmp_path / "cap"
+    code = main(["plan", str(MESHES / "hemisphere-bff.obj"), "--start", "0", "--end-tips",
+                 "--course-height", "0.03", "--wale-width", "0.03", "--strategy", "s2",
+                 "--no-render", "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert code == 3, err
+    assert "dead ends:" in err and "could not move these decreases" in err, err
+    assert not (out / "program.k").exists()
