@@ -158,7 +158,8 @@ def test_saturated_row_above_moves_the_decrease_down_a_row():
     assert "moved down 1 row(s)" in fix.lines[0]
 
 
-def test_a_cast_on_dead_end_under_a_full_row_is_left_and_refused():
+def test_a_cast_on_dead_end_is_taken_out_of_its_row():
+    # A8 has no parent and no child under a full row B: it holds nothing, so it goes
     gm = GraphMaker()
     a = gm.row(9, 1.0, closed=True)
     b = gm.row(4, 2.0, closed=True, width=9)
@@ -166,9 +167,62 @@ def test_a_cast_on_dead_end_under_a_full_row_is_left_and_refused():
         gm.wale(a[i], b[i // 2])
     g = gm.graph()
     fix = repair_dead_ends(g, _join, lambda u: f"at node {u}")
+    assert fix.merged == 1 and fix.dropped == [a[8]] and fix.left == []
+    assert g.row_out[a[7]] == a[0] and g.row_in[a[8]] == NONE  # its neighbours join
+    keep = np.ones(g.n, dtype=bool)
+    keep[fix.dropped] = False
+    h = _compact(g, keep)
+    assert check_knitgraph(h).ok
+
+
+def test_a_saturated_tip_closes_one_row_lower():
+    # C (14) -> A (7, every node a decrease) -> B (3, the tip's last row, every node a
+    # decrease too): A6 has no room above and its parents none in A; B goes, A closes the tip
+    gm = GraphMaker()
+    c = gm.row(14, 0.0, closed=True)
+    a = gm.row(7, 1.0, closed=True)
+    b = gm.row(3, 2.0, closed=True, width=7)
+    for i in range(14):
+        gm.wale(c[i], a[i // 2])
+    for i in range(6):
+        gm.wale(a[i], b[i // 2])
+    g = gm.graph()
+    assert check_knitgraph(g).dead_ends == [a[6]]
+    fix = repair_dead_ends(g, _join, lambda u: f"at node {u}")
+    assert fix.tips == 1 and sorted(fix.dropped) == sorted(b) and fix.left == []
+    assert "closes the tip" in fix.lines[0]
+    keep = np.ones(g.n, dtype=bool)
+    keep[fix.dropped] = False
+    h = _compact(g, keep)
+    _order_slots(h)
+    rep = check_knitgraph(h)
+    assert rep.ok and sorted(len(r) for r in h.rows()) == [7, 14], rep.lines()
+
+
+def test_a_dead_end_no_repair_reaches_is_left_and_refused(monkeypatch):
+    import planner.trace.reroute as reroute
+
+    monkeypatch.setattr(reroute, "LOWER_ROWS", 0)  # a stand-in: no room below either
+    # every node of B a decrease and B not a top row: no shift, no tip to close
+    g, _, a, _ = _saturated_with_row_above()
+    fix = repair_dead_ends(g, _join, lambda u: f"at node {u}")
     assert fix.left == [a[8]] and fix.dropped == []
     assert "knit check refuses the graph" in fix.lines[0]
     assert check_knitgraph(g).dead_ends == [a[8]]
+
+
+def _saturated_with_row_above():
+    gm = GraphMaker()
+    c = gm.row(9, 0.0, closed=True)
+    a = gm.row(9, 1.0, closed=True)
+    b = gm.row(4, 2.0, closed=True, width=9)
+    d = gm.row(4, 3.0, closed=True, width=9)
+    for u, v in zip(c, a, strict=True):
+        gm.wale(u, v)
+    for i in range(8):
+        gm.wale(a[i], b[i // 2])
+    gm.connect(b, d)
+    return gm.graph(), c, a, b
 
 
 def _no_crossing(g: KnitGraph, a: list[int]) -> None:
@@ -228,6 +282,7 @@ def test_plan_refuses_dead_ends_the_repair_cannot_mend(tmp_path, monkeypatch, ca
 
     monkeypatch.setattr(reroute, "SHIFT_REACH", 0)
     monkeypatch.setattr(reroute, "LOWER_ROWS", 0)
+    monkeypatch.setattr(reroute, "_tip_rows", lambda g, u: [])
     out = tmp_path / "cap"
     code = main(["plan", str(MESHES / "hemisphere-bff.obj"), "--start", "0", "--end-tips",
                  "--course-height", "0.03", "--wale-width", "0.03", "--strategy", "s2",

@@ -20,7 +20,13 @@ or near a cap's tip). Left so, u's loop is a dropped stitch. Two repairs, tried 
    row's next row (``tracer._join``, then a shift) or lowered in turn, at most
    ``LOWER_ROWS`` rows down. A parent that was an increase just loses that child.
 
-A dead end neither repair can mend stays (the knit check refuses the graph, naming it) and
+Before them, a dead end with no wale parent either (a stitch cast on in a short row and
+never knit through) is simply taken out of its row: it holds nothing. After them, where the
+rows above u's row are a tube's last rows, fed by u's row alone and too small to take it (a
+cap's tip narrowing faster than two stitches into one), those rows are dropped and u's row
+closes the tip (the scheduler's closing bind-off), one row lower.
+
+A dead end no repair can mend stays (the knit check refuses the graph, naming it) and
 its warning says so. Every repair is reported in one line (what moved, where).
 (An earlier attempt lowered every stuck decrease without trying the shift first; the
 lowering cascaded at a hat's tip and, dropping nodes, lengthened course edges.)
@@ -46,6 +52,8 @@ class RerouteReport:
 
     shifted: int = 0
     lowered: int = 0
+    merged: int = 0  # stitches with neither parent nor child taken out of their row
+    tips: int = 0  # tips closed one row lower
     left: list[int] = field(default_factory=list)  # dead ends no repair could mend
     dropped: list[int] = field(default_factory=list)  # nodes taken out of their row
     increases: int = 0  # change in the number of increases (lowering cancels some)
@@ -62,7 +70,14 @@ def repair_dead_ends(g: KnitGraph, join: Join, where: Callable[[int], str]) -> R
     node u for the report (its face)."""
     rep = RerouteReport()
     for u in dead_ends(g).tolist():
-        if _children(g, u):  # mended by an earlier repair (a lowering re-joins parents)
+        if u not in set(dead_ends(g).tolist()):  # mended by an earlier repair (a lowering
+            continue  # re-joins parents, a closed tip makes its row the top)
+        if not _parents(g, u):  # cast on and never knit through: it holds nothing
+            _drop_from_row(g, u)
+            rep.dropped.append(u)
+            rep.merged += 1
+            rep.lines.append(f"dead end {where(u)}: a stitch with no wale parent or child, "
+                             "taken out of its row (its neighbours join)")
             continue
         steps = _shift(g, u)
         if steps is not None:
@@ -80,13 +95,56 @@ def repair_dead_ends(g: KnitGraph, join: Join, where: Callable[[int], str]) -> R
             rep.decreases += work.d_dec
             rep.lines.append(f"dead end {where(u)}: decrease moved down {work.depth} row(s) "
                              f"({len(work.dropped)} stitch(es) out of their rows)")
+            continue
+        _restore(g, snapshot)
+        top = _tip_rows(g, u)
+        if top:
+            for v in top:
+                rep.decreases -= len(_parents(g, v)) == 2
+                for p in _parents(g, v):
+                    _unlink(g, p, v)
+                g.row_in[v] = g.row_out[v] = NONE
+            rep.dropped += top
+            rep.tips += 1
+            rep.lines.append(f"dead end {where(u)}: the tip's last row ({len(top)} "
+                             "stitch(es)) cannot take the row below, which closes the tip "
+                             "instead (bound off one row lower)")
         else:
-            _restore(g, snapshot)
             rep.left.append(u)
             rep.lines.append(f"dead end {where(u)}: no free stitch above within "
                              f"{SHIFT_REACH} stitches or {LOWER_ROWS} rows down (a dropped "
                              "stitch; the knit check refuses the graph)")
     return rep
+
+
+def _tip_rows(g: KnitGraph, u: int) -> list[int]:
+    """The nodes of the rows above u's row when all of them are top rows (no children) fed
+    by u's row alone, so that u's row can close the tip instead; else []."""
+    row = _row_nodes(g, u)
+    mine = set(row)
+    above = {c for v in row for c in _children(g, v)}
+    top = sorted({w for c in above for w in _row_nodes(g, c)})
+    if not top or any(_children(g, w) for w in top):
+        return []
+    if any(p not in mine for w in top for p in _parents(g, w)):
+        return []
+    return top
+
+
+def _row_nodes(g: KnitGraph, v: int) -> list[int]:
+    """Every node of v's row (both ways from v; once round a closed row)."""
+    out = [v]
+    a = int(g.row_out[v])
+    while a not in (NONE, v):
+        out.append(a)
+        a = int(g.row_out[a])
+    if a == v:
+        return out
+    a = int(g.row_in[v])
+    while a != NONE:
+        out.append(a)
+        a = int(g.row_in[a])
+    return out
 
 
 def shift_plan(g: KnitGraph, u: int, direction: int) -> list[tuple[int, int, int]] | None:
