@@ -303,7 +303,8 @@ def _auto_pair(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray, cset: Any,
         "level_sets": [{"label": c.label, "vertices": list(getattr(c.path, "vertices", ()))}
                        for c in added if isinstance(c, LevelSet)],
         "face_indices": len([c for c in added if not isinstance(c, LevelSet)]),
-        "helix_joins": [list(j) for j in r.helix_joins]}
+        "helix_joins": [list(j) for j in r.helix_joins],
+        "source_helices": r.source_helices}
     return systems, solved, (r.trace, r.check)
 
 
@@ -449,7 +450,13 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
         if chk.degenerate:
             raise NotKnittableError(f"the knit graph cannot be knitted: {chk.degenerate}; "
                                     + _degenerate_hint(tr, params, mesh))
-        if params.auto_pair:
+        source_left = report.extra.get("auto_pair", {}).get("source_helices", 0)
+        if params.auto_pair and source_left:
+            hint = (f"the S2 solve that supplies the pairs ended with {source_left} helix(es) "
+                    "itself, so no pairing of its faces holds: end elsewhere (--end-vertex V, "
+                    "or --end loops), change --course-height/--wale-width, or use --pair-source "
+                    "knoppel")
+        elif params.auto_pair:
             hint = ("S1 with the auto-paired faces and the joins of each helical stripe's ends "
                     "still has helices: use --strategy s2 (it moves singular faces), another "
                     "--course-height/--wale-width, or --pair-source "

@@ -57,6 +57,7 @@ class AutoPairResult:
     source: str
     seconds: float
     helix_joins: list[tuple[int, int]] = field(default_factory=list)  # (birth, death) faces
+    source_helices: int = 0  # helices the S2 solve that supplied the faces left (s2 source)
 
 
 HELIX_ROUNDS = 4  # S1 re-solves that join the two ends of each helical stripe left
@@ -128,10 +129,12 @@ def auto_pair_s1(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         raise S2Error(f"unknown source {source!r} of singular triangles (use s2 or knoppel)")
     t0 = _time.perf_counter()
     cset = constraints or ConstraintSet()
+    source_helices = 0
     if source == "s2":
         s2 = plan_s2(mesh, omega_c, omega_w, cset, period_c, period_w, time=time,
                      progress=progress)
         kc, kw = s2.k_c, s2.k_w
+        source_helices = s2.helices_after
     else:
         _, kc = stripe_form(mesh, omega_c, phase_course(mesh, omega_c, period_c,
                                                         cset.root_loop), period_c)
@@ -172,7 +175,7 @@ def auto_pair_s1(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
                 entries.append(LevelSet(VertexPath(path), 0.0, "course",
                                         f"autopair helix join {len(joins)} (faces {a}, {b})"))
     return AutoPairResult(pairs, dist, cs, sol, tr, rep, source, _time.perf_counter() - t0,
-                          joins)
+                          joins, source_helices)
 
 
 def _s2_values(mesh: Mesh, cset: ConstraintSet, entries: list, sigma: np.ndarray,
