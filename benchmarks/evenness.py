@@ -13,8 +13,9 @@ not included). Targets: 0 dead ends, both shares ≥ 90 %.
 ``--base DIR`` (a checkout of earlier code, e.g. ``git worktree add /tmp/base main``) runs
 every model with that code too, in the same run, the two alternating run by run, and prints
 both side by side with the ratio of the plan seconds (current / base). ``--mesh FILE`` (any
-number, optionally ``FILE:START`` with START the start loop) measures other meshes, e.g. the
-parametric garments written to OBJ, ending at their tips.
+number, optionally ``FILE:START`` with START the start loop) measures other meshes, ending at
+their tips. Where the tree has ``planner.garments``, every garment is measured too
+(``garment-NAME``: its own mesh, start, ends and periods, ``--factor`` × its course height).
 
 Models: the shared meshes of ``benchmarks.knitgraph`` (``../shared``) where present and the
 bundled ones (``tests/data/meshes``: cactus, BFF hemisphere, the Table 1 primitives).
@@ -48,6 +49,11 @@ def _models(extra: list[str]) -> list[tuple[str, Path, str]]:
     for spec in extra:
         file, _, start = spec.partition(":")
         out.append((Path(file).stem, Path(file), f"vertex:{start or 0}"))
+    try:  # the parametric garments, where this tree has them
+        from planner.garments import GARMENTS
+    except ImportError:
+        GARMENTS = {}
+    out += [(f"garment-{name}", Path(name), f"garment:{name}") for name in GARMENTS]
     return out
 
 
@@ -66,14 +72,23 @@ def measure(mesh_path: str, how: str, factor: float, strategy: str, repeat: int)
     from planner.timefunction import harmonic_time
     from planner.trace.relax import relax_rows
 
-    mesh = load_mesh(mesh_path)
-    if how.startswith("vertex:"):
+    period = None
+    if how.startswith("garment:"):  # its own mesh, ends and periods (``planner.garments``)
+        from planner.garments import make_garment
+
+        gm = make_garment(how.split(":", 1)[1])
+        mesh, start, end = gm.mesh, list(gm.start), list(gm.end)
+        vtx = list(gm.end_vertices) or None
+        period = factor * float(gm.values["course_height"])
+    elif how.startswith("vertex:"):
+        mesh = load_mesh(mesh_path)
         start = [int(how.split(":")[1])]
         end, vtx = [], protrusion_tips(mesh, start)
     else:
+        mesh = load_mesh(mesh_path)
         start, end, vtx = _ends(mesh, how)
     lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
-    P = factor * float(np.median(lengths))
+    P = factor * float(np.median(lengths)) if period is None else period
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
