@@ -251,7 +251,9 @@ def _auto_pair(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray, cset: Any,
                   for (a, b), d in zip(r.pairs, r.reeb_distance, strict=True)],
         "level_sets": [{"label": c.label, "vertices": list(getattr(c.path, "vertices", ()))}
                        for c in added if isinstance(c, LevelSet)],
-        "face_indices": len([c for c in added if not isinstance(c, LevelSet)])}
+        "face_indices": len([c for c in added if not isinstance(c, LevelSet)]),
+        "helix_joins": [list(j) for j in r.helix_joins],
+        "source_helices": r.source_helices}
     return systems, solved, (r.trace, r.check)
 
 
@@ -330,6 +332,23 @@ def _export(result: PlanResult, params: PlanParams) -> None:
                             "stripes.png for the seam")
 
 
+def _degenerate_hint(tr: Any, params: PlanParams, mesh: Mesh) -> str:
+    """What to change when the traced graph is empty or a single course (one line)."""
+    ends = params.end_tips or params.end_vertex is not None or bool(params.end_vertices)
+    for form, lines in (("wale", tr.wale_polylines), ("course", tr.course_polylines)):
+        if lines == 0:
+            why = f"the {form} form has no level curve on the mesh"
+            if params.strategy == "s1" and ends and not params.auto_pair:
+                return (f"{why}: S1 places no singular face itself, and a mesh ending at a "
+                        "vertex needs one at each tip (the wales meet there); use --auto-pair "
+                        "or --strategy s2, or give the tips' face indices in --constraints")
+            return f"{why}: give --constraints with its singular faces, or use --strategy s2"
+    size = float(np.ptp(mesh.vertices, axis=0).max()) if mesh.n_vertices else 0.0
+    return (f"the periods (--course-height {params.course_height:g}, --wale-width "
+            f"{params.wale_width:g} mm) are too coarse for a mesh {size:.3g} mm across: "
+            "choose smaller ones")
+
+
 def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: Progress,
                  traced: tuple[Any, Any] | None) -> None:
     """Trace (unless S2 already did) → check → schedule → ``program.k``."""
@@ -377,12 +396,29 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
         report.extra["check"] = chk.to_dict()
     if not chk.ok:
         report.skipped["schedule"] = "the knit graph is not knittable"
-        if params.strategy == "s2":
+        if chk.degenerate:
+            raise NotKnittableError(f"the knit graph cannot be knitted: {chk.degenerate}; "
+                                    + _degenerate_hint(tr, params, mesh))
+        source_left = report.extra.get("auto_pair", {}).get("source_helices", 0)
+        if params.auto_pair and source_left:
+            hint = (f"the S2 solve that supplies the pairs ended with {source_left} helix(es) "
+                    "itself, so no pairing of its faces holds: end elsewhere (--end-vertex V, "
+                    "or --end loops), change --course-height/--wale-width, or use --pair-source "
+                    "knoppel")
+        elif params.auto_pair:
+            hint = ("S1 with the auto-paired faces and the joins of each helical stripe's ends "
+                    "still has helices: use --strategy s2 (it moves singular faces), another "
+                    "--course-height/--wale-width, or --pair-source "
+                    + ("knoppel" if params.pair_source == "s2" else "s2"))
+        elif params.strategy == "s2":
             hint = ("S2 stopped with helices left: try a coarser --course-height/--wale-width, "
                     "another --end loop or vertex, or add helix-elimination constraints")
         else:
             hint = ("helices need level-set or helix-elimination constraints, --auto-pair, or "
                     "--strategy s2")
+        if chk.dead_ends and not chk.helices:
+            hint = ("the tracer could not move these decreases to a free stitch: try another "
+                    "--course-height/--wale-width")
         raise NotKnittableError("the knit graph is not knittable: " + "; ".join(chk.lines(limit=5))
                         + f" (see report.json; {hint})")
     from planner.knitout import write_knitout
