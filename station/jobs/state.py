@@ -7,11 +7,15 @@
                  v           |            v            v         v
               failed / cancelled / interrupted  (from any stage)
     failed | cancelled | interrupted -> queued (plan again) or planned (artefacts kept)
+    planned -> exported -> done   (a ``drive://`` port: the program went to a USB stick and
+                                   the operator confirms the knitting with ``queue knitted``)
 
 ``planning``, ``transferring``, ``ready`` and ``knitting`` are *held by a worker*: a job found in
 one of them when a worker starts was caught mid-stage by a crash and becomes ``interrupted``.
 ``queued`` and ``planned`` are *runnable*: a worker may take them. ``done``, ``failed`` and
 ``cancelled`` are terminal until the operator retries (``done`` never is: knit again = copies).
+``exported`` waits for the operator: knitted (``done``), exported again (``retry`` ->
+``planned``) or cancelled; no worker holds it, so a crash leaves it as it is.
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ class JobState(StrEnum):
     TRANSFERRING = "transferring"
     READY = "ready"
     KNITTING = "knitting"
+    EXPORTED = "exported"  # written to a USB stick; knitted when the operator says so
     DONE = "done"
     FAILED = "failed"
     CANCELLED = "cancelled"
@@ -45,11 +50,12 @@ TRANSITIONS: dict[JobState, frozenset[JobState]] = {
     S.QUEUED: frozenset({S.PLANNING, S.CANCELLED}),
     # a worker stopped cleanly mid-plan gives the job back (planning -> queued)
     S.PLANNING: frozenset({S.PLANNED, S.QUEUED} | _STOPS),
-    S.PLANNED: frozenset({S.TRANSFERRING, S.CANCELLED, S.QUEUED}),
+    S.PLANNED: frozenset({S.TRANSFERRING, S.EXPORTED, S.CANCELLED, S.QUEUED}),
     S.TRANSFERRING: frozenset({S.READY, S.PLANNED} | _STOPS),
     S.READY: frozenset({S.KNITTING, S.PLANNED} | _STOPS),
     # knitting -> planned starts the next copy of a job with copies > 1
     S.KNITTING: frozenset({S.DONE, S.PLANNED} | _STOPS),
+    S.EXPORTED: frozenset({S.DONE, S.PLANNED, S.QUEUED, S.CANCELLED}),
     S.DONE: frozenset(),
     S.FAILED: frozenset({S.QUEUED, S.PLANNED}),
     S.CANCELLED: frozenset({S.QUEUED, S.PLANNED}),
@@ -59,7 +65,7 @@ TRANSITIONS: dict[JobState, frozenset[JobState]] = {
 HELD_BY_WORKER = frozenset({S.PLANNING, S.TRANSFERRING, S.READY, S.KNITTING})
 RUNNABLE = frozenset({S.QUEUED, S.PLANNED})
 TERMINAL = frozenset({S.DONE, S.FAILED, S.CANCELLED})
-RETRYABLE = frozenset({S.FAILED, S.CANCELLED, S.INTERRUPTED})
+RETRYABLE = frozenset({S.FAILED, S.CANCELLED, S.INTERRUPTED, S.EXPORTED})  # exported: again
 CANCELLABLE = frozenset(s for s, nxt in TRANSITIONS.items() if S.CANCELLED in nxt)
 
 
