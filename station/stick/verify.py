@@ -1,0 +1,47 @@
+"""The check a program passes before it goes on a stick: the same as before a send.
+
+The stick has no machine at the other end to refuse a bad file, so the station does what the
+machine would: decode the ``.dat`` with the project's codec, check the carriers and option
+ranges against the profile (``simulators.validate.check_options``, the machine's own check),
+and run the program on the virtual bed (``planner.schedule.fidelity.check_program``), which
+finds machine-rule breaks (racking, stacking, loops dropped or held) and names the line.
+(When ``drivers/shima/verify.py`` lands, this helper should call it instead.)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from planner.errors import InputError, KnitStationError
+from planner.profile import MachineProfile
+
+
+class ProgramCheckError(InputError):
+    """The program would not knit: the stick is left as it was (exit 3)."""
+
+
+@dataclass(frozen=True)
+class ProgramFacts:
+    courses: int
+    passes: int
+    yarns: tuple[str, ...]  # carriers the program knits with
+
+
+def verify_dat(data: bytes, profile: MachineProfile, *, source: str) -> ProgramFacts:
+    """Decode and check ``data``; its figures, or ``ProgramCheckError`` naming what and where."""
+    from drivers.shima import decode_dat
+    from planner.schedule.fidelity import check_program
+    from simulators.passes import course_count, split_passes
+    from simulators.validate import check_options
+
+    try:
+        program = decode_dat(data, profile)
+        check_options(source, program, profile)
+        check_program(program, profile, source=source)
+    except KnitStationError as exc:
+        raise ProgramCheckError(f"{source}: not written to the stick, the program would not "
+                                f"knit: {exc}") from None
+    passes = split_passes(program)
+    yarns = sorted({c for ins in program.instructions for c in ins.carriers},
+                   key=lambda c: (len(c), c))
+    return ProgramFacts(courses=course_count(passes), passes=len(passes), yarns=tuple(yarns))
