@@ -50,7 +50,8 @@ TRANSITIONS: dict[JobState, frozenset[JobState]] = {
     S.QUEUED: frozenset({S.PLANNING, S.CANCELLED}),
     # a worker stopped cleanly mid-plan gives the job back (planning -> queued)
     S.PLANNING: frozenset({S.PLANNED, S.QUEUED} | _STOPS),
-    S.PLANNED: frozenset({S.TRANSFERRING, S.EXPORTED, S.CANCELLED, S.QUEUED}),
+    # planned -> failed: a program that fails the check before it is exported to a stick
+    S.PLANNED: frozenset({S.TRANSFERRING, S.EXPORTED, S.FAILED, S.CANCELLED, S.QUEUED}),
     S.TRANSFERRING: frozenset({S.READY, S.PLANNED} | _STOPS),
     S.READY: frozenset({S.KNITTING, S.PLANNED} | _STOPS),
     # knitting -> planned starts the next copy of a job with copies > 1
