@@ -111,7 +111,12 @@ def start_bundled_simulator(profile: MachineProfile, *, speed: float | None,
 
 def open_machine(config: StationConfig, *, sim_store: Path | None = None,
                  sim_faults=None, retry: RetryPolicy | None = None) -> SessionLink:
-    """Connect to the configured machine (``sim``: start the bundled simulator)."""
+    """Connect to the configured machine (``sim``: start the bundled simulator; ``drive://DIR``
+    or ``folder://DIR``: a USB stick, ``station.stick.port.DrivePort``)."""
+    from station.stick.port import DrivePort, is_drive_port
+
+    if is_drive_port(config.machine_port):
+        return DrivePort(config.machine_port)  # type: ignore[return-value]
     profile = load_profile(config.profile_path)
     if config.is_simulated:
         connect, stop = start_bundled_simulator(profile, speed=config.sim_speed or None,

@@ -65,6 +65,7 @@ class WorkerOptions:
 @dataclass
 class WorkerSummary:
     done: list[int] = field(default_factory=list)
+    exported: list[int] = field(default_factory=list)  # written to a stick (drive:// port)
     failed: list[int] = field(default_factory=list)
     recovered: list[int] = field(default_factory=list)  # left interrupted at start-up
     reconciled: list[int] = field(default_factory=list)  # settled by the machine's report
@@ -204,6 +205,8 @@ class Worker:
     def _count(summary: WorkerSummary, job: Job, end: JobState) -> None:
         if end is S.DONE:
             summary.done.append(job.id)
+        elif end is S.EXPORTED:
+            summary.exported.append(job.id)
         elif end is S.FAILED:
             summary.failed.append(job.id)
 
@@ -375,6 +378,10 @@ class Worker:
         link = self._machine()
         if link is None or not self._wait_idle(link, job):
             return job.state
+        if getattr(link, "exports", False):  # a USB stick: station.stick.port.DrivePort
+            from station.stick.worker_export import export_planned
+
+            return export_planned(self.queue, link, job, self._set_status)
         job = self.queue.transition(job.id, S.TRANSFERRING, "transferring to the machine",
                                     expect=S.PLANNED)
         dat_path = self.queue.folder(job) / job.artefacts["dat"]

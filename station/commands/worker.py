@@ -75,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
     if progress is not None:
         progress.flush()
     print(f"worker stopped ({summary.stopped}): {len(summary.done)} done, "
-          f"{len(summary.failed)} failed, {len(summary.recovered)} interrupted at start-up"
+          + (f"{len(summary.exported)} exported to the stick, " if summary.exported else "")
+          + f"{len(summary.failed)} failed, {len(summary.recovered)} interrupted at start-up"
           + (f"; queue paused: {summary.paused}" if summary.paused else ""))
     return exit_code(summary)
