@@ -3,7 +3,8 @@
 Actions: ``add MESH`` (copies the mesh into a new job folder; ``add --garment NAME [--set
 KEY=VALUE …]`` queues a bundled garment with its own plan arguments), ``list`` (``--json`` for
 scripts), ``show JOB`` (state history), ``cancel JOB``, ``retry JOB [--from-course N]
-[--replan]``, ``move JOB --by N``, ``priority JOB N``, ``copies JOB N``, ``pause``, ``resume``.
+[--replan]`` (an exported job: export it again), ``knitted JOB [--note TEXT]`` (an exported
+job was knitted from the stick: done), ``move JOB --by N``, ``priority JOB N``, ``copies JOB N``, ``pause``, ``resume``.
 Exit codes: 0 done, 3 bad input (no such job, an action the job's state does not allow, a bad
 name or mesh path), 1 anything unexpected. A running worker notices every change.
 """
@@ -136,6 +137,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--from-course", type=int, metavar="N",
                    help="restart knitting at course N (keeps the planned .dat)")
     p.add_argument("--replan", action="store_true", help="plan the job again from its mesh")
+    p = sub.add_parser("knitted", help="confirm that a job exported to a stick was knitted")
+    p.add_argument("job", type=int, metavar="JOB")
+    p.add_argument("--note", default="", metavar="TEXT", help="kept in the job's history")
     p = sub.add_parser("move", help="move a job up (negative) or down in the queue")
     p.add_argument("job", type=int, metavar="JOB")
     p.add_argument("--by", type=int, required=True, metavar="N")
@@ -195,6 +199,10 @@ def run(args: argparse.Namespace) -> int:
             print(_line(q.cancel(args.job)))
         elif a == "retry":
             print(_line(q.retry(args.job, from_course=args.from_course, replan=args.replan)))
+        elif a == "knitted":
+            from station.stick.jobs import mark_knitted
+
+            print(_line(mark_knitted(q, args.job, args.note)))
         elif a == "move":
             print(_line(q.move(args.job, args.by)))
         elif a == "priority":
