@@ -3,8 +3,9 @@
 The stick has no machine at the other end to refuse a bad file, so the station does what the
 machine would: decode the ``.dat`` with the project's codec, check the carriers and option
 ranges against the profile (``simulators.validate.check_options``, the machine's own check),
-and run the program on the virtual bed (``planner.schedule.fidelity.check_program``), which
-finds machine-rule breaks (racking, stacking, loops dropped or held) and names the line.
+and run the program on the virtual bed (``planner.knitout.bed.VirtualBed``, what
+``planner.schedule.fidelity.check_program`` runs, without importing the scheduler), which finds
+machine-rule breaks (racking, stacking, loops dropped or held) and names the line.
 (When ``drivers/shima/verify.py`` lands, this helper should call it instead.)
 """
 
@@ -30,14 +31,14 @@ class ProgramFacts:
 def verify_dat(data: bytes, profile: MachineProfile, *, source: str) -> ProgramFacts:
     """Decode and check ``data``; its figures, or ``ProgramCheckError`` naming what and where."""
     from drivers.shima import decode_dat
-    from planner.schedule.fidelity import check_program
+    from planner.knitout.bed import VirtualBed
     from simulators.passes import course_count, split_passes
     from simulators.validate import check_options
 
     try:
         program = decode_dat(data, profile)
         check_options(source, program, profile)
-        check_program(program, profile, source=source)
+        VirtualBed(profile, source=source).run(program)
     except KnitStationError as exc:
         raise ProgramCheckError(f"{source}: not written to the stick, the program would not "
                                 f"knit: {exc}") from None
