@@ -1,5 +1,7 @@
 """Machine console: simulation banner, link state and health, current job with course
-progress and ETA; start/stop the embedded worker and pause/resume the queue."""
+progress and ETA; start/stop the embedded worker and pause/resume the queue. A stick port
+(``drive://DIR``) gets the stick panel: mounted or not, free space, files of ours, read from the
+stick itself once a second (no worker needed)."""
 
 from __future__ import annotations
 
@@ -11,9 +13,11 @@ from textual.screen import Screen
 from textual.widgets import Button, Footer, Header
 
 from station.tui.snapshot import Snapshot
+from station.tui.stick_actions import configured_stick_status
 from station.tui.widgets.job_progress import JobProgress
 from station.tui.widgets.link_health import LinkHealth
 from station.tui.widgets.machine_panel import MachinePanel, SimulationBanner
+from station.tui.widgets.stick_panel import StickPanel
 
 
 class MachineScreen(Screen):
@@ -29,6 +33,7 @@ class MachineScreen(Screen):
         with Horizontal(id="machine-row"):
             yield MachinePanel(id="machine-panel")
             yield LinkHealth(id="link-health")
+        yield StickPanel(id="stick-panel")
         yield JobProgress(id="job-progress")
         with Horizontal(classes="buttons"):
             yield Button("Start worker", id="start-worker", variant="success")
@@ -38,6 +43,11 @@ class MachineScreen(Screen):
 
     def on_mount(self) -> None:
         self.watch(self.app, "snapshot", self.show, init=True)
+        self.show_stick()
+        self.set_interval(1.0, self.show_stick)
+
+    def show_stick(self) -> None:
+        self.query_one(StickPanel).show(configured_stick_status(self.app.config))
 
     def show(self, snap: Snapshot) -> None:
         app = self.app

@@ -2,7 +2,9 @@
 
 Which actions are offered follows the selected job's state (``check_action``): cancel only for
 a cancellable job, retry only for a failed / cancelled / interrupted one, moving only for a job
-still to run. Cancel asks first.
+still to run, export to stick for a job with a program, mark knitted for an exported one.
+Cancel and mark knitted ask first. The line under the table shows where and when the selected
+job was last exported.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from textual.screen import Screen
 from textual.widgets import Button, DataTable, Footer, Header, Label
 
 from planner.errors import KnitStationError
-from station.jobs import TERMINAL, Job
+from station.jobs import TERMINAL, Job, JobState
 from station.jobs.state import CANCELLABLE, RETRYABLE
 from station.tui.screens.dialogs import (
     AddJobDialog,
@@ -25,18 +27,30 @@ from station.tui.screens.dialogs import (
     FilePickerDialog,
     RetryDialog,
 )
+from station.tui.screens.export_dialog import ExportDialog
 from station.tui.snapshot import Snapshot
+from station.tui.stick_actions import (
+    DEFAULT_FOLDER,
+    can_export,
+    export_detail,
+    export_in_thread,
+    stick_folder,
+)
 
 COLUMNS = ("id", "name", "state", "prio", "copies", "course", "reason")
 
 
 class QueueScreen(Screen):
+    # eight actions: buttons as wide as their labels, so all fit in 110 columns
+    DEFAULT_CSS = "QueueScreen Horizontal.buttons Button { min-width: 7; width: auto; }"
     BINDINGS = [
         Binding("a", "add", "Add"),
         Binding("u", "move(-1)", "Up"),
         Binding("d", "move(1)", "Down"),
         Binding("c", "cancel_job", "Cancel"),
         Binding("r", "retry", "Retry"),
+        Binding("x", "export_job", "Export to stick"),
+        Binding("k", "mark_knitted", "Mark knitted"),
         Binding("p", "app.toggle_pause", "Pause/Resume"),
     ]
 
@@ -44,12 +58,15 @@ class QueueScreen(Screen):
         yield Header()
         yield Label("", id="queue-state")
         yield DataTable(id="jobs", cursor_type="row", zebra_stripes=True)
+        yield Label("", id="job-detail")
         with Horizontal(classes="buttons"):
             yield Button("Add", id="add", variant="primary")
             yield Button("Up", id="up")
             yield Button("Down", id="down")
             yield Button("Cancel job", id="cancel", variant="error")
             yield Button("Retry", id="retry")
+            yield Button("Export to stick", id="export")
+            yield Button("Mark knitted", id="knitted")
             yield Button("Pause queue", id="pause")
         yield Footer()
 
@@ -88,8 +105,11 @@ class QueueScreen(Screen):
 
     def _enable(self) -> None:
         for action, button in (("move", "#up"), ("move", "#down"), ("cancel_job", "#cancel"),
-                               ("retry", "#retry")):
+                               ("retry", "#retry"), ("export_job", "#export"),
+                               ("mark_knitted", "#knitted")):
             self.query_one(button, Button).disabled = not self.check_action(action, ())
+        self.query_one("#job-detail", Label).update(export_detail(self.app.queue,
+                                                                  self.selected()))
         self.refresh_bindings()
 
     @on(DataTable.RowHighlighted)
@@ -104,6 +124,10 @@ class QueueScreen(Screen):
             return job is not None and job.state in RETRYABLE
         if action == "move":
             return job is not None and job.state not in TERMINAL
+        if action == "export_job":
+            return can_export(job)
+        if action == "mark_knitted":
+            return job is not None and job.state is JobState.EXPORTED
         return True
 
     # -- actions ------------------------------------------------------------------------------
@@ -159,12 +183,54 @@ class QueueScreen(Screen):
         job = self.selected()
         if job is None or job.state not in RETRYABLE:
             return
+        if job.state is JobState.EXPORTED:  # export it again: no course to ask for
+            self._do(self.app.queue.retry, job.id)
+            return
 
         def answered(course: int | None) -> None:
             if course is not None:
                 self._do(self.app.queue.retry, job.id, from_course=course or None)
 
         self.app.push_screen(RetryDialog(job), answered)
+
+    @on(Button.Pressed, "#export")
+    def action_export_job(self) -> None:
+        job = self.selected()
+        if not can_export(job):
+            return
+        folder, require_mount = stick_folder(self.app.config) or (DEFAULT_FOLDER, True)
+
+        def answered(chosen: Path | None) -> None:
+            if chosen is not None:
+                self.run_worker(lambda: export_in_thread(self.app.config.data_root, job.id,
+                                                         chosen, require_mount),
+                                thread=True, group="stick-export", exit_on_error=False)
+
+        self.app.push_screen(ExportDialog(job, folder, require_mount=require_mount), answered)
+
+    def on_worker_state_changed(self, event) -> None:
+        worker = event.worker
+        if worker.group != "stick-export" or not worker.is_finished:
+            return
+        if worker.error is not None:
+            self.notify(str(worker.error), title="Export to stick", severity="error", timeout=10)
+        else:
+            self.notify(worker.result, title="Export to stick")
+        self.app.refresh_snapshot()
+
+    @on(Button.Pressed, "#knitted")
+    def action_mark_knitted(self) -> None:
+        job = self.selected()
+        if job is None or job.state is not JobState.EXPORTED:
+            return
+        from station.stick.jobs import mark_knitted
+
+        def answered(yes: bool | None) -> None:
+            if yes:
+                self._do(mark_knitted, self.app.queue, job.id, "marked in the UI")
+
+        self.app.push_screen(ConfirmDialog(f"Job {job.id} {job.name} was knitted from the stick?",
+                                           yes="Mark knitted"), answered)
 
     @on(Button.Pressed, "#pause")
     def _pause(self) -> None:
