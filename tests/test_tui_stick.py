@@ -78,11 +78,16 @@ async def test_no_stick_panel_for_a_machine_port(tmp_path):
         assert not app.screen.query_one(StickPanel).display
 
 
-async def test_export_to_stick_then_mark_knitted_from_the_queue_screen(tmp_path, mesh):
+def app_with_planned_job(tmp_path: Path, mesh: Path) -> tuple[Path, KnitStationApp, int]:
+    """An empty stick folder, an app whose machine is that stick, one planned job."""
     stick = tmp_path / "stick"
     stick.mkdir()
     app = stick_app(tmp_path, f"folder://{stick}")
-    job_id = planned(app.queue, mesh, "sock")
+    return stick, app, planned(app.queue, mesh, "sock")
+
+
+async def test_export_to_stick_then_mark_knitted_from_the_queue_screen(tmp_path, mesh):
+    stick, app, job_id = app_with_planned_job(tmp_path, mesh)
     async with app.run_test(size=SIZE) as pilot:
         await pilot.press("2")
         await pilot.pause()
@@ -109,10 +114,7 @@ async def test_export_to_stick_then_mark_knitted_from_the_queue_screen(tmp_path,
 
 
 async def test_export_dialog_refuses_a_missing_folder_and_writes_nothing(tmp_path, mesh):
-    stick = tmp_path / "stick"
-    stick.mkdir()
-    app = stick_app(tmp_path, f"folder://{stick}")
-    job_id = planned(app.queue, mesh, "sock")
+    stick, app, job_id = app_with_planned_job(tmp_path, mesh)
     async with app.run_test(size=SIZE) as pilot:
         await pilot.press("2", "x")
         await wait_for(pilot, lambda: isinstance(app.screen, ExportDialog))

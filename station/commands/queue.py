@@ -4,7 +4,8 @@ Actions: ``add MESH`` (copies the mesh into a new job folder; ``add --garment NA
 KEY=VALUE …]`` queues a bundled garment with its own plan arguments), ``list`` (``--json`` for
 scripts), ``show JOB`` (state history), ``cancel JOB``, ``retry JOB [--from-course N]
 [--replan]`` (an exported job: export it again), ``knitted JOB [--note TEXT]`` (an exported
-job was knitted from the stick: done), ``move JOB --by N``, ``priority JOB N``, ``copies JOB N``, ``pause``, ``resume``.
+job was knitted from the stick: done), ``move JOB --by N``, ``priority JOB N``, ``copies JOB
+N``, ``pause``, ``resume``.
 Exit codes: 0 done, 3 bad input (no such job, an action the job's state does not allow, a bad
 name or mesh path), 1 anything unexpected. A running worker notices every change.
 """
