@@ -133,7 +133,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("job", type=int, metavar="JOB")
     p = sub.add_parser("cancel", help="cancel a job (a running one stops at the next course)")
     p.add_argument("job", type=int, metavar="JOB")
-    p = sub.add_parser("retry", help="put a failed, cancelled or interrupted job back in line")
+    p = sub.add_parser("retry", help="put a failed, cancelled or interrupted job back in line "
+                                     "(an exported one: export it again)")
     p.add_argument("job", type=int, metavar="JOB")
     p.add_argument("--from-course", type=int, metavar="N",
                    help="restart knitting at course N (keeps the planned .dat)")

@@ -29,7 +29,8 @@ DESCRIPTION = __doc__.split("\n\n", 1)[1]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser)
     parser.add_argument("--port", metavar="URL",
-                        help="machine port (overrides machine.port; 'sim' = bundled simulator)")
+                        help="machine port (overrides machine.port; 'sim' = bundled simulator, "
+                             "drive:///media/usb = export to a USB stick)")
     parser.add_argument("--unattended", action="store_true",
                         help="resume the queue at start-up even after a crash")
     parser.add_argument("--once", action="store_true",
