@@ -18,7 +18,10 @@ from pathlib import Path
 
 from drivers.session.records import MachineStatus
 from planner.errors import InputError, MachineError
+from planner.progress import Progress
+from station.jobs import JobState
 from station.machine_link import LinkSnapshot
+from station.queue import JobQueue
 from station.stick.export import ExportRecord, Writer, write_to_drive
 from station.stick.status import StickStatus, stick_status
 
@@ -66,7 +69,8 @@ class DrivePort:
         return LinkSnapshot(state=st.state, port=self.port, simulated=False, model="USB stick",
                             counters=counters)
 
-    def export(self, queue, job_id: int, *, progress, expect) -> ExportRecord:
+    def export(self, queue: JobQueue, job_id: int, *, progress: Progress,
+               expect: JobState) -> ExportRecord:
         from station.stick.jobs import export_job
 
         try:

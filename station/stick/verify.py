@@ -1,8 +1,9 @@
 """The check a program passes before it goes on a stick: the same as before a send.
 
 The stick has no machine at the other end to refuse a bad file, so the station does what the
-machine would: decode the ``.dat`` with the project's codec, check the carriers and option
-ranges against the profile (``simulators.validate.check_options``, the machine's own check),
+machine would: check the ``.dat`` header against the bed (``simulators.validate.check_dat_header``),
+decode it with the project's codec, check the carriers and option ranges against the profile
+(``simulators.validate.check_options``, the machine's own check),
 and run the program on the virtual bed (``planner.knitout.bed.VirtualBed``, what
 ``planner.schedule.fidelity.check_program`` runs, without importing the scheduler), which finds
 machine-rule breaks (racking, stacking, loops dropped or held) and names the line.
@@ -33,9 +34,10 @@ def verify_dat(data: bytes, profile: MachineProfile, *, source: str) -> ProgramF
     from drivers.shima import decode_dat
     from planner.knitout.bed import VirtualBed
     from simulators.passes import course_count, split_passes
-    from simulators.validate import check_options
+    from simulators.validate import check_dat_header, check_options
 
     try:
+        check_dat_header(source, data, profile)
         program = decode_dat(data, profile)
         check_options(source, program, profile)
         VirtualBed(profile, source=source).run(program)
