@@ -125,3 +125,5 @@ def test_export_job_moves_a_planned_job_and_refuses_one_not_planned(tmp_path, me
     assert f"exported job 1 tube (exported) as {stick / 'TUBE.dat'}" in proc.stdout
     with JobQueue(tmp_path / "data") as q:
         assert q.get(1).state is S.EXPORTED and "TUBE.dat" in q.get(1).reason
+    again = cli("queue", "--config", cfg, "retry", "1")  # export it again: planned
+    assert again.returncode == 0 and " planned " in again.stdout, again.stderr

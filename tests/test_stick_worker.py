@@ -116,3 +116,16 @@ def test_a_stick_port_cannot_be_asked_what_a_machine_knits(tmp_path):
             call()
     with pytest.raises(Exception, match="absolute folder"):
         DrivePort("drive://media/usb")
+
+
+def test_a_drive_port_on_the_stations_own_disk_pauses_and_writes_nothing(q, mesh, tmp_path):
+    from station.stick.mount import mount_point
+
+    if mount_point(tmp_path) is not None:
+        pytest.skip(f"{tmp_path} is on a mounted drive here")
+    stick = tmp_path / "media-usb"
+    stick.mkdir()  # the mount point exists, but no stick is mounted on it
+    job = q.add(mesh, name="sock")
+    summary = run(q, DrivePort(f"drive://{stick}"))
+    assert "is not on a mounted drive" in summary.paused
+    assert q.get(job.id).state is S.PLANNED and listing(stick) == []

@@ -103,7 +103,7 @@ async def test_export_to_stick_then_mark_knitted_from_the_queue_screen(tmp_path,
         assert entry.name == "sock-1.dat" and entry.job == job_id
         dat = app.queue.folder(app.queue.get(job_id)) / "program.dat"
         assert (stick / "sock-1.dat").read_bytes() == dat.read_bytes()
-        detail = screen.query_one("#job-detail", Label)
+        detail = screen.query_one("#export-detail", Label)
         await wait_for(pilot, lambda: "exported as sock-1.dat" in str(detail.render()))
         assert f"to {stick} at 20" in str(detail.render())
         assert not screen.query_one("#knitted", Button).disabled
@@ -140,7 +140,7 @@ async def test_the_uis_own_worker_exports_to_the_stick(tmp_path, mesh):
         await pilot.press("2")
         table = app.screen.query_one(DataTable)
         await wait_for(pilot, lambda: table.row_count == 1)
-        assert "exported as glove-1.dat" in str(app.screen.query_one("#job-detail",
+        assert "exported as glove-1.dat" in str(app.screen.query_one("#export-detail",
                                                                       Label).render())
         await pilot.press("1", "s")  # stop the worker from the machine screen
         await wait_for(pilot, lambda: app.station_worker is None)

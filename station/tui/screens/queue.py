@@ -58,7 +58,7 @@ class QueueScreen(Screen):
         yield Header()
         yield Label("", id="queue-state")
         yield DataTable(id="jobs", cursor_type="row", zebra_stripes=True)
-        yield Label("", id="job-detail")
+        yield Label("", id="export-detail")
         with Horizontal(classes="buttons"):
             yield Button("Add", id="add", variant="primary")
             yield Button("Up", id="up")
@@ -108,7 +108,7 @@ class QueueScreen(Screen):
                                ("retry", "#retry"), ("export_job", "#export"),
                                ("mark_knitted", "#knitted")):
             self.query_one(button, Button).disabled = not self.check_action(action, ())
-        self.query_one("#job-detail", Label).update(export_detail(self.app.queue,
+        self.query_one("#export-detail", Label).update(export_detail(self.app.queue,
                                                                   self.selected()))
         self.refresh_bindings()
 
