@@ -34,11 +34,12 @@ def main() -> None:
     args = ap.parse_args()
     profile = MachineProfile()
     data = encode_dat(parse_knitout(tube_knitout(args.needles, args.courses)), profile)
-    checks, writes, totals = [], [], []
+    checks, check_cpu, writes, totals = [], [], [], []
     for _ in range(args.repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         facts = verify_dat(data, profile, source="tube")
         checks.append(time.perf_counter() - t0)
+        check_cpu.append(time.process_time() - c0)
         with tempfile.TemporaryDirectory(prefix="knit-stick-") as tmp:
             t0 = time.perf_counter()
             write_to_drive(data, Path(tmp), "tube.dat")
@@ -50,7 +51,8 @@ def main() -> None:
             totals.append(time.perf_counter() - t0)
     print(f"program: {args.needles} needles x {args.courses} courses, {len(data)} bytes .dat, "
           f"{facts.courses} machine courses")
-    print(f"check (decode, options, virtual bed)  median {statistics.median(checks):.3f} s")
+    print(f"check (decode, options, virtual bed)  median {statistics.median(checks):.3f} s "
+          f"({statistics.median(check_cpu):.3f} s CPU: steadier on a shared machine)")
     print(f"write (stick writer)                  median {statistics.median(writes):.3f} s")
     print(f"export (check + write + manifest)     median {statistics.median(totals):.3f} s")
 
