@@ -4,6 +4,7 @@ leave the stick as it was."""
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -14,6 +15,7 @@ import pytest
 from stick_fakes import listing, pulled_writer, quota_writer, read_only_writer
 
 from drivers.shima import encode_dat
+from drivers.transports.usb_drive import write_to_drive
 from planner.errors import InputError, MachineError
 from planner.knitout.reader import parse_knitout
 from planner.profile import MachineProfile
@@ -201,3 +203,22 @@ def test_a_broken_manifest_is_named_and_the_stick_left_alone(tmp_path):
 def test_status_of_a_missing_stick_says_so(tmp_path):
     st = stick_status(tmp_path / "gone", require_mount=False)
     assert not st.mounted and st.state == "no stick" and "does not exist" in st.problem
+
+
+def test_a_stick_pulled_during_the_write_is_named_as_gone(tmp_path):
+    stick = tmp_path / "stick"
+    stick.mkdir()
+
+    def vanish(path):
+        shutil.rmtree(stick)
+        raise FileNotFoundError(2, "No such file or directory", str(path))
+
+    with pytest.raises(StickMissingError, match="went away while tube.dat was written"):
+        export(stick, writer=functools.partial(write_to_drive, opener=vanish))
+    assert not stick.exists()
+
+
+def test_the_check_reports_its_progress(tmp_path):
+    seen = []
+    export(tmp_path, progress=lambda stage, fraction, message: seen.append(stage))
+    assert seen[0] == "verify" and "bed" in seen and seen[-1] == "usb-drive"

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from planner.errors import InputError, KnitStationError
 from planner.profile import MachineProfile
+from planner.progress import Progress, no_progress
 
 
 class ProgramCheckError(InputError):
@@ -29,7 +30,8 @@ class ProgramFacts:
     yarns: tuple[str, ...]  # carriers the program knits with
 
 
-def verify_dat(data: bytes, profile: MachineProfile, *, source: str) -> ProgramFacts:
+def verify_dat(data: bytes, profile: MachineProfile, *, source: str,
+               progress: Progress = no_progress) -> ProgramFacts:
     """Decode and check ``data``; its figures, or ``ProgramCheckError`` naming what and where."""
     from drivers.shima import decode_dat
     from planner.knitout.bed import VirtualBed
@@ -40,7 +42,7 @@ def verify_dat(data: bytes, profile: MachineProfile, *, source: str) -> ProgramF
         check_dat_header(source, data, profile)
         program = decode_dat(data, profile)
         check_options(source, program, profile)
-        VirtualBed(profile, source=source).run(program)
+        VirtualBed(profile, source=source).run(program, progress)
     except KnitStationError as exc:
         raise ProgramCheckError(f"{source}: not written to the stick, the program would not "
                                 f"knit: {exc}") from None
