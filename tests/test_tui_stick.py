@@ -144,3 +144,21 @@ async def test_the_uis_own_worker_exports_to_the_stick(tmp_path, mesh):
                                                                       Label).render())
         await pilot.press("1", "s")  # stop the worker from the machine screen
         await wait_for(pilot, lambda: app.station_worker is None)
+
+
+async def test_a_failed_export_is_shown_and_the_job_stays_planned(tmp_path, mesh):
+    stick, app, job_id = app_with_planned_job(tmp_path, mesh)
+    (stick / "sock-1.dat").write_bytes(b"someone else's program")
+    shown = []
+    async with app.run_test(size=SIZE) as pilot:
+        await pilot.press("2")
+        await pilot.pause()
+        app.screen.notify = lambda message, **kw: shown.append((message, kw))
+        await pilot.press("x")
+        await wait_for(pilot, lambda: isinstance(app.screen, ExportDialog))
+        await pilot.click("#export")
+        await wait_for(pilot, lambda: shown)
+    (message, kw), = shown
+    assert "another --name or pass --replace" in message and kw["severity"] == "error"
+    assert app.queue.get(job_id).state is S.PLANNED
+    assert (stick / "sock-1.dat").read_bytes() == b"someone else's program"
