@@ -5,15 +5,12 @@ whole file, its manifest entry, and no temporary of the dead writer."""
 from __future__ import annotations
 
 import os
-import signal
-import time
 
-from worker_proc import planned_job, start_worker
+from worker_proc import kill_9_when, planned_job, start_worker
 
 from station.jobs import JobState
 from station.queue import JobQueue
 from station.stick.manifest import MANIFEST, read_manifest
-from station.worker import data_root_lock_holder
 
 S = JobState
 
@@ -23,20 +20,11 @@ def test_kill_9_while_exporting_then_restart(tmp_path):
     root, stick = tmp_path / "data", tmp_path / "stick"
     stick.mkdir()
     port = f"folder://{stick}"
-    proc = start_worker(cfg, port)
-    try:
-        with JobQueue(root) as q:
-            deadline = time.monotonic() + 60
-            while (q.machine_status() or (0, {}))[1].get("stage") != "exporting":
-                assert proc.poll() is None, proc.stderr.read()
-                assert time.monotonic() < deadline, "the worker never started exporting"
-                time.sleep(0.005)
-    finally:
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(10)
-    deadline = time.monotonic() + 10
-    while data_root_lock_holder(root) is not None and time.monotonic() < deadline:
-        time.sleep(0.02)
+    with JobQueue(root) as watch:
+        def exporting(job) -> bool:
+            return (watch.machine_status() or (0, {}))[1].get("stage") == "exporting"
+
+        kill_9_when(start_worker(cfg, port), root, exporting)
     with JobQueue(root) as q:
         assert q.get(1).state is S.PLANNED  # nothing lost: not held, not half exported
         dat = (q.folder(q.get(1)) / "program.dat").read_bytes()

@@ -90,13 +90,20 @@ def export_program(data: bytes, folder: Path, name: str, *, profile: MachineProf
     entry = StickEntry(name=name, sha256=digest, size=len(data), courses=facts.courses,
                        yarns=facts.yarns, written=utc_stamp(clock()), job=job,
                        job_name=job_name, station=station)
-    manifest = manifest_bytes(with_entry(entries, entry, folder))
-    _check_room(folder, len(data) + len(manifest))
-    _remove_dead_temporaries(folder)
-    path = _write(writer, data, folder, name, progress)
-    if existing is not None and existing.name != name:  # a case-sensitive stick: one copy
-        existing.unlink(missing_ok=True)
-    _write(writer, manifest, folder, MANIFEST, no_progress)
+    try:
+        manifest = manifest_bytes(with_entry(entries, entry, folder))
+        _check_room(folder, len(data) + len(manifest))
+        _remove_dead_temporaries(folder)
+        path = _write(writer, data, folder, name, progress)
+        if existing is not None and existing.name != name:  # a case-sensitive stick: one copy
+            existing.unlink(missing_ok=True)
+        _write(writer, manifest, folder, MANIFEST, no_progress)
+    except OSError as exc:  # listing or tidying the stick, outside the writer's own care
+        if not folder.is_dir():
+            raise StickMissingError(f"{folder}: the stick went away ({exc.strerror}); "
+                                    "insert it again and export again") from None
+        raise DriveError(f"{folder}: the stick failed ({exc}); check it and export "
+                         "again") from exc
     return ExportRecord(path=path, entry=entry,
                         replaced=existing.name if existing is not None else "")
 
