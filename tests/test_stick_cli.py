@@ -127,3 +127,15 @@ def test_export_job_moves_a_planned_job_and_refuses_one_not_planned(tmp_path, me
         assert q.get(1).state is S.EXPORTED and "TUBE.dat" in q.get(1).reason
     again = cli("queue", "--config", cfg, "retry", "1")  # export it again: planned
     assert again.returncode == 0 and " planned " in again.stdout, again.stderr
+
+
+def test_worker_process_without_the_stick_pauses_with_the_reason(tmp_path):
+    cfg = planned_job(tmp_path, courses=10)
+    stick = tmp_path / "stick"  # not inserted
+    proc = cli("worker", "--config", cfg, "--port", f"folder://{stick}", "--once")
+    assert proc.returncode == 0, proc.stderr
+    assert "queue paused: job 1 tube: not exported:" in proc.stdout
+    assert "does not exist; insert the stick" in proc.stdout
+    with JobQueue(tmp_path / "data") as q:
+        assert q.get(1).state is S.PLANNED and q.paused
+    assert not stick.exists()
