@@ -29,7 +29,8 @@ DESCRIPTION = __doc__.split("\n\n", 1)[1]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser)
     parser.add_argument("--port", metavar="URL",
-                        help="machine port (overrides machine.port; 'sim' = bundled simulator)")
+                        help="machine port (overrides machine.port; 'sim' = bundled simulator, "
+                             "drive:///media/usb = export to a USB stick)")
     parser.add_argument("--unattended", action="store_true",
                         help="resume the queue at start-up even after a crash")
     parser.add_argument("--once", action="store_true",
@@ -75,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
     if progress is not None:
         progress.flush()
     print(f"worker stopped ({summary.stopped}): {len(summary.done)} done, "
-          f"{len(summary.failed)} failed, {len(summary.recovered)} interrupted at start-up"
+          + (f"{len(summary.exported)} exported to the stick, " if summary.exported else "")
+          + f"{len(summary.failed)} failed, {len(summary.recovered)} interrupted at start-up"
           + (f"; queue paused: {summary.paused}" if summary.paused else ""))
     return exit_code(summary)
