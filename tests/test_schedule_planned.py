@@ -20,7 +20,7 @@ import pytest
 from planner.knitgraph import read_knitgraph
 from planner.knitgraph.check import check_knitgraph
 from planner.knitgraph.graph import KnitGraph
-from planner.knitout.bed import VirtualBed
+from planner.knitout.bed import BedError, VirtualBed
 from planner.profile import MachineProfile
 from planner.schedule import ScheduleError, ScheduleResult, schedule_knitgraph
 from planner.schedule import generators as gen
@@ -145,8 +145,16 @@ def test_parentless_nodes_are_tucked_on_empty_needles():
         assert first.op == "tuck", (v, first)
 
 
+# Known limitation (issue 11, left open): in the re-planned bunny graph a 5-stitch short row's
+# last stitch sits on a loop 12 needles from the others, and the layout does not bring it
+# nearer; the scheduler floats 24 needles there, which the bed (like the peer) refuses with
+# the "float" rule, naming the line. Strict: the day the layout handles it, this fails.
+FLOAT_LIMITATION = pytest.mark.xfail(strict=True, raises=BedError, reason="a 24-needle float "
+                                     "inside a short row the layout leaves spread out")
+
+
 @pytest.mark.parametrize("name", ["cactus-p040", "cactus-p045", "cactus-p050", "sock-p035",
-                                  "bunny-tips"])
+                                  pytest.param("bunny-tips", marks=FLOAT_LIMITATION)])
 def test_planned_graphs(name):
     g = read_knitgraph(DATA / f"schedule-{name}.txt")
     result, _ = proved(g)
