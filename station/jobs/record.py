@@ -71,3 +71,8 @@ class Job:
     updated: float
     artefacts: dict[str, str] = field(default_factory=dict)
     stats: dict[str, float] = field(default_factory=dict)
+    station: str | None = None  # the station that has (or last had) the job
+    #: where it may run: "station" (a name) and/or "gauge", "needles", "carriers" (a machine
+    #: profile's; a station fits with the same gauge and at least the needles and carriers)
+    pins: dict[str, str | int] = field(default_factory=dict)
+    hashes: dict[str, str] = field(default_factory=dict)  # file name -> SHA-256 (hex)
