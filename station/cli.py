@@ -40,6 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="station config TOML, for the commands that read one")
     parser.add_argument("--data-root", dest="global_data_root", metavar="DIR",
                         help="queue database and job folders (overrides data_root)")
+    parser.add_argument("--queue", dest="global_queue", metavar="URL",
+                        help="the job queue URL, for the commands that use it")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for mod in _command_modules():
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=getattr(mod, "DESCRIPTION",
@@ -52,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _merge_globals(args: argparse.Namespace) -> argparse.Namespace:
     """Options given before the sub-command fill the sub-command's own where it left them
     unset (the one after the sub-command wins)."""
-    for name in ("config", "data_root"):
+    for name in ("config", "data_root", "queue"):
         given = getattr(args, f"global_{name}", None)
         if given is not None and getattr(args, name, None) is None:
             setattr(args, name, given)

@@ -7,6 +7,8 @@ defaults below. ``$KNIT_STATION_HOME`` overrides the default data root.
 ::
 
     data_root = "~/.local/share/knit-station"   # queue database and job folders
+    queue = ""              # "" = sqlite:///<data_root>/queue.sqlite3; a shop shares one
+                            # postgresql://USER@HOST:PORT/DB (data_root: a folder all reach)
     [machine]
     port = "sim"            # "sim" = start the bundled simulator; or socket://host:port, a
                             # serial device (/dev/ttyUSB0), or any URL drivers.session accepts
@@ -16,6 +18,8 @@ defaults below. ``$KNIT_STATION_HOME`` overrides the default data root.
     transfer_retries = 3    # attempts per transfer before the job fails
     poll_seconds = 0.5      # how often an idle worker looks at the queue
     idle_timeout = 600      # seconds to wait for the machine to become idle before pausing
+    station = ""            # this worker's station name ("" = the host name)
+    lease = 30              # seconds of silence after which a station's jobs are interrupted
 """
 
 from __future__ import annotations
@@ -58,7 +62,18 @@ class StationConfig:
     poll_seconds: float = 0.5
     idle_timeout: float = 600.0
     sim_speed: float = DEFAULT_SPEED
+    queue: str = ""  # the queue URL ("" = SQLite under data_root)
+    station: str = ""  # "" = the host name
+    lease: float = 30.0
     source: str = "defaults"
+
+    @property
+    def station_name(self) -> str:
+        import socket
+
+        from station.queue.claim import check_station_name
+
+        return check_station_name(self.station or socket.gethostname().split(".")[0])
 
     @property
     def is_simulated(self) -> bool:
@@ -72,6 +87,11 @@ class StationConfig:
 # key path -> (field, type, check, what the check demands)
 _KEYS = {
     ("data_root",): ("data_root", str, lambda v: bool(v), "a non-empty path"),
+    ("queue",): ("queue", str, lambda v: True,
+                 "a queue URL: sqlite:///PATH or postgresql://USER@HOST:PORT/DB"),
+    ("worker", "station"): ("station", str, lambda v: True, "a station name"),
+    ("worker", "lease"): ("lease", float, lambda v: 3 <= v <= 3600,
+                          "a number of seconds 3..3600"),
     ("machine", "port"): ("machine_port", str, lambda v: bool(v), "a non-empty port or URL"),
     ("machine", "profile"): ("profile_path", str, lambda v: True, "a path"),
     ("worker", "transfer_retries"): ("transfer_retries", int, lambda v: 1 <= v <= 100,
@@ -110,6 +130,13 @@ def config_from_dict(data: dict, source: str) -> StationConfig:
         default_data_root()
     if not root.is_absolute() and source not in ("defaults",) and Path(source).is_file():
         root = Path(source).parent / root  # relative to the config file, not the cwd
+    if values.get("queue"):
+        from station.queue.url import parse_queue_url
+
+        try:
+            parse_queue_url(values["queue"], root)
+        except InputError as exc:
+            raise ConfigError(f"{source}: {exc}") from None
     profile = values.pop("profile_path", None)
     return StationConfig(data_root=root, profile_path=Path(profile).expanduser() if profile else
                          None, source=source, **values)
@@ -136,9 +163,17 @@ def add_config_arguments(parser) -> None:
                         help="queue database and job folders (overrides data_root)")
 
 
+def add_queue_argument(parser) -> None:
+    """``--queue URL`` for every command that touches the queue."""
+    parser.add_argument("--queue", metavar="URL",
+                        help="the job queue: sqlite:///PATH or postgresql://USER@HOST:PORT/DB "
+                             "(overrides the config key queue; default: SQLite under data_root)")
+
+
 def config_from_args(args) -> StationConfig:
     cfg = load_config(getattr(args, "config", None))
     root = getattr(args, "data_root", None)
     port = getattr(args, "port", None)
     return cfg.with_overrides(data_root=Path(root).expanduser() if root else None,
-                              machine_port=port)
+                              machine_port=port, queue=getattr(args, "queue", None),
+                              station=getattr(args, "station", None))

@@ -21,6 +21,15 @@ fault fails the job with its course and pauses the queue. Every step is a compar
 the queue, so an operator's cancel from another process is noticed at the next step (and stops
 knitting at the next course).
 
+Each worker is a named *station* (``station.queue.stations``): it registers its name (refused
+while another live worker has it), heartbeats from a thread, and takes work with
+``JobQueue.claim`` (one transaction; only jobs whose pins it fits). Start-up recovery touches
+only the jobs this station held, and each heartbeat also expires stations silent past their
+lease (their jobs become ``interrupted``); a station that finds its own lease lost stops. On
+SQLite the data root's ``worker.lock`` still allows one worker. Job files are checked against
+the hashes the queue recorded before planning and before transfer. An idle worker waits on a
+queue watch (``JobQueue.watch``: LISTEN/NOTIFY on PostgreSQL), not on a timer.
+
 ``request_stop`` (called from SIGTERM/SIGINT handlers) stops at the next safe point: planning
 is killed and the job goes back to ``queued``; a transfer is abandoned (``planned``); knitting
 is stopped and the job is ``interrupted`` at its course.
@@ -30,6 +39,7 @@ from __future__ import annotations
 
 import fcntl
 import os
+import socket
 import threading
 import time
 from collections.abc import Callable
@@ -40,7 +50,9 @@ from planner.errors import KnitStationError, MachineError
 from planner.progress import Progress, no_progress
 from station.jobs import Job, JobState, JobStateError
 from station.machine_link import KnitStopped, LinkSnapshot, MachineLink
-from station.queue import JobQueue
+from station.queue import JobQueue, StationInfo
+from station.queue.errors import JobFileChanged
+from station.queue.hashes import check_files, file_hash
 from station.reconcile import ON_MACHINE, decide, program_digest, program_name
 from station.stages import PlanRequest, PlanStage, PlanStopped, ProcessPlanRunner
 
@@ -60,6 +72,7 @@ class WorkerOptions:
     exit_when_empty: bool = False  # return once nothing is runnable (demo, scripts, tests)
     status_interval: float = 0.25  # at most this often a progress write to the database
     plan_ahead: bool = True  # plan the next queued job while the current one knits
+    rescan_seconds: float = 5.0  # an idle worker re-reads the queue at least this often
 
 
 @dataclass
@@ -77,12 +90,30 @@ class _Stop(Exception):
     pass
 
 
+def default_station(name: str | None = None, machine: str = "sim") -> StationInfo:
+    """This host as a station with the default machine profile (tests, the demo)."""
+    from planner.profile import MachineProfile
+
+    profile = MachineProfile()
+    host = socket.gethostname()
+    return StationInfo(name=name or host.split(".")[0], host=host, pid=os.getpid(),
+                       machine=machine, gauge=profile.gauge, needles=profile.needles,
+                       carriers=len(profile.carriers))
+
+
 class Worker:
     def __init__(self, queue: JobQueue, *, plan: PlanStage,
                  connect: Callable[[], MachineLink], options: WorkerOptions | None = None,
                  runner=None, progress: Progress = no_progress,
-                 clock: Callable[[], float] = time.monotonic):
+                 clock: Callable[[], float] = time.monotonic,
+                 station: StationInfo | None = None):
         self.queue = queue
+        self.station = station or default_station()
+        # the jobs start-up recovery may touch: on a shared queue only this station's
+        self._mine = None if queue.engine == "sqlite" else self.station.name
+        self._token = ""
+        self._beat: threading.Thread | None = None
+        self._watch = None
         self.options = options or WorkerOptions()
         self._plan = plan
         self._connect = connect
@@ -112,6 +143,19 @@ class Worker:
         return self._stop.is_set()
 
     def _acquire_lock(self) -> None:
+        """SQLite: one worker per data root (``worker.lock``), which then owns the station
+        row whatever it says. PostgreSQL: the station name is the lock (``register_station``
+        refuses a name another live worker has)."""
+        if self.queue.engine == "sqlite":
+            self._flock()
+        try:
+            self._token = self.queue.register_station(self.station,
+                                                      force=self.queue.engine == "sqlite")
+        except BaseException:
+            self._release_lock()
+            raise
+
+    def _flock(self) -> None:
         path = self.queue.data_root / "worker.lock"
         f = open(path, "a+")  # held for the worker's lifetime
         try:
@@ -128,6 +172,12 @@ class Worker:
         self._lock_file = f
 
     def _release_lock(self) -> None:
+        if self._token:
+            try:
+                self.queue.release_station(self.station.name, self._token)
+            except KnitStationError as exc:  # the database went away: the lease frees it
+                self.queue.log("worker", f"releasing the station: {exc}", level="warning")
+            self._token = ""
         if self._lock_file is not None:
             fcntl.flock(self._lock_file, fcntl.LOCK_UN)
             self._lock_file.close()
@@ -139,9 +189,12 @@ class Worker:
         summary = WorkerSummary()
         self._acquire_lock()
         try:
+            self._start_heartbeat()
+            self._watch = self.queue.watch()
             follow = self._reconcile(summary)
             recovered = self.queue.recover_interrupted("worker restarted after a crash",
-                                                       keep=[j.id for j in follow])
+                                                       keep=[j.id for j in follow],
+                                                       station=self._mine)
             summary.recovered += [j.id for j in recovered]
             for job in recovered:
                 self.queue.log("worker", f"job {job.id} {job.name}: interrupted ({job.reason})",
@@ -152,7 +205,8 @@ class Worker:
             elif summary.recovered:
                 self.queue.pause(f"{len(summary.recovered)} job(s) were interrupted by a crash; "
                                  "check the machine, retry them, then resume the queue")
-            self.queue.log("worker", f"worker started (pid {os.getpid()})")
+            self.queue.log("worker", f"worker started: station {self.station.name} "
+                           f"(pid {os.getpid()}, machine {self.station.machine})")
             for job in follow:  # jobs the machine still knits: follow them before anything new
                 self._count(summary, job, self._follow(self._link, job, program_name(job)))
             self._loop(summary)
@@ -168,8 +222,63 @@ class Worker:
                 except KnitStationError as exc:
                     self.queue.log("worker", f"closing the link: {exc}", level="warning")
             self.queue.log("worker", f"worker stopped: {summary.stopped}")
+            self._stop_heartbeat()
+            if self._watch is not None:
+                self._watch.close()
+                self._watch = None
             self._release_lock()
         return summary
+
+    # -- heartbeat ----------------------------------------------------------------------------
+
+    def _start_heartbeat(self) -> None:
+        self._beat_stop = threading.Event()
+        self._beat = threading.Thread(target=self._heartbeat_loop, name="station-heartbeat",
+                                      daemon=True)
+        self._beat.start()
+
+    def _stop_heartbeat(self) -> None:
+        if self._beat is not None:
+            self._beat_stop.set()
+            self._beat.join()
+            self._beat = None
+
+    def _heartbeat_loop(self) -> None:
+        """Every third of the lease: say this station is alive and what it does, and expire
+        stations that stopped saying so. A lost lease stops this worker."""
+        interval = max(0.2, self.station.lease / 3)
+        while not self._beat_stop.wait(interval):
+            status = self._status
+            job = status.get("job") or {}
+            try:
+                alive = self.queue.heartbeat(self.station.name, self._token,
+                                             state=str(status.get("stage", "")),
+                                             job_id=job.get("id"), course=status.get("course"),
+                                             status={k: v for k, v in status.items()
+                                                     if k in ("stage", "course", "courses",
+                                                              "eta", "paused")})
+                for lost in self.queue.expire_stations():
+                    self.queue.log("worker", f"job {lost.id} {lost.name}: interrupted: "
+                                   f"{lost.reason}", level="warning", job_id=lost.id)
+            except KnitStationError as exc:  # the database is away: try again next beat
+                self._status = dict(self._status, heartbeat_error=str(exc))
+                continue
+            if not alive:
+                self.request_stop(f"station {self.station.name} lost its lease (silent past "
+                                  f"{self.station.lease:g} s; its jobs were interrupted)")
+                return
+
+    def _wait_change(self) -> None:
+        """Idle: sleep until the queue changes (a push from the watch), a stop request, or
+        ``rescan_seconds`` (a safety net; the watch makes it rarely matter)."""
+        deadline = self._clock() + self.options.rescan_seconds
+        step = min(0.25, self.options.poll_seconds)
+        while not self._stop.is_set() and self._clock() < deadline:
+            if self._watch is None:
+                self._stop.wait(self.options.poll_seconds)
+                return
+            if self._watch.wait(step):
+                return
 
     def _loop(self, summary: WorkerSummary) -> None:
         while True:
@@ -183,18 +292,25 @@ class Worker:
                 if self.options.exit_when_empty:
                     summary.stopped = f"queue paused: {self.queue.pause_reason}"
                     return
-                self._stop.wait(self.options.poll_seconds)
+                self._wait_change()
                 continue
-            job = self.queue.next_runnable()
+            job = self.queue.next_runnable(self.station)
             if job is None:
                 self._set_status(stage="idle", job=None)
                 if self.options.exit_when_empty:
                     summary.stopped = "no more jobs"
                     return
-                self._stop.wait(self.options.poll_seconds)
+                self._wait_change()
+                continue
+            if job.state is S.PLANNED:  # the machine must be free before the claim
+                link = self._machine()
+                if link is None or not self._wait_idle(link, job):
+                    continue
+            job = self.queue.claim(self.station)
+            if job is None:  # another station was quicker
                 continue
             try:
-                end = self._plan_job(job) if job.state is S.QUEUED else self._knit_job(job)
+                end = self._plan_job(job) if job.state is S.PLANNING else self._knit_job(job)
             except JobStateError as exc:  # someone else changed the job: theirs wins
                 self.queue.log("worker", f"job {job.id}: left alone: {exc}", job_id=job.id)
                 continue
@@ -212,7 +328,7 @@ class Worker:
     def _reconcile(self, summary: WorkerSummary) -> list[Job]:
         """Apply ``station.reconcile.decide`` to every job left transferring, ready or
         knitting; returns the jobs to follow (the machine still knits them)."""
-        held = [j for j in self.queue.jobs(ON_MACHINE)]
+        held = self.queue.jobs(ON_MACHINE, station=self._mine)
         if not held:
             return []
         report, unreachable = None, ""
@@ -264,7 +380,7 @@ class Worker:
         """Plan the first queued job (not ``current``) in a thread while ``current`` knits."""
         if not self.options.plan_ahead or self._stop.is_set() or self.queue.paused:
             return
-        nxt = next((j for j in self.queue.jobs((S.QUEUED,)) if j.id != current.id), None)
+        nxt = self.queue.claim(self.station, states=(S.QUEUED,))
         if nxt is None:
             return
 
@@ -298,12 +414,18 @@ class Worker:
     def _plan_job(self, job: Job, ahead: bool = False) -> JobState:
         """Plan ``job``; ``ahead``: in the look-ahead thread, so the status and the console
         stay the knitting job's and this plan's progress goes to ``status["plan_ahead"]``."""
-        job = self.queue.transition(job.id, S.PLANNING, f"planning (worker {os.getpid()})",
-                                    expect=S.QUEUED)
-        folder = self.queue.folder(job)
+        folder = self.queue.folder(job)  # claimed: planning, this station's
         request = PlanRequest(folder=folder, mesh=folder / job.mesh, params=job.params,
                               profile=folder / job.profile if job.profile else None,
                               job_name=job.name)
+        inputs = [job.mesh, *([job.profile] if job.profile else []),
+                  *(["constraints.toml"] if job.params.constraints else [])]
+        try:
+            check_files(job.id, folder, job.hashes, inputs)
+        except JobFileChanged as exc:
+            self.queue.transition(job.id, S.FAILED, str(exc), expect=S.PLANNING)
+            self.queue.log("worker", str(exc), level="error", job_id=job.id)
+            return S.FAILED
         if not ahead:
             self._set_status(stage="planning", job=job, force=True)
         self.queue.log("worker", f"job {job.id} {job.name}: planning"
@@ -340,9 +462,11 @@ class Worker:
                                   expect=S.PLANNING)
             return S.FAILED
         stats = dict(job.stats) | dict(outcome.stats) | {"plan_seconds": self._clock() - t0}
+        dat = outcome.artefacts["dat"]
         self.queue.transition(job.id, S.PLANNED, f"planned: {outcome.total_courses} courses",
                               expect=S.PLANNING, artefacts=dict(outcome.artefacts), stats=stats,
-                              total_courses=outcome.total_courses)
+                              total_courses=outcome.total_courses,
+                              hashes=dict(job.hashes) | {dat: file_hash(folder / dat)})
         self.queue.log("worker", f"job {job.id} {job.name}: planned ({outcome.total_courses} "
                        "courses)", job_id=job.id)
         return S.PLANNED
@@ -372,14 +496,20 @@ class Worker:
         return True
 
     def _knit_job(self, job: Job) -> JobState:
+        """``job`` was claimed (transferring, this station's): send, start, follow it."""
         link = self._machine()
         if link is None or not self._wait_idle(link, job):
-            return job.state
-        job = self.queue.transition(job.id, S.TRANSFERRING, "transferring to the machine",
-                                    expect=S.PLANNED)
+            self.queue.transition(job.id, S.PLANNED, f"station {self.station.name} gave it "
+                                  "back: its machine is not ready", expect=S.TRANSFERRING)
+            return S.PLANNED
         dat_path = self.queue.folder(job) / job.artefacts["dat"]
         try:
+            check_files(job.id, dat_path.parent, job.hashes, [job.artefacts["dat"]])
             data = dat_path.read_bytes()
+        except JobFileChanged as exc:
+            self.queue.transition(job.id, S.FAILED, str(exc), expect=S.TRANSFERRING)
+            self.queue.log("worker", str(exc), level="error", job_id=job.id)
+            return S.FAILED
         except OSError as exc:
             self.queue.transition(job.id, S.FAILED, f"{dat_path}: cannot read: {exc.strerror}",
                                   expect=S.TRANSFERRING)

@@ -42,3 +42,37 @@ def q(tmp_path):
 
     with JobQueue(tmp_path / "data") as queue:
         yield queue
+
+
+@pytest.fixture(scope="session")
+def pg_server():
+    """A throw-away PostgreSQL server for the session (``tests/pgserver.py``). Where none can
+    be had the PostgreSQL cases skip with the reason; with ``KNIT_STATION_REQUIRE_PG=1``
+    (``.ci/run`` sets it after installing the server) they fail instead."""
+    import os
+
+    import pgserver
+
+    reason = pgserver.why_unavailable()
+    if reason:
+        if os.environ.get("KNIT_STATION_REQUIRE_PG") == "1":
+            pytest.fail(f"PostgreSQL required (KNIT_STATION_REQUIRE_PG=1) but: {reason}")
+        pytest.skip(f"PostgreSQL engine not tested here: {reason}")
+    server = pgserver.start_server()
+    yield server
+    server.stop()
+
+
+@pytest.fixture
+def pg_url(pg_server, request) -> str:
+    """The URL of a fresh, empty database on the session's server."""
+    import uuid
+
+    return pg_server.create_database(f"t_{uuid.uuid4().hex[:16]}")
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def queue_url(request) -> str | None:
+    """Each queue test runs on both engines: None (the SQLite default under the data root)
+    and a fresh PostgreSQL database."""
+    return None if request.param == "sqlite" else request.getfixturevalue("pg_url")

@@ -1,5 +1,6 @@
-"""The SQLite job queue: add, order, state changes with history, cancel/retry, pause,
-recovery of interrupted jobs, schema migration, and two processes sharing one database."""
+"""The job queue on both engines (SQLite and a throw-away PostgreSQL, the ``queue_url``
+fixture): add, order, state changes with history, cancel/retry, pause, recovery of
+interrupted jobs, schema migration, and two processes sharing one database."""
 
 from __future__ import annotations
 
@@ -18,6 +19,13 @@ from station.queue.schema import migrate
 
 ROOT = Path(__file__).resolve().parents[1]
 S = JobState
+
+
+@pytest.fixture
+def q(tmp_path, queue_url):
+    """An empty queue in a fresh data root, once per engine."""
+    with JobQueue(tmp_path / "data", url=queue_url) as queue:
+        yield queue
 
 
 def test_add_copies_mesh_into_its_own_folder(q, mesh):
@@ -127,6 +135,65 @@ def test_machine_status_round_trip(q):
     assert q.machine_status()[1] == {"link": "idle", "course": 3}
 
 
+def test_migration_from_version_1_keeps_jobs_postgres(tmp_path, pg_url):
+    import psycopg
+
+    from station.queue.engines.postgres import migrate as pg_migrate
+
+    with psycopg.connect(pg_url, autocommit=True) as conn:
+        assert pg_migrate(conn, "test", target=1) == 0
+        conn.execute("INSERT INTO jobs (name, folder, mesh, params, state, position, created, "
+                     "updated) VALUES ('old', '00001-old', 'mesh.obj', '{}', 'queued', 1, 0, 0)")
+    with JobQueue(tmp_path / "data", url=pg_url) as q:
+        assert [(j.name, j.station, j.hashes) for j in q.jobs()] == [("old", None, {})]
+        q.log("test", "log table exists after migration")
+        assert q.add(_tiny(tmp_path)).id == 2  # the id sequence continues after the old row
+    with psycopg.connect(pg_url) as conn:
+        assert conn.execute("SELECT version FROM knit_schema").fetchone()[0] == SCHEMA_VERSION
+
+
+def _tiny(tmp_path: Path) -> Path:
+    p = tmp_path / "tiny.obj"
+    p.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    return p
+
+
+def test_both_engines_have_the_same_tables_and_columns(tmp_path, pg_url):
+    import psycopg
+
+    JobQueue(tmp_path / "a").close()
+    JobQueue(tmp_path / "b", url=pg_url).close()
+    conn = sqlite3.connect(tmp_path / "a" / "queue.sqlite3")
+    lite = {t: [r[1] for r in conn.execute(f"PRAGMA table_info({t})")] for (t,) in
+            conn.execute("SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT "
+                         "LIKE 'sqlite_%'")}
+    conn.close()
+    with psycopg.connect(pg_url) as pg:
+        cols = pg.execute("SELECT table_name, column_name FROM information_schema.columns "
+                          "WHERE table_schema = 'public' AND table_name <> 'knit_schema' "
+                          "ORDER BY table_name, ordinal_position").fetchall()
+    post: dict[str, list[str]] = {}
+    for table, column in cols:
+        post.setdefault(table, []).append(column)
+    assert post == lite and "stations" in lite
+
+
+def test_newer_or_foreign_postgres_database_is_refused(tmp_path, pg_url):
+    import psycopg
+
+    with psycopg.connect(pg_url, autocommit=True) as conn:
+        conn.execute("CREATE TABLE x (a int)")
+    with pytest.raises(QueueSchemaError, match="not a knit-station queue"):
+        JobQueue(tmp_path / "data", url=pg_url)
+    with psycopg.connect(pg_url, autocommit=True) as conn:
+        conn.execute("DROP TABLE x")
+    JobQueue(tmp_path / "data", url=pg_url).close()
+    with psycopg.connect(pg_url, autocommit=True) as conn:
+        conn.execute("UPDATE knit_schema SET version = version + 1")
+    with pytest.raises(QueueSchemaError, match="schema version"):
+        JobQueue(tmp_path / "data", url=pg_url)
+
+
 def test_migration_from_version_1_keeps_jobs(tmp_path, mesh):
     root = tmp_path / "data"
     (root / "jobs").mkdir(parents=True)
@@ -164,7 +231,7 @@ _RACER = textwrap.dedent("""
     import sys
     from station.jobs import JobState, JobStateError
     from station.queue import JobQueue
-    q = JobQueue(sys.argv[1])
+    q = JobQueue(sys.argv[1], url=sys.argv[3] or None)
     won = []
     for job in q.jobs():
         try:
@@ -182,7 +249,8 @@ def test_two_processes_share_the_queue_without_double_claims(q, mesh, tmp_path):
     ids = [q.add(mesh, name=f"j{i}").id for i in range(30)]
     script = tmp_path / "racer.py"
     script.write_text(_RACER)
-    procs = [subprocess.Popen([sys.executable, str(script), str(q.data_root), f"p{i}"],
+    url = "" if q.engine == "sqlite" else q.url.target
+    procs = [subprocess.Popen([sys.executable, str(script), str(q.data_root), f"p{i}", url],
                               stdout=subprocess.PIPE, text=True, cwd=ROOT) for i in range(2)]
     outs = [p.communicate(timeout=60)[0].split() for p in procs]
     assert all(p.returncode == 0 for p in procs)

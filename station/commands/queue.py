@@ -23,7 +23,7 @@ from planner.params import PAIR_SOURCES, STRATEGIES, PlanParams
 from station import exit_codes
 from station.commands.garment import add_garment_arguments
 from station.commands.plan import end_vertex_params, loop_list, positive, vertex_list
-from station.config import add_config_arguments, config_from_args
+from station.config import add_config_arguments, add_queue_argument, config_from_args
 
 if TYPE_CHECKING:
     from station.jobs import Job
@@ -110,6 +110,7 @@ def _add(q, args: argparse.Namespace) -> Job:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser)
+    add_queue_argument(parser)
     sub = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     p = sub.add_parser("add", help="queue a mesh (or a bundled garment) as a new job")
     p.add_argument("mesh", metavar="MESH", nargs="?",
@@ -160,10 +161,10 @@ def _stamp(t: float) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from station.queue import JobQueue
+    from station.queue import open_queue
 
     cfg = config_from_args(args)
-    with JobQueue(cfg.data_root) as q:
+    with open_queue(cfg) as q:
         a = args.action
         if a == "add":
             job = _add(q, args)

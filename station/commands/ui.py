@@ -12,7 +12,7 @@ from pathlib import Path
 
 from station import exit_codes
 from station.commands.worker import make_worker
-from station.config import add_config_arguments, config_from_args
+from station.config import add_config_arguments, add_queue_argument, config_from_args
 
 NAME = "ui"
 HELP = "the operator UI (machine, queue, planner, log); the default with no command"
@@ -21,6 +21,7 @@ DESCRIPTION = __doc__.split("\n\n", 1)[1]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser)
+    add_queue_argument(parser)
     parser.add_argument("--port", metavar="URL",
                         help="machine port (overrides machine.port; 'sim' = bundled simulator)")
     parser.add_argument("--worker", action="store_true",

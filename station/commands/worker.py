@@ -15,7 +15,12 @@ import argparse
 from typing import TYPE_CHECKING
 
 from station import exit_codes
-from station.config import StationConfig, add_config_arguments, config_from_args
+from station.config import (
+    StationConfig,
+    add_config_arguments,
+    add_queue_argument,
+    config_from_args,
+)
 
 if TYPE_CHECKING:
     from station.queue import JobQueue
@@ -28,6 +33,10 @@ DESCRIPTION = __doc__.split("\n\n", 1)[1]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser)
+    add_queue_argument(parser)
+    parser.add_argument("--station", metavar="NAME",
+                        help="this station's name in the shop (default: worker.station or the "
+                             "host name); refused while another live worker has it")
     parser.add_argument("--port", metavar="URL",
                         help="machine port (overrides machine.port; 'sim' = bundled simulator)")
     parser.add_argument("--unattended", action="store_true",
@@ -40,15 +49,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def make_worker(cfg: StationConfig, queue: JobQueue, *, unattended: bool = False,
                 once: bool = False, progress=None) -> Worker:
     """The production worker for ``cfg``: the real planner and the configured machine."""
+    import os
+    import socket
+
+    from planner.profile import load_profile
+    from station.queue import StationInfo
     from station.session_link import open_machine
     from station.stages import plan_job
     from station.worker import Worker, WorkerOptions
+
+    profile = load_profile(cfg.profile_path)
+    station = StationInfo(name=cfg.station_name, host=socket.gethostname(), pid=os.getpid(),
+                          machine=cfg.machine_port, gauge=profile.gauge,
+                          needles=profile.needles, carriers=len(profile.carriers),
+                          lease=cfg.lease)
 
     options = WorkerOptions(transfer_retries=cfg.transfer_retries,
                             poll_seconds=cfg.poll_seconds, idle_timeout=cfg.idle_timeout,
                             unattended=unattended, exit_when_empty=once)
     kw = {"progress": progress} if progress is not None else {}
-    return Worker(queue, plan=plan_job, connect=lambda: open_machine(cfg), options=options, **kw)
+    return Worker(queue, plan=plan_job, connect=lambda: open_machine(cfg), options=options,
+                  station=station, **kw)
 
 
 def exit_code(summary: WorkerSummary) -> int:
@@ -62,11 +83,11 @@ def exit_code(summary: WorkerSummary) -> int:
 
 def run(args: argparse.Namespace) -> int:
     from planner.progress import StderrProgress
-    from station.queue import JobQueue
+    from station.queue import open_queue
     from station.worker import install_signal_handlers
 
     cfg = config_from_args(args)
-    with JobQueue(cfg.data_root) as queue:
+    with open_queue(cfg) as queue:
         worker = make_worker(cfg, queue, unattended=args.unattended, once=args.once,
                              progress=StderrProgress() if args.verbose else None)
         install_signal_handlers(worker)

@@ -13,6 +13,7 @@ tolerates ordinary drift.
 from __future__ import annotations
 
 import json
+import os
 import time
 import uuid
 from dataclasses import dataclass, field
@@ -62,13 +63,29 @@ class StationRow:
     status: dict = field(default_factory=dict)
 
 
-def register(tx: Tx, info: StationInfo, now: float, for_update: str) -> str:
-    """Take the station name for this run; a token for its heartbeats. Refuses a live name."""
+def _dead_here(host: str, pid: int, info: StationInfo) -> bool:
+    """The holder ran on this host and its process is gone (killed; restarted at once)."""
+    if host != info.host:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:
+        return False
+    return False
+
+
+def register(tx: Tx, info: StationInfo, now: float, for_update: str, force: bool = False) -> str:
+    """Take the station name for this run; a token for its heartbeats. Refuses a live name
+    (unless ``force``: the caller holds a lock that proves no other worker runs, or the holder
+    was a process of this host that no longer exists)."""
     row = tx.execute(f"SELECT host, pid, state, heartbeat, lease FROM stations WHERE name = ?"
                      f"{for_update}", (info.name,)).fetchone()
     if row is not None:
         host, pid, state, beat, lease = row
-        if state not in GONE and now - beat < lease:
+        if not force and state not in GONE and now - beat < lease and \
+                not _dead_here(host, pid, info):
             raise StationLiveError(
                 f"station {info.name!r} is live on {host} (pid {pid}, heartbeat "
                 f"{max(0.0, now - beat):.0f} s ago, lease {lease:g} s); give this worker "

@@ -37,15 +37,15 @@ from station.jobs import (
     resolve_job_folder,
 )
 from station.jobs.folders import check_job_name
-from station.jobs.private import FILE_MODE, copy_private, make_private_folder
+from station.jobs.private import copy_private, make_private_folder
 from station.jobs.state import CANCELLABLE, RETRYABLE
 from station.queue import stations as st
-from station.queue.stations import StationInfo, StationRow
-from station.queue.claim import check_pins, fits_sql
+from station.queue.claim import check_pins, check_station_name, fits_sql
 from station.queue.engines import ChangeWatch, open_engine
 from station.queue.engines.base import Tx
 from station.queue.hashes import file_hash
 from station.queue.limits import COPIES, COURSE, PRIORITY, check_range, in_id_range
+from station.queue.stations import StationInfo, StationRow
 from station.queue.url import SQLITE_NAME, parse_queue_url
 
 DB_NAME = SQLITE_NAME
@@ -410,11 +410,12 @@ class JobQueue:
 
     # -- stations -----------------------------------------------------------------------------
 
-    def register_station(self, info: StationInfo) -> str:
+    def register_station(self, info: StationInfo, *, force: bool = False) -> str:
         """Take the name ``info.name`` for this worker run (``StationLiveError`` if another
-        live worker has it); returns the token its heartbeats carry."""
+        live worker has it, unless ``force``); returns the token its heartbeats carry."""
+        check_station_name(info.name)
         with self._write(f"station:{info.name}") as conn:
-            return st.register(conn, info, self._clock(), self._db.for_update)
+            return st.register(conn, info, self._clock(), self._db.for_update, force)
 
     def heartbeat(self, name: str, token: str, *, state: str, job_id: int | None = None,
                   course: int | None = None, status: dict | None = None) -> bool:

@@ -18,7 +18,7 @@ from textual.worker import Worker as TextualWorker
 
 from planner.errors import KnitStationError
 from station.config import StationConfig
-from station.queue import JobQueue
+from station.queue import JobQueue, open_queue
 from station.tui.screens.log import LogScreen
 from station.tui.screens.machine import MachineScreen
 from station.tui.screens.planner import PlannerScreen
@@ -51,7 +51,7 @@ class KnitStationApp(App):
                  browse_root: Path | None = None, start_worker: bool = False):
         super().__init__()
         self.config = config
-        self.queue = JobQueue(config.data_root)
+        self.queue = open_queue(config)
         self.worker_factory = worker_factory
         self.plan_run = plan_run
         self.poll_interval = poll_interval
@@ -84,7 +84,7 @@ class KnitStationApp(App):
                 self.station_worker else "this UI was started without a machine worker"
             self.notify(why, title="Worker", severity="warning")
             return
-        queue = JobQueue(self.config.data_root)
+        queue = open_queue(self.config)
         try:
             self.station_worker = self.worker_factory(queue)
         except KnitStationError as exc:
