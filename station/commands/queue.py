@@ -3,7 +3,11 @@
 Actions: ``add MESH`` (copies the mesh into a new job folder; ``add --garment NAME [--set
 KEY=VALUE …]`` queues a bundled garment with its own plan arguments), ``list`` (``--json`` for
 scripts), ``show JOB`` (state history), ``cancel JOB``, ``retry JOB [--from-course N]
-[--replan]``, ``move JOB --by N``, ``priority JOB N``, ``copies JOB N``, ``pause``, ``resume``.
+[--replan]``, ``move JOB --by N``, ``priority JOB N``, ``copies JOB N``, ``pause``, ``resume``,
+``export [--out FILE]`` and ``import FILE`` (the whole queue as JSON lines, to move it between
+engines: ``--queue sqlite:///…`` to ``--queue postgresql://…``). ``add --station NAME`` pins a
+job to one station, ``add --pin-profile`` to stations whose machine fits its profile (same
+gauge, at least its needles and carriers).
 Exit codes: 0 done, 3 bad input (no such job, an action the job's state does not allow, a bad
 name or mesh path), 1 anything unexpected. A running worker notices every change.
 """
@@ -90,7 +94,8 @@ def _add(q, args: argparse.Namespace) -> Job:
         if args.settings:
             raise InputError("queue add: --set changes a --garment's measurements")
         return q.add(args.mesh, name=args.name, params=params_from_args(args),
-                     profile=args.profile, copies=args.copies, priority=args.priority)
+                     profile=args.profile, copies=args.copies, priority=args.priority,
+                     pins=_pins(args))
     from station.commands.garment import settings_dict, write_garment
 
     given = [flag for flag, value in (("--start", args.start != (0,)), ("--end", args.end),
@@ -105,7 +110,21 @@ def _add(q, args: argparse.Namespace) -> Job:
                              Path(tmp) / f"{args.garment}.obj")
         return q.add(plan["mesh"], name=args.name or args.garment,
                      params=garment_params(plan, args), profile=args.profile,
-                     copies=args.copies, priority=args.priority)
+                     copies=args.copies, priority=args.priority, pins=_pins(args))
+
+
+def _pins(args: argparse.Namespace) -> dict:
+    """``--station`` and ``--pin-profile`` as the job's pins."""
+    pins: dict = {}
+    if args.station:
+        pins["station"] = args.station
+    if args.pin_profile:
+        from planner.profile import load_profile
+
+        profile = load_profile(args.profile)
+        pins |= {"gauge": profile.gauge, "needles": profile.needles,
+                 "carriers": len(profile.carriers)}
+    return pins
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -123,6 +142,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--profile", metavar="TOML", help="machine profile (copied into the job)")
     p.add_argument("--copies", type=int, default=1, metavar="N", help="knit N copies")
     p.add_argument("--priority", type=int, default=0, metavar="P", help="higher runs first")
+    p.add_argument("--station", metavar="NAME", help="only the station NAME may take the job")
+    p.add_argument("--pin-profile", action="store_true",
+                   help="only stations whose machine fits the job's --profile (or the default "
+                        "one) may take it: same gauge, at least its needles and carriers")
     add_plan_arguments(p)
     p = sub.add_parser("list", help="list jobs in queue order")
     p.add_argument("--json", action="store_true", help="one JSON document for scripts")
@@ -147,13 +170,54 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p = sub.add_parser("pause", help="stop taking new jobs (the current one finishes)")
     p.add_argument("--reason", default="paused by the operator")
     sub.add_parser("resume", help="take jobs again")
+    p = sub.add_parser("export", help="write the whole queue as JSON lines")
+    p.add_argument("--out", metavar="FILE", help="write here (default: standard output)")
+    p = sub.add_parser("import", help="add the jobs of a `queue export` file to this queue")
+    p.add_argument("file", metavar="FILE", help="a file written by `knit-station queue export`")
 
 
 def _line(job: Job) -> str:
 
     course = f"{job.last_course}/{job.total_courses}" if job.total_courses else "-"
     return (f"{job.id:5d}  {job.name[:24]:<24} {job.state.value:<12} {job.priority:4d}  "
-            f"{job.copies_done}/{job.copies:<3} {course:>9}  {job.reason}")
+            f"{job.copies_done}/{job.copies:<3} {course:>9}  {(job.station or '-')[:12]:<12} "
+            f"{job.reason}")
+
+
+def _export(q, out: str | None) -> None:
+    import sys
+
+    if out is None:
+        for line in q.export_jsonl():
+            sys.stdout.write(line + "\n")
+        return
+    path = Path(out)
+    tmp = path.with_name(path.name + ".part")
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            for line in q.export_jsonl():
+                f.write(line + "\n")
+        tmp.replace(path)  # never a half-written export under the asked name
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise InputError(f"{out}: cannot write the export: {exc.strerror}") from None
+    print(f"exported {len(q.jobs())} job(s) from {q.url.shown} to {out}", file=sys.stderr)
+
+
+def _import(q, file: str) -> None:
+    try:
+        with open(file, encoding="utf-8") as f:
+            report = q.import_jsonl(f, file)
+    except OSError as exc:
+        raise InputError(f"{file}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{file}: not UTF-8 text; give a `queue export` file") from None
+    print(f"imported {report.jobs} job(s), {report.changes} state change(s), {report.log} log "
+          f"line(s) into {q.url.shown}")
+    if report.missing_folders:
+        shown = ", ".join(report.missing_folders[:5])
+        print(f"warning: {len(report.missing_folders)} job folder(s) not under "
+              f"{q.data_root / 'jobs'} ({shown}…): copy them there before a worker takes them")
 
 
 def _stamp(t: float) -> str:
@@ -180,7 +244,7 @@ def run(args: argparse.Namespace) -> int:
                 state = f"paused: {q.pause_reason}" if q.paused else "running"
                 print(f"queue {q.path} ({state}), {len(jobs)} job(s)")
                 print("   id  name                     state        prio  copies   course  "
-                      "reason")
+                      "station      reason")
                 for job in jobs:
                     print(_line(job))
         elif a == "show":
@@ -206,4 +270,8 @@ def run(args: argparse.Namespace) -> int:
         elif a == "resume":
             q.resume()
             print("queue resumed")
+        elif a == "export":
+            _export(q, args.out)
+        elif a == "import":
+            _import(q, args.file)
     return exit_codes.OK

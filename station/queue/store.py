@@ -46,6 +46,7 @@ from station.queue.engines.base import Tx
 from station.queue.hashes import file_hash
 from station.queue.limits import COPIES, COURSE, PRIORITY, check_range, in_id_range
 from station.queue.stations import StationInfo, StationRow
+from station.queue.transfer import ImportReport, export_lines, import_lines
 from station.queue.url import SQLITE_NAME, parse_queue_url
 
 DB_NAME = SQLITE_NAME
@@ -446,6 +447,14 @@ class JobQueue:
                 why = f"station {name} silent for {now - beat:.0f} s (lease {lease:g} s)"
                 out += [self._interrupt(conn, job, why) for job in map(_job, rows)]
         return out
+
+    def export_jsonl(self) -> Iterator[str]:
+        """The whole queue as JSON lines (``station.queue.transfer``)."""
+        return export_lines(self)
+
+    def import_jsonl(self, lines: Iterable[str], source: str) -> ImportReport:
+        """Add an export's jobs, history, settings and log, all or nothing."""
+        return import_lines(self, lines, source)
 
     def stations(self) -> list[StationRow]:
         """Every station that ever registered, by name (``live``: heartbeat within lease)."""

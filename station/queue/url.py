@@ -26,7 +26,7 @@ class QueueURL:
 
 def default_url(data_root: Path) -> QueueURL:
     path = Path(data_root).expanduser().resolve() / SQLITE_NAME
-    return QueueURL("sqlite", str(path), f"sqlite:///{path}")
+    return QueueURL("sqlite", str(path), f"sqlite://{path}")
 
 
 def parse_queue_url(text: str | None, data_root: Path) -> QueueURL:
