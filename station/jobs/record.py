@@ -45,6 +45,7 @@ class StateChange:
     old: JobState | None  # None for the creation record
     new: JobState
     reason: str
+    station: str | None = None  # the station that had the job then (None: none yet, old rows)
 
 
 @dataclass(frozen=True)

@@ -244,10 +244,10 @@ class JobQueue:
         return [_job(r) for r in self._read(f"SELECT {_COLUMNS} FROM jobs {cond}{_ORDER}", args)]
 
     def history(self, job_id: int) -> list[StateChange]:
-        rows = self._read("SELECT job_id, at, old, new, reason FROM state_changes "
+        rows = self._read("SELECT job_id, at, old, new, reason, station FROM state_changes "
                           "WHERE job_id = ? ORDER BY id", (job_id,))
-        return [StateChange(r[0], r[1], JobState(r[2]) if r[2] else None, JobState(r[3]), r[4])
-                for r in rows]
+        return [StateChange(r[0], r[1], JobState(r[2]) if r[2] else None, JobState(r[3]), r[4],
+                            r[5]) for r in rows]
 
     def transition(self, job_id: int, new: JobState, reason: str, *,
                    expect: JobState | Iterable[JobState] | None = None, **fields) -> Job:
