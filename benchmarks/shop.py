@@ -195,8 +195,9 @@ def pct(values: list[float], p: float) -> float:
 def report(r: RunResult, lease: float) -> None:
     rate = r.done / r.seconds * 60 if r.seconds > 0 else 0.0
     lat = r.claim_latency
+    median = statistics.median(lat) * 1e3 if lat else float("nan")
     print(f"{r.name:<18} {r.stations:>3} st {r.jobs:>4} jobs {r.kills:>2} kills: "
-          f"{rate:7.1f} jobs/min, claim latency median {statistics.median(lat) * 1e3 if lat else float('nan'):6.1f} ms "
+          f"{rate:7.1f} jobs/min, claim latency median {median:6.1f} ms "
           f"p95 {pct(lat, 95) * 1e3:6.1f} ms, lost {r.lost}, knitted twice {r.twice}"
           + (f", orphans {r.orphans} (retried {r.retried}), reclaimed within "
              f"{max(r.reclaim):.1f} s (lease {lease:g} s + beat {lease / 3:.1f} s)"
