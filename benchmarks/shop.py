@@ -35,14 +35,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "tests"))  # the throw-away PostgreSQL server helper
+sys.path.insert(0, str(ROOT / "tests"))  # the throw-away PostgreSQL server, planned jobs
 
-from drivers.shima import encode_dat  # noqa: E402
-from planner.knitout.reader import parse_knitout  # noqa: E402
-from simulators.samples import tube_program  # noqa: E402
 from station.jobs import JobState  # noqa: E402
 from station.queue import JobQueue  # noqa: E402
-from station.queue.hashes import file_hash  # noqa: E402
 
 S = JobState
 
@@ -64,21 +60,12 @@ class RunResult:
 
 
 def add_jobs(root: Path, url: str | None, n: int, courses: int) -> list[int]:
+    from worker_proc import add_planned_tubes
+
     mesh = root.parent / "tube.obj"
     mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
-    dat = encode_dat(parse_knitout(tube_program(4, courses)))
-    ids = []
     with JobQueue(root, url=url) as q:
-        for i in range(n):
-            job = q.add(mesh, name=f"tube{i}")
-            q.transition(job.id, S.PLANNING, "planned by the benchmark")
-            path = q.folder(job) / "program.dat"
-            path.write_bytes(dat)
-            q.transition(job.id, S.PLANNED, "planned by the benchmark",
-                         artefacts={"dat": "program.dat"}, total_courses=2 * courses + 2,
-                         hashes=job.hashes | {"program.dat": file_hash(path)})
-            ids.append(job.id)
-    return ids
+        return add_planned_tubes(q, mesh, n, courses)
 
 
 def start_station(cfg: Path, name: str, log: Path) -> subprocess.Popen:

@@ -14,15 +14,11 @@ import time
 from pathlib import Path
 
 import pytest
-from worker_proc import start_worker
+from worker_proc import add_planned_tubes, start_worker
 
-from drivers.shima import encode_dat
-from planner.knitout.reader import parse_knitout
-from simulators.samples import tube_program
 from station.cli import main
 from station.jobs import JobState
 from station.queue import JobQueue
-from station.queue.hashes import file_hash
 
 S = JobState
 pytestmark = pytest.mark.integration
@@ -30,22 +26,10 @@ pytestmark = pytest.mark.integration
 
 def planned_jobs(root: Path, url: str | None, tmp_path: Path, n: int,
                  courses: int = 30) -> list[int]:
-    """``n`` planned tube jobs (program.dat recorded with its hash)."""
     mesh = tmp_path / "m.obj"
     mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
-    dat = encode_dat(parse_knitout(tube_program(4, courses)))
-    ids = []
     with JobQueue(root, url=url) as q:
-        for i in range(n):
-            job = q.add(mesh, name=f"tube{i}")
-            q.transition(job.id, S.PLANNING, "planned by the test")
-            (q.folder(job) / "program.dat").write_bytes(dat)
-            q.transition(job.id, S.PLANNED, "planned by the test",
-                         artefacts={"dat": "program.dat"}, total_courses=2 * courses + 2,
-                         hashes=job.hashes | {"program.dat": file_hash(q.folder(job) /
-                                                                       "program.dat")})
-            ids.append(job.id)
-    return ids
+        return add_planned_tubes(q, mesh, n, courses)
 
 
 def config(tmp_path: Path, root: Path, url: str, lease: float = 3.0, speed: float = 40) -> Path:

@@ -39,6 +39,24 @@ def planned_job(tmp_path: Path, courses: int = 40, width: int = 4, copies: int =
     return cfg
 
 
+def add_planned_tubes(q: JobQueue, mesh: Path, n: int, courses: int = 30) -> list[int]:
+    """``n`` jobs planned as ``courses``-course tubes (program.dat with its hash recorded)."""
+    from station.queue.hashes import file_hash
+
+    dat = encode_dat(parse_knitout(tube_program(4, courses)))
+    ids = []
+    for i in range(n):
+        job = q.add(mesh, name=f"tube{i}")
+        q.transition(job.id, S.PLANNING, "planned by the test")
+        path = q.folder(job) / "program.dat"
+        path.write_bytes(dat)
+        q.transition(job.id, S.PLANNED, "planned by the test", artefacts={"dat": "program.dat"},
+                     total_courses=2 * courses + 2,
+                     hashes=job.hashes | {"program.dat": file_hash(path)})
+        ids.append(job.id)
+    return ids
+
+
 def start_worker(cfg: Path, port: str, *extra: str) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "station.cli", "worker", "--config", str(cfg),
                              "--port", port, "--unattended", *extra], cwd=ROOT,
