@@ -53,6 +53,7 @@ from station.machine_link import KnitStopped, LinkSnapshot, MachineLink
 from station.queue import JobQueue, StationInfo
 from station.queue.errors import JobFileChanged
 from station.queue.hashes import check_files, file_hash
+from station.queue.stations import lost_reason
 from station.reconcile import ON_MACHINE, decide, program_digest, program_name
 from station.stages import PlanRequest, PlanStage, PlanStopped, ProcessPlanRunner
 
@@ -328,6 +329,7 @@ class Worker:
     def _reconcile(self, summary: WorkerSummary) -> list[Job]:
         """Apply ``station.reconcile.decide`` to every job left transferring, ready or
         knitting; returns the jobs to follow (the machine still knits them)."""
+        self._take_back_lost_jobs()
         held = self.queue.jobs(ON_MACHINE, station=self._mine)
         if not held:
             return []
@@ -373,6 +375,25 @@ class Worker:
                                       **course)
                 summary.recovered.append(job.id)
         return follow
+
+    def _take_back_lost_jobs(self) -> None:
+        """Shop: jobs other stations interrupted because this one was silent past its lease
+        (and nobody retried since) go back to the state they had, so the machine is asked
+        about them like any job a dead worker left on it."""
+        if self._mine is None:
+            return
+        marker = lost_reason(self._mine)
+        for job in self.queue.jobs((S.INTERRUPTED,), station=self._mine):
+            last = self.queue.history(job.id)[-1]
+            if last.new is not S.INTERRUPTED or not last.reason.startswith(marker) or \
+                    last.old not in ON_MACHINE:
+                continue
+            try:
+                self.queue.transition(job.id, last.old, f"station {self._mine} is back: asking "
+                                      "its machine about the job it lost by its lease",
+                                      expect=S.INTERRUPTED)
+            except JobStateError:  # retried or cancelled in the meantime: theirs wins
+                continue
 
     # -- planning -----------------------------------------------------------------------------
 

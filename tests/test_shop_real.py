@@ -144,3 +144,47 @@ def test_a_changed_program_is_refused_by_the_station(tmp_path, queue_url, capsys
         job = q.get(job_id)
         assert job.state is S.FAILED and "program.dat changed since the queue recorded it" in \
             job.reason
+
+
+@pytest.mark.slow
+def test_a_station_back_after_its_lease_asks_its_machine(tmp_path, pg_url):
+    """b knits on an external knit-sim and is killed; a (live) expires b's lease, so the job
+    is interrupted; the machine finishes it meanwhile; b comes back under its name, takes the
+    job back, asks the machine and records it done — knitted once (the simulator's journal)."""
+    from simproc import launch, stop
+    from worker_proc import journal
+
+    root = tmp_path / "shared"
+    [job_id] = planned_jobs(root, pg_url, tmp_path, 1, courses=30)  # 62 courses at 20/s
+    cfg = config(tmp_path, root, pg_url, lease=3.0)
+    log = tmp_path / "journal.jsonl"
+    sim, url = launch("--tcp", "127.0.0.1:0", "--speed", "20", "--journal", str(log))
+    b = start_worker(cfg, url, "--station", "b")
+    a = None
+    try:
+        with JobQueue(root, url=pg_url) as q:
+            wait_for("b knitting", lambda: q.get(job_id).state is S.KNITTING and
+                     q.get(job_id).last_course >= 2, procs=(b,))
+            assert q.get(job_id).station == "b"
+            a = start_worker(cfg, "sim", "--station", "a")  # the live station of the shop
+            os.killpg(b.pid, signal.SIGKILL)
+            b.wait(10)
+            wait_for("a to expire b's lease", lambda: q.get(job_id).state is S.INTERRUPTED,
+                     limit=20, procs=(a,))
+            wait_for("the machine to finish", lambda: [r["event"] for r in journal(log)] ==
+                     ["start", "finished"], limit=30)
+            back = start_worker(cfg, url, "--station", "b", "--once")
+            assert back.wait(60) == 0, back.stderr.read()
+            job = q.get(job_id)
+            assert job.state is S.DONE and job.station == "b"
+            reasons = [h.reason for h in q.history(job_id)]
+            assert any(r.startswith("station b silent for") for r in reasons)
+            assert any("is back: asking its machine" in r for r in reasons)
+            assert "the machine finished job00001.dat (62 courses)" in job.reason
+        assert [r["event"] for r in journal(log)] == ["start", "finished"]  # knitted once
+    finally:
+        for p in (a, b):
+            if p is not None and p.poll() is None:
+                os.killpg(p.pid, signal.SIGTERM)
+                p.wait(20)
+        assert stop(sim) == 0

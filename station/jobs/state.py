@@ -7,6 +7,8 @@
                  v           |            v            v         v
               failed / cancelled / interrupted  (from any stage)
     failed | cancelled | interrupted -> queued (plan again) or planned (artefacts kept)
+    interrupted -> transferring / ready / knitting: only a shop station that lost the job by
+                   its lease, taking it back at start-up to ask its machine what happened
 
 ``planning``, ``transferring``, ``ready`` and ``knitting`` are *held by a worker*: a job found in
 one of them when a worker starts was caught mid-stage by a crash and becomes ``interrupted``.
@@ -53,7 +55,10 @@ TRANSITIONS: dict[JobState, frozenset[JobState]] = {
     S.DONE: frozenset(),
     S.FAILED: frozenset({S.QUEUED, S.PLANNED}),
     S.CANCELLED: frozenset({S.QUEUED, S.PLANNED}),
-    S.INTERRUPTED: frozenset({S.QUEUED, S.PLANNED, S.CANCELLED}),
+    # a station that comes back after its lease expired takes the jobs it lost back to the
+    # state they had, to ask its machine about them (station.worker, station.reconcile)
+    S.INTERRUPTED: frozenset({S.QUEUED, S.PLANNED, S.CANCELLED, S.TRANSFERRING, S.READY,
+                              S.KNITTING}),
 }
 
 HELD_BY_WORKER = frozenset({S.PLANNING, S.TRANSFERRING, S.READY, S.KNITTING})

@@ -134,6 +134,11 @@ def mark_lost(tx: Tx, name: str) -> None:
 HELD_STATES = tuple(sorted(s.value for s in HELD_BY_WORKER))
 
 
+def lost_reason(name: str) -> str:
+    """How the reason of a job interrupted by ``name``'s lease expiry begins."""
+    return f"station {name} silent for "
+
+
 def day_start(now: float) -> float:
     """Local midnight before ``now`` (what "jobs done today" counts from)."""
     t = time.localtime(now)

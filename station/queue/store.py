@@ -444,7 +444,8 @@ class JobQueue:
                     f"SELECT {_COLUMNS} FROM jobs WHERE station = ? AND state IN "
                     f"({', '.join('?' * len(held))}) ORDER BY id{self._db.for_update}",
                     (name, *held)).fetchall()
-                why = f"station {name} silent for {now - beat:.0f} s (lease {lease:g} s)"
+                why = (f"{st.lost_reason(name)}{now - beat:.0f} s (lease {lease:g} s); its "
+                       "machine is asked when it comes back, or retry the job")
                 out += [self._interrupt(conn, job, why) for job in map(_job, rows)]
         return out
 
