@@ -188,3 +188,34 @@ def test_a_station_back_after_its_lease_asks_its_machine(tmp_path, pg_url):
                 os.killpg(p.pid, signal.SIGTERM)
                 p.wait(20)
         assert stop(sim) == 0
+
+
+def test_cli_pins_and_moves_a_queue_from_sqlite_to_postgres(tmp_path, pg_url, capsys):
+    """The operator's path: ``queue add --station/--pin-profile`` on the SQLite queue,
+    ``queue export --out``, ``queue import`` into PostgreSQL (same data root), the listing the
+    same on both; importing again is refused whole."""
+    root = tmp_path / "data"
+    mesh = tmp_path / "m.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    base = ["queue", "--data-root", str(root)]
+    assert main([*base, "add", str(mesh), "--name", "pinned", "--station", "s7"]) == 0
+    assert main([*base, "add", str(mesh), "--name", "fits", "--pin-profile", "--copies",
+                 "2"]) == 0
+    assert main([*base, "pause", "--reason", "moving to the shop queue"]) == 0
+    capsys.readouterr()
+    assert main([*base, "list", "--json"]) == 0
+    before = json.loads(capsys.readouterr().out)
+    assert [j["pins"] for j in before["jobs"]] == [
+        {"station": "s7"}, {"gauge": 15, "needles": 540, "carriers": 10}]
+    out = tmp_path / "queue.jsonl"
+    assert main([*base, "export", "--out", str(out)]) == 0
+    assert main([*base, "--queue", pg_url, "import", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert "imported 2 job(s), 2 state change(s)" in said and "warning" not in said
+    assert main([*base, "--queue", pg_url, "list", "--json"]) == 0
+    after = json.loads(capsys.readouterr().out)
+    assert after == before
+    assert main([*base, "--queue", pg_url, "import", str(out)]) == 3
+    assert "is already in" in capsys.readouterr().err
+    assert main([*base, "--queue", pg_url, "list", "--json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)["jobs"]) == 2
