@@ -234,6 +234,7 @@ class Worker:
 
     def _start_heartbeat(self) -> None:
         self._beat_stop = threading.Event()
+        self._beat_wake = threading.Event()  # a stage change: beat now (the shop view)
         self._beat = threading.Thread(target=self._heartbeat_loop, name="station-heartbeat",
                                       daemon=True)
         self._beat.start()
@@ -241,14 +242,20 @@ class Worker:
     def _stop_heartbeat(self) -> None:
         if self._beat is not None:
             self._beat_stop.set()
+            self._beat_wake.set()
             self._beat.join()
             self._beat = None
 
     def _heartbeat_loop(self) -> None:
-        """Every third of the lease: say this station is alive and what it does, and expire
-        stations that stopped saying so. A lost lease stops this worker."""
+        """Every third of the lease, and at once when the stage changes: say this station is
+        alive and what it does, and expire stations that stopped saying so. A lost lease
+        stops this worker."""
         interval = max(0.2, self.station.lease / 3)
-        while not self._beat_stop.wait(interval):
+        while True:
+            self._beat_wake.wait(interval)
+            self._beat_wake.clear()
+            if self._beat_stop.is_set():
+                return
             status = self._status
             job = status.get("job") or {}
             try:
@@ -694,6 +701,8 @@ class Worker:
             status["link"] = snap.to_dict()
         changed = status.get("stage") != self._status.get("stage")
         self._status = status
+        if changed and self._beat is not None:
+            self._beat_wake.set()
         if force or changed or now - self._last_publish >= self.options.status_interval:
             self._last_publish = now
             self.queue.set_machine_status(status)
