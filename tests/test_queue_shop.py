@@ -246,3 +246,18 @@ def test_bad_urls_and_an_unreachable_server_are_one_line_errors(tmp_path):
     with pytest.raises(QueueUnreachable, match=f"127.0.0.1:{port}/shop: cannot connect") as err:
         JobQueue(tmp_path / "d", url=f"postgresql://knit:pw@127.0.0.1:{port}/shop")
     assert err.value.exit_code == 4 and "pw" not in str(err.value)
+
+
+def test_a_dropped_server_connection_is_one_error_then_reconnects(tmp_path, pg_url, mesh):
+    import psycopg
+
+    with JobQueue(tmp_path / "data", url=pg_url) as q:
+        job = q.add(mesh, name="a")
+        with psycopg.connect(pg_url, autocommit=True) as admin:
+            admin.execute("SELECT pg_terminate_backend(pid) FROM pg_stat_activity WHERE "
+                          "datname = current_database() AND pid <> pg_backend_pid()")
+        with pytest.raises(QueueUnreachable, match="connection lost") as err:
+            q.cancel(job.id)
+        assert err.value.exit_code == 4
+        assert q.get(job.id).state is S.QUEUED  # the failed step changed nothing
+        assert q.cancel(job.id).state is S.CANCELLED  # the next step reconnects

@@ -219,3 +219,19 @@ def test_cli_pins_and_moves_a_queue_from_sqlite_to_postgres(tmp_path, pg_url, ca
     assert "is already in" in capsys.readouterr().err
     assert main([*base, "--queue", pg_url, "list", "--json"]) == 0
     assert len(json.loads(capsys.readouterr().out)["jobs"]) == 2
+
+
+def test_a_changed_mesh_is_refused_before_planning(tmp_path, queue_url):
+    root = tmp_path / "data"
+    mesh = tmp_path / "m.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    with JobQueue(root, url=queue_url) as q:
+        job = q.add(mesh, name="edited")
+        (q.folder(job) / job.mesh).write_text("v 0 0 0\nv 2 0 0\nv 0 2 0\nf 1 2 3\n")
+    cfg = config(tmp_path, root, queue_url or f"sqlite://{root}/queue.sqlite3", speed=0)
+    assert main(["worker", "--config", str(cfg), "--once", "--unattended"]) == 1
+    with JobQueue(root, url=queue_url) as q:
+        job = q.get(job.id)
+        assert job.state is JobState.FAILED and "mesh.obj changed since the queue recorded " \
+            "it" in job.reason
+        assert not (q.folder(job) / "program.dat").exists()  # nothing was planned

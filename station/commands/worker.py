@@ -1,12 +1,16 @@
 """``knit-station worker``: run the queue unattended (plan, transfer, knit, next).
 
-One worker per data root. At start-up, jobs a crashed worker left mid-stage become
+One worker per data root on the SQLite queue; on a shared PostgreSQL queue (``--queue``) one
+per station name (``--station NAME``, default the host name; a name held by another live
+worker is refused, exit 3), each claiming the jobs it fits. At start-up, jobs a crashed worker
+left mid-stage become
 ``interrupted`` and the queue is paused until the operator resumes it (``queue resume``), unless
 ``--unattended`` (which resumes it; interrupted jobs still wait for ``queue retry``). SIGTERM or
 SIGINT stop it cleanly at the next safe point. ``--once`` returns when nothing is left to run.
 
-Exit codes: 0 stopped with every job it took done; 1 a job failed; 4 the queue was paused by a
-machine or link problem; 130 stopped by a signal.
+Exit codes: 0 stopped with every job it took done; 1 a job failed; 3 bad input (a bad queue
+URL or station name, a newer or foreign queue database); 4 the queue was paused by a machine
+or link problem, or the queue database cannot be reached; 130 stopped by a signal.
 """
 
 from __future__ import annotations
