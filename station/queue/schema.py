@@ -13,6 +13,7 @@ applied version in ``PRAGMA user_version`` (``migrate`` below), PostgreSQL in a 
 from __future__ import annotations
 
 import sqlite3
+from collections.abc import Callable
 
 from planner.errors import InputError
 
@@ -123,25 +124,33 @@ def render(version: int, dialect: str) -> list[str]:
 SCHEMA_VERSION = len(MIGRATIONS)
 
 
+def run_migrations(execute: Callable[[str], object], found: int, target: int, dialect: str,
+                   set_version: Callable[[int], object], where: str) -> None:
+    """Inside the caller's transaction: refuse a schema newer than this code, then apply the
+    migrations ``found`` .. ``target`` in ``dialect``, recording each version reached."""
+    if found > SCHEMA_VERSION:
+        raise QueueSchemaError(f"{where}: queue database has schema version {found}, this "
+                               f"knit-station knows up to {SCHEMA_VERSION}; upgrade "
+                               "knit-station or use another queue")
+    for version in range(found, target):
+        for statement in render(version, dialect):
+            execute(statement)
+        set_version(version + 1)
+
+
 def migrate(conn: sqlite3.Connection, path: str, target: int = SCHEMA_VERSION) -> int:
     """Bring the SQLite ``conn`` to version ``target``; returns the version found before."""
     conn.execute("BEGIN IMMEDIATE")
     try:
         found = conn.execute("PRAGMA user_version").fetchone()[0]
-        if found > SCHEMA_VERSION:
-            raise QueueSchemaError(f"{path}: queue database has schema version {found}, this "
-                                   f"knit-station knows up to {SCHEMA_VERSION}; upgrade "
-                                   "knit-station or use another data root")
         if found == 0:
             tables = conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'").fetchall()
             if tables:
                 raise QueueSchemaError(f"{path}: is an SQLite database but not a knit-station "
                                        f"queue (tables {', '.join(t[0] for t in tables)}); "
                                        "point data_root elsewhere")
-        for version in range(found, target):
-            for statement in render(version, "sqlite"):
-                conn.execute(statement)
-            conn.execute(f"PRAGMA user_version = {version + 1}")
+        run_migrations(conn.execute, found, target, "sqlite",
+                       lambda v: conn.execute(f"PRAGMA user_version = {int(v)}"), path)
         conn.execute("COMMIT")
     except BaseException:
         conn.execute("ROLLBACK")

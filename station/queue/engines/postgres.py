@@ -20,7 +20,7 @@ from contextlib import contextmanager
 from typing import Any
 
 from station.queue.errors import QueueUnreachable
-from station.queue.schema import SCHEMA_VERSION, QueueSchemaError, render
+from station.queue.schema import SCHEMA_VERSION, QueueSchemaError, run_migrations
 from station.queue.url import QueueURL
 
 CHANNEL = "knit_queue"
@@ -59,14 +59,9 @@ def migrate(conn, shown: str, target: int = SCHEMA_VERSION) -> int:
             conn.execute("CREATE TABLE knit_schema (version BIGINT NOT NULL)")
             conn.execute("INSERT INTO knit_schema VALUES (0)")
         found = conn.execute("SELECT version FROM knit_schema").fetchone()[0]
-        if found > SCHEMA_VERSION:
-            raise QueueSchemaError(f"queue {shown}: schema version {found}, this knit-station "
-                                   f"knows up to {SCHEMA_VERSION}; upgrade knit-station on "
-                                   "this station")
-        for version in range(found, target):
-            for statement in render(version, "postgresql"):
-                conn.execute(statement)
-            conn.execute("UPDATE knit_schema SET version = %s", (version + 1,))
+        run_migrations(conn.execute, found, target, "postgresql",
+                       lambda v: conn.execute("UPDATE knit_schema SET version = %s", (v,)),
+                       f"queue {shown}")
     return found
 
 
