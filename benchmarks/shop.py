@@ -1,6 +1,7 @@
 """A shop on one queue: S real ``knit-station worker --station`` processes (each with its
 bundled simulator at full speed) take J small planned jobs (a 4-stitch tube) from one
-throw-away PostgreSQL; then the same with K kill -9s of random stations during the run (each
+throw-away PostgreSQL; then the same with K kill -9s of random stations during the run (a
+random busy one where there is one, so that each kill orphans a job; each
 killed station is started again, under its name, once its lease has passed, and the benchmark
 retries every interrupted job from its course, as an operator would); and SQLite with one
 station as the baseline.
