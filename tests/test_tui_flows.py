@@ -327,3 +327,22 @@ async def test_add_job_dialog_takes_several_end_vertices_or_tips(tmp_path, mesh)
         dialog.query_one("#end-vertex", Input).value = "3,x"
         await pilot.pause()
         assert "must be vertex indices" in text_of(dialog.query_one("#end-vertex-error", Label))
+
+
+async def test_shop_screen_lists_the_stations(tmp_path):
+    from station.queue import StationInfo
+
+    app = make_app(tmp_path)
+    async with app.run_test(size=SIZE) as pilot:
+        token = app.queue.register_station(StationInfo("knit-01", "host1", 1, "sim", 15, 540,
+                                                       10))
+        app.queue.register_station(StationInfo("knit-02", "host2", 2, "socket://m2:9000", 15,
+                                               540, 10))
+        app.queue.release_station("knit-01", token)
+        await pilot.press("5")
+        table = app.screen.query_one("#stations", DataTable)
+        await wait_for(pilot, lambda: table.row_count == 2)
+        rows = {table.get_row_at(i)[0]: table.get_row_at(i) for i in range(2)}
+        assert rows["knit-01"][2] == "stopped" and rows["knit-02"][2] == "starting"
+        assert rows["knit-02"][1] == "socket://m2:9000"
+        assert "2 station(s), 1 live" in str(app.screen.query_one("#shop-state", Label).render())

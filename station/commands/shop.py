@@ -27,12 +27,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="one JSON document for scripts")
 
 
-def _state(row) -> str:
-    if row.state in ("stopped", "lost"):
-        return row.state
-    return row.state if row.live else f"silent ({row.state})"
-
-
 def run(args: argparse.Namespace) -> int:
     from station.queue import open_queue
 
@@ -51,6 +45,6 @@ def run(args: argparse.Namespace) -> int:
         for r in rows:
             job = f"{r.job_id} {r.job_name}" if r.job_id is not None else "-"
             course = str(r.course) if r.course is not None else "-"
-            print(f"{r.name[:16]:<16} {r.machine[:24]:<24} {_state(r)[:18]:<18} "
+            print(f"{r.name[:16]:<16} {r.machine[:24]:<24} {r.shown_state[:18]:<18} "
                   f"{job[:24]:<24} {course:>6}  {now - r.heartbeat:7.1f} s  {r.done_today:>10}")
     return exit_codes.OK

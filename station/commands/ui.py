@@ -1,6 +1,7 @@
 """``knit-station ui`` (also ``knit-station`` alone): the Textual operator UI.
 
-Keys: 1 machine, 2 queue, 3 planner, 4 log; on the machine screen w starts a worker inside the
+Keys: 1 machine, 2 queue, 3 planner, 4 log, 5 shop (every station on the queue); on the
+machine screen w starts a worker inside the
 UI (unless ``knit-station worker`` already runs on this data root, whose status it then shows),
 s stops it, p pauses or resumes the queue; ctrl+q quits.
 """

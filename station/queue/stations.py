@@ -62,6 +62,13 @@ class StationRow:
     done_today: int
     status: dict = field(default_factory=dict)
 
+    @property
+    def shown_state(self) -> str:
+        """What the shop view says: the reported state, stopped, lost, or silent (…)."""
+        if self.state in GONE or self.live:
+            return self.state
+        return f"silent ({self.state})"
+
 
 def _dead_here(host: str, pid: int, info: StationInfo) -> bool:
     """The holder ran on this host and its process is gone (killed; restarted at once)."""

@@ -1,4 +1,4 @@
-"""``KnitStationApp``: modes (machine, queue, planner, log), global keys, and the poll that
+"""``KnitStationApp``: modes (machine, queue, planner, log, shop), global keys, and the poll that
 turns the queue database into a ``Snapshot`` the screens draw from.
 
 The app owns one ``JobQueue`` connection for the operator's actions; an embedded worker (``w``)
@@ -23,6 +23,7 @@ from station.tui.screens.log import LogScreen
 from station.tui.screens.machine import MachineScreen
 from station.tui.screens.planner import PlannerScreen
 from station.tui.screens.queue import QueueScreen
+from station.tui.screens.shop import ShopScreen
 from station.tui.snapshot import Snapshot, read_snapshot
 from station.worker import Worker
 
@@ -33,13 +34,16 @@ class KnitStationApp(App):
     TITLE = "knit station"
     CSS_PATH = "app.tcss"
     MODES = {"machine": MachineScreen, "queue": QueueScreen, "planner": PlannerScreen,
-             "log": LogScreen}
+             "log": LogScreen, "shop": ShopScreen}
     DEFAULT_MODE = "machine"
     BINDINGS = [
         Binding("1", "switch_mode('machine')", "Machine"),
         Binding("2", "switch_mode('queue')", "Queue"),
         Binding("3", "switch_mode('planner')", "Planner"),
         Binding("4", "switch_mode('log')", "Log"),
+        # not in the footer yet: the footer is being reworked (issue 12) and its snapshots
+        # would all move; README and the ui command name the key
+        Binding("5", "switch_mode('shop')", "Shop", show=False),
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
 
