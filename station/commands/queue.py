@@ -7,8 +7,8 @@ scripts), ``show JOB`` (state history), ``cancel JOB``, ``retry JOB [--from-cour
 job was knitted from the stick: done), ``move JOB --by N``, ``priority JOB N``, ``copies JOB
 N``, ``pause``, ``resume``, ``export [--out FILE]`` and ``import FILE`` (the whole queue as
 JSON lines, to move it between engines: ``--queue sqlite:///…`` to ``--queue
-postgresql://…``). ``add --station NAME`` pins a job to one station, ``add --pin-profile`` to stations whose machine fits its profile (same
-gauge, at least its needles and carriers).
+postgresql://…``). ``add --station NAME`` pins a job to one station, ``add --pin-profile``
+to stations whose machine fits its profile (same gauge, at least its needles and carriers).
 Exit codes: 0 done, 3 bad input (no such job, an action the job's state does not allow, a bad
 name or mesh path), 1 anything unexpected. A running worker notices every change.
 """
