@@ -2,6 +2,7 @@
 
     knit-sim --serial [--baud 115200]        # prints the pty path to open
     knit-sim --tcp 127.0.0.1:7000            # prints socket://127.0.0.1:7000 (PORT 0: any)
+    knit-sim --tcp 0.0.0.0:7000 --allow-remote --token-file T   # other computers, with a token
     options: --profile FILE --store DIR --speed PASSES_PER_S --fabric FILE.json --journal F
     faults:  --faults FILE.toml, --corrupt RATE --drop RATE --disconnect-every BYTES
              --disconnects N --stall-at BYTES --stall-seconds S --reboot-at BYTES
@@ -21,10 +22,12 @@ import sys
 import threading
 from collections.abc import Sequence
 
+from drivers.session.identity import read_token
 from planner.errors import KnitStationError
 from planner.profile import load_profile
 from simulators.faults import FaultConfigError, FaultPlan, load_faults, with_overrides
 from simulators.server import start_simulator
+from simulators.tcp_endpoint import RemoteRefused
 
 
 def _address(text: str) -> tuple[str, int]:
@@ -48,6 +51,10 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--serial", action="store_true", help="serve on a new pty (prints it)")
     where.add_argument("--tcp", type=_address, metavar="HOST:PORT",
                        help="serve on a TCP port (PORT 0 picks a free one)")
+    p.add_argument("--allow-remote", action="store_true",
+                   help="allow a --tcp address other than loopback (needs --token-file)")
+    p.add_argument("--token-file", metavar="FILE",
+                   help="shared token (first line) every host must send in its HELLO")
     p.add_argument("--baud", type=int, default=None,
                    help="throttle the pty to this baud rate (default: unthrottled)")
     p.add_argument("--profile", help="machine profile TOML (default SWG091N2)")
@@ -99,15 +106,20 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise FaultConfigError(f"--speed {args.speed}: must be >= 0")
         faults = fault_plan(args)
         profile = load_profile(args.profile)
+        token = read_token(args.token_file) if args.token_file else ""
+        if args.allow_remote and not token:
+            raise RemoteRefused("--allow-remote needs --token-file FILE: the shared token "
+                                "every host must then send in its HELLO")
         options = dict(store=args.store, faults=faults, speed=args.speed or None,
-                       fabric_out=args.fabric, journal=args.journal)
+                       fabric_out=args.fabric, journal=args.journal, token=token)
         if args.protocol_version is not None:
             options["version"] = args.protocol_version
         if args.serial:
             handle = start_simulator(profile, kind="pty", baudrate=args.baud, **options)
         else:
             host, port = args.tcp
-            handle = start_simulator(profile, kind="tcp", host=host, port=port, **options)
+            handle = start_simulator(profile, kind="tcp", host=host, port=port,
+                                     allow_remote=args.allow_remote, **options)
     except KnitStationError as exc:
         print(f"knit-sim: error: {exc}", file=sys.stderr)
         return exc.exit_code

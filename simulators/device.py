@@ -23,6 +23,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
+from dataclasses import dataclass
 
 from drivers.link import messages as m
 from drivers.link.control import PROTOCOL_VERSION
@@ -30,8 +31,10 @@ from drivers.link.error_codes import ErrorCode
 from drivers.link.errors import LinkError, LinkTimeout, MessageFormatError
 from drivers.link.reliable import ReliableLink
 from drivers.link.transport import FaultyTransport, Transport, transport_pair
+from simulators.connection import PendingConnection
 from simulators.faults import FaultPlan
 from simulators.machine import CourseDone, JobDone, JobFault, Refused, SimulatedMachine
+from simulators.ownership import DEAD_AFTER, Ownership
 
 log = logging.getLogger("simulators.device")
 
@@ -41,6 +44,16 @@ STATE_CODES = {
     "finished": m.DeviceState.FINISHED, "fault": m.DeviceState.FAULT,
 }
 PENDING_EVENTS = 1024
+MAX_PENDING = 8  # connections waiting for their SYNC at once
+
+
+@dataclass
+class _Guest:
+    """A connection from a host that does not hold the machine (read-only)."""
+
+    link: ReliableLink
+    transport: Transport
+    identified: bool = False
 
 
 def _carrier_codes(carriers: tuple[str, ...]) -> tuple[int, ...]:
@@ -77,8 +90,12 @@ class DeviceLoop:
     def __init__(self, machine: SimulatedMachine, faults: FaultPlan | None = None, *,
                  version: tuple[int, int] = PROTOCOL_VERSION, max_payload: int = 4096,
                  window: int = 32, poll: float = 0.002,
-                 on_drop: Callable[[], None] | None = None):
+                 on_drop: Callable[[], None] | None = None, token: str = "",
+                 dead_after: float = DEAD_AFTER):
         self.machine = machine
+        self.ownership = Ownership(token=token, dead_after=dead_after)
+        self._pending: list[PendingConnection] = []  # new connections before their SYNC
+        self._guests: list[_Guest] = []  # read-only connections of other hosts
         self.on_drop = on_drop  # called when a connection ends (a pty offers the next one)
         self.faults = faults or FaultPlan()
         if self.faults.yarn_break_at is not None and machine.yarn_break_at is None:
@@ -120,9 +137,14 @@ class DeviceLoop:
             self._thread.join(timeout=5.0)
         if self._link is not None:
             self._link.close()
+        for g in list(self._guests):
+            self._drop_guest(g)
+        for p in self._pending:
+            p.transport.close()
 
     def attach(self, transport: Transport) -> None:
-        """Hand the device a new connection (the previous one, if any, is dropped)."""
+        """Hand the device a new connection. It is served once its SYNC says who calls: the
+        host being served (it continues on its link), or another (``simulators.ownership``)."""
         self._incoming.put(transport)
 
     def connect_in_process(self) -> Transport:
@@ -160,7 +182,10 @@ class DeviceLoop:
     # -- main loop ---------------------------------------------------------------------------
     def _run(self) -> None:
         while not self._stop.is_set():
-            self._take_connection(0.0 if self._transport is not None else 0.02)
+            self._take_connection(0.0 if self._transport is not None or self._pending
+                                  or self._guests else 0.02)
+            self._sort_pending()
+            self._serve_guests()
             if self._reboot_now:
                 self._reboot()
             link = self._link if self._transport is not None else None
@@ -186,15 +211,95 @@ class DeviceLoop:
         except queue.Empty:
             return
         self.connections += 1
-        wrapped = self._wrap(transport)
-        if self._link is None:
-            self._link = ReliableLink(wrapped, initiator=False, accept_kinds=m.KINDS,
-                                      max_payload=self.max_payload, window=self.window,
-                                      version=self.version, poll=self.poll)
-            self._identified = False
-        else:
-            self._link.reattach(wrapped)
-        self._transport = wrapped
+        self._pending.append(PendingConnection(self._wrap(transport)))
+        if len(self._pending) > MAX_PENDING:  # callers that never synchronise
+            self._pending.pop(0).transport.close()
+
+    def _sort_pending(self) -> None:
+        """Each new connection whose SYNC arrived: the served host's link continues on it,
+        anyone else gets a link of its own (read-only until its HELLO may take the machine)."""
+        for p in list(self._pending):
+            try:
+                if not p.poll():
+                    continue
+            except LinkError:
+                self._pending.remove(p)
+                continue
+            self._pending.remove(p)
+            transport = p.replay()
+            if self._link is not None and p.link_id == self._link.peer_id:
+                if self._transport is not None:  # the old connection is dead, it just
+                    self._transport.close()  # did not know yet (a half-open socket)
+                self._link.reattach(transport)
+                self._transport = transport
+            else:
+                self._guests.append(_Guest(self._new_link(transport), transport))
+
+    def _new_link(self, transport: Transport) -> ReliableLink:
+        return ReliableLink(transport, initiator=False, accept_kinds=m.KINDS,
+                            max_payload=self.max_payload, window=self.window,
+                            version=self.version, poll=self.poll)
+
+    def _serve_guests(self) -> None:
+        for g in list(self._guests):
+            try:
+                msg = g.link.receive(0.0)
+                if msg is not None:
+                    self._guest_request(g, msg.kind, msg.payload)
+            except LinkError as exc:
+                log.info("device: guest connection lost (%s)", exc)
+                self._drop_guest(g)
+
+    def _drop_guest(self, g: _Guest) -> None:
+        if g in self._guests:
+            self._guests.remove(g)
+        g.link.close()
+
+    def _guest_request(self, g: _Guest, kind: int, payload: bytes) -> None:
+        """A request on another host's connection: HELLO may take the machine (then this
+        connection is the one served); else STATUS and BYE are answered, the rest is BUSY."""
+        try:
+            msg = m.decode(kind, payload)
+        except MessageFormatError as exc:
+            self._reply(g.link, m.error_for(exc, kind))
+            return
+        if isinstance(msg, m.Hello):
+            if not self._hello_allowed(g.link, msg):
+                return
+            g.identified = True
+            if self.ownership.claim(msg, live=self._transport is not None):
+                self._promote(g)
+            self._reply(g.link, self._ident())
+        elif not g.identified and not isinstance(msg, m.Rejected):
+            self._reply(g.link, m.Error(ErrorCode.NOT_IDENTIFIED, kind, "send HELLO first"))
+        elif isinstance(msg, m.StatusRequest):
+            self._reply(g.link, self._status(msg))
+        elif isinstance(msg, m.Bye):
+            self._reply(g.link, m.ByeAck())
+        elif not isinstance(msg, m.Rejected):
+            self._reply(g.link, m.Error(ErrorCode.BUSY, kind, self.ownership.busy_text()))
+
+    def _promote(self, g: _Guest) -> None:
+        """The guest's host takes the machine: its connection becomes the one served."""
+        self._guests.remove(g)
+        if self._link is not None:
+            self._link.close()  # the previous holder's link (it gets BUSY if it comes back)
+        self._link, self._transport, self._identified = g.link, g.transport, True
+        log.info("device: the machine is now held by %s", self.ownership.holder)
+
+    def _hello_allowed(self, link: ReliableLink, hello: m.Hello) -> bool:
+        if self.ownership.authorised(hello):
+            return True
+        self._reply(link, m.Error(ErrorCode.NOT_AUTHORISED, hello.KIND,
+                                  "this machine listens beyond loopback and needs its shared "
+                                  "token in the HELLO: set KNIT_STATION_TOKEN (or --token-file)"
+                                  " to the token knit-sim was started with"))
+        return False
+
+    def _ident(self) -> m.Ident:
+        p = self.machine.profile
+        return m.Ident(self.version[0], self.version[1], p.model, p.gauge, p.needles,
+                       self.machine.firmware, self.machine.files.capacity)
 
     def _drop_connection(self) -> None:
         if self._transport is not None:
@@ -215,6 +320,7 @@ class DeviceLoop:
     def _reboot(self) -> None:
         """Power cycle: machine job lost, link state lost (the host sees a RESET)."""
         self._reboot_now = False
+        self.ownership.release()
         self.reboots += 1
         log.info("fault: reboot after %d bytes", self.bytes_in)
         self.machine.reboot()
@@ -268,12 +374,14 @@ class DeviceLoop:
         if isinstance(msg, m.Rejected):
             log.info("device: host rejected kind 0x%02X: %s", msg.kind, msg.text)
             return
+        self.ownership.heard()
         if isinstance(msg, m.Hello):
+            if not self._hello_allowed(link, msg):
+                self._identified = False
+                return
             self._identified = True
-            p = self.machine.profile
-            self._reply(link, m.Ident(self.version[0], self.version[1], p.model, p.gauge,
-                                      p.needles, self.machine.firmware,
-                                      self.machine.files.capacity))
+            self.ownership.claim(msg, live=False)  # the host served continues (same link id)
+            self._reply(link, self._ident())
             return
         if not self._identified:
             self._reply(link, m.Error(ErrorCode.NOT_IDENTIFIED, kind, "send HELLO first"))
@@ -307,8 +415,12 @@ class DeviceLoop:
             m.Pause: lambda msg: self._ok(msg, self.machine.pause),
             m.Resume: lambda msg: self._ok(msg, self.machine.resume),
             m.Abort: lambda msg: self._ok(msg, self.machine.abort),
-            m.Bye: lambda msg: m.ByeAck(),
+            m.Bye: self._bye,
         }
+
+    def _bye(self, msg: m.Bye) -> m.ByeAck:
+        self.ownership.release()  # a host that says goodbye gives the machine up
+        return m.ByeAck()
 
     def _ok(self, msg: m._Msg, fn: Callable, *args: object) -> m.Ok:
         fn(*args)

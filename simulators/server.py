@@ -3,6 +3,7 @@
 Kinds of endpoint (what the host opens):
 
 * ``"tcp"``: a listening socket on 127.0.0.1 (ephemeral port unless given): ``socket://…``;
+  another address needs ``allow_remote`` and a ``token`` the hosts must send in their HELLO;
 * ``"knitsim"``: the in-process pyserial URL ``knitsim://NAME`` (fastest; tests and demo);
 * ``"pty"``: a pseudo-terminal whose path the host opens like a serial device (Linux/macOS);
 * ``"usb"``: ``usb://1209:4b53`` through the simulator's pyusb backend (``handle.usb_backend``
@@ -28,6 +29,8 @@ from planner.profile import MachineProfile
 from simulators.device import DeviceLoop
 from simulators.faults import FaultPlan
 from simulators.machine import SimulatedMachine
+from simulators.ownership import DEAD_AFTER
+from simulators.tcp_endpoint import RemoteRefused
 
 KINDS = ("tcp", "knitsim", "pty", "usb")
 _names = itertools.count(1)
@@ -65,18 +68,21 @@ def start_simulator(profile: MachineProfile | None = None, *, kind: str = "tcp",
                     host: str = "127.0.0.1", port: int = 0, baudrate: int | None = None,
                     version: tuple[int, int] = PROTOCOL_VERSION,
                     fabric_out: str | Path | None = None,
-                    journal: str | Path | None = None) -> SimulatorHandle:
+                    journal: str | Path | None = None, allow_remote: bool = False,
+                    token: str = "", dead_after: float = DEAD_AFTER) -> SimulatorHandle:
     """Start a simulated machine behind an endpoint of ``kind`` (see the module docstring)."""
     if kind not in KINDS:
         raise ValueError(f"simulator endpoint {kind!r} unknown; use one of {', '.join(KINDS)}")
     machine = SimulatedMachine(profile, store=store, speed=speed, fabric_out=fabric_out,
                                journal=journal)
-    device = DeviceLoop(machine, faults, version=version)
+    if allow_remote and not token:
+        raise RemoteRefused("serving beyond loopback needs a shared token (--token-file FILE)")
+    device = DeviceLoop(machine, faults, version=version, token=token, dead_after=dead_after)
     handle = SimulatorHandle("", kind, machine, device)
     if kind == "tcp":
         from simulators.tcp_endpoint import TcpEndpoint
 
-        endpoint = TcpEndpoint(host, port)
+        endpoint = TcpEndpoint(host, port, allow_remote=allow_remote)
         stop = threading.Event()
 
         def accept_loop() -> None:

@@ -1,15 +1,18 @@
 """Device end over TCP on loopback: the host opens ``socket://127.0.0.1:PORT``.
 
-One connection at a time; after the host disconnects the device loop calls ``accept`` again and
-reattaches its link to the new transport.
+Every accepted connection goes to the device loop, which serves the host that holds the machine
+and gives others read-only status (``simulators.ownership``). Only loopback addresses are
+served unless ``allow_remote`` (``knit-sim --allow-remote``, which also needs a shared token).
 """
 
 from __future__ import annotations
 
+import ipaddress
 import select
 import socket
 
 from drivers.link.errors import LinkDisconnected
+from planner.errors import InputError
 
 
 class SocketTransport:
@@ -51,18 +54,47 @@ class SocketTransport:
             self.sock.close()
 
 
-class TcpEndpoint:
-    """Listening socket on ``host`` (loopback by default); ``url`` is for the host side."""
+class RemoteRefused(InputError):
+    """A listener asked to serve beyond this computer without ``allow_remote`` (a usage
+    error: exit 2)."""
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 0):
+    exit_code = 2
+
+
+def is_loopback(host: str) -> bool:
+    """True when every address ``host`` resolves to is a loopback one (127/8, ::1)."""
+    try:
+        infos = socket.getaddrinfo(host, None)
+    except socket.gaierror:
+        return False
+    return bool(infos) and all(ipaddress.ip_address(i[4][0]).is_loopback for i in infos)
+
+
+def check_listen_address(host: str, allow_remote: bool) -> None:
+    """Refuse a non-loopback listening address unless ``allow_remote`` (then a token is due)."""
+    if allow_remote or is_loopback(host):
+        return
+    where = "every interface" if host in ("", "0.0.0.0", "::") else f"{host}"
+    raise RemoteRefused(f"--tcp {host}: listening on {where} lets other computers reach the "
+                        "machine; use 127.0.0.1, or pass --allow-remote with --token-file FILE "
+                        "(hosts must then send that token)")
+
+
+class TcpEndpoint:
+    """Listening socket on ``host`` (loopback by default); ``url`` is for the host side.
+    Any other address needs ``allow_remote`` (``check_listen_address``)."""
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 0, *, allow_remote: bool = False):
+        check_listen_address(host, allow_remote)
         self._server = socket.create_server((host, port), reuse_port=False)
         self._server.listen(1)
         self.host, self.port = self._server.getsockname()[:2]
         self.url = f"socket://{self.host}:{self.port}"
-        self._current: SocketTransport | None = None
+        self._open: list[SocketTransport] = []  # closed with the endpoint
 
     def accept(self, timeout: float | None = None) -> SocketTransport | None:
-        """The next host connection (the previous one is closed), or None after ``timeout``."""
+        """The next host connection, or None after ``timeout`` (earlier ones stay open: the
+        device decides which one it serves)."""
         try:
             ready, _, _ = select.select([self._server], [], [], timeout)
             if not ready:
@@ -71,14 +103,13 @@ class TcpEndpoint:
         except (OSError, ValueError) as exc:  # the endpoint was closed meanwhile
             raise LinkDisconnected(f"TCP endpoint closed: {exc}") from exc
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        if self._current is not None:
-            self._current.close()
-        self._current = SocketTransport(sock)
-        return self._current
+        conn = SocketTransport(sock)
+        self._open = [c for c in self._open if not c._closed] + [conn]
+        return conn
 
     def close(self) -> None:
-        if self._current is not None:
-            self._current.close()
+        for conn in self._open:
+            conn.close()
         self._server.close()
 
     def __enter__(self) -> TcpEndpoint:

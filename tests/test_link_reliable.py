@@ -240,7 +240,7 @@ def test_version_mismatch_gives_one_error_and_no_hang():
     host = ReliableLink(h)
     try:
         t0 = time.monotonic()
-        with pytest.raises(ProtocolVersionError, match="2.0.*1.0"):
+        with pytest.raises(ProtocolVersionError, match="2.0.*1.1"):
             host.wait_ready(5.0)
         assert time.monotonic() - t0 < 1.0
         with pytest.raises(ProtocolVersionError):  # the same single error, not a retry loop

@@ -25,6 +25,7 @@ class ErrorCode(enum.IntEnum):
     VERSION_MISMATCH = 0x0103
     NOT_IDENTIFIED = 0x0104
     LINK_TIMEOUT = 0x0105
+    NOT_AUTHORISED = 0x0106
     # upload
     NO_UPLOAD = 0x0201
     OFFSET_GAP = 0x0202
@@ -63,6 +64,7 @@ DESCRIPTIONS: dict[ErrorCode, str] = {
     ErrorCode.VERSION_MISMATCH: "protocol major versions differ",
     ErrorCode.NOT_IDENTIFIED: "request before the HELLO / IDENT exchange",
     ErrorCode.LINK_TIMEOUT: "the peer stopped acknowledging",
+    ErrorCode.NOT_AUTHORISED: "HELLO without the machine's shared token (or a wrong one)",
     ErrorCode.NO_UPLOAD: "chunk, verify or commit without an UPLOAD_BEGIN",
     ErrorCode.OFFSET_GAP: "chunk offset beyond the bytes received so far",
     ErrorCode.TOO_LARGE: "file larger than the machine's store accepts",
@@ -89,7 +91,7 @@ DESCRIPTIONS: dict[ErrorCode, str] = {
     ErrorCode.WRONG_STATE: "request not allowed in the machine's current state",
     ErrorCode.ABORTED: "job aborted by the operator",
     ErrorCode.BAD_START_COURSE: "start course outside 1..number of courses",
-    ErrorCode.BUSY: "machine busy with another job or upload",
+    ErrorCode.BUSY: "machine held by another host (read-only status only)",
 }
 
 

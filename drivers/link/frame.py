@@ -31,6 +31,9 @@ FORMAT_PLAIN = 0x4B
 FORMAT_FEC = 0xB4
 HEADER = struct.Struct(">BBBHHH")  # kind, flags, epoch, seq, ack, length
 FLAG_MORE = 0x01
+#: First fragment of a message (1.1): a receiver still holding fragments of an earlier
+#: message (its sender lost the link mid-message) drops them instead of joining the two.
+FLAG_FIRST = 0x02
 CRC = struct.Struct(">I")
 OVERHEAD = 1 + HEADER.size + CRC.size  # 14 bytes of body around the payload
 MAX_PAYLOAD = 4096

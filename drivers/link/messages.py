@@ -109,11 +109,18 @@ class _Msg:
             w.put(codec, getattr(self, f.name))
         return bytes(w.out)
 
+    #: Fields from this index on were appended in a later minor version: a payload may end
+    #: before them (an older peer), and they take their defaults.
+    OPTIONAL_FROM: ClassVar[int | None] = None
+
     @classmethod
     def unpack(cls, payload: bytes) -> Any:
         r = _Reader(payload, cls.KIND)
-        values = [r.get(codec, f.name)
-                  for f, codec in zip(fields(cls), cls.LAYOUT, strict=True)]  # type: ignore
+        values = []
+        for i, (f, codec) in enumerate(zip(fields(cls), cls.LAYOUT, strict=True)):  # type: ignore
+            if cls.OPTIONAL_FROM is not None and i >= cls.OPTIONAL_FROM and r.pos == len(payload):
+                break
+            values.append(r.get(codec, f.name))
         if r.pos != len(payload) and cls.KIND not in _EXTENSIBLE:
             raise MessageFormatError(f"message 0x{cls.KIND:02X}: {len(payload) - r.pos} bytes "
                                      f"after the last field", kind=cls.KIND)
@@ -127,10 +134,18 @@ class Hello(_Msg):
     """Host → device, first message. Reply: ``Ident``. FROZEN layout."""
 
     KIND: ClassVar[int] = 0x10
-    LAYOUT: ClassVar[tuple[str, ...]] = ("B", "B", _STR)
+    LAYOUT: ClassVar[tuple[str, ...]] = ("B", "B", _STR, _STR, "I", "B", _STR)
+    OPTIONAL_FROM: ClassVar[int | None] = 3  # 1.1 appended host_id … token
     major: int = PROTOCOL_VERSION[0]
     minor: int = PROTOCOL_VERSION[1]
-    host: str = "knit-station"
+    host: str = "knit-station"  # for people: program, pid, computer
+    host_id: str = ""  # who holds the machine: one id per host computer (1.1)
+    session: int = 0  # random per host session, the same across its reconnects (1.1)
+    flags: int = 0  # bit 0 TAKE_OVER: take the machine from a host that crashed (1.1)
+    token: str = ""  # the machine's shared secret, when it listens beyond loopback (1.1)
+
+
+HELLO_TAKE_OVER = 0x01
 
 
 @dataclass(frozen=True)

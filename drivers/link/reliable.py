@@ -44,6 +44,7 @@ from drivers.link.errors import (
     ProtocolVersionError,
 )
 from drivers.link.frame import (
+    FLAG_FIRST,
     FLAG_MORE,
     SEQ_MOD,
     Frame,
@@ -80,6 +81,7 @@ class LinkStats:
     frame_errors: int = 0  # every damaged frame, CRC errors included
     fec_corrected: int = 0  # bytes repaired by forward error correction
     duplicates: int = 0
+    torn: int = 0  # messages cut short by a sender that lost the link mid-message (dropped)
     out_of_window: int = 0
     stale: int = 0  # frames of another epoch, or before synchronisation
     naks_sent: int = 0
@@ -178,6 +180,11 @@ class ReliableLink:
             return snap
 
     @property
+    def peer_id(self) -> int:
+        """The link id of the peer last synchronised with (0 before the first SYNC)."""
+        return self._peer_id
+
+    @property
     def connected(self) -> bool:
         """Synchronised with the peer and the transport not broken."""
         with self._lock:
@@ -216,7 +223,8 @@ class ReliableLink:
                     last = pos >= len(data)
                     seq = self._tx_next
                     self._tx_next = (seq + 1) % SEQ_MOD
-                    self._out[seq] = _Outstanding(kind, piece, 0 if last else FLAG_MORE)
+                    flags = (0 if last else FLAG_MORE) | (FLAG_FIRST if pos == len(piece) else 0)
+                    self._out[seq] = _Outstanding(kind, piece, flags)
                     self._enqueue(seq)
                     if last:
                         self._stats.messages_out += 1
@@ -588,6 +596,9 @@ class ReliableLink:
         while self._rx_next in self._held:
             got = self._held.pop(self._rx_next)
             self._rx_next = (self._rx_next + 1) % SEQ_MOD
+            if got.flags & FLAG_FIRST and (self._partial or self._skip_rest):
+                self._stats.torn += 1  # the sender lost the link inside the last message
+                self._partial, self._skip_rest = bytearray(), False
             self._partial += got.payload
             if got.flags & FLAG_MORE and len(self._partial) <= self.max_message:
                 continue

@@ -36,6 +36,7 @@ from drivers.link.errors import (
 )
 from drivers.link.reliable import ReliableLink
 from drivers.link.transport import Transport
+from drivers.session import identity
 from drivers.session.errors import (
     DeviceError,
     FileRejectedError,
@@ -84,8 +85,14 @@ class MachineSession:
                  on_event: Callable[[SessionEvent], None] | None = None,
                  retry: RetryPolicy | None = None, timeout: float = 5.0, port: str = "",
                  link_options: dict[str, Any] | None = None,
-                 sleep: Callable[[float], None] = time.sleep):
+                 sleep: Callable[[float], None] = time.sleep, host_id: str | None = None,
+                 token: str | None = None, take_over: bool = False):
         self._connect = connect
+        # one host holds the machine (simulators.ownership): who we are, across reconnects
+        self.host_id = host_id if host_id is not None else identity.host_id()
+        self.token = token if token is not None else identity.read_token()
+        self.take_over = take_over
+        self._session_id = identity.new_session_id()
         self.port = port
         self.retry = retry or RetryPolicy()
         self.timeout = timeout
@@ -192,7 +199,11 @@ class MachineSession:
             raise
 
     def _hello(self) -> MachineInfo:
-        ident = self._call(m.Hello(), m.Ident)
+        flags = m.HELLO_TAKE_OVER if self.take_over else 0
+        ident = self._call(m.Hello(host=identity.host_description(), host_id=self.host_id,
+                                   session=self._session_id, flags=flags, token=self.token),
+                           m.Ident)
+        self.take_over = False  # taken once; a reconnect of this session is its own anyway
         m.check_version(ident)
         self.info = MachineInfo(ident.model, ident.gauge, ident.needles, ident.firmware,
                                 f"{ident.major}.{ident.minor}", ident.max_file)

@@ -5,8 +5,10 @@ and the link-health counters. ``start`` knits the selected (or named) file, opti
 course, and with ``--wait`` follows it to the end. The port is a URL or device path that
 ``drivers.session.open_port`` understands (``/dev/ttyUSB0``, ``socket://127.0.0.1:7000``,
 ``knitsim://NAME``, ``usb://VID:PID``); without ``--port`` the station config's machine port is
-used. ``ports`` lists the serial ports the OS knows (ptys and URLs are never listed). Exit 0
-on success, 4 when the machine refuses or cannot be reached.
+used. One host holds the machine at a time: from another host ``status`` works read-only and
+the rest is refused as busy (naming the holder) unless ``--take-over`` (for a crashed holder).
+``ports`` lists the serial ports the OS knows (ptys and URLs are never listed). Exit 0 on
+success, 4 when the machine refuses or cannot be reached.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import sys
 from dataclasses import asdict
 
 from drivers.session import MachineSession, open_port
+from drivers.session.identity import read_token
 from drivers.session.records import MachineInfo
 from planner.errors import InputError
 from station.commands._bar import ProgressBar
@@ -30,6 +33,17 @@ def add_port_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--port", metavar="URL",
                         help="machine port: device path, socket://HOST:PORT, knitsim://NAME or "
                              "usb://VID:PID (default: the station config's machine port)")
+    parser.add_argument("--take-over", action="store_true",
+                        help="take the machine from a host that holds it but crashed")
+    parser.add_argument("--token-file", metavar="FILE",
+                        help="the machine's shared token (default: $KNIT_STATION_TOKEN)")
+
+
+def open_session(args: argparse.Namespace, **options) -> MachineSession:
+    """A session on the port, with this host's token and ``--take-over`` as asked."""
+    url = port_url(args)
+    return MachineSession(open_port(url), port=url, token=read_token(args.token_file),
+                          take_over=args.take_over, **options)
 
 
 def port_url(args: argparse.Namespace) -> str:
@@ -67,8 +81,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.action == "ports":
         return _list_ports()
-    url = port_url(args)
-    session = MachineSession(open_port(url), port=url)
+    session = open_session(args)
     with session:
         info = session.connect()
         if args.action == "status":

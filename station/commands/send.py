@@ -14,10 +14,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from drivers.session import MachineSession, RetryPolicy, open_port
+from drivers.session import RetryPolicy
 from planner.errors import InputError
 from station.commands._bar import ProgressBar
-from station.commands.machine import add_port_arguments, port_url
+from station.commands.machine import add_port_arguments, open_session
 
 NAME = "send"
 HELP = "send a .dat (or knitout) file to the machine: resumable, verified, committed"
@@ -48,8 +48,7 @@ def run(args: argparse.Namespace) -> int:
     if args.deadline is not None and not args.deadline > 0:
         raise InputError(f"--deadline {args.deadline}: must be a positive number of seconds")
     bar = ProgressBar(sys.stderr)
-    url = port_url(args)
-    session = MachineSession(open_port(url), port=url, retry=RetryPolicy(attempts=args.retries))
+    session = open_session(args, retry=RetryPolicy(attempts=args.retries))
     with session:
         info = session.connect()
         bar.note(f"connected: {info.model} {info.needles} needles, firmware {info.firmware}")
