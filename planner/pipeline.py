@@ -11,8 +11,9 @@
   ``planner.trace.relax``, and those positions are written), the knittability
   check with edge-length statistics (``report.json`` ``extra.edge_stats`` of the written
   positions, ``extra.edge_stats_level_set`` of the raw traced ones, ``extra.relax`` the moves
-  in units of P_w), and ``program.k`` (``planner.schedule``) when the graph is knittable
-  (``knit=False`` stops after the forms).
+  in units of P_w), and ``program.k`` (``planner.schedule``) when the graph is knittable and
+  the program passes the virtual-bed check and the fidelity proof (stage ``verify``,
+  ``report.json`` ``extra.verify``; ``knit=False`` stops after the forms).
 
 Solve: S1 (``planner.solve``) with the file's singular faces; S1 with ``auto_pair``
 (``planner.s2.autopair.auto_pair_s1``: singular faces from S2 or Knöppel, paired on the Reeb
@@ -440,9 +441,19 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
     from planner.profile import load_profile
     from planner.schedule import schedule_knitgraph
 
+    profile = load_profile(params.profile)
     with st.stage("schedule", "scheduling onto the V-bed"):
-        sched = schedule_knitgraph(graph, load_profile(params.profile), progress=progress)
-        write_knitout(sched.program, out / "program.k")
-        result.program = sched
-        result.artefacts["program"] = out / "program.k"
+        sched = schedule_knitgraph(graph, profile, progress=progress)
         report.extra["schedule"] = sched.figures()
+    # no program is written that the virtual bed refuses or that does not knit the graph
+    with st.stage("verify", "virtual-bed check and fidelity proof"):
+        from planner.schedule.fidelity import check_program, prove_fidelity
+
+        fabric = check_program(sched.program, profile, source="program.k", progress=progress)
+        proof = prove_fidelity(graph, sched.program, profile, fabric=fabric,
+                               source="program.k", progress=progress)
+        report.extra["verify"] = {"loops": len(fabric.loops), "wale_links": proof.wale_links,
+                                  "course_links": proof.course_links}
+    write_knitout(sched.program, out / "program.k")
+    result.program = sched
+    result.artefacts["program"] = out / "program.k"

@@ -159,7 +159,9 @@ class NoProgramError(KnitStationError):
 def plan_folder(mesh: Path, params: PlanParams, out: Path, profile: Path | None,
                 progress: Progress) -> PlanOutcome:
     """The real planning stage: ``planner.pipeline.plan_mesh`` (mesh → forms → knit graph →
-    ``program.k``) into ``out``, then ``drivers.shima.encode_dat`` → ``out/program.dat``.
+    ``program.k``, bed-checked and proven) into ``out``, then ``drivers.shima.encode_dat`` →
+    ``out/program.dat``, written only once the decoded .dat passed the virtual bed and the
+    fidelity proof (``drivers.shima.verify``; a failure fails the job with the reason).
 
     ``params.constraints`` relative to ``out`` (a job folder holds its own copy). Figures:
     stitches (knit-graph nodes), courses and passes of the program, .dat bytes.
@@ -167,6 +169,7 @@ def plan_folder(mesh: Path, params: PlanParams, out: Path, profile: Path | None,
     from dataclasses import replace
 
     from drivers.shima import encode_dat
+    from drivers.shima.verify import verify_dat
     from planner.pipeline import plan_mesh
     from planner.profile import load_profile
     from simulators.passes import course_count, split_passes
@@ -183,14 +186,18 @@ def plan_folder(mesh: Path, params: PlanParams, out: Path, profile: Path | None,
                              + (f" ({skipped})" if skipped else ""))
     program = result.program.program
     progress("dat", 0.0, "encoding the Shima .dat")
-    data = encode_dat(program, load_profile(profile))
+    machine = load_profile(profile)
+    data = encode_dat(program, machine)
+    # the proof again, on the program the machine will get: the decoded .dat
+    verdict = verify_dat(data, machine, graph=result.graph, knitout=program, progress=progress)
     (out / "program.dat").write_bytes(data)
     passes = split_passes(program)
     courses = course_count(passes)
     progress("dat", 1.0, f"program.dat: {len(data)} bytes, {courses} courses")
     artefacts = {role: Path(p).name for role, p in result.artefacts.items()}
     artefacts["dat"] = "program.dat"
-    stats = {"courses": courses, "passes": len(passes), "dat_bytes": len(data)}
+    stats = {"courses": courses, "passes": len(passes), "dat_bytes": len(data),
+             "dat_wale_links": verdict.wale_links, "dat_course_links": verdict.course_links}
     if result.trace is not None:
         stats["stitches"] = int(result.trace.graph.n)
     return PlanOutcome(artefacts=artefacts, total_courses=courses, stats=stats)

@@ -121,7 +121,7 @@ def test_knit_graph_and_program(planned):
     _, out, _, _ = planned
     rep = json.loads((out / "report.json").read_text())
     assert rep["skipped"] == {}
-    assert [s["name"] for s in rep["stages"]][7:] == ["trace", "check", "schedule"]
+    assert [s["name"] for s in rep["stages"]][7:] == ["trace", "check", "schedule", "verify"]
     graph = read_knitgraph(out / "knitgraph.txt")
     assert graph.n == rep["extra"]["trace"]["nodes"] > 0
     assert rep["extra"]["check"]["ok"] is True and rep["extra"]["check"]["open_rows"] == 0
@@ -130,6 +130,9 @@ def test_knit_graph_and_program(planned):
     program = read_knitout(out / "program.k")
     assert len(program.instructions) > 0
     assert rep["extra"]["schedule"]["nodes"] == graph.n
+    verify = rep["extra"]["verify"]  # the bed check and the proof are stages of every plan
+    assert verify["wale_links"] == sum(1 for v in range(graph.n) for u in graph.col_in[v]
+                                       if u >= 0)
 
 
 FIG6 = """

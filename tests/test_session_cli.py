@@ -63,8 +63,13 @@ def test_send_exit_3_for_a_file_that_cannot_be_read_or_is_refused(sim, tmp_path,
     assert "cannot read the file to send" in capsys.readouterr().err
     junk = tmp_path / "junk.dat"
     junk.write_bytes(b"\x00" * 4000)
-    assert main(["send", str(junk), "--port", h.url]) == 3
+    assert main(["send", str(junk), "--port", h.url]) == 3  # refused here, nothing sent
     err = capsys.readouterr().err
+    assert "junk.dat: does not decode" in err and err.count("error:") == 1
+    assert not h.machine.files.partials and not h.machine.files.files
+    assert main(["send", str(junk), "--port", h.url, "--no-verify"]) == 3
+    err = capsys.readouterr().err
+    assert "sent unverified (--no-verify)" in err
     assert "refused the commit of junk.dat" in err and "magic" in err
     assert not (tmp_path / "store" / "junk.dat").exists()
 
@@ -79,7 +84,7 @@ def test_send_exit_4_when_no_machine_answers(program, capsys):
 def test_send_exit_4_on_a_version_mismatch_with_one_line(sim, program, capsys):
     h = sim(version=(2, 0))
     assert main(["send", str(program), "--port", h.url]) == 4
-    err = capsys.readouterr().err.strip().splitlines()
+    err = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
     assert len(err) == 1 and "protocol 2.0" in err[0] and "1.1" in err[0]
 
 

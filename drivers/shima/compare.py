@@ -78,3 +78,20 @@ def carrier_sequences(program: Program, profile: MachineProfile | None = None
         for c in ins.carriers:
             out[c].append(entry)
     return dict(out)
+
+
+def needle_ops(program: Program, profile: MachineProfile | None = None
+               ) -> list[tuple[int, tuple[Needle, int], Entry]]:
+    """Every needle operation as ``(instruction index, (first needle, its n-th op there),
+    entry)``: the key that pairs an operation of a program with the same one in its ``.dat``
+    round trip (the ``.dat`` keeps each needle's order)."""
+    index = {id(ins): i for i, ins in enumerate(program.instructions)}
+    count: dict[Needle, int] = defaultdict(int)
+    out = []
+    for ins, entry in _entries(program, profile):
+        if len(entry) > 1:
+            first = entry[2][0]
+            out.append((index[id(ins)], (first, count[first]), entry))
+            for n in entry[2]:
+                count[n] += 1
+    return out
