@@ -6,7 +6,8 @@
     options: --profile FILE --store DIR --speed PASSES_PER_S --fabric FILE.json --journal F
     faults:  --faults FILE.toml, --corrupt RATE --drop RATE --disconnect-every BYTES
              --disconnects N --stall-at BYTES --stall-seconds S --reboot-at BYTES
-             --yarn-break-at COURSE --bad-frames-every BYTES --seed N (flags override the file)
+             --yarn-break-at COURSE --jam-at COURSE --drop-stitch-at COURSE --yarn-out K:METRES
+             --door-open-at COURSE --bad-frames-every BYTES --seed N (flags override the file)
 
 The first line on stdout is the address (``port: PATH_OR_URL``), flushed, so a script or test
 can read it; the simulator then serves until SIGINT / SIGTERM and exits 0. Bad flags or files
@@ -81,6 +82,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="power-cycle once after BYTES received")
     f.add_argument("--yarn-break-at", type=int, metavar="COURSE",
                    help="the yarn breaks when this course is reached")
+    f.add_argument("--jam-at", type=int, metavar="COURSE",
+                   help="the carriage jams at this course (needs knit-station machine clear)")
+    f.add_argument("--drop-stitch-at", type=int, metavar="COURSE",
+                   help="a loop falls off a needle at this course (a ladder)")
+    f.add_argument("--yarn-out", metavar="CARRIER:METRES",
+                   help="this carrier's cone is empty after METRES of yarn")
+    f.add_argument("--door-open-at", type=int, metavar="COURSE",
+                   help="a safety door opens at this course")
     f.add_argument("--bad-frames-every", type=int, metavar="BYTES",
                    help="send two malformed frames after every BYTES received")
     f.add_argument("--seed", type=int, help="random seed of corruption and loss")
@@ -94,6 +103,8 @@ def fault_plan(args: argparse.Namespace) -> FaultPlan:
                           disconnect_every=args.disconnect_every, disconnects=args.disconnects,
                           stall_at=args.stall_at, stall_seconds=args.stall_seconds,
                           reboot_at=args.reboot_at, yarn_break_at=args.yarn_break_at,
+                          jam_at=args.jam_at, drop_stitch_at=args.drop_stitch_at,
+                          yarn_out=args.yarn_out, door_open_at=args.door_open_at,
                           bad_frames_every=args.bad_frames_every, seed=args.seed)
 
 

@@ -11,7 +11,8 @@ after the next connection, so a host that reconnects still hears about a fault.
 Fault plan (``simulators.faults``): byte rates and ``disconnect_every`` act on each connection
 through ``FaultyTransport``; ``stall_at`` makes the device stop reading for ``stall_seconds``
 once; ``reboot_at`` power-cycles the machine once (the job is lost, the link starts over, bytes
-already acknowledged stay); ``yarn_break_at`` is handed to the machine; ``bad_frames_every``
+already acknowledged stay); the course faults (yarn break, jam, dropped stitch, yarn out,
+door open: ``simulators.shop_faults``) are handed to the machine; ``bad_frames_every``
 sends malformed frames (a short REJECT, a truncated STATUS_REPORT) every so many bytes.
 """
 
@@ -35,6 +36,7 @@ from simulators.connection import PendingConnection
 from simulators.faults import FaultPlan
 from simulators.machine import CourseDone, JobDone, JobFault, Refused, SimulatedMachine
 from simulators.ownership import DEAD_AFTER, Ownership
+from simulators.shop_faults import ShopFaults
 
 log = logging.getLogger("simulators.device")
 
@@ -98,8 +100,9 @@ class DeviceLoop:
         self._guests: list[_Guest] = []  # read-only connections of other hosts
         self.on_drop = on_drop  # called when a connection ends (a pty offers the next one)
         self.faults = faults or FaultPlan()
-        if self.faults.yarn_break_at is not None and machine.yarn_break_at is None:
-            machine.yarn_break_at = self.faults.yarn_break_at
+        shop = self.faults.shop_faults()
+        if shop != ShopFaults():  # the plan's course faults (else the machine keeps its own)
+            machine.shop = shop
         self.version = version
         self.max_payload = max_payload
         self.window = window
@@ -415,6 +418,7 @@ class DeviceLoop:
             m.Pause: lambda msg: self._ok(msg, self.machine.pause),
             m.Resume: lambda msg: self._ok(msg, self.machine.resume),
             m.Abort: lambda msg: self._ok(msg, self.machine.abort),
+            m.Clear: lambda msg: self._ok(msg, self.machine.clear),
             m.Bye: self._bye,
         }
 

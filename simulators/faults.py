@@ -14,6 +14,10 @@ TOML layout (every key optional; unknown keys are an error)::
     stall_seconds = 1.0
     reboot_at = 3000000       # the device power-cycles once (job lost, acked bytes kept)
     yarn_break_at = 12        # the yarn breaks when the machine reaches this course
+    jam_at = 20               # the carriage jams (needs an operator CLEAR)
+    drop_stitch_at = 30       # a loop falls off a needle (the fabric shows the ladder)
+    door_open_at = 40         # a safety door opens
+    yarn_out = "3:25"         # carrier 3's cone is empty after 25 m (simulators.shop_faults)
     bad_frames_every = 50000  # after every 50 kB received: a REJECT shorter than 5 bytes and a
                               # truncated STATUS_REPORT (a host must count and resync, go on)
     seed = 0                  # makes corruption and drops reproducible
@@ -26,6 +30,7 @@ from pathlib import Path
 
 from planner.errors import InputError
 from planner.tomlio import read_toml
+from simulators.shop_faults import ShopFaults, parse_yarn_out
 
 
 class FaultConfigError(InputError):
@@ -42,6 +47,10 @@ class FaultPlan:
     stall_seconds: float = 1.0
     reboot_at: int | None = None
     yarn_break_at: int | None = None
+    jam_at: int | None = None
+    drop_stitch_at: int | None = None
+    door_open_at: int | None = None
+    yarn_out: str | None = None  # "CARRIER:METRES"
     bad_frames_every: int | None = None
     seed: int = 0
 
@@ -51,12 +60,25 @@ class FaultPlan:
             if not 0.0 <= rate < 1.0:
                 raise FaultConfigError(f"fault {key} = {rate} must be a rate in [0, 1)")
         for key in ("disconnect_every", "disconnects", "stall_at", "reboot_at",
-                    "yarn_break_at", "bad_frames_every"):
+                    "yarn_break_at", "jam_at", "drop_stitch_at", "door_open_at",
+                    "bad_frames_every"):
             value = getattr(self, key)
             if value is not None and value < (1 if key != "stall_at" else 0):
                 raise FaultConfigError(f"fault {key} = {value} must be a positive count")
+        if self.yarn_out is not None:
+            try:
+                parse_yarn_out(self.yarn_out)
+            except ValueError as exc:
+                raise FaultConfigError(f"fault {exc}") from None
         if self.stall_seconds < 0:
             raise FaultConfigError(f"fault stall_seconds = {self.stall_seconds} must be >= 0")
+
+    def shop_faults(self) -> ShopFaults:
+        """The course faults for the machine (``simulators.shop_faults``)."""
+        carrier, metres = parse_yarn_out(self.yarn_out) if self.yarn_out else (None, None)
+        return ShopFaults(yarn_break_at=self.yarn_break_at, jam_at=self.jam_at,
+                          drop_stitch_at=self.drop_stitch_at, door_open_at=self.door_open_at,
+                          yarn_out_carrier=carrier, yarn_out_metres=metres)
 
     @property
     def link_faults(self) -> bool:
@@ -74,6 +96,12 @@ def faults_from_dict(data: dict, source: str = "faults") -> FaultPlan:
             raise FaultConfigError(f"{source}: unknown fault {key!r} (known: "
                                    f"{', '.join(_KEYS)})")
         want_float = name in ("corrupt", "drop", "stall_seconds")
+        if name == "yarn_out":
+            if not isinstance(value, str):
+                raise FaultConfigError(f"{source}: yarn_out must be \"CARRIER:METRES\", got "
+                                       f"{value!r}")
+            kwargs[name] = value
+            continue
         ok = isinstance(value, (int, float)) if want_float else isinstance(value, int)
         if not ok or isinstance(value, bool):
             kind = "a number" if want_float else "an integer"

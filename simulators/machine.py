@@ -26,6 +26,7 @@ from planner.knitout.program import Program
 from planner.profile import MachineProfile
 from simulators.filestore import FileStore, StoreError
 from simulators.passes import Pass, course_count, split_passes
+from simulators.shop_faults import ShopFaults
 from simulators.validate import ProgramRejected, check_container, load_program
 
 BATCH = 64
@@ -119,6 +120,7 @@ class KnitJob:
         self.next = 0  # index of the next pass to knit
         self.course = 0  # courses completed
         self.carriers: tuple[str, ...] = ()
+        self.hung = 0  # loops on the needles before this run knitted (a resume on a fresh bed)
 
     @property
     def done(self) -> bool:
@@ -136,9 +138,22 @@ class KnitJob:
         return p
 
     def skip_to(self, course: int) -> None:
-        """Knit silently up to the start of ``course`` (1-based) so the bed holds its state."""
+        """Knit silently up to the start of ``course`` (1-based) so the bed holds its state;
+        the loops made meanwhile are what an operator would hang back on the needles, so they
+        are not counted as knitted (``hung``)."""
         while not self.done and self.course < course - 1:
             self.knit_pass()
+        self.hung = len(self.bed.fabric.loops)
+
+    def rewind_to(self, course: int) -> None:
+        """Continue on this bed at the first pass after course ``course - 1``: what the needles
+        hold is what the stopped job left, so a resume at the wrong course shows in the fabric
+        (courses knitted twice, or missing)."""
+        self.next = 0
+        for i, p in enumerate(self.passes):
+            if p.course and p.course < course:
+                self.next = i + 1
+        self.course = course - 1
 
 
 class SimulatedMachine:
@@ -158,7 +173,9 @@ class SimulatedMachine:
         self.fabric_out = Path(fabric_out) if fabric_out is not None else None
         self.journal = Path(journal) if journal is not None else None
         self.clock = clock
-        self.yarn_break_at = yarn_break_at
+        self.shop = ShopFaults(yarn_break_at=yarn_break_at)
+        self.jammed = False  # a jam stops START and RESUME until an operator CLEAR
+        self.stopped: KnitJob | None = None  # the last job that stopped before its end
         self.state = "idle"
         self.selected = ""
         self.programs: dict[str, Program] = {}
@@ -214,10 +231,21 @@ class SimulatedMachine:
             have = ", ".join(sorted(self.files.files)) or "none"
             raise Refused(f"no program {name!r} in machine memory (have: {have}); upload and "
                           "commit it first", code=ErrorCode.NO_FILE)
+        self._refuse_if_jammed("start")
         job = KnitJob(name, self._program(name), self.profile)
         if not 0 <= from_course <= max(job.courses, 1):
             raise Refused(f"cannot start {name} at course {from_course}: it has {job.courses} "
                           "courses", code=ErrorCode.BAD_START_COURSE)
+        stopped = self.stopped
+        self.stopped = None
+        if from_course > 1 and stopped is not None and stopped.name == name:
+            # the needles still hold what the stopped job left: continue on that bed
+            stopped.rewind_to(from_course)
+            self.selected, self.job, self.fault = name, stopped, None
+            self.state = "knitting"
+            self._credit, self._last = 0.0, self.clock()
+            self._note("start", from_course=from_course, resumed=True)
+            return
         self.selected, self.job, self.fault = name, job, None
         if from_course > 1:
             try:
@@ -256,13 +284,27 @@ class SimulatedMachine:
         self._require({"knitting"}, "pause")
         self.state = "paused"
 
+    def _refuse_if_jammed(self, action: str) -> None:
+        if self.jammed:
+            raise Refused(f"cannot {action}: the carriage is jammed; clear it first "
+                          "(knit-station machine clear)", code=ErrorCode.JAM)
+
+    def clear(self) -> None:
+        """The operator cleared a jam (CLEAR); the job stays stopped until started again."""
+        if not self.jammed:
+            raise Refused("cannot clear: nothing is jammed", code=ErrorCode.WRONG_STATE)
+        self.jammed = False
+
     def resume(self) -> None:
+        self._refuse_if_jammed("resume")
         self._require({"paused"}, "resume")
         self.state = "knitting"
         self._last = self.clock()
 
     def abort(self) -> None:
         self._require({"knitting", "paused", "fault", "finished"}, "abort")
+        if self.job is not None and not self.job.done:
+            self.stopped = self.job  # its loops stay on the needles for a resume
         self.job = None
         self.fault = None
         self.state = "ready" if self.selected else "idle"
@@ -284,6 +326,10 @@ class SimulatedMachine:
             fault_course=fault.course if fault else 0,
         )
 
+    @property
+    def yarn_break_at(self) -> int | None:
+        return self.shop.yarn_break_at
+
     def reboot(self) -> None:
         """Power cycle: the job and the selection are lost; durable files and acked bytes stay.
 
@@ -295,6 +341,7 @@ class SimulatedMachine:
             self.fault = JobFault(ErrorCode.REBOOTED, f"the machine restarted during course "
                                   f"{course} of {job.name}; the job was lost", course)
         self.job, self.selected, self.state = None, "", "idle"
+        self.stopped = None  # power lost: the machine forgets what the needles hold
         self.boots += 1
 
     # -- knitting ----------------------------------------------------------------------------
@@ -317,16 +364,24 @@ class SimulatedMachine:
             if job.done:
                 break
             p = job.passes[job.next]
-            if p.course and p.course == self.yarn_break_at:
-                self.yarn_break_at = None  # a broken yarn is fixed by the operator once
-                return events + [self._stop(ErrorCode.YARN_BREAK, f"yarn break on carrier "
-                                            f"{' '.join(p.carriers)} at course {p.course} "
-                                            f"(line {p.line})", p.course)]
+            shop = self.shop.before(p)
+            if shop is not None:
+                if shop.drop_needle:
+                    self._drop_a_stitch(job)
+                self.jammed = shop.code == ErrorCode.JAM
+                return events + [self._stop(shop.code, shop.reason, shop.course)]
+            formed = len(job.bed.fabric.loops)
             try:
                 job.knit_pass()
             except KnitStationError as exc:
                 return events + [self._stop(fault_code(exc), str(exc),
                                                  job.course + 1)]
+            out = self.shop.used(p.carriers, len(job.bed.fabric.loops) - formed, p)
+            if out is not None:
+                if p.course:
+                    events.append(CourseDone(job.name, p.course, job.courses, job.next,
+                                             len(job.passes), p.carriers))
+                return events + [self._stop(out.code, out.reason, out.course)]
             if p.course:
                 events.append(CourseDone(job.name, p.course, job.courses, job.next,
                                          len(job.passes), p.carriers))
@@ -337,8 +392,16 @@ class SimulatedMachine:
             events.append(JobDone(job.name, job.courses))
         return events
 
+    @staticmethod
+    def _drop_a_stitch(job: KnitJob) -> None:
+        """A loop falls off the middle live needle (the fabric records the drop)."""
+        live = job.bed.live_needles()
+        if live:
+            job.bed.lose_loops(live[len(live) // 2])
+
     def _stop(self, code: ErrorCode, reason: str, course: int) -> JobFault:
         self.state = "fault"
+        self.stopped = self.job
         self.fault = JobFault(code, reason, course)
         self._write_fabric()
         self._note("fault", code=int(code), course=course, reason=reason)
@@ -350,14 +413,16 @@ class SimulatedMachine:
 
     def _write_fabric(self) -> None:
         if self.fabric_out is not None and self.job is not None:
-            write_fabric(self.job.bed.fabric, self.fabric_out)
+            write_fabric(self.job.bed.fabric, self.fabric_out, hung=self.job.hung)
 
 
-def write_fabric(fabric, path: str | Path) -> None:
-    """The fabric as JSON: loops (id, needle, carriers, kind, parents, line, pass) and drops."""
-    loops = [{**asdict(loop), "needle": str(loop.needle)} for loop in fabric.loops]
+def write_fabric(fabric, path: str | Path, hung: int = 0) -> None:
+    """The fabric as JSON: loops (id, needle, carriers, kind, parents, line, pass) and drops.
+    ``hung``: the first loops were on the needles before this machine knitted (a resume on a
+    fresh bed); they are left out, so the file shows only what was knitted."""
+    loops = [{**asdict(loop), "needle": str(loop.needle)} for loop in fabric.loops[hung:]]
     drops = [{**asdict(d), "needle": str(d.needle)} for d in fabric.drops]
-    doc = {"loops": loops, "drops": drops, "passes": fabric.passes,
+    doc = {"loops": loops, "drops": drops, "passes": fabric.passes, "hung_loops": hung,
            "transfers": fabric.transfers, "max_abs_rack": fabric.max_abs_rack}
     p = Path(path)
     tmp = p.with_name(p.name + ".tmp")

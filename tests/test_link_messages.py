@@ -17,6 +17,7 @@ from drivers.link.messages import (
     Abort,
     Bye,
     ByeAck,
+    Clear,
     DeviceState,
     Error,
     FaultEvent,
@@ -52,8 +53,11 @@ SAMPLES = [
     UploadBegin("sweater.dat", 123_456, SHA), UploadReady("sweater.dat", 4096),
     UploadChunk(4096, bytes(range(256))), UploadVerify("sweater.dat"),
     VerifyReport("sweater.dat", 123_456, SHA), UploadCommit("sweater.dat"),
-    Start("sweater.dat", 17), Pause(), Resume(), Abort(), StatusRequest(),
+    Start("sweater.dat", 17), Pause(), Resume(), Abort(), Clear(), StatusRequest(),
     StatusReport(DeviceState.KNITTING, "sweater.dat", 16, 400, 33, (3, 5), 0, 0),
+    StatusReport(DeviceState.FAULT, "sweater.dat", 16, 400, 33, (3,), 0, 0x040A, SHA, 17,
+                 "carriage jammed"),
+    Hello(host="knit-station pid 7", host_id="station-a", session=99, flags=1, token="t"),
     StateEvent(DeviceState.PAUSED, DeviceState.KNITTING), ProgressEvent(17, 400, 35, (3,)),
     FaultEvent(ErrorCode.YARN_BREAK, 212, "carrier 3 yarn broke"), Bye(), ByeAck(),
 ]
@@ -64,7 +68,7 @@ def test_every_kind_round_trips_and_kinds_are_unique():
     for msg in SAMPLES:
         kind, payload = encode(msg)
         assert kind >= 0x10 and decode(kind, payload) == msg
-    assert len(KINDS) == len(SAMPLES)
+    assert len(KINDS) == len({type(m) for m in SAMPLES})
 
 
 def test_bad_payloads_name_the_field_and_kind():
@@ -139,3 +143,8 @@ def test_protocol_document_lists_every_error_code_in_its_group():
     for code in ErrorCode:
         assert f"0x{int(code):04X}" in rows[group_of(code)]
     assert group_of(ErrorCode.MACHINE_RULE) is ErrorGroup.MACHINE
+
+
+def test_a_protocol_1_0_hello_still_decodes_with_defaults():
+    payload = bytes([1, 0]) + (12).to_bytes(2, "big") + b"knit-station"
+    assert decode(Hello.KIND, payload) == Hello(1, 0, "knit-station")

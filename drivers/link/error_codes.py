@@ -51,6 +51,9 @@ class ErrorCode(enum.IntEnum):
     STALLED = 0x0407
     REBOOTED = 0x0408
     MACHINE_RULE = 0x0409
+    JAM = 0x040A
+    YARN_OUT = 0x040B
+    DOOR_OPEN = 0x040C
     # operator / state
     WRONG_STATE = 0x0501
     ABORTED = 0x0502
@@ -88,6 +91,9 @@ DESCRIPTIONS: dict[ErrorCode, str] = {
     ErrorCode.REBOOTED: "machine restarted; volatile state lost",
     ErrorCode.MACHINE_RULE: "instruction the machine cannot do (another bed rule; the reason "
                             "names it)",
+    ErrorCode.JAM: "carriage jammed; an operator must clear it before the job resumes",
+    ErrorCode.YARN_OUT: "a carrier's yarn cone is empty",
+    ErrorCode.DOOR_OPEN: "a safety door was opened; the machine stopped",
     ErrorCode.WRONG_STATE: "request not allowed in the machine's current state",
     ErrorCode.ABORTED: "job aborted by the operator",
     ErrorCode.BAD_START_COURSE: "start course outside 1..number of courses",

@@ -291,6 +291,13 @@ class Abort(_Msg):
     KIND: ClassVar[int] = 0x33
 
 
+@dataclass(frozen=True)
+class Clear(_Msg):
+    """Host → device: the operator cleared a jam (1.1). Reply: ``Ok`` / ``Error``."""
+
+    KIND: ClassVar[int] = 0x34
+
+
 # --- status and events ------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -380,7 +387,7 @@ class Rejected:
 MESSAGE_TYPES: dict[int, type[_Msg]] = {
     cls.KIND: cls for cls in (Hello, Ident, Ok, Error, UploadBegin, UploadReady, UploadChunk,
                               UploadVerify, VerifyReport, UploadCommit, Start, Pause, Resume,
-                              Abort, StatusRequest, StatusReport, StateEvent, ProgressEvent,
+                              Abort, Clear, StatusRequest, StatusReport, StateEvent, ProgressEvent,
                               FaultEvent, Bye, ByeAck)
 }
 KINDS = frozenset(MESSAGE_TYPES)  # pass as ReliableLink(accept_kinds=KINDS)

@@ -75,7 +75,8 @@ _REPEATABLE = frozenset({m.Hello, m.UploadBegin, m.UploadVerify, m.UploadCommit,
 #: How an error message names each request.
 _REQUESTS = {m.Hello: "identification", m.UploadBegin: "upload", m.UploadVerify: "verification",
              m.UploadCommit: "commit", m.Start: "start", m.Pause: "pause", m.Resume: "resume",
-             m.Abort: "abort", m.StatusRequest: "status request", m.Bye: "goodbye"}
+             m.Abort: "abort", m.Clear: "clear", m.StatusRequest: "status request",
+             m.Bye: "goodbye"}
 
 
 class MachineSession:
@@ -498,6 +499,13 @@ class MachineSession:
             self._require_link()
             self._sm.require({S.KNITTING, S.PAUSED, S.FAULT, S.FINISHED}, "abort")
             self._control(m.Abort(), {S.READY, S.IDLE})
+
+    def clear(self) -> None:
+        """The operator cleared a jam at the machine (the job stays stopped; start it again
+        from the course the machine reports)."""
+        with self._lock:
+            self._require_link()
+            self._call(m.Clear(), m.Ok)
 
     def _control(self, msg: Any, done: set[SessionState]) -> None:
         """Send a job-control request; after a lost link, the machine's state says if it

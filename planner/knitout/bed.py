@@ -178,6 +178,14 @@ class VirtualBed:
     def live_needles(self) -> list[Needle]:
         return sorted(n for n, loops in self._loops.items() if loops)
 
+    def lose_loops(self, needle: Needle) -> tuple[int, ...]:
+        """A machine fault, not an instruction: the loops on ``needle`` fall off (recorded as
+        a drop, so the fabric shows the ladder a later course knits there)."""
+        loops = tuple(self._loops.pop(needle, ()))
+        if loops:
+            self.fabric.drops.append(Drop(needle, loops, self._op_index, self._line))
+        return loops
+
     # -- execution ---------------------------------------------------------------------------
     def _fail(self, ins: Instruction, message: str, rule: str) -> BedError:
         return BedError(f"{ins.op}: {message}", rule=rule, line=self._line or None,

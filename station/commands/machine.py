@@ -1,4 +1,4 @@
-"""``knit-station machine status|start|pause|resume|abort|ports --port URL``: the machine.
+"""``knit-station machine status|start|pause|resume|abort|clear|ports --port URL``.
 
 ``status`` prints what the machine reports (state, model, selected file, course n of N, fault)
 and the link-health counters. ``start`` knits the selected (or named) file, optionally from a
@@ -74,7 +74,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub.add_parser("ports", help="list the serial ports this computer has (USB adapters)")
     for action, text in (("pause", "pause the running job"),
                          ("resume", "resume a paused job"),
-                         ("abort", "abort the job (the file stays selected)")):
+                         ("abort", "abort the job (the file stays selected)"),
+                         ("clear", "tell the machine a jam was cleared (then start again)")):
         add_port_arguments(sub.add_parser(action, help=text))
 
 
