@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from simulators.faults import FaultPlan
@@ -106,9 +108,15 @@ def test_machine_job_control(sim, tmp_path, capsys):
     assert main(["machine", "pause", "--port", h.url]) == 4
     assert "cannot pause while the machine is paused" in capsys.readouterr().err
     assert main(["machine", "resume", "--port", h.url]) == 0
+    assert main(["machine", "pause", "--port", h.url]) == 0
+    capsys.readouterr()
+    assert main(["machine", "status", "--json", "--port", h.url]) == 0
+    course = json.loads(capsys.readouterr().out)["course"]
     assert main(["machine", "abort", "--port", h.url]) == 0
     assert "machine is ready" in capsys.readouterr().out
-    assert main(["machine", "start", "--port", h.url, "--from-course", "115", "--wait"]) == 0
+    # the needles hold what the aborted job left: it goes on from the next course
+    assert main(["machine", "start", "--port", h.url, "--from-course", str(course + 1),
+                 "--wait"]) == 0
     assert "knitted long.k: 122 courses" in capsys.readouterr().out
 
 
