@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from drivers.shima import encode_dat
 from planner.knitout import parse_knitout
 from planner.profile import MachineProfile
@@ -79,3 +81,23 @@ def test_yarn_break_fails_the_job_at_its_course_pauses_and_resumes_from_it(tmp_p
         done = q.get(job.id)
         assert done.last_course == done.total_courses
         assert "knitting from course 4" in [h.reason for h in q.history(job.id)]
+
+
+@pytest.mark.parametrize(("fault", "words", "course"), [
+    (FaultPlan(jam_at=5), "carriage jammed", 5),
+    (FaultPlan(drop_stitch_at=6), "dropped stitch", 6),
+    (FaultPlan(door_open_at=3), "safety door opened", 3),
+    (FaultPlan(yarn_out="3:0.3"), "ran out of yarn", 6),  # 30 loops of 6 a course
+])
+def test_every_shop_fault_stops_the_job_with_its_course_and_reason(tmp_path, mesh, fault,
+                                                                    words, course):
+    with JobQueue(tmp_path / "data") as q:
+        job = q.add(mesh)
+        summary = run_worker(q, faults=fault)
+        failed = q.get(job.id)
+        assert summary.failed == [job.id] and failed.state is S.FAILED
+        assert words in failed.reason and f"machine fault at course {course}" in failed.reason
+        assert q.paused and f"from course {course}" in q.pause_reason
+        q.retry(job.id, from_course=course)  # the course the machine reported
+        q.resume()
+        assert run_worker(q).done == [job.id]
