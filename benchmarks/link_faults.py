@@ -23,16 +23,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))  # the test helper that starts knit-sim
 
-
-def launch(*args: str) -> tuple[subprocess.Popen, str]:
-    proc = subprocess.Popen([sys.executable, "-m", "simulators.cli", *args], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    line = proc.stdout.readline().strip()
-    if not line.startswith("port: "):
-        proc.kill()
-        raise SystemExit(f"knit-sim did not start: {line!r}")
-    return proc, line.removeprefix("port: ")
+from simproc import launch  # noqa: E402
 
 
 def knitout_of_size(size: int, rng: random.Random) -> bytes:
