@@ -12,46 +12,8 @@ import select
 import socket
 
 from drivers.link.errors import LinkDisconnected
+from drivers.transports.tcp import SocketTransport
 from planner.errors import InputError
-
-
-class SocketTransport:
-    """A connected socket as a ``Transport``."""
-
-    def __init__(self, sock: socket.socket):
-        self.sock = sock
-        self._closed = False
-
-    def write(self, data: bytes) -> None:
-        if self._closed:
-            raise LinkDisconnected("socket closed")
-        try:
-            self.sock.sendall(data)
-        except OSError as exc:
-            raise LinkDisconnected(f"socket write failed: {exc}") from exc
-
-    def read(self, max_bytes: int, timeout: float) -> bytes:
-        if self._closed:
-            raise LinkDisconnected("socket closed")
-        try:
-            ready, _, _ = select.select([self.sock], [], [], max(timeout, 0))
-            if not ready:
-                return b""
-            data = self.sock.recv(max_bytes)
-        except (OSError, ValueError) as exc:
-            raise LinkDisconnected(f"socket read failed: {exc}") from exc
-        if not data:
-            raise LinkDisconnected("the host closed the connection")
-        return data
-
-    def close(self) -> None:
-        if not self._closed:
-            self._closed = True
-            try:
-                self.sock.shutdown(socket.SHUT_RDWR)
-            except OSError:
-                pass
-            self.sock.close()
 
 
 class RemoteRefused(InputError):
@@ -103,8 +65,8 @@ class TcpEndpoint:
         except (OSError, ValueError) as exc:  # the endpoint was closed meanwhile
             raise LinkDisconnected(f"TCP endpoint closed: {exc}") from exc
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        conn = SocketTransport(sock)
-        self._open = [c for c in self._open if not c._closed] + [conn]
+        conn = SocketTransport(sock, "host connection")
+        self._open = [c for c in self._open if not c.closed] + [conn]
         return conn
 
     def close(self) -> None:

@@ -4,8 +4,9 @@ URL forms (the transport is chosen by the scheme):
 
 * ``usb://VID:PID`` or ``usb://VID:PID/SERIAL`` (hex ids, e.g. ``usb://1209:4b53``): pyusb bulk
   endpoints; ``usb_backend`` injects a backend (the simulator's in tests, libusb by default);
-* ``tcp://HOST:PORT``: same as pyserial's ``socket://HOST:PORT`` (a simulator over TCP);
-* ``socket://…``, ``knitsim://NAME`` (an in-process simulator), ``rfc2217://…`` and any other
+* ``socket://HOST:PORT`` or ``tcp://HOST:PORT``: TCP (``drivers.transports.tcp``; a simulator
+  or a network link box);
+* ``knitsim://NAME`` (an in-process simulator), ``rfc2217://…`` and any other
   pyserial URL, or a device path (``/dev/ttyUSB0``, a pty such as ``/dev/pts/3``, ``COM3``):
   pyserial, device paths opened exclusively.
 """
@@ -47,8 +48,13 @@ def open_port(url: str, *, usb_backend: Any = None,
             return open_usb(vid, pid, backend=usb_backend, serial_number=serial_number)
 
         return usb_connect
-    if url.startswith("tcp://"):
-        url = "socket://" + url[len("tcp://"):]
+    if url.startswith(("tcp://", "socket://")):
+        def tcp_connect() -> Transport:
+            from drivers.transports.tcp import open_tcp
+
+            return open_tcp(url)
+
+        return tcp_connect
 
     def serial_connect() -> Transport:
         from drivers.transports.serial_port import open_serial
