@@ -99,6 +99,7 @@ class PlanParams:
     render: bool = True  # write stripes.png / knitgraph.png
     knit: bool = True  # run trace, check and schedule when they exist
     relax: bool = True  # slide nodes along their rows for even spacing (planner.trace.relax)
+    verify: bool = True  # the virtual-bed check and the fidelity proof (--no-verify skips)
 
     def __post_init__(self) -> None:
         for key in ("course_height", "wale_width", "scale"):
@@ -446,14 +447,22 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
         sched = schedule_knitgraph(graph, profile, progress=progress)
         report.extra["schedule"] = sched.figures()
     # no program is written that the virtual bed refuses or that does not knit the graph
-    with st.stage("verify", "virtual-bed check and fidelity proof"):
-        from planner.schedule.fidelity import check_program, prove_fidelity
-
-        fabric = check_program(sched.program, profile, source="program.k", progress=progress)
-        proof = prove_fidelity(graph, sched.program, profile, fabric=fabric,
-                               source="program.k", progress=progress)
-        report.extra["verify"] = {"loops": len(fabric.loops), "wale_links": proof.wale_links,
-                                  "course_links": proof.course_links}
+    if not params.verify:
+        report.extra["verify"] = {"skipped": "--no-verify"}
+    else:
+        _verify(st, report, sched.program, graph, profile, progress)
     write_knitout(sched.program, out / "program.k")
     result.program = sched
     result.artefacts["program"] = out / "program.k"
+
+
+def _verify(st: _Stages, report: PlanReport, program: Any, graph: Any, profile: Any,
+            progress: Progress) -> None:
+    with st.stage("verify", "virtual-bed check and fidelity proof"):
+        from planner.schedule.fidelity import check_program, prove_fidelity
+
+        fabric = check_program(program, profile, source="program.k", progress=progress)
+        proof = prove_fidelity(graph, program, profile, fabric=fabric,
+                               source="program.k", progress=progress)
+        report.extra["verify"] = {"loops": len(fabric.loops), "wale_links": proof.wale_links,
+                                  "course_links": proof.course_links}

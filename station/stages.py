@@ -189,15 +189,17 @@ def plan_folder(mesh: Path, params: PlanParams, out: Path, profile: Path | None,
     machine = load_profile(profile)
     data = encode_dat(program, machine)
     # the proof again, on the program the machine will get: the decoded .dat
-    verdict = verify_dat(data, machine, graph=result.graph, knitout=program, progress=progress)
+    verdict = (verify_dat(data, machine, graph=result.graph, knitout=program,
+                          progress=progress) if params.verify else None)
     (out / "program.dat").write_bytes(data)
     passes = split_passes(program)
     courses = course_count(passes)
     progress("dat", 1.0, f"program.dat: {len(data)} bytes, {courses} courses")
     artefacts = {role: Path(p).name for role, p in result.artefacts.items()}
     artefacts["dat"] = "program.dat"
-    stats = {"courses": courses, "passes": len(passes), "dat_bytes": len(data),
-             "dat_wale_links": verdict.wale_links, "dat_course_links": verdict.course_links}
+    stats = {"courses": courses, "passes": len(passes), "dat_bytes": len(data)}
+    if verdict is not None:
+        stats |= {"dat_wale_links": verdict.wale_links, "dat_course_links": verdict.course_links}
     if result.trace is not None:
         stats["stitches"] = int(result.trace.graph.n)
     return PlanOutcome(artefacts=artefacts, total_courses=courses, stats=stats)

@@ -340,7 +340,13 @@ class Worker:
                                   expect=S.PLANNING)
             return S.FAILED
         stats = dict(job.stats) | dict(outcome.stats) | {"plan_seconds": self._clock() - t0}
-        self.queue.transition(job.id, S.PLANNED, f"planned: {outcome.total_courses} courses",
+        proof = outcome.stats.get("dat_wale_links")
+        checked = (f", the decoded .dat proven on the virtual bed ({proof:g} wale, "
+                   f"{outcome.stats.get('dat_course_links', 0):g} course links)"
+                   if proof is not None else "" if job.params.verify else
+                   ", NOT verified (--no-verify): the machine finds its faults")
+        self.queue.transition(job.id, S.PLANNED, f"planned: {outcome.total_courses} courses"
+                              f"{checked}",
                               expect=S.PLANNING, artefacts=dict(outcome.artefacts), stats=stats,
                               total_courses=outcome.total_courses)
         self.queue.log("worker", f"job {job.id} {job.name}: planned ({outcome.total_courses} "

@@ -309,3 +309,25 @@ def test_a_job_cancelled_before_its_plan_ahead_is_not_planned(q, mesh, tmp_path)
     summary = make_worker(q, link).run()
     assert summary.done == [a.id] and q.get(b.id).state is S.CANCELLED
     assert (tmp_path / "data" / "plans.log").read_text().split() == ["a"]
+
+
+def test_a_job_queued_with_no_verify_says_so_in_its_history(q, mesh, tmp_path):
+    from planner.pipeline import PlanParams
+    from station.cli import main
+
+    checked = q.add(mesh, name="checked")
+    assert main(["queue", "--config", str(write_config(tmp_path, q)), "add", str(mesh),
+                 "--name", "unchecked", "--no-verify"]) == 0
+    unchecked = q.jobs()[-1]
+    assert unchecked.params == PlanParams(start=(0,), end=(1,), verify=False)
+    make_worker(q, ScriptedLink(tmp_path / "k")).run()
+    planned = {j.id: [h.reason for h in q.history(j.id) if h.new is S.PLANNED][0]
+               for j in (checked, unchecked)}
+    assert planned[checked.id] == "planned: 5 courses"  # the stand-in proves nothing
+    assert "NOT verified (--no-verify)" in planned[unchecked.id]
+
+
+def write_config(tmp_path: Path, q: JobQueue) -> Path:
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(f'data_root = "{q.data_root}"\n')
+    return cfg

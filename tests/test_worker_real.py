@@ -101,3 +101,22 @@ def test_every_shop_fault_stops_the_job_with_its_course_and_reason(tmp_path, mes
         q.retry(job.id, from_course=course)  # the course the machine reported
         q.resume()
         assert run_worker(q).done == [job.id]
+
+
+def test_the_real_plan_stage_proves_the_decoded_dat_and_the_history_says_so(tmp_path):
+    from planner.knitgraph import read_knitgraph
+    from station.data import DEMO_MESH
+    from station.stages import plan_job
+
+    with JobQueue(tmp_path / "data") as q:
+        job = q.add(DEMO_MESH, name="sleeve")
+        cfg = StationConfig(data_root=q.data_root, sim_speed=0)
+        worker = Worker(q, plan=plan_job, runner=InlinePlanRunner(),
+                        connect=lambda: open_machine(cfg),
+                        options=WorkerOptions(exit_when_empty=True, poll_seconds=0.01))
+        assert worker.run().done == [job.id]
+        graph = read_knitgraph(q.folder(job) / "knitgraph.txt")
+        wales = sum(1 for v in range(graph.n) for u in set(graph.col_in[v]) if u >= 0)
+        planned = [h.reason for h in q.history(job.id) if h.new is S.PLANNED][0]
+        assert f"the decoded .dat proven on the virtual bed ({wales} wale" in planned
+        assert q.get(job.id).stats["dat_wale_links"] == wales

@@ -104,6 +104,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-relax", action="store_true",
                         help="write the raw level-set node positions instead of the relaxed "
                              "ones (each node slid along its row for even stitch spacing)")
+    parser.add_argument("--no-verify", action="store_true",
+                        help="skip the virtual-bed check and the fidelity proof of program.k")
     parser.add_argument("--forms-only", action="store_true",
                         help="stop after the stripe forms (no tracing or scheduling)")
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
@@ -115,7 +117,8 @@ def run(args: argparse.Namespace) -> int:
                         constraints=args.constraints, scale=args.scale, strategy=args.strategy,
                         auto_pair=args.auto_pair, pair_source=args.pair_source,
                         profile=args.profile, render=not args.no_render,
-                        knit=not args.forms_only, relax=not args.no_relax)
+                        knit=not args.forms_only, relax=not args.no_relax,
+                        verify=not args.no_verify)
     result = plan_mesh(args.mesh, params, args.out, StderrProgress())
     r = result.report
     for form, fr in r.forms.items():

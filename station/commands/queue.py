@@ -51,6 +51,9 @@ def add_plan_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pair-source", choices=PAIR_SOURCES, default="s2",
                    help="where --auto-pair finds singular faces: s2 (helix-free S2 first) or "
                         "knoppel (default s2)")
+    p.add_argument("--no-verify", action="store_true",
+                   help="skip the virtual-bed check and the fidelity proof (said in the job "
+                        "history)")
 
 
 def params_from_args(args: argparse.Namespace) -> PlanParams:
@@ -59,7 +62,8 @@ def params_from_args(args: argparse.Namespace) -> PlanParams:
     return PlanParams(start=args.start, end=end, **end_vertex_params(args),
                       course_height=args.course_height, wale_width=args.wale_width,
                       scale=args.scale, constraints=args.constraints, strategy=args.strategy,
-                      auto_pair=args.auto_pair, pair_source=args.pair_source)
+                      auto_pair=args.auto_pair, pair_source=args.pair_source,
+                      verify=not args.no_verify)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
