@@ -1,8 +1,11 @@
 """``knit-station worker``: run the queue unattended (plan, transfer, knit, next).
 
-One worker per data root. At start-up, jobs a crashed worker left mid-stage become
-``interrupted`` and the queue is paused until the operator resumes it (``queue resume``), unless
-``--unattended`` (which resumes it; interrupted jobs still wait for ``queue retry``). SIGTERM or
+One worker per data root. At start-up, a job a crashed worker left sending or knitting is
+settled by asking the machine (done, followed to its end, sent again, or interrupted at the
+course the machine reports; see ``station.reconcile``); any other job it left mid-stage, or one
+the machine cannot be asked about, becomes ``interrupted`` and the queue is paused until the
+operator resumes it (``queue resume``), unless ``--unattended`` (which resumes it; interrupted
+jobs still wait for ``queue retry``). SIGTERM or
 SIGINT stop it cleanly at the next safe point. ``--once`` returns when nothing is left to run.
 
 Exit codes: 0 stopped with every job it took done; 1 a job failed; 4 the queue was paused by a
