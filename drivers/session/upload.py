@@ -37,9 +37,11 @@ POLL_BYTES = 64 * 1024
 MAX_STALLS = 16
 #: Link losses one other operation (status, start, ...) may survive (each has its own retries).
 MAX_LOSSES = 64
-#: Overall time an upload may take, seconds, besides this per byte (a few kB/s at worst).
-DEADLINE_BASE = 120.0
-DEADLINE_PER_BYTE = 1 / 2000
+#: Overall time an upload may take, seconds, besides this per byte: an average of 500 B/s
+#: (a line at 1 % byte loss and corruption, cut every 20 kB, still gives about 1.7 kB/s; a
+#: line that moves nothing is caught by ``MAX_STALLS`` long before).
+DEADLINE_BASE = 300.0
+DEADLINE_PER_BYTE = 1 / 500
 RECOVERABLE = (LinkDisconnected, LinkTimeout)
 
 

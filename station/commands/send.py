@@ -39,8 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--retries", type=int, default=5, metavar="N",
                         help="reconnect attempts per link loss before giving up (default 5)")
     parser.add_argument("--deadline", type=float, default=None, metavar="SECONDS",
-                        help="give up the upload after this long in all (default: 120 s + "
-                             "1 s per 2 kB)")
+                        help="give up the upload after this long in all (default: 300 s + "
+                             "1 s per 500 bytes)")
 
 
 def run(args: argparse.Namespace) -> int:
