@@ -19,7 +19,7 @@ from drivers.link import (
 )
 from drivers.link.control import Control, Decision, SyncInfo, unpack_reject
 from drivers.link.error_codes import ErrorCode
-from drivers.link.frame import Frame, FrameDecoder, encode_frame
+from drivers.link.frame import FLAG_FIRST, FLAG_MORE, Frame, FrameDecoder, encode_frame
 from drivers.link.slip import END
 
 
@@ -120,6 +120,23 @@ def test_gap_is_held_then_delivered_in_order_and_duplicates_dropped(device):
     assert [link.receive(1.0).payload for _ in range(2)] == [b"first", b"second"]
     assert link.receive(0.05) is None
     assert link.stats.duplicates == 1
+
+
+def test_a_message_torn_by_a_lost_link_is_dropped_not_joined_to_the_next(device):
+    """A sender that lost the link inside a message never sends its other fragments; its next
+    message starts with FLAG_FIRST, so the receiver drops the torn one instead of joining the
+    two (which once delivered a HELLO with 2 kB of upload data in front of it)."""
+    link, peer = device
+    first = Frame(0x40, 0, 0, b"chunk part 1 ", peer.epoch, flags=FLAG_FIRST | FLAG_MORE)
+    whole = Frame(0x40, 1, 0, b"hello", peer.epoch, flags=FLAG_FIRST)
+    peer.t.write(encode_frame(first) + encode_frame(whole))
+    msg = link.receive(1.0)
+    assert (msg.kind, msg.payload) == (0x40, b"hello")
+    assert link.stats.torn == 1 and link.receive(0.05) is None
+    more = Frame(0x40, 2, 0, b"a ", peer.epoch, flags=FLAG_FIRST | FLAG_MORE)
+    rest = Frame(0x40, 3, 0, b"b", peer.epoch)  # fragments of one message still join
+    peer.t.write(encode_frame(more) + encode_frame(rest))
+    assert link.receive(1.0).payload == b"a b" and link.stats.torn == 1
 
 
 def test_stale_epoch_frames_are_ignored(device):
