@@ -36,6 +36,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from drivers.link.error_codes import ErrorCode
 from planner.errors import KnitStationError, MachineError
 from planner.progress import Progress, no_progress
 from station.jobs import Job, JobState, JobStateError
@@ -75,6 +76,10 @@ class WorkerSummary:
 
 class _Stop(Exception):
     pass
+
+
+class _Busy(Exception):
+    """The machine is held by another host (``drivers/PROTOCOL.md``, one host per machine)."""
 
 
 class Worker:
@@ -397,6 +402,11 @@ class Worker:
             self.queue.transition(job.id, S.PLANNED, "worker stopped during the transfer",
                                   expect=S.TRANSFERRING)
             return S.PLANNED
+        except _Busy as exc:  # another host holds the machine: the job waits, nothing failed
+            self.queue.transition(job.id, S.PLANNED, f"not sent: {exc}", expect=S.TRANSFERRING)
+            self.queue.pause(f"{exc}; resume the queue once the machine is free")
+            self._drop_link()
+            return S.PLANNED
         except MachineError as exc:
             why = (f"transfer failed after {self.options.transfer_retries} attempt(s): {exc}")
             self.queue.transition(job.id, S.FAILED, why, expect=S.TRANSFERRING)
@@ -445,6 +455,8 @@ class Worker:
                                f"attempt {attempt})", job_id=job.id)
                 return
             except MachineError as exc:
+                if getattr(exc, "code", None) == ErrorCode.BUSY:
+                    raise _Busy(str(exc)) from None
                 self.queue.log("machine", f"job {job.id}: transfer attempt {attempt}/{attempts} "
                                f"failed: {exc}", level="warning", job_id=job.id)
                 if attempt == attempts:

@@ -137,3 +137,22 @@ def test_listening_beyond_loopback_needs_allow_remote_and_a_token(tmp_path, caps
             assert s.connect().model == "SWG091N2"
     finally:
         assert stop(proc) == 0
+
+
+def test_a_worker_finding_the_machine_held_elsewhere_keeps_the_job_and_pauses(tmp_path, sim):
+    from worker_proc import S, planned_job
+
+    cfg = planned_job(tmp_path, courses=4)
+    holder = session(sim, "station-a")
+    holder.connect()
+    try:
+        main(["worker", "--config", str(cfg), "--port", sim, "--once"])
+        from station.queue import JobQueue
+
+        with JobQueue(tmp_path / "data") as q:
+            job = q.get(1)
+            assert job.state is S.PLANNED and "not sent" in job.reason
+            assert "(host station-a)" in job.reason
+            assert q.paused and "once the machine is free" in q.pause_reason
+    finally:
+        holder.close()
