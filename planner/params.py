@@ -46,6 +46,7 @@ class PlanParams:
     render: bool = True  # write stripes.png / knitgraph.png
     knit: bool = True  # run trace, check and schedule when they exist
     relax: bool = True  # slide nodes along their rows for even spacing (planner.trace.relax)
+    verify: bool = True  # the virtual-bed check and the fidelity proof (--no-verify skips)
 
     def __post_init__(self) -> None:
         for key in ("course_height", "wale_width", "scale"):

@@ -46,6 +46,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from drivers.link.error_codes import ErrorCode
 from planner.errors import KnitStationError, MachineError
 from planner.progress import Progress, no_progress
 from station.jobs import Job, JobState, JobStateError
@@ -101,6 +102,10 @@ def default_station(name: str | None = None, machine: str = "sim") -> StationInf
     return StationInfo(name=name or host.split(".")[0], host=host, pid=os.getpid(),
                        machine=machine, gauge=profile.gauge, needles=profile.needles,
                        carriers=len(profile.carriers))
+
+
+class _Busy(Exception):
+    """The machine is held by another host (``drivers/PROTOCOL.md``, one host per machine)."""
 
 
 class Worker:
@@ -494,7 +499,13 @@ class Worker:
             return S.FAILED
         stats = dict(job.stats) | dict(outcome.stats) | {"plan_seconds": self._clock() - t0}
         dat = outcome.artefacts["dat"]
-        self.queue.transition(job.id, S.PLANNED, f"planned: {outcome.total_courses} courses",
+        proof = outcome.stats.get("dat_wale_links")
+        checked = (f", the decoded .dat proven on the virtual bed ({proof:g} wale, "
+                   f"{outcome.stats.get('dat_course_links', 0):g} course links)"
+                   if proof is not None else "" if job.params.verify else
+                   ", NOT verified (--no-verify): the machine finds its faults")
+        self.queue.transition(job.id, S.PLANNED, f"planned: {outcome.total_courses} courses"
+                              f"{checked}",
                               expect=S.PLANNING, artefacts=dict(outcome.artefacts), stats=stats,
                               total_courses=outcome.total_courses,
                               hashes=dict(job.hashes) | {dat: file_hash(folder / dat)})
@@ -559,6 +570,11 @@ class Worker:
             self.queue.transition(job.id, S.PLANNED, "worker stopped during the transfer",
                                   expect=S.TRANSFERRING)
             return S.PLANNED
+        except _Busy as exc:  # another host holds the machine: the job waits, nothing failed
+            self.queue.transition(job.id, S.PLANNED, f"not sent: {exc}", expect=S.TRANSFERRING)
+            self.queue.pause(f"{exc}; resume the queue once the machine is free")
+            self._drop_link()
+            return S.PLANNED
         except MachineError as exc:
             why = (f"transfer failed after {self.options.transfer_retries} attempt(s): {exc}")
             self.queue.transition(job.id, S.FAILED, why, expect=S.TRANSFERRING)
@@ -607,6 +623,8 @@ class Worker:
                                f"attempt {attempt})", job_id=job.id)
                 return
             except MachineError as exc:
+                if getattr(exc, "code", None) == ErrorCode.BUSY:
+                    raise _Busy(str(exc)) from None
                 self.queue.log("machine", f"job {job.id}: transfer attempt {attempt}/{attempts} "
                                f"failed: {exc}", level="warning", job_id=job.id)
                 if attempt == attempts:

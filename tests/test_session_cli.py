@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from simulators.faults import FaultPlan
@@ -63,8 +65,13 @@ def test_send_exit_3_for_a_file_that_cannot_be_read_or_is_refused(sim, tmp_path,
     assert "cannot read the file to send" in capsys.readouterr().err
     junk = tmp_path / "junk.dat"
     junk.write_bytes(b"\x00" * 4000)
-    assert main(["send", str(junk), "--port", h.url]) == 3
+    assert main(["send", str(junk), "--port", h.url]) == 3  # refused here, nothing sent
     err = capsys.readouterr().err
+    assert "junk.dat: does not decode" in err and err.count("error:") == 1
+    assert not h.machine.files.partials and not h.machine.files.files
+    assert main(["send", str(junk), "--port", h.url, "--no-verify"]) == 3
+    err = capsys.readouterr().err
+    assert "sent unverified (--no-verify)" in err
     assert "refused the commit of junk.dat" in err and "magic" in err
     assert not (tmp_path / "store" / "junk.dat").exists()
 
@@ -79,7 +86,7 @@ def test_send_exit_4_when_no_machine_answers(program, capsys):
 def test_send_exit_4_on_a_version_mismatch_with_one_line(sim, program, capsys):
     h = sim(version=(2, 0))
     assert main(["send", str(program), "--port", h.url]) == 4
-    err = capsys.readouterr().err.strip().splitlines()
+    err = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
     assert len(err) == 1 and "protocol 2.0" in err[0] and "1.1" in err[0]
 
 
@@ -101,9 +108,15 @@ def test_machine_job_control(sim, tmp_path, capsys):
     assert main(["machine", "pause", "--port", h.url]) == 4
     assert "cannot pause while the machine is paused" in capsys.readouterr().err
     assert main(["machine", "resume", "--port", h.url]) == 0
+    assert main(["machine", "pause", "--port", h.url]) == 0
+    capsys.readouterr()
+    assert main(["machine", "status", "--json", "--port", h.url]) == 0
+    course = json.loads(capsys.readouterr().out)["course"]
     assert main(["machine", "abort", "--port", h.url]) == 0
     assert "machine is ready" in capsys.readouterr().out
-    assert main(["machine", "start", "--port", h.url, "--from-course", "115", "--wait"]) == 0
+    # the needles hold what the aborted job left: it goes on from the next course
+    assert main(["machine", "start", "--port", h.url, "--from-course", str(course + 1),
+                 "--wait"]) == 0
     assert "knitted long.k: 122 courses" in capsys.readouterr().out
 
 

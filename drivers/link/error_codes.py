@@ -25,6 +25,7 @@ class ErrorCode(enum.IntEnum):
     VERSION_MISMATCH = 0x0103
     NOT_IDENTIFIED = 0x0104
     LINK_TIMEOUT = 0x0105
+    NOT_AUTHORISED = 0x0106
     # upload
     NO_UPLOAD = 0x0201
     OFFSET_GAP = 0x0202
@@ -50,6 +51,9 @@ class ErrorCode(enum.IntEnum):
     STALLED = 0x0407
     REBOOTED = 0x0408
     MACHINE_RULE = 0x0409
+    JAM = 0x040A
+    YARN_OUT = 0x040B
+    DOOR_OPEN = 0x040C
     # operator / state
     WRONG_STATE = 0x0501
     ABORTED = 0x0502
@@ -63,6 +67,7 @@ DESCRIPTIONS: dict[ErrorCode, str] = {
     ErrorCode.VERSION_MISMATCH: "protocol major versions differ",
     ErrorCode.NOT_IDENTIFIED: "request before the HELLO / IDENT exchange",
     ErrorCode.LINK_TIMEOUT: "the peer stopped acknowledging",
+    ErrorCode.NOT_AUTHORISED: "HELLO without the machine's shared token (or a wrong one)",
     ErrorCode.NO_UPLOAD: "chunk, verify or commit without an UPLOAD_BEGIN",
     ErrorCode.OFFSET_GAP: "chunk offset beyond the bytes received so far",
     ErrorCode.TOO_LARGE: "file larger than the machine's store accepts",
@@ -86,10 +91,13 @@ DESCRIPTIONS: dict[ErrorCode, str] = {
     ErrorCode.REBOOTED: "machine restarted; volatile state lost",
     ErrorCode.MACHINE_RULE: "instruction the machine cannot do (another bed rule; the reason "
                             "names it)",
+    ErrorCode.JAM: "carriage jammed; an operator must clear it before the job resumes",
+    ErrorCode.YARN_OUT: "a carrier's yarn cone is empty",
+    ErrorCode.DOOR_OPEN: "a safety door was opened; the machine stopped",
     ErrorCode.WRONG_STATE: "request not allowed in the machine's current state",
     ErrorCode.ABORTED: "job aborted by the operator",
     ErrorCode.BAD_START_COURSE: "start course outside 1..number of courses",
-    ErrorCode.BUSY: "machine busy with another job or upload",
+    ErrorCode.BUSY: "machine held by another host (read-only status only)",
 }
 
 

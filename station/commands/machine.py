@@ -1,12 +1,14 @@
-"""``knit-station machine status|start|pause|resume|abort|ports --port URL``: the machine.
+"""``knit-station machine status|start|pause|resume|abort|clear|ports --port URL``.
 
 ``status`` prints what the machine reports (state, model, selected file, course n of N, fault)
 and the link-health counters. ``start`` knits the selected (or named) file, optionally from a
 course, and with ``--wait`` follows it to the end. The port is a URL or device path that
 ``drivers.session.open_port`` understands (``/dev/ttyUSB0``, ``socket://127.0.0.1:7000``,
 ``knitsim://NAME``, ``usb://VID:PID``); without ``--port`` the station config's machine port is
-used. ``ports`` lists the serial ports the OS knows (ptys and URLs are never listed). Exit 0
-on success, 4 when the machine refuses or cannot be reached.
+used. One host holds the machine at a time: from another host ``status`` works read-only and
+the rest is refused as busy (naming the holder) unless ``--take-over`` (for a crashed holder).
+``ports`` lists the serial ports the OS knows (ptys and URLs are never listed). Exit 0 on
+success, 4 when the machine refuses or cannot be reached.
 """
 
 from __future__ import annotations
@@ -33,6 +35,20 @@ def add_port_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--port", metavar="URL",
                         help="machine port: device path, socket://HOST:PORT, knitsim://NAME or "
                              "usb://VID:PID (default: the station config's machine port)")
+    parser.add_argument("--take-over", action="store_true",
+                        help="take the machine from a host that holds it but crashed")
+    parser.add_argument("--token-file", metavar="FILE",
+                        help="the machine's shared token (default: $KNIT_STATION_TOKEN)")
+
+
+def open_session(args: argparse.Namespace, **options) -> MachineSession:
+    """A session on the port, with this host's token and ``--take-over`` as asked."""
+    from drivers.session import MachineSession, open_port
+    from drivers.session.identity import read_token
+
+    url = port_url(args)
+    return MachineSession(open_port(url), port=url, token=read_token(args.token_file),
+                          take_over=args.take_over, **options)
 
 
 def port_url(args: argparse.Namespace) -> str:
@@ -63,20 +79,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub.add_parser("ports", help="list the serial ports this computer has (USB adapters)")
     for action, text in (("pause", "pause the running job"),
                          ("resume", "resume a paused job"),
-                         ("abort", "abort the job (the file stays selected)")):
+                         ("abort", "abort the job (the file stays selected)"),
+                         ("clear", "tell the machine a jam was cleared (then start again)")):
         add_port_arguments(sub.add_parser(action, help=text))
 
 
 def run(args: argparse.Namespace) -> int:
-    from drivers.session import MachineSession, open_port
     from drivers.session.names import check_file_name
 
     if args.action == "ports":
         return _list_ports()
     if args.action == "start" and args.name:
         check_file_name(args.name)  # before the port is opened: nothing is sent for a bad name
-    url = port_url(args)
-    session = MachineSession(open_port(url), port=url)
+    session = open_session(args)
     with session:
         info = session.connect()
         if args.action == "status":

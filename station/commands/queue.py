@@ -65,6 +65,9 @@ def add_plan_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pair-source", choices=PAIR_SOURCES, default="s2",
                    help="where --auto-pair finds singular faces: s2 (helix-free S2 first) or "
                         "knoppel (default s2)")
+    p.add_argument("--no-verify", action="store_true",
+                   help="skip the virtual-bed check and the fidelity proof (said in the job "
+                        "history)")
 
 
 def params_from_args(args: argparse.Namespace) -> PlanParams:
@@ -74,7 +77,8 @@ def params_from_args(args: argparse.Namespace) -> PlanParams:
                       course_height=args.course_height or 4.0,
                       wale_width=args.wale_width or 4.0, scale=args.scale,
                       constraints=args.constraints, strategy=args.strategy or "s1",
-                      auto_pair=args.auto_pair, pair_source=args.pair_source)
+                      auto_pair=args.auto_pair, pair_source=args.pair_source,
+                      verify=not args.no_verify)
 
 
 def garment_params(plan: dict, args: argparse.Namespace) -> PlanParams:
@@ -86,7 +90,8 @@ def garment_params(plan: dict, args: argparse.Namespace) -> PlanParams:
                       course_height=args.course_height or plan["course_height"],
                       wale_width=args.wale_width or plan["wale_width"],
                       constraints=args.constraints, strategy=args.strategy or "s2",
-                      auto_pair=args.auto_pair, pair_source=args.pair_source)
+                      auto_pair=args.auto_pair, pair_source=args.pair_source,
+                      verify=not args.no_verify)
 
 
 def _add(q, args: argparse.Namespace, data_root: Path) -> Job:

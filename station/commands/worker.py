@@ -2,8 +2,10 @@
 
 One worker per data root on the SQLite queue; on a shared PostgreSQL queue (``--queue``) one
 per station name (``--station NAME``, default the host name; a name held by another live
-worker is refused, exit 3), each claiming the jobs it fits. At start-up, jobs a crashed worker
-left mid-stage become
+worker is refused, exit 3), each claiming the jobs it fits. At start-up, a job a crashed
+worker left sending or knitting is settled by asking the machine (done, followed to its end,
+sent again, or interrupted at the course the machine reports; see ``station.reconcile``); any
+other job it left mid-stage, or one the machine cannot be asked about, becomes
 ``interrupted`` and the queue is paused until the operator resumes it (``queue resume``), unless
 ``--unattended`` (which resumes it; interrupted jobs still wait for ``queue retry``). SIGTERM or
 SIGINT stop it cleanly at the next safe point. ``--once`` returns when nothing is left to run.
