@@ -5,6 +5,7 @@ the worker (it used to fail with an internal error)."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -13,7 +14,6 @@ from material import KNITGRAPHS, MESHES
 
 from station import exit_codes
 from station.cli import main
-from station.data import DEMO_MESH
 
 HUGE = str(2**63)
 
@@ -99,10 +99,11 @@ def test_worker_fails_a_job_whose_constraints_are_not_utf8_with_that_reason(tmp_
     root = tmp_path / "data"
     config = tmp_path / "config.toml"
     config.write_text(f'data_root = "{root}"\n[machine]\nsim_speed = 0\n')
-    env = {**__import__("os").environ, "KNIT_STATION_CONFIG": str(config)}
+    env = {**os.environ, "KNIT_STATION_CONFIG": str(config)}
     bad = tmp_path / "c.toml"
     bad.write_bytes(b"\xff\xfe[options]\n")
-    added = station("queue", "add", str(DEMO_MESH), "--constraints", str(bad), env=env)
+    added = station("queue", "add", str(MESHES / "curved-cylinder-9x6.obj"), "--constraints",
+                    str(bad), env=env)
     assert added.returncode == 0, added.stderr
     ran = station("worker", "--once", "--unattended", env=env)
     assert ran.returncode == exit_codes.FAILURE and "Traceback" not in ran.stderr

@@ -10,8 +10,8 @@ import subprocess
 import sys
 
 import pytest
+from material import MESHES
 
-from station.data import DEMO_MESH
 from station.jobs.private import copy_private, make_private_folder, seal_folder
 
 
@@ -97,7 +97,8 @@ def test_cli_queue_add_and_worker_at_umask_000_leave_nothing_readable(tmp_path):
                               capture_output=True, text=True, timeout=600,
                               preexec_fn=lambda: os.umask(0))
 
-    added = station("queue", "add", str(DEMO_MESH), "--name", "sleeve")
+    added = station("queue", "add", str(MESHES / "curved-cylinder-9x6.obj"), "--name", "elbow",
+                    "--course-height", "0.5", "--wale-width", "0.5")
     assert added.returncode == 0, added.stderr
     ran = station("worker", "--once", "--unattended")
     assert ran.returncode == 0, ran.stderr
