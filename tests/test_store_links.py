@@ -32,24 +32,18 @@ def outside(tmp_path):
     return p
 
 
-def test_link_at_the_old_part_name_is_not_written_through(tmp_path, outside):
+@pytest.mark.parametrize("planted", [".program.dat.part", "program.dat"])
+def test_a_planted_link_is_never_written_through(tmp_path, outside, planted):
+    """At the old fixed temporary name it used to be followed (an upload could overwrite any
+    file the simulator's user may write); at the name itself the link is replaced."""
     root = tmp_path / "store"
     root.mkdir()
-    (root / ".program.dat.part").symlink_to(outside)
-    commit(FileStore(1 << 20, root), "program.dat", b"DATA")
-    assert outside.read_bytes() == b"not the store's file"
-    assert (root / "program.dat").read_bytes() == b"DATA"
-    assert stat.S_IMODE(os.stat(root / "program.dat").st_mode) == 0o600
-
-
-def test_link_at_the_name_is_replaced_not_followed(tmp_path, outside):
-    root = tmp_path / "store"
-    root.mkdir()
-    (root / "program.dat").symlink_to(outside)
+    (root / planted).symlink_to(outside)
     commit(FileStore(1 << 20, root), "program.dat", b"DATA")
     assert outside.read_bytes() == b"not the store's file"
     assert not (root / "program.dat").is_symlink()
     assert (root / "program.dat").read_bytes() == b"DATA"
+    assert stat.S_IMODE(os.stat(root / "program.dat").st_mode) == 0o600
 
 
 def test_a_planted_temporary_name_is_skipped_for_a_fresh_one(tmp_path, outside, monkeypatch):
