@@ -37,6 +37,7 @@ A surface point is ``{face = f, bary = [b0, b1, b2]}`` (on the face's corners),
 
 from __future__ import annotations
 
+import math
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -58,6 +59,8 @@ from planner.constraints.system import ConstraintSet
 from planner.mesh.record import Mesh
 from planner.tomlio import read_toml
 
+#: Largest |index| of a [[face_index]] entry (far past any garment, far below int64).
+MAX_INDEX = 1_000_000
 OPTIONS = {"root_loop": int, "boundary_alignment": bool, "boundary_tight": bool,
            "wale_closure": bool}
 KEYS = {
@@ -132,11 +135,14 @@ def _entry(kind: str, i: int, item: Any, required: set[str], optional: set[str],
             index = None
         elif type(index) is not int:
             raise fail(f"index must be an integer or \"free\", got {index!r}")
+        elif abs(index) > MAX_INDEX:  # the solver keeps indices as int64
+            raise fail(f"index = {index} is beyond ±{MAX_INDEX}; a stripe index counts "
+                       "stripes round one face")
         return FaceIndex(_int(item["face"], "face", fail), index, form, label)
     if kind == "level_set":
         value = item.get("value", 0.0)
-        if type(value) not in (int, float):
-            raise fail(f"value must be a number, got {value!r}")
+        if type(value) not in (int, float) or not math.isfinite(value):
+            raise fail(f"value must be a finite number, got {value!r}")
         return LevelSet(_path(item, mesh, fail), float(value), form, label)
     if kind == "helix_elimination":
         return HelixElimination(VertexPath(_ints(item["cycle"], "cycle", fail)), form, label)
