@@ -25,7 +25,7 @@ from pathlib import Path
 
 from drivers.link.error_codes import ErrorCode
 from drivers.session.names import name_problem, rule
-from planner.errors import MachineError
+from planner.errors import InputError, MachineError
 
 #: How the store creates its temporary files: a new file only, never through a link.
 _CREATE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
@@ -65,7 +65,7 @@ class Committed:
 class FileStore:
     def __init__(self, capacity: int, store: Path | None = None):
         self.capacity = capacity
-        self.store = Path(store) if store is not None else None
+        self.store = _check_store_folder(Path(store)) if store is not None else None
         self.partials: dict[str, Partial] = {}
         self.files: dict[str, Committed] = {}
         self.commit_log: list[tuple[str, str]] = []  # (name, sha256) per real commit
@@ -133,6 +133,21 @@ class FileStore:
         return part
 
 
+class StoreFolderError(InputError):
+    """The ``--store`` folder cannot be used as given (exit 3: name another folder)."""
+
+
+def _check_store_folder(store: Path) -> Path:
+    """The store folder itself must not be a link either: one planted at a predictable path
+    (``/tmp/store``) would send every upload into the folder it points to."""
+    if store.is_symlink():
+        raise StoreFolderError(f"store {store} is a symbolic link (to {os.path.realpath(store)})"
+                               "; the store never follows links: give the real folder")
+    if store.exists() and not store.is_dir():
+        raise StoreFolderError(f"store {store} exists and is not a folder; give a folder")
+    return store
+
+
 def _write_atomic(store: Path, name: str, data: bytes) -> None:
     """Write ``store/name`` so no planted link can redirect it: the temporary file is one the
     store makes itself (a random name, ``O_CREAT | O_EXCL | O_NOFOLLOW``, mode 0600), all
@@ -140,7 +155,7 @@ def _write_atomic(store: Path, name: str, data: bytes) -> None:
     whatever sits at ``name`` (a link there is replaced, its target never written)."""
     try:
         store.mkdir(mode=0o700, parents=True, exist_ok=True)
-        dir_fd = os.open(store, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+        dir_fd = os.open(store, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW | os.O_CLOEXEC)
     except OSError as exc:
         raise StoreError(f"{name}: cannot open the store {store}: {exc.strerror}",
                          code=ErrorCode.STORAGE_FULL) from None

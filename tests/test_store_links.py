@@ -14,7 +14,7 @@ import sys
 import pytest
 
 from simulators import filestore
-from simulators.filestore import FileStore, StoreError
+from simulators.filestore import FileStore, StoreError, StoreFolderError
 from simulators.samples import tube_program
 
 
@@ -67,6 +67,30 @@ def test_a_store_that_cannot_be_written_is_a_store_error(tmp_path):
         commit(store, "a.dat", b"DATA")
     assert err.value.exit_code == 4
     assert [p.name for p in root.iterdir()] == ["a.dat"]  # no temporary file left behind
+
+
+def test_a_store_folder_that_is_a_link_is_refused(tmp_path, outside):
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "store").symlink_to(real)
+    with pytest.raises(StoreFolderError, match="is a symbolic link") as err:
+        FileStore(1 << 20, tmp_path / "store")
+    assert err.value.exit_code == 3 and "\n" not in str(err.value)
+    with pytest.raises(StoreFolderError, match="is not a folder"):
+        FileStore(1 << 20, outside)
+
+
+def test_a_link_swapped_in_for_the_store_folder_later_is_not_followed(tmp_path, outside):
+    root = tmp_path / "store"
+    root.mkdir()
+    store = FileStore(1 << 20, root)
+    root.rmdir()
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    root.symlink_to(elsewhere)
+    with pytest.raises(StoreError, match="cannot open the store"):
+        commit(store, "a.dat", b"DATA")
+    assert list(elsewhere.iterdir()) == []
 
 
 @pytest.mark.integration
