@@ -82,15 +82,16 @@ def insert_bytes(draw: Draw, data: bytearray) -> bytearray:
 
 
 def extreme_number(draw: Draw, data: bytearray) -> bytearray:
-    """Replace one decimal number of the text by an extreme token (or insert one)."""
+    """Replace one to three decimal numbers of the text by extreme tokens (or insert one)."""
     found = list(_NUMBER.finditer(bytes(data)))
-    token = draw(st.sampled_from(EXTREME_NUMBERS)).encode()
     if not found:
         i = _position(draw, data, end=True)
-        data[i:i] = b" " + token + b" "
+        data[i:i] = b" " + draw(st.sampled_from(EXTREME_NUMBERS)).encode() + b" "
         return data
-    m = found[draw(st.integers(0, len(found) - 1))]
-    data[m.start():m.end()] = token
+    picks = {draw(st.integers(0, len(found) - 1)) for _ in range(draw(st.integers(1, 3)))}
+    for k in sorted(picks, reverse=True):  # from the end, so earlier offsets stay valid
+        m = found[k]
+        data[m.start():m.end()] = draw(st.sampled_from(EXTREME_NUMBERS)).encode()
     return data
 
 
