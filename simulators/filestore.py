@@ -159,30 +159,31 @@ def _write_atomic(store: Path, name: str, data: bytes) -> None:
     except OSError as exc:
         raise StoreError(f"{name}: cannot open the store {store}: {exc.strerror}",
                          code=ErrorCode.STORAGE_FULL) from None
-    tmp = None
+    made = None  # the temporary file this call created (only that one is ever removed)
     try:
         fd = -1
         for _ in range(16):  # a clash with a planted name is retried under a new name
             tmp = f".{name}.{secrets.token_hex(8)}.part"
             try:
                 fd = os.open(tmp, _CREATE, 0o600, dir_fd=dir_fd)
+                made = tmp
                 break
             except FileExistsError:
                 continue
-        if fd < 0:
-            raise FileExistsError(errno.EEXIST, "no free temporary name", tmp)
+        if made is None:
+            raise FileExistsError(errno.EEXIST, "no free temporary name")
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, name, src_dir_fd=dir_fd, dst_dir_fd=dir_fd)
-        tmp = None
+        os.replace(made, name, src_dir_fd=dir_fd, dst_dir_fd=dir_fd)
+        made = None
         os.fsync(dir_fd)  # the rename itself survives a power cut
     except OSError as exc:
         raise StoreError(f"{name}: cannot write it into the store {store}: {exc.strerror}",
                          code=ErrorCode.STORAGE_FULL) from None
     finally:
-        if tmp is not None:
+        if made is not None:
             with contextlib.suppress(OSError):
-                os.unlink(tmp, dir_fd=dir_fd)
+                os.unlink(made, dir_fd=dir_fd)
         os.close(dir_fd)

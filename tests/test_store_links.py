@@ -58,6 +58,18 @@ def test_a_planted_temporary_name_is_skipped_for_a_fresh_one(tmp_path, outside, 
     assert sorted(p.name for p in root.iterdir()) == [".a.dat.guessed.part", "a.dat"]
 
 
+def test_when_every_temporary_name_is_taken_nothing_planted_is_removed(tmp_path, outside,
+                                                                       monkeypatch):
+    root = tmp_path / "store"
+    root.mkdir()
+    (root / ".a.dat.taken.part").symlink_to(outside)
+    monkeypatch.setattr(filestore.secrets, "token_hex", lambda n: "taken")
+    with pytest.raises(StoreError, match="no free temporary name"):
+        commit(FileStore(1 << 20, root), "a.dat", b"DATA")
+    assert (root / ".a.dat.taken.part").is_symlink()  # not ours: left for the operator to see
+    assert outside.read_bytes() == b"not the store's file"
+
+
 def test_a_store_that_cannot_be_written_is_a_store_error(tmp_path):
     root = tmp_path / "store"
     root.mkdir()

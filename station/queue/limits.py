@@ -8,12 +8,13 @@ one-line ``InputError`` (exit 3) that names the value and the range.
 
 from __future__ import annotations
 
+from drivers.session.session import MAX_COURSE
 from planner.errors import InputError
 
 PRIORITY = (-1_000_000, 1_000_000)
 COPIES = (1, 10_000)
 #: A course number goes to the machine as a u32 (``Start.from_course``).
-COURSE = (0, 2**32 - 1)
+COURSE = (0, MAX_COURSE)
 #: The ids SQLite can hold; an id outside them names no job.
 JOB_ID = (-(2**63), 2**63 - 1)
 

@@ -105,8 +105,10 @@ class JobQueue:
                              "or point data_root elsewhere") from None
         migrate(self._conn, str(self.path))
         # the queue names every job's files: private like the folders (SQLite gives its -wal
-        # and -shm files the database file's mode)
-        os.chmod(self.path, FILE_MODE)
+        # and -shm files the database file's mode); another user's queue is theirs to protect
+        st = os.stat(self.path)
+        if st.st_uid == os.geteuid() and st.st_mode & 0o777 != FILE_MODE:
+            os.chmod(self.path, FILE_MODE)
 
     # -- plumbing -----------------------------------------------------------------------------
 
