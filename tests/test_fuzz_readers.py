@@ -21,12 +21,17 @@ _SETTINGS = dict(deadline=None, derandomize=False, database=None,
 
 
 def _run(target: Target, examples: int) -> None:
+    seen = []
+
     @settings(max_examples=examples, **_SETTINGS)
     @given(case=target.cases())
     def one(case):
+        seen.append(1)
         check(target, case)
 
     one()
+    assert len(seen) >= examples  # hypothesis really tried that many (it stops early on a
+    # search space it has exhausted, which a seed set too small would be)
 
 
 @pytest.mark.parametrize("name", sorted(TARGETS))
