@@ -14,8 +14,10 @@ constraints also compiled against their mesh (what ``plan`` does next).
 
 from __future__ import annotations
 
+import atexit
 import functools
 import logging
+import shutil
 import tempfile
 import traceback
 from collections.abc import Callable
@@ -47,8 +49,11 @@ class Target:
 
 @functools.cache
 def workdir() -> Path:
-    """One scratch folder per process for the files the cases are written to."""
-    return Path(tempfile.mkdtemp(prefix="knit-fuzz-"))
+    """One scratch folder per process for the files the cases are written to (removed when
+    the process ends)."""
+    path = Path(tempfile.mkdtemp(prefix="knit-fuzz-"))
+    atexit.register(shutil.rmtree, path, ignore_errors=True)
+    return path
 
 
 def _as_file(name: str, data: bytes) -> Path:
