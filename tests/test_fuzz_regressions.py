@@ -46,7 +46,7 @@ def test_obj_vertex_with_two_numbers_is_a_format_error(tmp_path):
     p.write_text("v 0 0 0\nv 1 0\nv 0 1 0\nv 1 1 0\nf 1 3 4\n")
     with pytest.raises(MeshFormatError) as err:
         load_mesh(p)
-    assert "vertices must have 3 coordinates each" in one_line(err)
+    assert one_line(err) == f"{p}:2: cannot read as .obj: 'v' needs 3, 4, 6 or 7 numbers, got '1 0'"
 
 
 def test_damaged_stl_logs_no_traceback(tmp_path, caplog):

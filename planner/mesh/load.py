@@ -27,6 +27,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from planner.mesh.record import Mesh, build_mesh
+from planner.mesh.textcheck import first_bad_line
 from planner.mesh.validate import (
     EmptyMeshError,
     MeshError,
@@ -66,29 +67,50 @@ def read_triangles(path: str | Path) -> Triangles:
     try:
         with _trimesh_quiet():
             tm = trimesh.load(str(p), file_type=ext, process=False, force="mesh")
-    except ImportError as exc:  # trimesh's text fallback for undecodable bytes
-        raise MeshFormatError(f"{p}: cannot read as .{ext}: the file is neither a valid "
-                              "binary nor a text file of that format") from exc
+    except ImportError:  # trimesh's text fallback for undecodable bytes
+        raise _unreadable(p, ext, "the file is neither a valid binary nor a text file of that "
+                          "format") from None
     except Exception as exc:  # trimesh raises many kinds for malformed files
-        raise MeshFormatError(f"{p}: cannot read as .{ext}: {exc}") from exc
+        raise _unreadable(p, ext, str(exc)) from None
     try:
         vertices = np.asarray(getattr(tm, "vertices", np.empty((0, 3))), dtype=float)
         faces = np.asarray(getattr(tm, "faces", np.empty((0, 3))), dtype=np.int64)
     except (ValueError, TypeError, OverflowError) as exc:  # ragged rows, ids past int64
-        raise MeshFormatError(f"{p}: cannot read as .{ext}: vertex or face rows are not "
-                              f"numbers ({exc})") from None
+        raise _unreadable(p, ext, f"vertex or face rows are not numbers ({exc})") from None
     if vertices.size and (vertices.ndim != 2 or vertices.shape[1] != 3):
-        raise MeshFormatError(f"{p}: cannot read as .{ext}: vertices must have 3 coordinates "
-                              f"each; the reader found an array of shape {vertices.shape} "
-                              "(a vertex line with fewer or more numbers?)")
+        raise _unreadable(p, ext, "vertices must have 3 coordinates each; the reader found an "
+                          f"array of shape {vertices.shape} (a vertex line with fewer or more "
+                          "numbers?)")
     if faces.size and (faces.ndim != 2 or faces.shape[1] != 3):
-        raise MeshFormatError(f"{p}: cannot read as .{ext}: faces came out with shape "
-                              f"{faces.shape}, not triangles")
+        raise _unreadable(p, ext, f"faces came out with shape {faces.shape}, not triangles")
     vertices, faces = vertices.reshape(-1, 3), faces.reshape(-1, 3)
     if len(faces) == 0:
+        bad = _bad_line(p, ext)
+        if bad is not None:
+            raise bad
         raise EmptyMeshError(f"{p}: no faces could be read as .{ext} ({len(vertices)} vertices);"
                              " the file is not a surface mesh of that format or is damaged")
     return Triangles(vertices, faces)
+
+
+def _bad_line(p: Path, ext: str) -> MeshFormatError | None:
+    """The error naming the first damaged line of a text mesh, if one can be found."""
+    try:
+        found = first_bad_line(p.read_bytes(), ext)
+    except OSError:
+        return None
+    if found is None:
+        return None
+    line, problem = found
+    return MeshFormatError(f"{p}:{line}: cannot read as .{ext}: {problem}")
+
+
+def _unreadable(p: Path, ext: str, detail: str) -> MeshFormatError:
+    """Where the file is damaged when that can be found, else the reader's own words; both
+    say what to do."""
+    return _bad_line(p, ext) or MeshFormatError(
+        f"{p}: cannot read as .{ext}: {detail}; the file is damaged or not a .{ext}: export "
+        "it again from the modeller")
 
 
 @contextmanager

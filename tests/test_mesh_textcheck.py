@@ -1,0 +1,65 @@
+"""``first_bad_line`` names the damaged line of an OBJ or OFF file, so an unreadable mesh is
+reported as ``path:line: what`` instead of the library's words; valid files have none."""
+
+from __future__ import annotations
+
+import pytest
+from material import MESHES
+
+from planner.mesh.load import load_mesh
+from planner.mesh.textcheck import first_bad_line
+from planner.mesh.validate import MeshFormatError
+
+OBJ = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvn 0 0 1\nf 1 2 3\nf 2/1/1 4//1 3\n"
+OFF = "OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 2\n3 1 3 2\n"
+
+
+@pytest.mark.parametrize("path", sorted(MESHES.glob("*.obj")))
+def test_the_material_has_no_bad_line(path):
+    assert first_bad_line(path.read_bytes(), "obj") is None
+
+
+def test_small_valid_files_have_no_bad_line():
+    assert first_bad_line(OBJ.encode(), "obj") is None
+    assert first_bad_line(OFF.encode(), "off") is None
+    assert first_bad_line(b"\xff\x00binary", "stl") is None  # binary formats: not judged
+
+
+@pytest.mark.parametrize("old, new, line, problem", [
+    ("v 1 0 0", "v 1 0", 2, "'v' needs 3, 4, 6 or 7 numbers, got '1 0'"),
+    ("v 1 0 0", "v 1 x 0", 2, "'v' needs 3, 4, 6 or 7 numbers, got '1 x 0'"),
+    ("vn 0 0 1", "vn 0 1", 6, "'vn' needs 3 numbers"),
+    ("f 1 2 3", "f 1 2", 7, "a face needs at least 3 corners, got 2"),
+    ("f 1 2 3", "f 1 2 9", 7, "face uses vertex 9, but the file has vertices 1..4"),
+    ("f 1 2 3", "f 1 2 -9", 7, "face uses vertex -4, but the file has vertices 1..4"),
+    ("f 1 2 3", "f 0 2 3", 7, "face corner 0: OBJ vertex numbers start at 1"),
+    ("f 1 2 3", "f 1 two 3", 7, "face corner 'two' is not a vertex number"),
+    ("v 0 1 0", "v 0 1 0 # \xe9", 3, "not UTF-8 text (byte 26)"),
+])
+def test_obj_damage_is_named_by_line(old, new, line, problem):
+    text = OBJ.replace(old, new, 1)
+    data = text.encode("latin-1") if "\xe9" in new else text.encode()
+    found = first_bad_line(data, "obj")
+    assert found is not None and found[0] == line and problem in found[1]
+
+
+@pytest.mark.parametrize("old, new, line, problem", [
+    ("OFF\n", "FOO\n", 1, "starts with the keyword OFF"),
+    ("4 2 0", "4 x 0", 2, "the count line must be 'V F E' integers"),
+    ("4 2 0", "9 2 0", 2, "announces 9 vertices and 2 faces, the file holds 6 lines"),
+    ("1 0 0\n", "1 0\n", 4, "a vertex line needs 3 numbers, got '1 0'"),
+    ("3 0 1 2", "3 0 1", 7, "needs n ≥ 3 and n ids, got [3, 0, 1]"),
+    ("3 0 1 2", "3 0 1 7", 7, "face uses vertex 7, but the file has vertices 0..3"),
+    ("3 0 1 2", "3 0 1.5 2", 7, "a face line needs integers"),
+])
+def test_off_damage_is_named_by_line(old, new, line, problem):
+    found = first_bad_line(OFF.replace(old, new, 1).encode(), "off")
+    assert found is not None and found[0] == line and problem in found[1]
+
+
+def test_load_mesh_names_the_line_trimesh_could_not_read(tmp_path):
+    p = tmp_path / "m.off"
+    p.write_text(OFF.replace("3 0 1 2", "3 0 1.5 2", 1))
+    with pytest.raises(MeshFormatError) as err:
+        load_mesh(p)
+    assert str(err.value).startswith(f"{p}:7: cannot read as .off: a face line needs integers")
