@@ -146,3 +146,15 @@ def test_queue_add_checks_priority_and_copies_before_making_a_folder(q, mesh):
     with pytest.raises(InputError, match="copies = 0 is outside 1..10000"):
         q.add(mesh, copies=0)
     assert q.jobs() == [] and list((q.data_root / "jobs").iterdir()) == []
+
+
+def test_knit_graph_not_utf8_names_line_and_byte(tmp_path):
+    from planner.knitgraph.textio import read_knitgraph
+
+    p = tmp_path / "g.txt"
+    p.write_bytes((KNITGRAPHS / "sock-cut.txt").read_bytes().replace(b"\n", b"\n\xff", 1))
+    first = (KNITGRAPHS / "sock-cut.txt").read_bytes().index(b"\n") + 1
+    with pytest.raises(KnitGraphFormatError) as err:
+        read_knitgraph(p)
+    assert one_line(err) == f"{p}:2: not UTF-8 text (byte {first}); knit-graph files are ASCII " \
+        "or UTF-8"

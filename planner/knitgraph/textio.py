@@ -22,9 +22,16 @@ COLUMNS = ("id", "x", "y", "z", "row_in", "row_out", "col_in0", "col_in1", "col_
 def read_knitgraph(path: str | Path) -> KnitGraph:
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise KnitGraphFormatError(f"cannot read knit graph: {exc}", path=str(p)) from None
+        data = p.read_bytes()
+    except OSError as exc:
+        raise KnitGraphFormatError(f"cannot read knit graph: {exc.strerror or exc}",
+                                   path=str(p)) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise KnitGraphFormatError(f"not UTF-8 text (byte {exc.start}); knit-graph files are "
+                                   "ASCII or UTF-8", line=data.count(b"\n", 0, exc.start) + 1,
+                                   path=str(p)) from None
     return parse_knitgraph(text, source=str(p))
 
 
