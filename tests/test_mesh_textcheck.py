@@ -63,3 +63,32 @@ def test_load_mesh_names_the_line_trimesh_could_not_read(tmp_path):
     with pytest.raises(MeshFormatError) as err:
         load_mesh(p)
     assert str(err.value).startswith(f"{p}:7: cannot read as .off: a face line needs integers")
+
+
+PLY = ("ply\nformat ascii 1.0\ncomment made by hand\nelement vertex 3\nproperty float x\n"
+       "property float y\nproperty float z\nelement face 1\nproperty list uchar int "
+       "vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+STL = ("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
+       "endloop\nendfacet\nendsolid t\n")
+
+
+@pytest.mark.parametrize("old, new, line, problem", [
+    ("ply\n", "plx\n", 1, "starts with the line 'ply'"),
+    ("format ascii 1.0", "format asci 1.0", 2, "format must be one of ascii"),
+    ("element vertex 3", "element vertex three", 4, "'element NAME COUNT'"),
+    ("property float y", "property flaot y", 6, "'property TYPE NAME'"),
+    ("property float y", "proprety float y", 6, "unknown PLY header keyword 'proprety'"),
+    ("end_header", "end_headr", 1, "no 'end_header' line"),
+])
+def test_ply_header_damage_is_named_by_line(old, new, line, problem):
+    assert first_bad_line(PLY.encode(), "ply") is None
+    found = first_bad_line(PLY.replace(old, new, 1).encode(), "ply")
+    assert found is not None and found[0] == line and problem in found[1]
+
+
+def test_ascii_stl_damage_is_named_by_line():
+    assert first_bad_line(STL.encode(), "stl") is None
+    found = first_bad_line(STL.replace("vertex 1 0 0", "vertex 1 0", 1).encode(), "stl")
+    assert found == (5, "a vertex line needs 3 numbers, got 'vertex 1 0'")
+    found = first_bad_line(STL.replace("normal 0 0 1", "normal 0 x 1", 1).encode(), "stl")
+    assert found is not None and found[0] == 2 and "facet normal needs 3 numbers" in found[1]
