@@ -1,6 +1,7 @@
 """The commands an operator runs on a damaged file end with exit 0 or 3 and at most one error
 line, never a traceback: the readers (fuzzed directly in test_fuzz_readers.py) and the
-command's own code after them (printing loops, stats, listings). In-process ``main`` with the
+command's own code after them (printing loops, stats, listings, scheduling a graph the reader
+accepted). In-process ``main`` with the
 real argument parsing; a few cases per command by default, 200 in the slow campaign."""
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ COMMANDS = {
     "mesh": (["mesh", "FILE.obj", "--json"], "mesh .obj"),
     "mesh ply": (["mesh", "FILE.ply"], "mesh .ply"),
     "check": (["check", "FILE.txt"], "knit graph"),
+    "schedule": (["schedule", "FILE.txt", "--out", "OUT.k"], "knit graph"),
     "dat encode": (["dat", "FILE.k", "-o", "OUT.dat"], "knitout"),
     "dat decode": (["dat", "--decode", "FILE.dat", "-o", "OUT.k"], ".dat"),
     "dat dump": (["dat", "--dump", "FILE.dat", "-o", "OUT.txt"], ".dat"),
