@@ -169,6 +169,21 @@ def _read_dat(data: bytes):
     return VirtualBed(MachineProfile(), source="case.dat").run(program)
 
 
+def _machine_program(data: bytes):
+    """What the machine (the simulator) does with an uploaded file: check the container at
+    commit, then decode and check it at start."""
+    from planner.profile import MachineProfile
+    from simulators.validate import load_program
+
+    return load_program("upload.dat", data, MachineProfile())
+
+
+def _program_error() -> type[KnitStationError]:
+    from simulators.validate import ProgramRejected
+
+    return ProgramRejected
+
+
 # -- TOML files ----------------------------------------------------------------------------------
 
 CONSTRAINTS_SEED = b"""[options]
@@ -387,6 +402,8 @@ def targets() -> list[Target]:
         Target("knit graph", _knitgraph_seeds, _read_knitgraph, KnitGraphFormatError, 3),
         Target("knitout", _knitout_seeds, _read_knitout, KnitoutError, 3),
         Target(".dat", _dat_seeds, _read_dat, InputError, 3, text=False),
+        Target("machine upload", lambda: _dat_seeds() + _knitout_seeds()[:1], _machine_program,
+               _program_error(), 4, text=False),
         Target("constraints TOML", lambda: [CONSTRAINTS_SEED], _read_constraints,
                ConstraintError, 3),
         Target("profile TOML", lambda: [PROFILE_SEED], _read_profile, ProfileError, 3),
