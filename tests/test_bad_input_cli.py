@@ -112,3 +112,50 @@ def test_worker_fails_a_job_whose_constraints_are_not_utf8_with_that_reason(tmp_
     assert job["state"] == "failed"
     assert "cannot read the constraints file: not UTF-8 text (byte 0)" in job["reason"]
     assert "internal error" not in job["reason"]
+
+
+@pytest.mark.integration
+def test_queue_priority_past_int64_in_a_child_process(tmp_path):
+    root = str(tmp_path / "data")
+    mesh = tmp_path / "t.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    assert station("queue", "--data-root", root, "add", str(mesh)).returncode == 0
+    done = station("queue", "--data-root", root, "priority", "1", HUGE)
+    assert done.returncode == exit_codes.BAD_INPUT
+    assert one_line_error(done.stderr) == (f"knit-station: error: priority = {HUGE} is outside "
+                                           "-1000000..1000000; higher runs first")
+
+
+@pytest.mark.integration
+def test_knit_sim_process_survives_garbage_on_its_tcp_port_then_knits(tmp_path):
+    """Damaged frames, random bytes and a frame with a good CRC but a nonsense payload, from a
+    raw TCP client; the simulator process stays up and the next real ``send`` works."""
+    import random
+    import socket
+
+    from test_sim_cli import launch, stop
+
+    from drivers.link.control import Control
+    from drivers.link.frame import Frame, encode_frame
+    from simulators.samples import tube_program
+
+    proc, url = launch("--tcp", "127.0.0.1:0", "--store", str(tmp_path / "store"), "--speed",
+                       "0")
+    try:
+        host, port = url.removeprefix("socket://").rsplit(":", 1)
+        rnd = random.Random(13)
+        good = encode_frame(Frame(0x20, 0, 0, b"\x00\x05hello" + bytes(40), epoch=1))
+        junk = [bytes(rnd.randrange(256) for _ in range(4096)), good[:-3] + b"\xc0",
+                encode_frame(Frame(Control.SYNC, 0, 0, b"\x01")),
+                encode_frame(Frame(Control.SYNC, 0, 0, bytes(21) + b"\x07")), good * 3]
+        with socket.create_connection((host, int(port)), timeout=5) as raw:
+            for piece in junk:
+                raw.sendall(piece)
+        program = tmp_path / "tube.k"
+        program.write_text(tube_program(3, 3))
+        sent = station("send", str(program), "--port", url)
+        assert sent.returncode == 0, sent.stderr
+        assert proc.poll() is None
+    finally:
+        assert stop(proc) == 0
+    assert (tmp_path / "store" / "tube.k").read_bytes() == program.read_bytes()
