@@ -2,9 +2,10 @@
 reader is called and which project error it must raise when it refuses.
 
 A reader is *total* when any case either gives a result or raises the target's error class with
-a one-line message and the target's exit code (3 for files and flags, 4 for the link); anything
-else (a traceback) is a bug. ``tests/test_fuzz_readers.py`` runs these with hypothesis, and
-``python -m benchmarks.fuzz`` counts cases and tracebacks per reader.
+a one-line message and the target's exit code (3 for files and flags, 4 for the link and for
+the machine's own checks of an upload); anything else (a traceback) is a bug.
+``tests/test_fuzz_readers.py`` runs these with hypothesis, and ``python -m benchmarks.fuzz``
+counts cases and tracebacks per reader.
 
 Targets call the readers directly (no CLI in between), each the way the product calls it:
 files through their path (so the encoding checks are exercised), the knitout and ``.dat`` also
@@ -176,12 +177,6 @@ def _machine_program(data: bytes):
     from simulators.validate import load_program
 
     return load_program("upload.dat", data, MachineProfile())
-
-
-def _program_error() -> type[KnitStationError]:
-    from simulators.validate import ProgramRejected
-
-    return ProgramRejected
 
 
 # -- TOML files ----------------------------------------------------------------------------------
@@ -386,15 +381,11 @@ def _read_message(case: tuple[int, bytes]):
 
 # -- the catalogue -------------------------------------------------------------------------------
 
-def _link_error() -> type[KnitStationError]:
-    from drivers.link.errors import LinkError
-
-    return LinkError
-
-
 def targets() -> list[Target]:
+    from drivers.link.errors import LinkError
     from planner.constraints.errors import ConstraintError
     from planner.errors import KnitGraphFormatError, KnitoutError, ProfileError
+    from simulators.validate import ProgramRejected
     from station.config import ConfigError
 
     return [
@@ -403,7 +394,7 @@ def targets() -> list[Target]:
         Target("knitout", _knitout_seeds, _read_knitout, KnitoutError, 3),
         Target(".dat", _dat_seeds, _read_dat, InputError, 3, text=False),
         Target("machine upload", lambda: _dat_seeds() + _knitout_seeds()[:1], _machine_program,
-               _program_error(), 4, text=False),
+               ProgramRejected, 4, text=False),
         Target("constraints TOML", lambda: [CONSTRAINTS_SEED], _read_constraints,
                ConstraintError, 3),
         Target("profile TOML", lambda: [PROFILE_SEED], _read_profile, ProfileError, 3),
@@ -413,7 +404,7 @@ def targets() -> list[Target]:
                _queue_action, InputError, 3,
                strategy=lambda: st.tuples(st.sampled_from(QUEUE_ACTIONS), QUEUE_INTEGERS)),
         Target("link frames", _frame_seeds, _read_frames, MachineError, 4, text=False),
-        Target("link messages", _message_seeds, _read_message, _link_error(), 4,
+        Target("link messages", _message_seeds, _read_message, LinkError, 4,
                strategy=_messages),
     ]
 
