@@ -21,6 +21,9 @@ _LONG_NUMBER = re.compile(r"[0-9_]{4301,}")
 def read_toml(path: str | Path, error_cls: type[KnitStationError], what: str) -> dict:
     """The parsed table of ``path``; raises ``error_cls`` with the file and reason named."""
     p = Path(path)
+    if "\0" in str(p):  # os calls raise ValueError for it
+        shown = str(p).replace("\0", "\\0")
+        raise error_cls(f"{shown}: cannot read {what}: the path holds a NUL character")
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:

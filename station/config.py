@@ -35,17 +35,29 @@ class ConfigError(InputError):
 SIM_PORT = "sim"
 
 
+def expand_path(text: str | Path, what: str) -> Path:
+    """``text`` with a leading ``~`` / ``~user`` expanded; a home that cannot be found (an
+    unknown user, no $HOME) is a ``ConfigError`` naming ``what`` (pathlib raises
+    RuntimeError)."""
+    try:
+        return Path(text).expanduser()
+    except RuntimeError:
+        head = str(text).split("/", 1)[0]
+        raise ConfigError(f"{what} {str(text)!r}: cannot find the home folder of {head!r} (no "
+                          "such user, or $HOME unset); give the folder in full") from None
+
+
 def default_data_root() -> Path:
     env = os.environ.get("KNIT_STATION_HOME")
     if env:
-        return Path(env).expanduser()
+        return expand_path(env, "$KNIT_STATION_HOME")
     base = os.environ.get("XDG_DATA_HOME") or "~/.local/share"
-    return Path(base).expanduser() / "knit-station"
+    return expand_path(base, "$XDG_DATA_HOME") / "knit-station"
 
 
 def default_config_path() -> Path:
     base = os.environ.get("XDG_CONFIG_HOME") or "~/.config"
-    return Path(base).expanduser() / "knit-station" / "config.toml"
+    return expand_path(base, "$XDG_CONFIG_HOME") / "knit-station" / "config.toml"
 
 
 @dataclass(frozen=True)
@@ -104,21 +116,28 @@ def config_from_dict(data: dict, source: str) -> StationConfig:
                 typ is float and isinstance(v, int) and not isinstance(v, bool))
             if not ok_type or not check(v):
                 raise ConfigError(f"{source}: {dotted} = {v!r} must be {demand}")
+            if isinstance(v, str) and "\0" in v:  # no path or URL can hold one (a traceback
+                # in the first os call that saw it)
+                raise ConfigError(f"{source}: {dotted} = {v!r} holds a NUL character (\\u0000); "
+                                  "remove it")
             values[name] = float(v) if typ is float else v
-    root = Path(values.pop("data_root")).expanduser() if "data_root" in values else \
-        default_data_root()
+    if "data_root" in values:
+        root = expand_path(values.pop("data_root"), f"{source}: data_root")
+    else:
+        root = default_data_root()
     if not root.is_absolute() and source not in ("defaults",) and Path(source).is_file():
         root = Path(source).parent / root  # relative to the config file, not the cwd
     profile = values.pop("profile_path", None)
-    return StationConfig(data_root=root, profile_path=Path(profile).expanduser() if profile else
-                         None, source=source, **values)
+    profile_path = expand_path(profile, f"{source}: machine.profile") if profile else None
+    return StationConfig(data_root=root, profile_path=profile_path, source=source, **values)
 
 
 def load_config(path: str | Path | None = None) -> StationConfig:
     """Read the configuration (see the module docstring for where from)."""
     explicit = path is not None or bool(os.environ.get("KNIT_STATION_CONFIG"))
     p = Path(path if path is not None else os.environ.get("KNIT_STATION_CONFIG") or
-             default_config_path()).expanduser()
+             default_config_path())
+    p = expand_path(p, "config file")
     if not p.is_file():
         if explicit:
             raise ConfigError(f"{p}: no such config file")
@@ -139,5 +158,5 @@ def config_from_args(args) -> StationConfig:
     cfg = load_config(getattr(args, "config", None))
     root = getattr(args, "data_root", None)
     port = getattr(args, "port", None)
-    return cfg.with_overrides(data_root=Path(root).expanduser() if root else None,
+    return cfg.with_overrides(data_root=expand_path(root, "--data-root") if root else None,
                               machine_port=port)

@@ -123,10 +123,12 @@ def extreme_field(draw: Draw, data: bytearray) -> bytearray:
 
 
 #: Words that are almost right: needles past the bed or negative, beds that do not exist,
-#: carriers no machine has, a quarter racking, empty and over-long words.
+#: carriers no machine has, a quarter racking, empty and over-long words, TOML strings with a
+#: NUL, an unknown user's home or a lone surrogate escape.
 TRICKY_WORDS = (b"f0", b"b-1", b"f999999999999999999999", b"x12", b"fs3", b"bs-2", b"0.25",
                 b"-", b"+", b"11", b"0", b"-1", b"1e308", b"nan", b"\"", b"[", b"]", b"{", b"=",
-                b"true", b"free", b"#", b";", b"x" * 300)
+                b"true", b"free", b"#", b";", b"x" * 300, b'"a\\u0000b"', b'"~nobody/x"',
+                b'"\\ud800"')
 _WORD = re.compile(rb"[^\s]+")
 
 

@@ -262,9 +262,14 @@ def _read_profile(data: bytes):
 
 
 def _read_config(data: bytes):
+    """Read, then resolve the paths it names as the queue does (without creating anything)."""
     from station.config import load_config
 
-    return load_config(_as_file("config.toml", data))
+    cfg = load_config(_as_file("config.toml", data))
+    for path in (cfg.data_root, cfg.profile_path):
+        if path is not None:
+            Path(path).expanduser().resolve()
+    return cfg
 
 
 # -- queue integers ------------------------------------------------------------------------------

@@ -158,3 +158,34 @@ def test_knit_graph_not_utf8_names_line_and_byte(tmp_path):
         read_knitgraph(p)
     assert one_line(err) == f"{p}:2: not UTF-8 text (byte {first}); knit-graph files are ASCII " \
         "or UTF-8"
+
+
+@pytest.mark.parametrize("text, message", [
+    ('data_root = "/tmp/a\\u0000b"\n', "data_root = '/tmp/a\\x00b' holds a NUL character"),
+    ('[machine]\nport = "socket://h\\u0000:1"\n', "machine.port = "),
+    ('data_root = "~no-such-user-13/x"\n',
+     "data_root '~no-such-user-13/x': cannot find the home folder of '~no-such-user-13'"),
+    ('[machine]\nprofile = "~no-such-user-13/p.toml"\n', "machine.profile '~no-such-user-13"),
+])
+def test_config_paths_that_no_os_call_can_take_are_config_errors(tmp_path, text, message):
+    from station.config import ConfigError, load_config
+
+    p = tmp_path / "config.toml"
+    p.write_text(text)
+    with pytest.raises(ConfigError) as err:
+        load_config(p)
+    assert message in one_line(err)
+
+
+def test_data_root_flag_with_an_unknown_home_is_one_line_exit_3(tmp_path, capsys):
+    from station.cli import main
+
+    assert main(["queue", "--data-root", "~no-such-user-13/x", "list"]) == 3
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot find the home folder of '~no-such-user-13'" in err
+
+
+def test_toml_path_with_a_nul_is_refused_before_any_os_call():
+    with pytest.raises(ProfileError, match=r"a\\0b\.toml: cannot read machine profile: the path "
+                       "holds a NUL character"):
+        load_profile("a\0b.toml")
