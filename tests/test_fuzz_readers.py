@@ -21,17 +21,21 @@ _SETTINGS = dict(deadline=None, derandomize=False, database=None,
 
 
 def _run(target: Target, examples: int) -> None:
-    seen = []
+    """At least ``examples`` cases: hypothesis may end a run early (a space it believes
+    exhausted, too many oversized draws), so runs repeat, each with new random cases, until
+    that many were tried; a reader whose cases really run out fails."""
+    seen: list[int] = []
+    for _ in range(5):
+        @settings(max_examples=examples - len(seen), **_SETTINGS)
+        @given(case=target.cases())
+        def one(case):
+            seen.append(1)
+            check(target, case)
 
-    @settings(max_examples=examples, **_SETTINGS)
-    @given(case=target.cases())
-    def one(case):
-        seen.append(1)
-        check(target, case)
-
-    one()
-    assert len(seen) >= examples  # hypothesis really tried that many (it stops early on a
-    # search space it has exhausted, which a seed set too small would be)
+        one()
+        if len(seen) >= examples:
+            return
+    raise AssertionError(f"{target.name}: only {len(seen)} of {examples} cases could be made")
 
 
 @pytest.mark.parametrize("name", sorted(TARGETS))
