@@ -12,7 +12,7 @@ from material import KNITGRAPHS
 from drivers.link.control import Control, SyncInfo
 from drivers.link.errors import MessageFormatError
 from planner.constraints.errors import ConstraintError
-from planner.errors import InputError, KnitGraphFormatError, ProfileError
+from planner.errors import InputError, KnitGraphFormatError, KnitoutError, ProfileError
 from planner.knitgraph.textio import parse_knitgraph
 from planner.mesh.load import load_mesh
 from planner.mesh.validate import DegenerateGeometryError, MeshFormatError
@@ -189,3 +189,16 @@ def test_toml_path_with_a_nul_is_refused_before_any_os_call():
     with pytest.raises(ProfileError, match=r"a\\0b\.toml: cannot read machine profile: the path "
                        "holds a NUL character"):
         load_profile("a\0b.toml")
+
+
+def test_needle_number_past_float_range_is_a_knitout_error():
+    """A 400-digit needle number reached float arithmetic in the bed's pass counter."""
+    from planner.knitout.bed import VirtualBed
+    from planner.knitout.reader import parse_knitout
+    from planner.profile import MachineProfile
+
+    text = ";!knitout-2\n;;Carriers: 1 2 3 4 5 6 7 8 9 10\ninhook 3\ntuck + f" + "9" * 400 + " 3\n"
+    with pytest.raises(KnitoutError) as err:
+        VirtualBed(MachineProfile()).run(parse_knitout(text, source="k.k"))
+    assert one_line(err).startswith("k.k:4: tuck: needle 'f99999")
+    assert "index beyond ±1000000 (no bed is that wide)" in str(err.value)

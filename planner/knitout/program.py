@@ -52,6 +52,10 @@ NEEDLE_OPS = frozenset({"knit", "tuck", "split", "miss", "drop", "amiss", "xfer"
 CARRIER_OPS = frozenset({"in", "inhook", "releasehook", "out", "outhook"})
 
 
+#: Largest |needle number| a program may name: far past any bed, far below float overflow.
+MAX_NEEDLE_INDEX = 1_000_000
+
+
 @dataclass(frozen=True, order=True, slots=True)
 class Needle:
     """One needle (or slider) of a V-bed: ``Needle("f", 12)`` prints as ``f12``."""
@@ -85,9 +89,13 @@ class Needle:
             if token.startswith(bed):
                 rest = token[len(bed):]
                 try:
-                    return cls(bed, int(rest))
+                    index = int(rest)
                 except ValueError:
                     break
+                if abs(index) > MAX_NEEDLE_INDEX:  # later float arithmetic would overflow
+                    raise ValueError(f"needle {token[:24]!r}{'…' if len(token) > 24 else ''}: "
+                                     f"index beyond ±{MAX_NEEDLE_INDEX} (no bed is that wide)")
+                return cls(bed, index)
         raise ValueError(
             f"bad needle {token!r}: expected a bed (f, b, fs, bs) followed by an integer, e.g. f12"
         )
