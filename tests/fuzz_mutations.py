@@ -82,15 +82,16 @@ def insert_bytes(draw: Draw, data: bytearray) -> bytearray:
 
 
 def extreme_number(draw: Draw, data: bytearray) -> bytearray:
-    """Replace one decimal number of the text by an extreme token (or insert one)."""
+    """Replace one to three decimal numbers of the text by extreme tokens (or insert one)."""
     found = list(_NUMBER.finditer(bytes(data)))
-    token = draw(st.sampled_from(EXTREME_NUMBERS)).encode()
     if not found:
         i = _position(draw, data, end=True)
-        data[i:i] = b" " + token + b" "
+        data[i:i] = b" " + draw(st.sampled_from(EXTREME_NUMBERS)).encode() + b" "
         return data
-    m = found[draw(st.integers(0, len(found) - 1))]
-    data[m.start():m.end()] = token
+    picks = {draw(st.integers(0, len(found) - 1)) for _ in range(draw(st.integers(1, 3)))}
+    for k in sorted(picks, reverse=True):  # from the end, so earlier offsets stay valid
+        m = found[k]
+        data[m.start():m.end()] = draw(st.sampled_from(EXTREME_NUMBERS)).encode()
     return data
 
 
@@ -122,10 +123,12 @@ def extreme_field(draw: Draw, data: bytearray) -> bytearray:
 
 
 #: Words that are almost right: needles past the bed or negative, beds that do not exist,
-#: carriers no machine has, a quarter racking, empty and over-long words.
+#: carriers no machine has, a quarter racking, empty and over-long words, TOML strings with a
+#: NUL, an unknown user's home or a lone surrogate escape.
 TRICKY_WORDS = (b"f0", b"b-1", b"f999999999999999999999", b"x12", b"fs3", b"bs-2", b"0.25",
                 b"-", b"+", b"11", b"0", b"-1", b"1e308", b"nan", b"\"", b"[", b"]", b"{", b"=",
-                b"true", b"free", b"#", b";", b"x" * 300)
+                b"true", b"free", b"#", b";", b"x" * 300, b'"a\\u0000b"', b'"~nobody/x"',
+                b'"\\ud800"')
 _WORD = re.compile(rb"[^\s]+")
 
 

@@ -2,9 +2,10 @@
 reader is called and which project error it must raise when it refuses.
 
 A reader is *total* when any case either gives a result or raises the target's error class with
-a one-line message and the target's exit code (3 for files and flags, 4 for the link); anything
-else (a traceback) is a bug. ``tests/test_fuzz_readers.py`` runs these with hypothesis, and
-``python -m benchmarks.fuzz`` counts cases and tracebacks per reader.
+a one-line message and the target's exit code (3 for files and flags, 4 for the link and for
+the machine's own checks of an upload); anything else (a traceback) is a bug.
+``tests/test_fuzz_readers.py`` runs these with hypothesis, and ``python -m benchmarks.fuzz``
+counts cases and tracebacks per reader.
 
 Targets call the readers directly (no CLI in between), each the way the product calls it:
 files through their path (so the encoding checks are exercised), the knitout and ``.dat`` also
@@ -14,8 +15,10 @@ constraints also compiled against their mesh (what ``plan`` does next).
 
 from __future__ import annotations
 
+import atexit
 import functools
 import logging
+import shutil
 import tempfile
 import traceback
 from collections.abc import Callable
@@ -47,8 +50,11 @@ class Target:
 
 @functools.cache
 def workdir() -> Path:
-    """One scratch folder per process for the files the cases are written to."""
-    return Path(tempfile.mkdtemp(prefix="knit-fuzz-"))
+    """One scratch folder per process for the files the cases are written to (removed when
+    the process ends)."""
+    path = Path(tempfile.mkdtemp(prefix="knit-fuzz-"))
+    atexit.register(shutil.rmtree, path, ignore_errors=True)
+    return path
 
 
 def _as_file(name: str, data: bytes) -> Path:
@@ -164,6 +170,15 @@ def _read_dat(data: bytes):
     return VirtualBed(MachineProfile(), source="case.dat").run(program)
 
 
+def _machine_program(data: bytes):
+    """What the machine (the simulator) does with an uploaded file: check the container at
+    commit, then decode and check it at start."""
+    from planner.profile import MachineProfile
+    from simulators.validate import load_program
+
+    return load_program("upload.dat", data, MachineProfile())
+
+
 # -- TOML files ----------------------------------------------------------------------------------
 
 CONSTRAINTS_SEED = b"""[options]
@@ -247,9 +262,14 @@ def _read_profile(data: bytes):
 
 
 def _read_config(data: bytes):
+    """Read, then resolve the paths it names as the queue does (without creating anything)."""
     from station.config import load_config
 
-    return load_config(_as_file("config.toml", data))
+    cfg = load_config(_as_file("config.toml", data))
+    for path in (cfg.data_root, cfg.profile_path):
+        if path is not None:
+            Path(path).expanduser().resolve()
+    return cfg
 
 
 # -- queue integers ------------------------------------------------------------------------------
@@ -366,15 +386,11 @@ def _read_message(case: tuple[int, bytes]):
 
 # -- the catalogue -------------------------------------------------------------------------------
 
-def _link_error() -> type[KnitStationError]:
-    from drivers.link.errors import LinkError
-
-    return LinkError
-
-
 def targets() -> list[Target]:
+    from drivers.link.errors import LinkError
     from planner.constraints.errors import ConstraintError
     from planner.errors import KnitGraphFormatError, KnitoutError, ProfileError
+    from simulators.validate import ProgramRejected
     from station.config import ConfigError
 
     return [
@@ -382,6 +398,8 @@ def targets() -> list[Target]:
         Target("knit graph", _knitgraph_seeds, _read_knitgraph, KnitGraphFormatError, 3),
         Target("knitout", _knitout_seeds, _read_knitout, KnitoutError, 3),
         Target(".dat", _dat_seeds, _read_dat, InputError, 3, text=False),
+        Target("machine upload", lambda: _dat_seeds() + _knitout_seeds()[:1], _machine_program,
+               ProgramRejected, 4, text=False),
         Target("constraints TOML", lambda: [CONSTRAINTS_SEED], _read_constraints,
                ConstraintError, 3),
         Target("profile TOML", lambda: [PROFILE_SEED], _read_profile, ProfileError, 3),
@@ -391,7 +409,7 @@ def targets() -> list[Target]:
                _queue_action, InputError, 3,
                strategy=lambda: st.tuples(st.sampled_from(QUEUE_ACTIONS), QUEUE_INTEGERS)),
         Target("link frames", _frame_seeds, _read_frames, MachineError, 4, text=False),
-        Target("link messages", _message_seeds, _read_message, _link_error(), 4,
+        Target("link messages", _message_seeds, _read_message, LinkError, 4,
                strategy=_messages),
     ]
 

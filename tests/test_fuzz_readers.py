@@ -21,12 +21,21 @@ _SETTINGS = dict(deadline=None, derandomize=False, database=None,
 
 
 def _run(target: Target, examples: int) -> None:
-    @settings(max_examples=examples, **_SETTINGS)
-    @given(case=target.cases())
-    def one(case):
-        check(target, case)
+    """At least ``examples`` cases: hypothesis may end a run early (a space it believes
+    exhausted, too many oversized draws), so runs repeat, each with new random cases, until
+    that many were tried; a reader whose cases really run out fails."""
+    seen: list[int] = []
+    for _ in range(5):
+        @settings(max_examples=examples - len(seen), **_SETTINGS)
+        @given(case=target.cases())
+        def one(case):
+            seen.append(1)
+            check(target, case)
 
-    one()
+        one()
+        if len(seen) >= examples:
+            return
+    raise AssertionError(f"{target.name}: only {len(seen)} of {examples} cases could be made")
 
 
 @pytest.mark.parametrize("name", sorted(TARGETS))

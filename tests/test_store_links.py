@@ -14,7 +14,7 @@ import sys
 import pytest
 
 from simulators import filestore
-from simulators.filestore import FileStore, StoreError
+from simulators.filestore import FileStore, StoreError, StoreFolderError
 from simulators.samples import tube_program
 
 
@@ -32,24 +32,18 @@ def outside(tmp_path):
     return p
 
 
-def test_link_at_the_old_part_name_is_not_written_through(tmp_path, outside):
+@pytest.mark.parametrize("planted", [".program.dat.part", "program.dat"])
+def test_a_planted_link_is_never_written_through(tmp_path, outside, planted):
+    """At the old fixed temporary name it used to be followed (an upload could overwrite any
+    file the simulator's user may write); at the name itself the link is replaced."""
     root = tmp_path / "store"
     root.mkdir()
-    (root / ".program.dat.part").symlink_to(outside)
-    commit(FileStore(1 << 20, root), "program.dat", b"DATA")
-    assert outside.read_bytes() == b"not the store's file"
-    assert (root / "program.dat").read_bytes() == b"DATA"
-    assert stat.S_IMODE(os.stat(root / "program.dat").st_mode) == 0o600
-
-
-def test_link_at_the_name_is_replaced_not_followed(tmp_path, outside):
-    root = tmp_path / "store"
-    root.mkdir()
-    (root / "program.dat").symlink_to(outside)
+    (root / planted).symlink_to(outside)
     commit(FileStore(1 << 20, root), "program.dat", b"DATA")
     assert outside.read_bytes() == b"not the store's file"
     assert not (root / "program.dat").is_symlink()
     assert (root / "program.dat").read_bytes() == b"DATA"
+    assert stat.S_IMODE(os.stat(root / "program.dat").st_mode) == 0o600
 
 
 def test_a_planted_temporary_name_is_skipped_for_a_fresh_one(tmp_path, outside, monkeypatch):
@@ -64,6 +58,18 @@ def test_a_planted_temporary_name_is_skipped_for_a_fresh_one(tmp_path, outside, 
     assert sorted(p.name for p in root.iterdir()) == [".a.dat.guessed.part", "a.dat"]
 
 
+def test_when_every_temporary_name_is_taken_nothing_planted_is_removed(tmp_path, outside,
+                                                                       monkeypatch):
+    root = tmp_path / "store"
+    root.mkdir()
+    (root / ".a.dat.taken.part").symlink_to(outside)
+    monkeypatch.setattr(filestore.secrets, "token_hex", lambda n: "taken")
+    with pytest.raises(StoreError, match="no free temporary name"):
+        commit(FileStore(1 << 20, root), "a.dat", b"DATA")
+    assert (root / ".a.dat.taken.part").is_symlink()  # not ours: left for the operator to see
+    assert outside.read_bytes() == b"not the store's file"
+
+
 def test_a_store_that_cannot_be_written_is_a_store_error(tmp_path):
     root = tmp_path / "store"
     root.mkdir()
@@ -73,6 +79,30 @@ def test_a_store_that_cannot_be_written_is_a_store_error(tmp_path):
         commit(store, "a.dat", b"DATA")
     assert err.value.exit_code == 4
     assert [p.name for p in root.iterdir()] == ["a.dat"]  # no temporary file left behind
+
+
+def test_a_store_folder_that_is_a_link_is_refused(tmp_path, outside):
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "store").symlink_to(real)
+    with pytest.raises(StoreFolderError, match="is a symbolic link") as err:
+        FileStore(1 << 20, tmp_path / "store")
+    assert err.value.exit_code == 3 and "\n" not in str(err.value)
+    with pytest.raises(StoreFolderError, match="is not a folder"):
+        FileStore(1 << 20, outside)
+
+
+def test_a_link_swapped_in_for_the_store_folder_later_is_not_followed(tmp_path, outside):
+    root = tmp_path / "store"
+    root.mkdir()
+    store = FileStore(1 << 20, root)
+    root.rmdir()
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    root.symlink_to(elsewhere)
+    with pytest.raises(StoreError, match="cannot open the store"):
+        commit(store, "a.dat", b"DATA")
+    assert list(elsewhere.iterdir()) == []
 
 
 @pytest.mark.integration
