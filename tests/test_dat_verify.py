@@ -17,7 +17,7 @@ from simulators.server import start_simulator
 from station.cli import main
 
 PROFILE = MachineProfile()
-STACKED = (";!knitout-2\n;;Carriers: 1 2 3 4 5 6 7 8 9 10\ninhook 3\n" + "tuck + f2 3\n" * 3
+STACKED = (";!knitout-2\n;;Carriers: 1 2 3 4 5 6 7 8 9 10\ninhook 3\n" + "tuck - f2 3\n" * 3
            + "releasehook 3\nouthook 3\n")
 
 

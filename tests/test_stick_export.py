@@ -86,7 +86,7 @@ def test_a_program_that_would_not_knit_is_refused_and_nothing_written(tmp_path):
     data = encode_dat(parse_knitout(racked), MachineProfile(rack_limit=8))
     with pytest.raises(ProgramCheckError, match=r"tube:\d+: rack: racking 6 is beyond"):
         export(tmp_path, data=data)
-    with pytest.raises(ProgramCheckError, match="Carriers header names 3"):
+    with pytest.raises(ProgramCheckError, match="unknown carrier .3."):
         export_program(DAT, tmp_path, "t.dat", profile=MachineProfile(carriers=("1", "2")),
                        source="tube", require_mount=False)
     assert listing(tmp_path) == []
@@ -221,4 +221,5 @@ def test_a_stick_pulled_during_the_write_is_named_as_gone(tmp_path):
 def test_the_check_reports_its_progress(tmp_path):
     seen = []
     export(tmp_path, progress=lambda stage, fraction, message: seen.append(stage))
-    assert seen[0] == "verify" and "bed" in seen and seen[-1] == "usb-drive"
+    # decoding and the bed run report under "verify" (drivers.shima.verify), the write after
+    assert seen[0] == "verify" and seen.count("verify") >= 2 and seen[-1] == "usb-drive"

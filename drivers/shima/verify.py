@@ -13,7 +13,7 @@ a loop, a yarn or a transfer shows as a failed proof naming the node.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 from drivers.shima.compare import needle_ops
 from planner.errors import KnitStationError
@@ -23,6 +23,9 @@ from planner.profile import MachineProfile
 from planner.progress import Progress, no_progress
 from planner.schedule.errors import FidelityError
 from planner.schedule.fidelity import check_program, prove_fidelity
+
+#: what a refusal suggests by default (``send``); other callers say what fits them
+SEND_HINT = "fix the program (or send it with --no-verify to let the machine find out)"
 
 
 class DatCheckError(KnitStationError):
@@ -38,6 +41,8 @@ class DatVerdict:
     proven: bool  # the fidelity proof ran on the decoded program and held
     wale_links: int = 0
     course_links: int = 0
+    #: the decoded program itself, for callers that check more (the stick export's options)
+    program: Program | None = field(default=None, compare=False, repr=False)
 
     def summary(self) -> str:
         proof = (f"; proof on the decoded .dat: {self.wale_links} wale and {self.course_links} "
@@ -47,7 +52,7 @@ class DatVerdict:
 
 def verify_dat(data: bytes, profile: MachineProfile, *, name: str = "program.dat",
                graph: KnitGraph | None = None, knitout: Program | None = None,
-               progress: Progress = no_progress) -> DatVerdict:
+               progress: Progress = no_progress, hint: str = SEND_HINT) -> DatVerdict:
     """Decode ``data`` and run it on the virtual bed (``DatCheckError`` naming the row and the
     rule); with ``graph`` and ``knitout`` also prove the decoded program knits ``graph``."""
     from drivers.shima import decode_dat
@@ -61,10 +66,9 @@ def verify_dat(data: bytes, profile: MachineProfile, *, name: str = "program.dat
     try:
         fabric = check_program(decoded, profile, source=name)
     except KnitStationError as exc:
-        raise DatCheckError(f"{name}: the virtual bed refuses it: {exc}; fix the program (or "
-                            "send it with --no-verify to let the machine find out)") from None
+        raise DatCheckError(f"{name}: the virtual bed refuses it: {exc}; {hint}") from None
     if graph is None or knitout is None:
-        return DatVerdict(len(decoded.instructions), len(fabric.loops), False)
+        return DatVerdict(len(decoded.instructions), len(fabric.loops), False, program=decoded)
     progress("verify", 0.6, f"proving {name} knits the graph")
     tagged = tag_decoded(decoded, knitout, profile, name)
     try:
@@ -74,7 +78,7 @@ def verify_dat(data: bytes, profile: MachineProfile, *, name: str = "program.dat
     progress("verify", 1.0, f"{name}: {report.wale_links} wale, {report.course_links} course "
              "links proven")
     return DatVerdict(len(decoded.instructions), len(fabric.loops), True, report.wale_links,
-                      report.course_links)
+                      report.course_links, program=decoded)
 
 
 def tag_decoded(decoded: Program, knitout: Program, profile: MachineProfile,

@@ -2,12 +2,10 @@
 
 The stick has no machine at the other end to refuse a bad file, so the station does what the
 machine would: check the ``.dat`` header against the bed (``simulators.validate.check_dat_header``),
-decode it with the project's codec, check the carriers and option ranges against the profile
-(``simulators.validate.check_options``, the machine's own check),
-and run the program on the virtual bed (``planner.knitout.bed.VirtualBed``, what
-``planner.schedule.fidelity.check_program`` runs, without importing the scheduler), which finds
-machine-rule breaks (racking, stacking, loops dropped or held) and names the line.
-(When ``drivers/shima/verify.py`` lands, this helper should call it instead.)
+then decode it and run it on the virtual bed with ``drivers.shima.verify.verify_dat`` (what
+``send`` runs before a byte goes out: machine-rule breaks such as racking, stacking, loops
+dropped or held, named by line), and check the carriers and option ranges of the decoded
+program against the profile (``simulators.validate.check_options``, the machine's own check).
 """
 
 from __future__ import annotations
@@ -33,16 +31,15 @@ class ProgramFacts:
 def verify_dat(data: bytes, profile: MachineProfile, *, source: str,
                progress: Progress = no_progress) -> ProgramFacts:
     """Decode and check ``data``; its figures, or ``ProgramCheckError`` naming what and where."""
-    from drivers.shima import decode_dat
-    from planner.knitout.bed import VirtualBed
+    from drivers.shima.verify import verify_dat as decode_and_run
     from simulators.passes import course_count, split_passes
     from simulators.validate import check_dat_header, check_options
 
     try:
         check_dat_header(source, data, profile)
-        program = decode_dat(data, profile)
+        program = decode_and_run(data, profile, name=source, progress=progress,
+                                 hint="plan the job again or fix the program").program
         check_options(source, program, profile)
-        VirtualBed(profile, source=source).run(program, progress)
     except KnitStationError as exc:
         raise ProgramCheckError(f"{source}: not written to the stick, the program would not "
                                 f"knit: {exc}") from None
