@@ -19,7 +19,8 @@ import os
 import signal
 import sys
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -76,14 +77,47 @@ def _die_with_parent(parent_pid: int) -> None:
         os._exit(1)
 
 
-def _child(stage: PlanStage, request: PlanRequest, conn, parent_pid: int | None = None
-           ) -> None:
+def _send_output_to(path: Path) -> None:
+    """Point this process's stdout and stderr (the file descriptors, so C libraries and
+    warnings follow) at ``path``, appended."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.dup2(fd, 1)
+    os.dup2(fd, 2)
+    os.close(fd)
+
+
+@contextmanager
+def _stderr_with_a_descriptor() -> Iterator[None]:
+    """Textual replaces ``sys.stderr`` with a capture whose ``fileno()`` is -1, and the
+    multiprocessing resource tracker (started with the first child) passes
+    ``sys.stderr.fileno()`` to the process it spawns: -1 fails every start with "bad value(s)
+    in fds_to_keep". While a child starts, ``sys.stderr`` is the process's real one."""
+    try:
+        usable = sys.stderr is not None and sys.stderr.fileno() >= 0
+    except (AttributeError, OSError, ValueError):
+        usable = True  # the tracker skips a stream without a descriptor
+    if usable or sys.__stderr__ is None:
+        yield
+        return
+    captured, sys.stderr = sys.stderr, sys.__stderr__
+    try:
+        yield
+    finally:
+        sys.stderr = captured
+
+
+def _child(stage: PlanStage, request: PlanRequest, conn, parent_pid: int | None = None,
+           output: str | None = None) -> None:
     # A forked child inherits the worker's handlers: SIGTERM must kill it (that is how the
     # parent stops it) and Ctrl-C in the terminal is the parent's to handle.
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if parent_pid is not None:
         _die_with_parent(parent_pid)
+    if output:
+        _send_output_to(Path(request.folder) / output)
     def progress(name: str, fraction: float | None, message: str) -> None:
         conn.send(("progress", name, fraction, message))
 
@@ -100,19 +134,24 @@ def _child(stage: PlanStage, request: PlanRequest, conn, parent_pid: int | None 
 
 class ProcessPlanRunner:
     """Runs one stage call at a time in a fresh child process (``spawn`` by default: safe with
-    threads in the parent, such as the TUI's)."""
+    threads in the parent, such as the TUI's). ``output``: a file name in the job folder that
+    takes the child's stdout and stderr (the UI's terminal is the screen: a warning printed
+    there would tear it); None leaves them on the parent's."""
 
-    def __init__(self, start_method: str = "spawn", poll: float = 0.05):
+    def __init__(self, start_method: str = "spawn", poll: float = 0.05,
+                 output: str | None = None):
         self._ctx = mp.get_context(start_method)
         self._poll = poll
+        self._output = output
 
     def run(self, stage: PlanStage, request: PlanRequest, progress: Progress,
             should_stop: Callable[[], bool]) -> PlanOutcome:
         parent, child = self._ctx.Pipe(duplex=False)
-        proc = self._ctx.Process(target=_child, args=(stage, request, child, os.getpid()),
-                                 daemon=True,
-                                 name="knit-station-plan")
-        proc.start()
+        proc = self._ctx.Process(target=_child, args=(stage, request, child, os.getpid(),
+                                                      self._output),
+                                 daemon=True, name="knit-station-plan")
+        with _stderr_with_a_descriptor():
+            proc.start()
         child.close()
         try:
             while True:
