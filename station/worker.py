@@ -146,7 +146,13 @@ class Worker:
                 self.queue.pause(f"{len(recovered)} job(s) were interrupted by a crash; check "
                                  "the machine, retry them, then resume the queue")
             self.queue.log("worker", f"worker started (pid {os.getpid()})")
-            self._loop(summary)
+            try:
+                self._loop(summary)
+            except Exception as exc:
+                self.request_stop(f"worker crashed: {exc}")  # ends a look-ahead plan first
+                self._join_ahead(summary)
+                self._crashed(summary, exc)
+                raise
             summary.paused = self.queue.pause_reason if self.queue.paused else ""
         finally:
             if self._ahead is not None and self._ahead.is_alive():
@@ -161,6 +167,16 @@ class Worker:
             self.queue.log("worker", f"worker stopped: {summary.stopped}")
             self._release_lock()
         return summary
+
+    def _crashed(self, summary: WorkerSummary, exc: Exception) -> None:
+        """A bug or an unexpected error ends the worker: say why in the log and in the summary,
+        and release the jobs it held (``interrupted``, as a restart would), so none stays
+        "planning (worker N)" behind a worker that is gone."""
+        summary.stopped = f"crashed: {exc}" if str(exc) else f"crashed: {exc!r}"
+        self.queue.log("worker", f"worker crashed: {exc!r}", level="error")
+        for job in self.queue.recover_interrupted(f"the worker crashed ({exc})"):
+            self.queue.log("worker", f"job {job.id} {job.name}: interrupted ({job.reason})",
+                           level="warning", job_id=job.id)
 
     def _loop(self, summary: WorkerSummary) -> None:
         while True:
