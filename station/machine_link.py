@@ -56,4 +56,10 @@ class MachineLink(Protocol):
         after each finished course; returns the number of courses. Raises ``KnitStopped`` when
         ``should_stop()`` turned true, ``MachineError`` with a ``course`` attribute on a fault."""
 
+    def pause(self) -> None:
+        """Pause the running job at the machine (the operator asked, through the queue)."""
+
+    def resume(self) -> None:
+        """Resume a paused job."""
+
     def close(self) -> None: ...

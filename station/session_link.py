@@ -82,6 +82,12 @@ class SessionLink:
                 raise KnitStopped(f"{name}: stopped at course {last}", course=last)
             self.session.poll(0.05)
 
+    def pause(self) -> None:
+        self.session.pause()
+
+    def resume(self) -> None:
+        self.session.resume()
+
     def close(self) -> None:
         try:
             self.session.close()

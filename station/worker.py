@@ -72,6 +72,29 @@ class _Stop(Exception):
     pass
 
 
+class _MachineControl:
+    """While one job knits: an abort the operator asked for, and the time spent paused (kept
+    out of the ETA, which would otherwise grow with every minute of a pause)."""
+
+    def __init__(self, t0: float):
+        self.t0 = t0
+        self.aborted = ""
+        self.last_look = 0.0
+        self.paused_since: float | None = None
+        self.paused_total = 0.0
+
+    def note_state(self, state: str, now: float) -> None:
+        if state == "paused" and self.paused_since is None:
+            self.paused_since = now
+        elif state != "paused" and self.paused_since is not None:
+            self.paused_total += now - self.paused_since
+            self.paused_since = None
+
+    def knitting_seconds(self, now: float) -> float:
+        paused = self.paused_total + (now - self.paused_since if self.paused_since else 0.0)
+        return now - self.t0 - paused
+
+
 class Worker:
     def __init__(self, queue: JobQueue, *, plan: PlanStage,
                  connect: Callable[[], MachineLink], options: WorkerOptions | None = None,
@@ -395,13 +418,17 @@ class Worker:
         first = job.start_course
         cancelled = [False]
         last_check = [0.0]
+        self.queue.take_machine_request()  # a request left from before this job is stale
+        control = _MachineControl(t0)
+        shown = {"course": first, "courses": job.total_courses or None, "eta": None}
 
         def on_course(course: int, courses: int) -> None:
             now = self._clock()
             done = course - first
-            eta = (now - t0) / done * (courses - course) if done > 0 else None
-            self._set_status(stage="knitting", job=job, course=course, courses=courses,
-                             eta=eta, link=link)
+            eta = control.knitting_seconds(now) / done * (courses - course) if done > 0 \
+                else None
+            shown.update(course=course, courses=courses, eta=eta)
+            self._set_status(stage="knitting", job=job, link=link, **shown)
             self._progress("knit", course / courses if courses else None,
                            f"course {course} of {courses}")
             if now - last_check[0] >= self.options.status_interval or course == courses:
@@ -413,12 +440,26 @@ class Worker:
                     cancelled[0] = True
 
         def should_stop() -> bool:
-            return self._stop.is_set() or cancelled[0]
+            now = self._clock()
+            if now - control.last_look >= self.options.status_interval:
+                control.last_look = now
+                self._take_machine_request(link, job, control)
+                # publish the machine's own state (paused, ...) even when no course comes
+                control.note_state(link.snapshot().state, now)
+                self._set_status(stage="knitting", job=job, link=link, **shown)
+            return self._stop.is_set() or cancelled[0] or bool(control.aborted)
 
         try:
             courses = link.knit(name, from_course=first, on_course=on_course,
                                 should_stop=should_stop)
         except KnitStopped as exc:
+            if control.aborted and not self._stop.is_set() and not cancelled[0]:
+                why = f"aborted at course {exc.course}: {control.aborted}"
+                self.queue.transition(job.id, S.INTERRUPTED, why, expect=S.KNITTING,
+                                      last_course=exc.course)
+                self.queue.pause(f"job {job.id} {job.name}: {why}; retry it (from course "
+                                 f"{exc.course}) or cancel it, then resume the queue")
+                return S.INTERRUPTED
             if cancelled[0]:
                 self.queue.log("worker", f"job {job.id}: knitting stopped at course "
                                f"{exc.course}: the job was cancelled", job_id=job.id)
@@ -454,6 +495,25 @@ class Worker:
                               stats=stats)
         self.queue.log("worker", f"job {job.id} {job.name}: done", job_id=job.id)
         return S.DONE
+
+    def _take_machine_request(self, link: MachineLink, job: Job,
+                              control: _MachineControl) -> None:
+        """Carry out an operator's pause / resume / abort (``JobQueue.request_machine``) on
+        this thread, the one that owns the link."""
+        request = self.queue.take_machine_request()
+        if request is None:
+            return
+        action, reason = request
+        if action == "abort":
+            control.aborted = reason or "aborted by the operator"
+            return
+        try:
+            link.pause() if action == "pause" else link.resume()
+        except MachineError as exc:
+            self.queue.log("machine", f"job {job.id}: {action} refused: {exc}",
+                           level="warning", job_id=job.id)
+            return
+        self.queue.log("machine", f"job {job.id}: machine {action}d ({reason})", job_id=job.id)
 
     def _drop_link(self) -> None:
         if self._link is not None:

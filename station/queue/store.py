@@ -90,6 +90,7 @@ class JobQueue:
             raise InputError(f"data root {self.data_root}: cannot create it: {exc.strerror}; "
                              "set data_root in the config to a writable folder") from None
         self._lock = threading.RLock()
+        self._writes = 0
         try:
             self._conn = sqlite3.connect(self.path, timeout=30.0, isolation_level=None,
                                          check_same_thread=False)
@@ -124,6 +125,14 @@ class JobQueue:
                 self._conn.execute("ROLLBACK")
                 raise
             self._conn.execute("COMMIT")
+            self._writes += 1
+
+    def change_mark(self) -> tuple[int, int]:
+        """Changes as a cheap comparable value: SQLite's ``data_version`` (bumped by every
+        commit of another connection, in this process or another) and this connection's own
+        commit count. Equal marks: nothing in the database changed in between."""
+        with self._lock:
+            return self._conn.execute("PRAGMA data_version").fetchone()[0], self._writes
 
     def _read(self, sql: str, args: Iterable = ()) -> list[tuple]:
         with self._lock:
@@ -313,6 +322,26 @@ class JobQueue:
                              f"{max(1, job.copies_done)} (copies already knitted)")
         return self.update(job_id, copies=copies)
 
+    EDITABLE = frozenset({JobState.QUEUED}) | RETRYABLE
+
+    def edit_params(self, job_id: int, params: PlanParams) -> Job:
+        """New plan parameters for a job not yet planned (queued) or one that ended (failed,
+        cancelled, interrupted: it goes back to ``queued`` and is planned again)."""
+        with self._write() as conn:
+            job = self._row(conn, job_id)
+            if job.state not in self.EDITABLE:
+                raise JobStateError(f"job {job_id}: is {job.state.value}; only queued, failed, "
+                                    "cancelled or interrupted jobs can be edited")
+            conn.execute("UPDATE jobs SET params = ?, updated = ? WHERE id = ?",
+                         (json.dumps(params_to_dict(params)), self._clock(), job_id))
+            if job.state is not JobState.QUEUED:
+                why = "parameters edited by the operator: plan again"
+                check_transition(job_id, job.state, JobState.QUEUED)
+                self._update(conn, job_id, state=JobState.QUEUED.value, reason=why,
+                             start_course=0, last_course=0)
+                self._record(conn, job_id, job.state, JobState.QUEUED, why)
+            return self._row(conn, job_id)
+
     def next_runnable(self) -> Job | None:
         """The first job a worker may take (queued or planned), in queue order."""
         for job in self.jobs(RUNNABLE):
@@ -380,6 +409,27 @@ class JobQueue:
             conn.execute("INSERT INTO machine_status (id, at, status) VALUES (1, ?, ?) "
                          "ON CONFLICT(id) DO UPDATE SET at = excluded.at, status = excluded.status",
                          (self._clock(), json.dumps(status)))
+
+    MACHINE_REQUESTS = ("pause", "resume", "abort")
+
+    def request_machine(self, action: str, reason: str) -> None:
+        """Ask the worker that drives the machine to pause, resume or abort the job it knits
+        (the UI and the worker may be different processes: the request goes through here)."""
+        if action not in self.MACHINE_REQUESTS:
+            raise InputError(f"machine request {action!r}: must be one of "
+                             f"{', '.join(self.MACHINE_REQUESTS)}")
+        self._set(machine_request=action, machine_request_reason=reason)
+        self.log("ui", f"machine {action} requested: {reason}")
+
+    def take_machine_request(self) -> tuple[str, str] | None:
+        """The pending machine request ``(action, reason)``, removed; None if there is none."""
+        with self._write() as conn:
+            rows = dict(conn.execute("SELECT key, value FROM settings WHERE key IN "
+                                     "('machine_request', 'machine_request_reason')").fetchall())
+            if not rows.get("machine_request"):
+                return None
+            conn.execute("UPDATE settings SET value = '' WHERE key = 'machine_request'")
+            return rows["machine_request"], rows.get("machine_request_reason", "")
 
     def machine_status(self) -> tuple[float, dict] | None:
         """``(time, status)`` the worker last published, or None if no worker ever ran."""
