@@ -13,7 +13,10 @@ from pathlib import Path
 from station import exit_codes
 from station.commands.worker import make_worker
 from station.config import add_config_arguments, config_from_args
-from station.stages import plan_folder
+from station.stages import ProcessPlanRunner, plan_folder
+
+# the planning child's stdout/stderr, in its job folder: the UI's terminal is the screen
+PLAN_OUTPUT = "planner-output.log"
 
 NAME = "ui"
 HELP = "the operator UI (machine, queue, planner, log); the default with no command"
@@ -34,7 +37,10 @@ def run(args: argparse.Namespace) -> int:
     from station.tui.app import KnitStationApp  # Textual loads only for the UI
 
     cfg = config_from_args(args)
-    app = KnitStationApp(cfg, worker_factory=lambda q: make_worker(cfg, q), plan_run=plan_folder,
+    def factory(queue):
+        return make_worker(cfg, queue, runner=ProcessPlanRunner(output=PLAN_OUTPUT))
+
+    app = KnitStationApp(cfg, worker_factory=factory, plan_run=plan_folder,
                          browse_root=args.browse, start_worker=args.worker)
     app.run()
     return exit_codes.OK

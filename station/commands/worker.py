@@ -38,12 +38,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def make_worker(cfg: StationConfig, queue: JobQueue, *, unattended: bool = False,
-                once: bool = False, progress=None) -> Worker:
-    """The production worker for ``cfg``: the real planner and the configured machine."""
+                once: bool = False, progress=None, runner=None) -> Worker:
+    """The production worker for ``cfg``: the real planner and the configured machine
+    (``runner``: how the planning child runs; default a ``ProcessPlanRunner``)."""
     options = WorkerOptions(transfer_retries=cfg.transfer_retries,
                             poll_seconds=cfg.poll_seconds, idle_timeout=cfg.idle_timeout,
                             unattended=unattended, exit_when_empty=once)
     kw = {"progress": progress} if progress is not None else {}
+    if runner is not None:
+        kw["runner"] = runner
     return Worker(queue, plan=plan_job, connect=lambda: open_machine(cfg), options=options, **kw)
 
 
