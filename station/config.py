@@ -16,6 +16,9 @@ defaults below. ``$KNIT_STATION_HOME`` overrides the default data root.
     transfer_retries = 3    # attempts per transfer before the job fails
     poll_seconds = 0.5      # how often an idle worker looks at the queue
     idle_timeout = 600      # seconds to wait for the machine to become idle before pausing
+    [ui]
+    notify_command = ""     # run when a job is done or fails (event in KNIT_STATION_EVENT,
+                            # _JOB_ID, _JOB_NAME, _MESSAGE; see station/tui/notify.py)
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ class StationConfig:
     poll_seconds: float = 0.5
     idle_timeout: float = 600.0
     sim_speed: float = 100.0
+    notify_command: str = ""
     source: str = "defaults"
 
     @property
@@ -81,8 +85,9 @@ _KEYS = {
                                  "a number of seconds 1..86400"),
     ("machine", "sim_speed"): ("sim_speed", float, lambda v: 0 <= v <= 1e6,
                                "passes per second, 0..1e6 (0 = unthrottled)"),
+    ("ui", "notify_command"): ("notify_command", str, lambda v: True, "a command line"),
 }
-_SECTIONS = {"machine", "worker"}
+_SECTIONS = {"machine", "worker", "ui"}
 
 
 def config_from_dict(data: dict, source: str) -> StationConfig:

@@ -5,8 +5,6 @@ screen mesh facts, log screen."""
 
 from __future__ import annotations
 
-import time
-
 import pytest
 from test_worker_real import encode_sample_tube
 from textual.widgets import (
@@ -19,6 +17,7 @@ from textual.widgets import (
     SelectionList,
     Static,
 )
+from tui_helpers import click, dialog_read, text_of, two_loop_mesh, wait_for
 
 from planner.pipeline import PlanParams
 from simulators.faults import FaultPlan
@@ -51,18 +50,14 @@ def make_app(tmp_path, faults: FaultPlan | None = None, sim_speed: float = 0.0):
                           browse_root=tmp_path)
 
 
-async def wait_for(pilot, condition, timeout: float = 20.0) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        assert time.monotonic() < deadline, "condition not reached in time"
-        await pilot.pause(0.05)
+@pytest.fixture
+def sleeve(tmp_path):
+    """A two-loop mesh (the job dialog checks loop ids against the mesh)."""
+    return two_loop_mesh(tmp_path)
 
 
-def text_of(widget) -> str:
-    return str(widget.render())
-
-
-async def test_add_a_job_with_the_file_picker(tmp_path, mesh):
+async def test_add_a_job_with_the_file_picker(tmp_path, sleeve):
+    mesh = sleeve
     app = make_app(tmp_path)
     async with app.run_test(size=SIZE) as pilot:
         await pilot.press("2", "a")
@@ -76,23 +71,22 @@ async def test_add_a_job_with_the_file_picker(tmp_path, mesh):
         await pilot.press("enter")
         await pilot.pause()
         assert isinstance(app.screen, AddJobDialog)
+        await dialog_read(pilot)
         app.screen.query_one("#copies", Input).value = "2"
-        await pilot.click("#add")
-        await pilot.pause()
+        await click(pilot, "#add")
         [job] = app.queue.jobs()
         assert job.name == "tube" and job.copies == 2 and job.params.end == (1,)
         assert app.screen.query_one(DataTable).row_count == 1
 
 
-async def test_bad_job_name_is_refused_in_the_dialog_and_nothing_is_queued(tmp_path, mesh):
+async def test_bad_job_name_is_refused_in_the_dialog_and_nothing_is_queued(tmp_path, sleeve):
     app = make_app(tmp_path)
     async with app.run_test(size=SIZE) as pilot:
         await pilot.press("2")
-        app.push_screen(AddJobDialog(mesh))
-        await pilot.pause()
+        app.push_screen(AddJobDialog(sleeve))
+        await dialog_read(pilot)
         app.screen.query_one("#name", Input).value = "../evil"
-        await pilot.click("#add")
-        await pilot.pause()
+        await click(pilot, "#add")
         assert app.queue.jobs() == []
 
 
@@ -132,8 +126,7 @@ async def test_cancel_asks_first_and_then_cancels(tmp_path, mesh):
         await pilot.press("escape")
         assert app.queue.get(job.id).state is S.QUEUED
         await pilot.press("c")
-        await pilot.click("#yes")
-        await pilot.pause()
+        await click(pilot, "#yes")
         assert app.queue.get(job.id).state is S.CANCELLED
         assert app.screen.query_one("#cancel", Button).disabled  # nothing left to cancel
         assert not app.screen.query_one("#retry", Button).disabled
@@ -164,7 +157,7 @@ async def test_machine_fault_shows_pauses_and_retry_from_the_course(tmp_path, me
         await wait_for(pilot, lambda: app.snapshot.paused and
                        app.queue.get(job.id).state is S.FAILED)
         panel = text_of(app.screen.query_one(MachinePanel))
-        assert "paused" in panel and "course 3" in panel
+        assert "PAUSED" in panel and "course 3" in panel
         assert str(app.screen.query_one("#toggle-pause", Button).label) == "Resume queue"
         await pilot.press("2")
         assert "PAUSED" in text_of(app.screen.query_one("#queue-state", Label))
@@ -174,8 +167,7 @@ async def test_machine_fault_shows_pauses_and_retry_from_the_course(tmp_path, me
         await pilot.press("r")
         assert isinstance(app.screen, RetryDialog)
         assert app.screen.query_one("#course", Input).value == "3"
-        await pilot.click("#retry")
-        await pilot.pause()
+        await click(pilot, "#retry")
         assert app.queue.get(job.id).state is S.PLANNED
         assert app.queue.get(job.id).start_course == 3
         app.action_toggle_pause()  # what "p" runs: resume
@@ -264,28 +256,26 @@ async def test_job_progress_widget_draws_knitting_status(tmp_path, mesh):
         assert app.screen.query_one("#course-bar").progress == 12
 
 
-async def test_add_job_dialog_carries_auto_pair_and_shows_bad_values(tmp_path, mesh):
+async def test_add_job_dialog_carries_auto_pair_and_shows_bad_values(tmp_path, sleeve):
     app = make_app(tmp_path)
     async with app.run_test(size=SIZE) as pilot:
         await pilot.press("2", "a")
-        app.screen.query_one("#path", Input).value = str(mesh)
-        await pilot.click("#choose")
-        await pilot.pause()
+        app.screen.query_one("#path", Input).value = str(sleeve)
+        await click(pilot, "#choose")
         dialog = app.screen
         assert isinstance(dialog, AddJobDialog)
+        await dialog_read(pilot)
         dialog.query_one("#course", Input).value = "0"
         await pilot.pause()
         assert "Course height (mm): 0 must be a positive number" in text_of(
             dialog.query_one("#course-error", Label))
-        await pilot.click("#add")
-        await pilot.pause()
+        await click(pilot, "#add")
         assert app.queue.jobs() == [] and "Course height" in text_of(
             dialog.query_one("#error", Label))
         dialog.query_one("#course", Input).value = "3"
         dialog.query_one("#auto-pair", Checkbox).value = True
         dialog.query_one("#pair-source", Select).value = "knoppel"
-        await pilot.click("#add")
-        await pilot.pause()
+        await click(pilot, "#add")
         [job] = app.queue.jobs()
         assert job.params.auto_pair and job.params.pair_source == "knoppel"
         assert job.params.course_height == 3.0 and job.params.strategy == "s1"
@@ -304,25 +294,24 @@ async def test_machine_panel_shows_the_job_planned_ahead(tmp_path):
         assert "planning job" not in text_of(panel)
 
 
-async def test_add_job_dialog_takes_several_end_vertices_or_tips(tmp_path, mesh):
+async def test_add_job_dialog_takes_several_end_vertices_or_tips(tmp_path, sleeve):
     app = make_app(tmp_path)
     results = []
     async with app.run_test(size=SIZE) as pilot:
         for text, want in (("12,40", {"end_vertices": (12, 40), "end_vertex": None}),
                            ("tips", {"end_tips": True, "end_vertex": None}),
                            ("7", {"end_vertex": 7, "end_vertices": ()})):
-            app.push_screen(AddJobDialog(mesh), callback=results.append)
-            await pilot.pause()
+            app.push_screen(AddJobDialog(sleeve), callback=results.append)
+            await dialog_read(pilot)
             dialog = app.screen
             dialog.query_one("#end-vertex", Input).value = text
-            await pilot.click("#add")
-            await pilot.pause()
+            await click(pilot, "#add")
             params = results[-1]["params"]
             assert params.end == ()
             for key, value in want.items():
                 assert getattr(params, key) == value
-        app.push_screen(AddJobDialog(mesh))
-        await pilot.pause()
+        app.push_screen(AddJobDialog(sleeve))
+        await dialog_read(pilot)
         dialog = app.screen
         dialog.query_one("#end-vertex", Input).value = "3,x"
         await pilot.pause()

@@ -4,6 +4,11 @@ turns the queue database into a ``Snapshot`` the screens draw from.
 The app owns one ``JobQueue`` connection for the operator's actions; an embedded worker (``w``)
 runs in a thread with its own connection, built by the injected ``worker_factory``. If another
 process holds the worker lock, the app only shows what that worker publishes.
+
+The poll is cheap when nothing happens: it compares the database's change mark
+(``JobQueue.change_mark``) and the worker lock holder with the last ones and reads the queue
+only when one of them moved. A job that finishes or fails rings the bell, raises a banner on
+every screen and runs the configured ``[ui] notify_command`` (``station.tui.notify``).
 """
 
 from __future__ import annotations
@@ -19,12 +24,14 @@ from textual.worker import Worker as TextualWorker
 from planner.errors import KnitStationError
 from station.config import StationConfig
 from station.queue import JobQueue
+from station.tui.notify import StationEvent, events_between, run_hook
+from station.tui.screens.dialogs import ConfirmDialog
 from station.tui.screens.log import LogScreen
 from station.tui.screens.machine import MachineScreen
 from station.tui.screens.planner import PlannerScreen
 from station.tui.screens.queue import QueueScreen
 from station.tui.snapshot import Snapshot, read_snapshot
-from station.worker import Worker
+from station.worker import Worker, data_root_lock_holder
 
 WorkerFactory = Callable[[JobQueue], Worker]
 
@@ -36,10 +43,13 @@ class KnitStationApp(App):
              "log": LogScreen}
     DEFAULT_MODE = "machine"
     BINDINGS = [
-        Binding("1", "switch_mode('machine')", "Machine"),
-        Binding("2", "switch_mode('queue')", "Queue"),
-        Binding("3", "switch_mode('planner')", "Planner"),
-        Binding("4", "switch_mode('log')", "Log"),
+        # 1-4 are the screens' own first bindings (StationScreen); F1-F4 do the same from
+        # inside a text field, where digits are the field's
+        Binding("f1", "switch_mode('machine')", "Machine", show=False, priority=True),
+        Binding("f2", "switch_mode('queue')", "Queue", show=False, priority=True),
+        Binding("f3", "switch_mode('planner')", "Planner", show=False, priority=True),
+        Binding("f4", "switch_mode('log')", "Log", show=False, priority=True),
+        Binding("b", "dismiss_banner", "Dismiss", show=False),
         Binding("ctrl+q", "quit", "Quit", priority=True),
     ]
 
@@ -59,15 +69,61 @@ class KnitStationApp(App):
         self._start_worker_on_mount = start_worker
         self.station_worker: Worker | None = None
         self._thread: TextualWorker | None = None
+        self._mark: tuple | None = None  # (change mark, lock holder) of the last read
+        self.reads = 0  # how often the queue was read (the soak test reads it)
+        self.banner: StationEvent | None = None
+        self.worker_error = ""  # why the embedded worker last stopped, if it crashed
+        self.notified: list[StationEvent] = []
 
     def on_mount(self) -> None:
         self.refresh_snapshot()
-        self.set_interval(self.poll_interval, self.refresh_snapshot)
+        self.set_interval(self.poll_interval, self.poll)
         if self._start_worker_on_mount:
             self.action_start_worker()
 
-    def refresh_snapshot(self) -> None:
-        self.snapshot = read_snapshot(self.queue)
+    def poll(self) -> None:
+        """Read the queue only if the database or the worker lock changed since last time."""
+        mark = (self.queue.change_mark(), data_root_lock_holder(self.queue.data_root))
+        if mark != self._mark:
+            self.refresh_snapshot(mark)
+
+    def refresh_snapshot(self, mark: tuple | None = None) -> None:
+        self._mark = mark or (self.queue.change_mark(),
+                              data_root_lock_holder(self.queue.data_root))
+        self.reads += 1
+        old, new = self.snapshot, read_snapshot(self.queue)
+        if old.jobs:  # the first read after start-up reports nothing that happened before
+            for event in events_between(old, new):
+                self._announce(event)
+        self.snapshot = new
+
+    # -- notification -------------------------------------------------------------------------
+
+    def _announce(self, event: StationEvent) -> None:
+        self.notified.append(event)
+        self.banner = event
+        self.bell()
+        self.queue.log("ui", f"{event.headline}: {event.message}",
+                       level="info" if event.kind == "done" else "error", job_id=event.job_id)
+        try:
+            run_hook(self.config.notify_command, event)
+        except KnitStationError as exc:
+            self.notify(str(exc), title="Notify", severity="error", timeout=10)
+        self._redraw()
+
+    def action_dismiss_banner(self) -> None:
+        self.banner = None
+        self._redraw()
+
+    def check_action(self, action: str, parameters: tuple) -> bool | None:
+        if action == "dismiss_banner":
+            return self.banner is not None
+        return True
+
+    def _redraw(self) -> None:
+        redraw = getattr(self.screen, "redraw", None)
+        if redraw is not None:
+            redraw()
 
     # -- embedded worker ----------------------------------------------------------------------
 
@@ -91,6 +147,7 @@ class KnitStationApp(App):
             queue.close()
             self.notify(str(exc), title="Worker", severity="error", timeout=10)
             return
+        self.worker_error = ""
         worker = self.station_worker
 
         def run() -> None:
@@ -102,11 +159,25 @@ class KnitStationApp(App):
         self._thread = self.run_worker(run, thread=True, group="station-worker",
                                        name="station-worker", exit_on_error=False)
 
+    def confirm_start_worker(self) -> None:
+        """``w``: a key press alone must not start the machine; ask first."""
+        if not self.can_start_worker():
+            self.action_start_worker()  # says why not
+            return
+        pending = len([j for j in self.snapshot.jobs if j.state.value in ("queued",
+                                                                           "planned")])
+        self.push_screen(ConfirmDialog(
+            f"Start the worker? It plans and knits the {pending} waiting job(s) on "
+            f"{self.config.machine_port}.", yes="Start worker", danger=False),
+            lambda yes: self.action_start_worker() if yes else None)
+
     def on_worker_state_changed(self, event: TextualWorker.StateChanged) -> None:
         if event.worker is self._thread and event.worker.is_finished:
             if event.worker.error is not None:
-                self.notify(f"worker stopped: {event.worker.error}", title="Worker",
-                            severity="error", timeout=10)
+                err = event.worker.error
+                self.worker_error = f"{type(err).__name__}: {err}"
+                self.notify(f"worker stopped: {self.worker_error}", title="Worker crashed",
+                            severity="error", timeout=30)
             self.station_worker = None
             self._thread = None
             self.refresh_snapshot()
@@ -120,6 +191,13 @@ class KnitStationApp(App):
             self.queue.resume("resumed from the UI")
         else:
             self.queue.pause("paused from the UI")
+        self.refresh_snapshot()
+
+    def request_machine(self, action: str, reason: str) -> None:
+        try:
+            self.queue.request_machine(action, reason)
+        except KnitStationError as exc:
+            self.notify(str(exc), title="Machine", severity="error")
         self.refresh_snapshot()
 
     def on_unmount(self) -> None:

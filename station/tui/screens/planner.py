@@ -15,11 +15,9 @@ import numpy as np
 from textual import on, work
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical, VerticalScroll
-from textual.screen import Screen
 from textual.widgets import (
     Button,
     Checkbox,
-    Footer,
     Header,
     Input,
     Label,
@@ -30,19 +28,17 @@ from textual.widgets import (
 
 from planner.errors import InputError, KnitStationError
 from planner.knitgraph import read_knitgraph
-from planner.mesh.facts import mesh_facts
-from planner.mesh.load import load_mesh
 from planner.pipeline import PAIR_SOURCES, STRATEGIES, PlanParams
+from station.tui.mesh_info import MeshInfo, read_mesh_info
+from station.tui.screens.base import StationScreen, station_footer
 from station.tui.screens.dialogs import FilePickerDialog
+from station.tui.snapshot import Snapshot
+from station.tui.widgets.banner import NotifyBanner
 from station.tui.widgets.param_fields import ParamField, positive_number
-from station.tui.widgets.preview import (
-    PlanPreview,
-    graph_raster,
-    stripe_bands,
-    stripe_raster,
-)
+from station.tui.widgets.preview import PlanPreview, graph_view, stripes_view
 
 PREVIEW_SIZE = (56, 14)
+WIDE = 110  # columns from which the previews stand beside the form (else under it)
 
 
 class StageProgress(Static):
@@ -74,13 +70,19 @@ class StageProgress(Static):
         self.update("\n".join(lines))
 
 
-class PlannerScreen(Screen):
+class PlannerScreen(StationScreen):
     NUMBERS = (("Course height (mm)", "4", "course"), ("Wale width (mm)", "4", "wale"),
                ("Scale (mesh -> mm)", "1", "scale"))
     facts: dict | None = None
+    mesh_path: Path | None = None
     DEFAULT_CSS = """
-    PlannerScreen #planner-left { width: 48; }
-    PlannerScreen #planner-right { width: 1fr; }
+    PlannerScreen #planner-body { layout: horizontal; height: 1fr; }
+    PlannerScreen #planner-left { width: 48; height: auto; }
+    PlannerScreen #planner-right { width: 1fr; height: auto; }
+    PlannerScreen.-narrow #planner-body { layout: vertical; }
+    PlannerScreen.-narrow #planner-left { width: 100%; }
+    PlannerScreen.-narrow #planner-right { width: 100%; }
+    PlannerScreen PlanPreview { height: auto; }
     PlannerScreen SelectionList { height: auto; max-height: 6; }
     PlannerScreen .row { height: auto; }
     PlannerScreen .row Input { width: 1fr; }
@@ -94,8 +96,9 @@ class PlannerScreen(Screen):
 
     def compose(self) -> ComposeResult:
         yield Header()
-        with Horizontal():
-            with VerticalScroll(id="planner-left"):
+        yield NotifyBanner()
+        with VerticalScroll(id="planner-body"):
+            with Vertical(id="planner-left"):
                 with Horizontal(classes="row"):
                     yield Input(placeholder="mesh file", id="mesh")
                     yield Button("Browse", id="browse")
@@ -128,7 +131,24 @@ class PlannerScreen(Screen):
                 yield PlanPreview("run the planner to see the stripes", id="stripes")
                 yield PlanPreview("", id="graph")
                 yield Label("", id="png")
-        yield Footer()
+        yield station_footer()
+
+    def on_mount(self) -> None:
+        super().on_mount()
+        self._focused_once = False
+
+    def on_resize(self, event) -> None:
+        self.set_class(event.size.width < WIDE, "-narrow")
+
+    def on_screen_resume(self, event) -> None:
+        super().on_screen_resume(event)
+        if not self._focused_once:  # the screen expects a mesh path first: typing goes there
+            self._focused_once = True
+            if self.mesh_path is None:
+                self.query_one("#mesh", Input).focus()
+
+    def show(self, snap: Snapshot) -> None:
+        pass  # the planner screen draws from its own planning, not from the queue
 
     # -- mesh ---------------------------------------------------------------------------------
 
@@ -152,28 +172,21 @@ class PlannerScreen(Screen):
 
     @work(thread=True, exclusive=True, group="mesh")
     def _load(self, path: Path) -> None:
-        try:
-            facts = mesh_facts(load_mesh(path))
-        except KnitStationError as exc:
-            self.app.call_from_thread(self._loaded, path, None, str(exc))
-            return
-        self.app.call_from_thread(self._loaded, path, facts, "")
+        self.app.call_from_thread(self._loaded, read_mesh_info(path))
 
-    def _loaded(self, path: Path, facts: dict | None, error: str) -> None:
+    def _loaded(self, info: MeshInfo) -> None:
         start, end = self.query_one("#start", SelectionList), self.query_one("#end",
                                                                             SelectionList)
         start.clear_options()
         end.clear_options()
-        self.facts = facts
-        if facts is None:
-            self.query_one("#facts", Static).update(f"[b red]{error}[/]")
+        if info.error:
+            self.facts = None
+            self.query_one("#facts", Static).update(f"[b red]{info.error}[/]")
             self.query_one("#run", Button).disabled = True
             return
-        lines = [f"{path.name}: {facts['vertices']} vertices, {facts['faces']} faces"]
-        for lp in facts["loops"]:
-            x, y, z = lp["centroid"]
-            label = (f"loop {lp['id']}: {lp['vertices']} v, {lp['length']:.1f} mm at "
-                     f"({x:.0f}, {y:.0f}, {z:.0f})")
+        self.facts = {"loops": list(info.loops)}
+        lines = [f"{info.path.name}: {info.vertices} vertices, {info.faces} faces"]
+        for lp, label in zip(info.loops, info.loop_lines(), strict=True):
             lines.append("  " + label)
             start.add_option((label, lp["id"], lp["id"] == 0))
             end.add_option((label, lp["id"], lp["id"] == 1))
@@ -278,20 +291,13 @@ class PlannerScreen(Screen):
         w, h = PREVIEW_SIZE
         forms = artefacts.get("forms")
         if forms and (out / forms).is_file():
-            f = np.load(out / forms)
-            bands = stripe_bands(f["vertices"], f["faces"], f["edges"], f["sigma_course"],
-                                 f["sigma_wale"], float(f["period_course"]),
-                                 float(f["period_wale"]))
-            stripes.show_raster("Stripes (course x wale bands)",
-                                stripe_raster(f["vertices"], f["faces"], bands, w, h),
-                                stripes=True)
+            with np.load(out / forms) as f:
+                stripes.show_text("Stripes (course x wale bands)", stripes_view(f, w, h))
         else:
             stripes.show_message("Stripes", "no forms.npz written")
         kg = artefacts.get("knitgraph")
         if kg and (out / kg).is_file():
-            g = read_knitgraph(out / kg)
-            graph.show_raster(f"Knit graph ({g.n} stitches, {len(g.rows())} rows)",
-                              graph_raster(g.positions, g.rows(), w, h), stripes=False)
+            graph.show_text("Knit graph", graph_view(read_knitgraph(out / kg), w, h))
         else:
             graph.show_message("Knit graph", "no knit graph written")
         png = artefacts.get("stripes_png")

@@ -1,8 +1,10 @@
-"""Queue screen: jobs in order; add (file picker), reorder, cancel, retry, pause/resume.
+"""Queue screen: jobs in order; add (file picker, then the job dialog), open a job's detail
+view (Enter), edit a queued or failed job's parameters, reorder, cancel, retry, pause/resume.
 
-Which actions are offered follows the selected job's state (``check_action``): cancel only for
-a cancellable job, retry only for a failed / cancelled / interrupted one, moving only for a job
-still to run. Cancel asks first.
+Which actions are offered follows the selected job's state (``enabled``): cancel only for a
+cancellable job, retry only for a failed / cancelled / interrupted one, edit for a queued or
+ended one, moving only for a job still to run. Cancel asks first. While a job knits only its
+row's cells change, so the table is updated in place, not rebuilt.
 """
 
 from __future__ import annotations
@@ -13,49 +15,60 @@ from textual import on
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal
-from textual.screen import Screen
-from textual.widgets import Button, DataTable, Footer, Header, Label
+from textual.widgets import Button, DataTable, Header, Label
 
 from planner.errors import KnitStationError
 from station.jobs import TERMINAL, Job
 from station.jobs.state import CANCELLABLE, RETRYABLE
-from station.tui.screens.dialogs import (
-    AddJobDialog,
-    ConfirmDialog,
-    FilePickerDialog,
-    RetryDialog,
-)
+from station.queue import JobQueue
+from station.tui.screens.base import StationScreen, station_footer
+from station.tui.screens.dialogs import AddJobDialog, ConfirmDialog, FilePickerDialog
+from station.tui.screens.job_actions import edit_job, retry_job
+from station.tui.screens.job_detail import JobDetailScreen
 from station.tui.snapshot import Snapshot
+from station.tui.widgets.banner import NotifyBanner
 
-COLUMNS = ("id", "name", "state", "prio", "copies", "course", "reason")
+COLUMNS = ("id", "name", "state", "copies", "course", "reason")
 
 
-class QueueScreen(Screen):
+def job_cells(j: Job) -> tuple[str, ...]:
+    course = f"{j.last_course}/{j.total_courses}" if j.total_courses else "-"
+    return (str(j.id), j.name, j.state.value, f"{j.copies_done}/{j.copies}", course, j.reason)
+
+
+class QueueScreen(StationScreen):
     BINDINGS = [
+        Binding("enter", "open_job", "Open"),
         Binding("a", "add", "Add"),
-        Binding("u", "move(-1)", "Up"),
-        Binding("d", "move(1)", "Down"),
+        Binding("e", "edit", "Edit"),
         Binding("c", "cancel_job", "Cancel"),
         Binding("r", "retry", "Retry"),
-        Binding("p", "app.toggle_pause", "Pause/Resume"),
+        Binding("u", "move(-1)", "Up"),
+        Binding("d", "move(1)", "Down"),
+        Binding("p", "toggle_pause", "Queue"),
     ]
 
     def compose(self) -> ComposeResult:
         yield Header()
+        yield NotifyBanner()
         yield Label("", id="queue-state")
         yield DataTable(id="jobs", cursor_type="row", zebra_stripes=True)
+        yield Label("", id="job-reason")
         with Horizontal(classes="buttons"):
-            yield Button("Add", id="add", variant="primary")
-            yield Button("Up", id="up")
-            yield Button("Down", id="down")
-            yield Button("Cancel job", id="cancel", variant="error")
-            yield Button("Retry", id="retry")
-            yield Button("Pause queue", id="pause")
-        yield Footer()
+            for label, wid, variant in (("Add", "add", "primary"), ("Open", "open", "default"),
+                                        ("Edit", "edit", "default"), ("Up", "up", "default"),
+                                        ("Down", "down", "default"),
+                                        ("Cancel job", "cancel", "error"),
+                                        ("Retry", "retry", "default"),
+                                        ("Pause queue", "pause", "default")):
+                yield Button(label, id=wid, variant=variant, compact=True)
+        yield station_footer()
 
     def on_mount(self) -> None:
-        self.query_one(DataTable).add_columns(*COLUMNS)
-        self.watch(self.app, "snapshot", self.show, init=True)
+        table = self.query_one(DataTable)
+        for col in COLUMNS:
+            table.add_column(col, key=col)
+        super().on_mount()
 
     # -- drawing ------------------------------------------------------------------------------
 
@@ -67,43 +80,57 @@ class QueueScreen(Screen):
         return self.app.snapshot.job(int(key.value))
 
     def show(self, snap: Snapshot) -> None:
-        if snap.jobs != getattr(self, "_shown", None):
-            self._fill(snap)
+        self._fill(snap)
         state = f"PAUSED: {snap.pause_reason}" if snap.paused else "running"
         self.query_one("#queue-state", Label).update(f"Queue {state} - {len(snap.jobs)} job(s)")
         self.query_one("#pause", Button).label = "Resume queue" if snap.paused else "Pause queue"
         self._enable()
 
     def _fill(self, snap: Snapshot) -> None:
-        self._shown = snap.jobs
         table = self.query_one(DataTable)
+        shown = getattr(self, "_shown", None)
+        if shown is not None and [j.id for j in shown] == [j.id for j in snap.jobs]:
+            before = {j.id: job_cells(j) for j in shown}
+            for j in snap.jobs:  # same rows in the same order: change only the cells that moved
+                cells = job_cells(j)
+                for col, old, new in zip(COLUMNS, before[j.id], cells, strict=True):
+                    if old != new:
+                        table.update_cell(str(j.id), col, new)
+            self._shown = snap.jobs
+            return
         keep = self.selected()
+        self._shown = snap.jobs
         table.clear()
         for j in snap.jobs:
-            course = f"{j.last_course}/{j.total_courses}" if j.total_courses else "-"
-            table.add_row(str(j.id), j.name, j.state.value, str(j.priority),
-                          f"{j.copies_done}/{j.copies}", course, j.reason[:60], key=str(j.id))
+            table.add_row(*job_cells(j), key=str(j.id))
         if keep is not None and snap.job(keep.id) is not None:
             table.move_cursor(row=table.get_row_index(str(keep.id)))
 
     def _enable(self) -> None:
         for action, button in (("move", "#up"), ("move", "#down"), ("cancel_job", "#cancel"),
-                               ("retry", "#retry")):
-            self.query_one(button, Button).disabled = not self.check_action(action, ())
-        self.refresh_bindings()
+                               ("retry", "#retry"), ("edit", "#edit"), ("open_job", "#open")):
+            self.query_one(button, Button).disabled = not self.enabled(action, ())
+        job = self.selected()
+        self.query_one("#job-reason", Label).update(
+            f"job {job.id} {job.name}: {job.state.value} - {job.reason}" if job else "")
+        self.update_bindings()
 
     @on(DataTable.RowHighlighted)
     def _highlighted(self) -> None:
         self._enable()
 
-    def check_action(self, action: str, parameters: tuple) -> bool | None:
+    def enabled(self, action: str, parameters: tuple) -> bool | None:
         job = self.selected()
         if action == "cancel_job":
             return job is not None and job.state in CANCELLABLE
         if action == "retry":
             return job is not None and job.state in RETRYABLE
+        if action == "edit":
+            return job is not None and job.state in JobQueue.EDITABLE
         if action == "move":
             return job is not None and job.state not in TERMINAL
+        if action == "open_job":
+            return job is not None
         return True
 
     # -- actions ------------------------------------------------------------------------------
@@ -114,6 +141,13 @@ class QueueScreen(Screen):
         except KnitStationError as exc:
             self.notify(str(exc), title="Queue", severity="error", timeout=8)
         self.app.refresh_snapshot()
+
+    @on(DataTable.RowSelected)
+    @on(Button.Pressed, "#open")
+    def action_open_job(self) -> None:
+        job = self.selected()
+        if job is not None:
+            self.app.push_screen(JobDetailScreen(job.id))
 
     @on(Button.Pressed, "#add")
     def action_add(self) -> None:
@@ -126,6 +160,12 @@ class QueueScreen(Screen):
                 self.app.push_screen(AddJobDialog(path), added)
 
         self.app.push_screen(FilePickerDialog(self.app.browse_root), picked)
+
+    @on(Button.Pressed, "#edit")
+    def action_edit(self) -> None:
+        job = self.selected()
+        if job is not None and job.state in JobQueue.EDITABLE:
+            edit_job(self.app, job)
 
     @on(Button.Pressed, "#up")
     def _up(self) -> None:
@@ -157,15 +197,10 @@ class QueueScreen(Screen):
     @on(Button.Pressed, "#retry")
     def action_retry(self) -> None:
         job = self.selected()
-        if job is None or job.state not in RETRYABLE:
-            return
-
-        def answered(course: int | None) -> None:
-            if course is not None:
-                self._do(self.app.queue.retry, job.id, from_course=course or None)
-
-        self.app.push_screen(RetryDialog(job), answered)
+        if job is not None and job.state in RETRYABLE:
+            retry_job(self.app, job)
 
     @on(Button.Pressed, "#pause")
-    def _pause(self) -> None:
+    def action_toggle_pause(self) -> None:
         self.app.action_toggle_pause()
+

@@ -41,14 +41,25 @@ class JobProgress(Vertical):
             bar.update(total=1, progress=0)  # not the indeterminate (animated) bar when idle
             detail.update("")
             return
-        title.update(f"job {job.id} {job.name}: {job.state.value}  "
-                     f"(copy {min(job.copies_done + 1, job.copies)} of {job.copies})")
         stage = st.get("stage")
-        if stage == "knitting" or job.state.value == "knitting":
+        machine = (st.get("link") or {}).get("state", "")
+        state = "PAUSED on the machine" if machine == "paused" and \
+            job.state.value == "knitting" else job.state.value
+        title.update(f"job {job.id} {job.name}: {state}  "
+                     f"(copy {min(job.copies_done + 1, job.copies)} of {job.copies})")
+        if stage == "fault":
+            course = st.get("course", job.last_course)
+            detail.update(f"FAULT at course {course}: {job.reason}")
+        elif stage == "knitting" or job.state.value == "knitting":
             courses = st.get("courses") or job.total_courses or None
             course = st.get("course", job.last_course)
             bar.update(total=courses, progress=course)
-            detail.update(f"course {course} of {courses or '?'}   {format_eta(st.get('eta'))}")
+            if machine == "paused":  # the course and the ETA stand still until resumed
+                detail.update(f"PAUSED at course {course} of {courses or '?'}   "
+                              f"{format_eta(st.get('eta'))} when resumed")
+            else:
+                detail.update(f"course {course} of {courses or '?'}   "
+                              f"{format_eta(st.get('eta'))}")
         elif stage == "transferring":
             bar.update(total=st.get("size") or None, progress=st.get("sent", 0))
             detail.update(f"transfer {st.get('sent', 0):,} of {st.get('size', 0):,} bytes")

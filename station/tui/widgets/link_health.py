@@ -1,4 +1,5 @@
-"""Link-health counters (bytes, frames, retransmits, CRC errors, RTT) from the worker status."""
+"""Link-health counters (bytes, frames, retransmits, CRC errors, RTT) from the worker status,
+in two columns so the panel is no taller than the machine panel beside it on 24 rows."""
 
 from __future__ import annotations
 
@@ -24,5 +25,14 @@ class LinkHealth(Static):
         if not counters:
             self.update("no counters yet (no link open)")
             return
-        width = max(len(k) for k in counters)
-        self.update("\n".join(f"{k:<{width}}  {_fmt(v):>12}" for k, v in sorted(counters.items())))
+        cells = [(k, _fmt(v)) for k, v in sorted(counters.items())]
+        half = (len(cells) + 1) // 2
+        columns = [cells[:half], cells[half:]]
+        widths = [(max((len(k) for k, _ in c), default=0), max((len(v) for _, v in c),
+                                                              default=0)) for c in columns]
+        lines = []
+        for i in range(half):
+            parts = [f"{c[i][0]:<{kw}} {c[i][1]:>{vw}}" for c, (kw, vw) in
+                     zip(columns, widths, strict=True) if i < len(c)]
+            lines.append("  ".join(parts))
+        self.update("\n".join(lines))

@@ -27,15 +27,18 @@ class MachinePanel(Static):
     def on_mount(self) -> None:
         self.border_title = "Machine"
 
-    def show(self, snap: Snapshot, port: str) -> None:
+    def show(self, snap: Snapshot, port: str, worker_error: str = "") -> None:
         link = snap.link
         if snap.worker_pid is None:
-            worker = "no worker running (start one: w, or `knit-station worker`)"
+            worker = f"CRASHED - {worker_error}" if worker_error else \
+                "no worker running (start one: w, or `knit-station worker`)"
             state = "not connected"
         else:
             worker = f"worker pid {snap.worker_pid}: {snap.status.get('stage', '?')}"
             state = link.get("state", "not connected yet")
-        queue = f"paused - {snap.pause_reason}" if snap.paused else "running"
+            if state in ("paused", "fault"):
+                state = state.upper()  # the states an operator must see from a distance
+        queue = f"PAUSED - {snap.pause_reason}" if snap.paused else "running"
         lines = [
             f"link     {state}",
             f"port     {link.get('port') or port}",

@@ -7,6 +7,13 @@ spanning tree from vertex 0 (``phi[head] = phi[tail] + sigma[e]`` for edge tail 
 from singular faces it is defined modulo the period, which is all a stripe needs: band
 ``floor(2 phi / P) mod 2``. A cell shows the nearest face covering its centre, coloured by its
 (course band, wale band) pair.
+
+Upright views (``upright_xy``): the knitting direction (the time function's gradient for the
+stripes, the mean wale edge for the knit graph) points up the screen, so the start is at the
+bottom as the fabric leaves the machine; across is the widest direction left. The knit graph
+is drawn with its edges (``·``), its cast-on row marked ``▲``, the last stitches of every wale
+``■``, and, while the job knits, the row of the current course in reverse video. Each view has
+a legend under it (``stripes_view``, ``graph_view``).
 """
 
 from __future__ import annotations
@@ -61,28 +68,8 @@ def stripe_raster(vertices: np.ndarray, faces: np.ndarray, band: np.ndarray, wid
                   height: int) -> np.ndarray:
     """(height, width) int array: -1 empty, else the ``band`` value (per face) of the nearest
     face covering the cell centre."""
-    xy, depth = _project(np.asarray(vertices, float), width, height)
-    out = np.full((height, width), -1, dtype=np.int64)
-    zbuf = np.full((height, width), -np.inf)
-    for f, (i, j, k) in enumerate(np.asarray(faces)):
-        p = xy[[i, j, k]]
-        x0, y0 = np.floor(p.min(axis=0)).astype(int)
-        x1, y1 = np.ceil(p.max(axis=0)).astype(int)
-        d = float(depth[[i, j, k]].mean())
-        m = np.array([[p[1, 0] - p[0, 0], p[2, 0] - p[0, 0]],
-                      [p[1, 1] - p[0, 1], p[2, 1] - p[0, 1]]])
-        det = np.linalg.det(m)
-        for y in range(max(y0, 0), min(y1, height - 1) + 1):
-            for x in range(max(x0, 0), min(x1, width - 1) + 1):
-                if abs(det) < 1e-12:
-                    inside = round(p[0, 0]) == x and round(p[0, 1]) == y
-                else:
-                    u, v = np.linalg.solve(m, np.array([x, y], float) - p[0])
-                    inside = u >= -0.05 and v >= -0.05 and u + v <= 1.05
-                if inside and d > zbuf[y, x]:
-                    zbuf[y, x] = d
-                    out[y, x] = band[f]
-    return out
+    xy, _depth = _project(np.asarray(vertices, float), width, height)
+    return _raster_faces(xy, vertices, faces, band, width, height)
 
 
 def stripe_bands(vertices, faces, edges, sigma_c, sigma_w, period_c, period_w) -> np.ndarray:
@@ -134,6 +121,200 @@ class PlanPreview(Static):
         self.border_title = title
         self.update(raster_text(raster, stripes=stripes))
 
+    def show_text(self, title: str, text: Text) -> None:
+        self.border_title = title
+        self.update(text)
+
     def show_message(self, title: str, message: str) -> None:
         self.border_title = title
         self.update(message)
+
+
+# -- upright views with legends ---------------------------------------------------------------
+
+START_STYLE, END_STYLE, EDGE_STYLE, CURRENT_STYLE = "bold #8ae234", "bold #ef2929", \
+    "#555753", "reverse bold #fce94f"
+EMPTY, EDGE = -1, -2
+
+
+def upright_xy(points: np.ndarray, up: np.ndarray, width: int, height: int) -> np.ndarray:
+    """(n,2) cell coordinates with ``up`` (a 3-vector) pointing up the screen; across is the
+    widest spread perpendicular to it. Cells are about twice as tall as wide."""
+    c = np.asarray(points, float) - np.mean(points, axis=0)
+    u = np.asarray(up, float)
+    norm = np.linalg.norm(u)
+    if not np.isfinite(norm) or norm < 1e-12:  # no direction: the principal axes
+        return _project(points, width, height)[0]
+    u = u / norm
+    rest = c - np.outer(c @ u, u)
+    _, _, vt = np.linalg.svd(rest, full_matrices=False)
+    across = vt[0]
+    xy = np.column_stack([c @ across, -(c @ u) * 0.5])
+    span = np.ptp(xy, axis=0)
+    span[span == 0] = 1.0
+    scale = min((width - 1) / span[0], (height - 1) / span[1])
+    xy = (xy - xy.min(axis=0)) * scale
+    xy[:, 0] += (width - 1 - xy[:, 0].max()) / 2  # centred across
+    return xy
+
+
+def time_direction(points: np.ndarray, time: np.ndarray) -> np.ndarray:
+    """The least-squares direction along which ``time`` grows (the knitting direction)."""
+    c = np.asarray(points, float) - np.mean(points, axis=0)
+    t = np.asarray(time, float) - np.mean(time)
+    return c.T @ t
+
+
+def _line(out: np.ndarray, a: np.ndarray, b: np.ndarray) -> None:
+    """Mark the cells from ``a`` to ``b`` as EDGE where nothing else is drawn yet."""
+    h, w = out.shape
+    steps = int(max(abs(b[0] - a[0]), abs(b[1] - a[1]))) + 1
+    for f in np.linspace(0.0, 1.0, steps + 1):
+        x, y = (int(round(v)) for v in a + f * (b - a))
+        if 0 <= x < w and 0 <= y < h and out[y, x] == EMPTY:
+            out[y, x] = EDGE
+
+
+def graph_upright(positions: np.ndarray, rows: list[list[int]], edges: np.ndarray,
+                  wale_edges: np.ndarray, width: int, height: int
+                  ) -> tuple[np.ndarray, list[int]]:
+    """(height, width) raster (EMPTY, EDGE or a row index) of the knit graph drawn upright
+    with its edges, and the rows ordered along the knitting direction (first = bottom)."""
+    pos = np.asarray(positions, float)
+    we = np.asarray(wale_edges).reshape(-1, 2)
+    up = (pos[we[:, 1]] - pos[we[:, 0]]).sum(axis=0) if len(we) else np.zeros(3)
+    xy = upright_xy(pos, up, width, height)
+    out = np.full((height, width), EMPTY, dtype=np.int64)
+    cells = np.rint(xy).astype(int)
+    for r, row in enumerate(rows):
+        for i in row:
+            x, y = cells[i]
+            if 0 <= x < width and 0 <= y < height:
+                out[y, x] = r
+    for a, b in np.asarray(edges).reshape(-1, 2):
+        _line(out, xy[a], xy[b])
+    level = [float(np.mean(xy[row, 1])) if len(row) else 0.0 for row in rows]
+    order = sorted(range(len(rows)), key=lambda r: -level[r])  # bottom (largest y) first
+    return out, order
+
+
+def graph_view(graph, width: int, height: int, current_fraction: float | None = None) -> Text:
+    """The knit graph upright with edges, start and end marks, and its legend. While knitting,
+    ``current_fraction`` (course / courses) picks the row drawn highlighted: the rows in
+    knitting order, each two machine courses (cast-on and bind-off make it approximate)."""
+    rows = graph.rows()
+    edges = np.concatenate([graph.course_edges().reshape(-1, 2),
+                            graph.wale_edges().reshape(-1, 2)])
+    raster, order = graph_upright(graph.positions, rows, edges, graph.wale_edges(), width,
+                                  height)
+    has_parent = np.zeros(graph.n, bool)
+    has_child = np.zeros(graph.n, bool)
+    we = graph.wale_edges().reshape(-1, 2)
+    has_parent[we[:, 1]] = True
+    has_child[we[:, 0]] = True
+    first = order[0] if order else -1
+    current = None
+    if current_fraction is not None and order:
+        current = order[min(len(order) - 1, int(current_fraction * len(order)))]
+    # a row is "end" where its stitches have no wale child (the bind-off or an end vertex)
+    ends = {r for r, row in enumerate(rows) if len(row) and not has_child[row].any()}
+    text = Text()
+    for line in raster:
+        for value in line:
+            v = int(value)
+            if v == EMPTY:
+                text.append(" ")
+            elif v == EDGE:
+                text.append("·", style=EDGE_STYLE)
+            elif v == current:
+                text.append("●", style=CURRENT_STYLE)
+            elif v == first:
+                text.append("▲", style=START_STYLE)
+            elif v in ends:
+                text.append("■", style=END_STYLE)
+            else:
+                text.append("•", style=ROW_STYLES[v % 2])
+        text.append("\n")
+    text.append("▲", style=START_STYLE)
+    text.append(" start row  ")
+    text.append("■", style=END_STYLE)
+    text.append(" end  ")
+    text.append("•", style=ROW_STYLES[0])
+    text.append("•", style=ROW_STYLES[1])
+    text.append(" rows  ")
+    text.append("·", style=EDGE_STYLE)
+    text.append(" edges  ↑ knitting\n")
+    text.append(f"{len(rows)} rows, {graph.n} stitches")
+    if current is not None:
+        text.append("  ")
+        text.append("●", style=CURRENT_STYLE)
+        text.append(f" now: row {order.index(current) + 1} of {len(order)}")
+    return text
+
+
+def stripes_view(forms, width: int, height: int) -> Text:
+    """The stripes upright (knitting direction up), the start loop's faces (least time)
+    marked, and the legend."""
+    v, f = forms["vertices"], forms["faces"]
+    bands = stripe_bands(v, f, forms["edges"], forms["sigma_course"], forms["sigma_wale"],
+                         float(forms["period_course"]), float(forms["period_wale"]))
+    t = np.asarray(forms["time"], float)
+    xy = upright_xy(v, time_direction(v, t), width, height)
+    face_t = t[np.asarray(f)].mean(axis=1)
+    span = float(np.ptp(face_t)) or 1.0
+    code = np.where(face_t <= face_t.min() + 0.03 * span, 4,
+                    np.where(face_t >= face_t.max() - 0.03 * span, 5, bands))
+    raster = _raster_faces(xy, v, f, code, width, height)
+    text = Text()
+    for line in raster:
+        for value in line:
+            value = int(value)
+            if value < 0:
+                text.append(" ")
+            elif value == 4:
+                text.append("▲", style=START_STYLE)
+            elif value == 5:
+                text.append("■", style=END_STYLE)
+            else:
+                text.append(" ", style=STRIPE_STYLES[value % 4])
+        text.append("\n")
+    for i, name in enumerate(("course A wale A", "A/B", "B/A", "B/B")):
+        text.append("  ", style=STRIPE_STYLES[i])
+        text.append(f" {name}  " if i else f" {name}, ")
+    text.append("\n")
+    text.append("▲", style=START_STYLE)
+    text.append(" start  ")
+    text.append("■", style=END_STYLE)
+    text.append(" end  ↑ knitting  ")
+    text.append(f"P_c {float(forms['period_course']):g}, P_w {float(forms['period_wale']):g}")
+    return text
+
+
+def _raster_faces(xy: np.ndarray, vertices, faces, code: np.ndarray, width: int,
+                  height: int) -> np.ndarray:
+    """Like ``stripe_raster`` but on given cell coordinates (depth: nearest to the viewer
+    along the third axis)."""
+    c = np.asarray(vertices, float) - np.mean(vertices, axis=0)
+    _, _, vt = np.linalg.svd(c, full_matrices=False)
+    depth = c @ vt[-1]
+    out = np.full((height, width), -1, dtype=np.int64)
+    zbuf = np.full((height, width), -np.inf)
+    for fi, (i, j, k) in enumerate(np.asarray(faces)):
+        p = xy[[i, j, k]]
+        x0, y0 = np.floor(p.min(axis=0)).astype(int)
+        x1, y1 = np.ceil(p.max(axis=0)).astype(int)
+        d = float(depth[[i, j, k]].mean())
+        m = np.array([[p[1, 0] - p[0, 0], p[2, 0] - p[0, 0]],
+                      [p[1, 1] - p[0, 1], p[2, 1] - p[0, 1]]])
+        det = np.linalg.det(m)
+        for y in range(max(y0, 0), min(y1, height - 1) + 1):
+            for x in range(max(x0, 0), min(x1, width - 1) + 1):
+                if abs(det) < 1e-12:
+                    inside = round(p[0, 0]) == x and round(p[0, 1]) == y
+                else:
+                    a, b = np.linalg.solve(m, np.array([x, y], float) - p[0])
+                    inside = a >= -0.05 and b >= -0.05 and a + b <= 1.05
+                if inside and d > zbuf[y, x]:
+                    zbuf[y, x] = d
+                    out[y, x] = code[fi]
+    return out
