@@ -12,7 +12,7 @@ from pathlib import Path
 
 from station import exit_codes
 from station.commands.worker import make_worker
-from station.config import add_config_arguments, config_from_args
+from station.config import StationConfig, add_config_arguments, config_from_args
 from station.stages import ProcessPlanRunner, plan_folder
 
 # the planning child's stdout/stderr, in its job folder: the UI's terminal is the screen
@@ -33,14 +33,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="folder the file pickers open in (default: the current folder)")
 
 
-def run(args: argparse.Namespace) -> int:
+def build_app(cfg: StationConfig, *, browse_root: Path | None = None,
+              start_worker: bool = False):
+    """The app as ``knit-station ui`` runs it: the production worker (planning in a child
+    process whose output goes to the job folder) and the real planner for the planner
+    screen. The end-to-end tests build it here too."""
     from station.tui.app import KnitStationApp  # Textual loads only for the UI
 
-    cfg = config_from_args(args)
     def factory(queue):
         return make_worker(cfg, queue, runner=ProcessPlanRunner(output=PLAN_OUTPUT))
 
-    app = KnitStationApp(cfg, worker_factory=factory, plan_run=plan_folder,
-                         browse_root=args.browse, start_worker=args.worker)
-    app.run()
+    return KnitStationApp(cfg, worker_factory=factory, plan_run=plan_folder,
+                          browse_root=browse_root, start_worker=start_worker)
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = config_from_args(args)
+    build_app(cfg, browse_root=args.browse, start_worker=args.worker).run()
     return exit_codes.OK

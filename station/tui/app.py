@@ -74,6 +74,7 @@ class KnitStationApp(App):
         self.banner: StationEvent | None = None
         self.worker_error = ""  # why the embedded worker last stopped, if it crashed
         self.notified: list[StationEvent] = []
+        self._closed = False  # the queue connection is closed: quitting
 
     def on_mount(self) -> None:
         self.refresh_snapshot()
@@ -83,11 +84,15 @@ class KnitStationApp(App):
 
     def poll(self) -> None:
         """Read the queue only if the database or the worker lock changed since last time."""
+        if self._closed:
+            return
         mark = (self.queue.change_mark(), data_root_lock_holder(self.queue.data_root))
         if mark != self._mark:
             self.refresh_snapshot(mark)
 
     def refresh_snapshot(self, mark: tuple | None = None) -> None:
+        if self._closed:
+            return
         self._mark = mark or (self.queue.change_mark(),
                               data_root_lock_holder(self.queue.data_root))
         self.reads += 1
@@ -208,5 +213,6 @@ class KnitStationApp(App):
         self.action_stop_worker()
         if self._thread is not None:
             await self.workers.wait_for_complete([self._thread])
+        self._closed = True
         self.queue.close()
         self.exit()
