@@ -134,6 +134,12 @@ class JobQueue:
         with self._lock:
             return self._conn.execute("PRAGMA data_version").fetchone()[0], self._writes
 
+    def jobs_mark(self) -> tuple:
+        """The job list's state as a cheap comparable value (count, last update, ids in queue
+        order): equal marks mean ``jobs()`` would return the same list."""
+        return tuple(self._read(f"SELECT count(*), max(updated), group_concat(id) FROM "
+                                f"(SELECT id, updated FROM jobs {_ORDER})")[0])
+
     def _read(self, sql: str, args: Iterable = ()) -> list[tuple]:
         with self._lock:
             return self._conn.execute(sql, tuple(args)).fetchall()

@@ -96,7 +96,8 @@ class KnitStationApp(App):
         self._mark = mark or (self.queue.change_mark(),
                               data_root_lock_holder(self.queue.data_root))
         self.reads += 1
-        old, new = self.snapshot, read_snapshot(self.queue)
+        old = self.snapshot
+        new = read_snapshot(self.queue, previous=old)
         if old.jobs:  # the first read after start-up reports nothing that happened before
             for event in events_between(old, new):
                 self._announce(event)

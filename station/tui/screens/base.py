@@ -15,18 +15,18 @@ from textual import events
 from textual.actions import parse
 from textual.binding import Binding
 from textual.screen import Screen
-from textual.widgets import Footer, Input
+from textual.widgets import Input
 
 from station.tui.snapshot import Snapshot
 from station.tui.widgets.banner import NotifyBanner
+from station.tui.widgets.footer import StationFooter
 
 TEXT_FIELDS = (Input,)
 
 
-def station_footer() -> Footer:
-    """The footer every screen shows: compact, and without the command palette's key, so
-    the screen keys fit on 80 columns."""
-    return Footer(compact=True, show_command_palette=False)
+def station_footer() -> StationFooter:
+    """The footer every screen shows (``widgets/footer.py``)."""
+    return StationFooter()
 
 
 def typing(screen: Screen) -> bool:
