@@ -37,11 +37,11 @@ class Dialog(ModalScreen):
     Dialog > #dialog { width: 90%; max-width: 100; height: auto; max-height: 100%;
                        border: thick $accent; background: $surface; padding: 0 1; }
     Dialog #dialog-title { text-style: bold; width: 100%; }
-    Dialog #body { height: auto; max-height: 70vh; }
+    Dialog #body { height: auto; max-height: 65vh; }
     Dialog .wrap { width: 100%; }
     Dialog #error { color: $error; width: 100%; }
     Dialog Horizontal.buttons { height: auto; align-horizontal: right; }
-    Dialog Horizontal.buttons Button { margin-left: 2; }
+    Dialog Horizontal.buttons Button { margin-left: 2; min-width: 8; }
     Dialog DirectoryTree { height: 10; }
     Dialog .choice { height: auto; }
     Dialog .choice > Label { width: 20; padding: 0 1 0 0; }
@@ -57,7 +57,9 @@ class Dialog(ModalScreen):
                 yield from self.body()
             yield Label("", id="error")
             with Horizontal(classes="buttons"):
-                yield from self.buttons()
+                for button in self.buttons():
+                    button.compact = True  # one row each: the form keeps the rows
+                    yield button
 
     def title_text(self) -> str:
         return self.TITLE_TEXT
