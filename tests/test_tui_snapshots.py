@@ -1,18 +1,23 @@
-"""SVG snapshots of the main screens (pytest-textual-snapshot). Regenerate deliberately with
+"""SVG snapshots of the main screens and the job dialog at 80x24 (the operator's terminal,
+which everything must fit) and 160x45 (pytest-textual-snapshot). Regenerate deliberately with
 ``pytest tests/test_tui_snapshots.py --snapshot-update`` after a layout change, and look at
 the SVGs before committing them."""
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
+
+import pytest
 
 from station.config import StationConfig
 from station.data import DEMO_MESH
 from station.jobs import JobState
 from station.tui.app import KnitStationApp
+from station.tui.screens.dialogs import AddJobDialog
 
 S = JobState
-SIZE = (110, 34)
+SIZES = pytest.mark.parametrize("size", [(80, 24), (160, 45)], ids=["80x24", "160x45"])
 
 
 def app_with_jobs(tmp_path: Path, monkeypatch) -> KnitStationApp:
@@ -36,16 +41,19 @@ def app_with_jobs(tmp_path: Path, monkeypatch) -> KnitStationApp:
     return app
 
 
-def test_machine_screen(snap_compare, tmp_path, monkeypatch):
-    assert snap_compare(app_with_jobs(tmp_path, monkeypatch), terminal_size=SIZE)
+@SIZES
+def test_machine_screen(snap_compare, tmp_path, monkeypatch, size):
+    assert snap_compare(app_with_jobs(tmp_path, monkeypatch), terminal_size=size)
 
 
-def test_queue_screen(snap_compare, tmp_path, monkeypatch):
-    assert snap_compare(app_with_jobs(tmp_path, monkeypatch), terminal_size=SIZE,
+@SIZES
+def test_queue_screen(snap_compare, tmp_path, monkeypatch, size):
+    assert snap_compare(app_with_jobs(tmp_path, monkeypatch), terminal_size=size,
                         press=["2", "down"])
 
 
-def test_planner_screen_with_the_demo_mesh(snap_compare, tmp_path, monkeypatch):
+@SIZES
+def test_planner_screen_with_the_demo_mesh(snap_compare, tmp_path, monkeypatch, size):
     app = app_with_jobs(tmp_path, monkeypatch)
 
     async def load(pilot) -> None:
@@ -56,5 +64,23 @@ def test_planner_screen_with_the_demo_mesh(snap_compare, tmp_path, monkeypatch):
         await app.workers.wait_for_complete()
         await pilot.pause()
         screen.query_one("#mesh").value = "sleeve.obj"  # a fixed path text for the picture
+        screen.set_focus(None)
 
-    assert snap_compare(app, terminal_size=SIZE, run_before=load)
+    assert snap_compare(app, terminal_size=size, run_before=load)
+
+
+@SIZES
+def test_add_job_dialog(snap_compare, tmp_path, monkeypatch, size):
+    app = app_with_jobs(tmp_path, monkeypatch)
+    shutil.copy(DEMO_MESH, tmp_path / "sleeve.obj")
+
+    async def open_dialog(pilot) -> None:
+        await pilot.press("2")
+        app.push_screen(AddJobDialog(Path("sleeve.obj")))
+        await pilot.pause()
+        await app.screen.workers.wait_for_complete()
+        await pilot.pause()
+        app.screen.query_one("#end").value = "5"  # a loop the mesh does not have
+        await pilot.pause()
+
+    assert snap_compare(app, terminal_size=size, run_before=open_dialog)

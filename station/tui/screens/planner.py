@@ -123,14 +123,15 @@ class PlannerScreen(StationScreen):
                                  allow_blank=False, id="pair-source",
                                  compact=True)
                 yield Label("", id="choice-error", classes="loops-error")
-                with Horizontal(classes="row"):
-                    yield Button("Run planner", id="run", variant="primary", disabled=True)
-                    yield Button("Queue it", id="queue-it", disabled=True)
             with Vertical(id="planner-right"):
                 yield StageProgress(id="stages")
                 yield PlanPreview("run the planner to see the stripes", id="stripes")
                 yield PlanPreview("", id="graph")
                 yield Label("", id="png")
+        with Horizontal(classes="buttons"):  # outside the scroll: always on screen
+            yield Button("Run planner", id="run", variant="primary", disabled=True,
+                         compact=True)
+            yield Button("Queue it", id="queue-it", disabled=True, compact=True)
         yield station_footer()
 
     def on_mount(self) -> None:
