@@ -42,7 +42,8 @@ async def test_run_the_planner_and_see_previews(tmp_path):
         assert png.endswith("stripes.png") and (tmp_path / "data" / "plans" / "sleeve" /
                                                "stripes.png").is_file()
         assert screen.query_one("#stripes").border_title.startswith("Stripes")
-        assert screen.query_one("#graph").border_title.startswith("Knit graph (")
+        graph = str(screen.query_one("#graph").render())
+        assert "▲ start row" in graph and "rows," in graph and "stitches" in graph
         assert not screen.query_one("#queue-it", Button).disabled
         await pilot.click("#queue-it")
         await pilot.pause()
