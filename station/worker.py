@@ -472,13 +472,13 @@ class Worker:
             course = getattr(exc, "course", None)
             if course is None:
                 course = self.queue.get(job.id).last_course
-            why = f"machine fault at course {course}: {exc}"
+            why = f"machine fault at course {course}: {_fault_text(exc, course)}"
             try:
                 self.queue.transition(job.id, S.FAILED, why, expect=S.KNITTING,
                                       last_course=course)
             finally:
                 self.queue.pause(f"job {job.id} {job.name}: {why}; fix the machine, then retry "
-                                 f"the job (from course {course}) and resume")
+                                 "the job from that course and resume")
                 self._set_status(stage="fault", job=job, course=course, link=link, force=True)
             return S.FAILED
         seconds = self._clock() - t0
@@ -542,6 +542,14 @@ class Worker:
         if force or changed or now - self._last_publish >= self.options.status_interval:
             self._last_publish = now
             self.queue.set_machine_status(status)
+
+
+def _fault_text(exc: Exception, course: int) -> str:
+    """The fault's own words without the session's "the machine stopped at course N: "
+    opening: the reason already starts with the course (it was said four times)."""
+    text = str(exc)
+    opening = f"the machine stopped at course {course}: "
+    return text[len(opening):] if text.startswith(opening) else text
 
 
 def install_signal_handlers(worker: Worker) -> None:

@@ -76,8 +76,8 @@ async def test_pause_resume_and_abort_from_the_machine_screen(tmp_path, mesh):
         assert isinstance(app.screen, ConfirmDialog)
         assert "Abort job 2 second" in text_of(app.screen.query_one("#question"))
         await pilot.press("y")
-        await wait_for(pilot, lambda: app.queue.get(second.id).state in (S.INTERRUPTED,
-                                                                          S.DONE),
+        await wait_for(pilot, lambda: app.queue.get(second.id).state is S.DONE or (
+            app.queue.get(second.id).state is S.INTERRUPTED and app.queue.paused),
                        what="aborted")
         job = app.queue.get(second.id)
         assert job.state is S.INTERRUPTED, [e.message for e in app.queue.logs(after=0)][-8:]
@@ -98,5 +98,5 @@ async def test_a_fault_is_shown_as_a_fault(tmp_path, mesh):
         app.screen.query_one(JobProgress).show(snap)
         app.screen.query_one(MachinePanel).show(snap, "sim")
         assert text_of(app.screen.query_one("#job-detail")) == \
-            "FAULT at course 7: machine fault at course 7: yarn break"
+            "FAULT - machine fault at course 7: yarn break"
         assert "link     FAULT" in text_of(app.screen.query_one(MachinePanel))

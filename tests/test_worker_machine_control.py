@@ -63,14 +63,29 @@ def test_pause_freezes_the_course_resume_finishes_abort_interrupts(q, mesh):
         wait(lambda: q.get(first.id).state is S.DONE)
         wait(lambda: status(q).get("course", 0) >= 2 and q.get(second.id).state is S.KNITTING)
         q.request_machine("abort", "operator saw a dropped stitch")
-        wait(lambda: q.get(second.id).state is S.INTERRUPTED)
+        wait(lambda: q.get(second.id).state is S.INTERRUPTED and q.paused)  # two commits
         j = q.get(second.id)
         assert f"aborted at course {j.last_course}: operator saw a dropped stitch" in j.reason
         assert 0 < j.last_course < j.total_courses
-        assert q.paused and f"from course {j.last_course}" in q.pause_reason
+        assert f"from course {j.last_course}" in q.pause_reason
     finally:
         worker.request_stop("test over")
         thread.join(20)
     messages = [e.message for e in q.logs(after=0)]
     assert f"job {first.id}: machine paused (test)" in messages
     assert f"job {first.id}: machine resumed (test)" in messages
+
+
+def test_a_yarn_break_names_its_course_once_in_the_reason(q, mesh):
+    """The session's message opens with the course the reason already starts with."""
+    from simulators.faults import FaultPlan
+
+    cfg = StationConfig(data_root=q.data_root, sim_speed=0)
+    job = q.add(mesh)
+    Worker(q, plan=long_tube, runner=InlinePlanRunner(),
+           connect=lambda: open_machine(cfg, sim_faults=FaultPlan(yarn_break_at=4)),
+           options=WorkerOptions(exit_when_empty=True, poll_seconds=0.01)).run()
+    reason = q.get(job.id).reason
+    assert reason.startswith("machine fault at course 4: yarn break")
+    assert "the machine stopped at course" not in reason
+    assert q.pause_reason.count("course 4") <= 2  # the reason's, and the simulator's own

@@ -48,8 +48,7 @@ class JobProgress(Vertical):
         title.update(f"job {job.id} {job.name}: {state}  "
                      f"(copy {min(job.copies_done + 1, job.copies)} of {job.copies})")
         if stage == "fault":
-            course = st.get("course", job.last_course)
-            detail.update(f"FAULT at course {course}: {job.reason}")
+            detail.update(f"FAULT - {job.reason}")  # the reason names the course
         elif stage == "knitting" or job.state.value == "knitting":
             courses = st.get("courses") or job.total_courses or None
             course = st.get("course", job.last_course)
