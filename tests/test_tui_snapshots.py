@@ -9,6 +9,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from textual.widgets import Input
 
 from station.config import StationConfig
 from station.data import DEMO_MESH
@@ -81,6 +82,8 @@ def test_add_job_dialog(snap_compare, tmp_path, monkeypatch, size):
         await app.screen.workers.wait_for_complete()
         await pilot.pause()
         app.screen.query_one("#end").value = "5"  # a loop the mesh does not have
+        for field in app.screen.query(Input):
+            field.cursor_blink = False  # a blinking cursor makes the picture differ by time
         await pilot.pause()
 
     assert snap_compare(app, terminal_size=size, run_before=open_dialog)

@@ -97,8 +97,7 @@ class JobDetailScreen(StationScreen):
             yield Button("Retry", id="retry", compact=True)
         yield station_footer()
 
-    def on_mount(self) -> None:
-        super().on_mount()
+    def on_mount(self) -> None:  # (Textual runs StationScreen.on_mount too)
         for wid, title in (("summary", "Job"), ("params", "Parameters"),
                            ("figures", "Figures"), ("history", "History")):
             self.query_one(f"#{wid}").border_title = title

@@ -75,6 +75,7 @@ class PlannerScreen(StationScreen):
                ("Scale (mesh -> mm)", "1", "scale"))
     facts: dict | None = None
     mesh_path: Path | None = None
+    _focused_once = False  # the mesh field got the focus when the screen was first shown
     DEFAULT_CSS = """
     PlannerScreen #planner-body { layout: horizontal; height: 1fr; }
     PlannerScreen #planner-left { width: 48; height: auto; }
@@ -133,10 +134,6 @@ class PlannerScreen(StationScreen):
                          compact=True)
             yield Button("Queue it", id="queue-it", disabled=True, compact=True)
         yield station_footer()
-
-    def on_mount(self) -> None:
-        super().on_mount()
-        self._focused_once = False
 
     def on_resize(self, event) -> None:
         self.set_class(event.size.width < WIDE, "-narrow")

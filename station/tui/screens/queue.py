@@ -64,11 +64,6 @@ class QueueScreen(StationScreen):
                 yield Button(label, id=wid, variant=variant, compact=True)
         yield station_footer()
 
-    def on_mount(self) -> None:
-        table = self.query_one(DataTable)
-        for col in COLUMNS:
-            table.add_column(col, key=col)
-        super().on_mount()
 
     # -- drawing ------------------------------------------------------------------------------
 
@@ -88,6 +83,9 @@ class QueueScreen(StationScreen):
 
     def _fill(self, snap: Snapshot) -> None:
         table = self.query_one(DataTable)
+        if not table.columns:  # here, not in on_mount: the first draw may come before it
+            for col in COLUMNS:
+                table.add_column(col, key=col)
         shown = getattr(self, "_shown", None)
         if shown is not None and [j.id for j in shown] == [j.id for j in snap.jobs]:
             before = {j.id: job_cells(j) for j in shown}
