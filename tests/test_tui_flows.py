@@ -105,6 +105,7 @@ async def test_run_on_the_simulator_and_watch_it_finish(tmp_path, mesh):
 
         await wait_for(pilot, progressed)
         assert any("course" in t and "ETA" in t for t in seen_knitting)
+        await wait_for(pilot, lambda: app.snapshot.job(job.id).state is S.DONE)  # drawn
         await pilot.press("s")
         await wait_for(pilot, lambda: app.station_worker is None)
         panel = text_of(app.screen.query_one(MachinePanel))

@@ -132,6 +132,8 @@ async def test_done_and_fault_ring_raise_a_banner_and_run_the_hook(tmp_path, mes
         assert app.screen.query_one(NotifyBanner).has_class("-shown")  # on every screen
         await pilot.press("b")
         assert not app.screen.query_one(NotifyBanner).has_class("-shown")
+        await pilot.press("1")  # dismissed on the queue screen: gone on the others too
+        assert not app.screen.query_one(NotifyBanner).has_class("-shown")
         await wait_for(pilot, lambda: out.is_file() and len(out.read_text().split("\n")) >= 3,
                        what="hook ran twice")
     assert out.read_text().split("\n")[:2] == ["done 1", "fault 2"]

@@ -89,3 +89,38 @@ async def test_queue_letter_keys_do_nothing_while_a_dialog_field_is_typed_in(tmp
         assert isinstance(app.screen, QueueScreen)
         await pilot.press("p")
         assert app.queue.paused
+
+
+class StubWorker:
+    """Stands in for the embedded worker's stop switch (the key's path only)."""
+
+    stopping = False
+
+    def __init__(self):
+        self.stops = []
+
+    def request_stop(self, reason):
+        self.stops.append(reason)
+
+
+async def test_stopping_the_worker_while_a_job_knits_asks_first(tmp_path, mesh):
+    from station.jobs import JobState as S
+    from station.tui.snapshot import Snapshot
+
+    app = make_app(tmp_path)
+    job = app.queue.add(mesh, name="tube")
+    for s in (S.PLANNING, S.PLANNED, S.TRANSFERRING, S.READY, S.KNITTING):
+        app.queue.transition(job.id, s, "test")
+    async with app.run_test(size=SIZE) as pilot:
+        worker = app.station_worker = StubWorker()
+        app.snapshot = Snapshot(jobs=tuple(app.queue.jobs()), worker_pid=1,
+                                status={"job": {"id": job.id}, "course": 12,
+                                        "link": {"state": "knitting"}})
+        await pilot.pause()
+        await pilot.press("s")
+        assert isinstance(app.screen, ConfirmDialog)
+        assert "knitting stops at course 12" in str(app.screen.query_one("#question").render())
+        await pilot.press("enter")  # No
+        assert worker.stops == []
+        await pilot.press("s", "y")
+        assert worker.stops == ["stopped from the UI"]

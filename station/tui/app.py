@@ -127,9 +127,12 @@ class KnitStationApp(App):
         return True
 
     def _redraw(self) -> None:
-        redraw = getattr(self.screen, "redraw", None)
-        if redraw is not None:
-            redraw()
+        """The banner changed: the shown screen draws now, the others when next shown."""
+        for stack in self._screen_stacks.values():
+            for screen in stack:
+                redraw = getattr(screen, "redraw", None)
+                if redraw is not None:
+                    redraw()
 
     # -- embedded worker ----------------------------------------------------------------------
 

@@ -100,8 +100,9 @@ class MachineScreen(StationScreen):
     def action_stop_worker(self) -> None:
         snap = self.app.snapshot
         job = snap.current_job
-        if job is None or machine_state(snap) not in (KNITTING, PAUSED):
-            self.app.action_stop_worker()
+        if job is None or job.state.value != KNITTING or \
+                machine_state(snap) not in (KNITTING, PAUSED):
+            self.app.action_stop_worker()  # nothing on the machine to interrupt
             return
         self.app.push_screen(ConfirmDialog(
             f"Stop the worker? Job {job.id} {job.name} is on the machine: knitting stops "
