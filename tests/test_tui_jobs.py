@@ -45,7 +45,9 @@ async def test_enter_opens_the_detail_view_with_the_whole_reason_and_history(tmp
         assert "start          0" in text_of(app.screen.query_one("#params"))
         history = text_of(app.screen.query_one("#history"))
         assert "queued -> planning" in history and "planning -> failed" in history
-        assert "not planned yet" in text_of(app.screen.query_one("#stripes"))
+        mesh_preview = text_of(app.screen.query_one("#stripes"))  # the mesh, not planned yet
+        assert "▲ start loops" in mesh_preview and "280 vertices" in mesh_preview
+        assert "▲" in "".join(mesh_preview.splitlines()[:14])
         await pilot.press("escape")
         assert isinstance(app.screen, QueueScreen)
         assert app.queue.get(job.id).state is S.FAILED

@@ -93,3 +93,17 @@ def test_stripes_are_upright_with_the_start_at_the_bottom():
     ends = [y for y, line in enumerate(raster) if "■" in line]
     assert starts and ends and min(starts) > max(ends)
     assert "▲ start" in lines[-1] and "↑ knitting" in lines[-1]
+
+
+def test_a_job_not_planned_yet_shows_its_mesh_upright_from_start_to_end_loops():
+    from planner.mesh.load import load_mesh
+    from station.data import DEMO_MESH
+    from station.tui.widgets.preview import mesh_view
+
+    for start, end in (((0,), (1,)), ((1,), (0,))):  # upright whichever end knitting starts
+        lines = str(mesh_view(load_mesh(DEMO_MESH), start, end, 40, 14)).splitlines()
+        raster = lines[:14]
+        starts = [y for y, line in enumerate(raster) if "▲" in line]
+        ends = [y for y, line in enumerate(raster) if "■" in line]
+        assert starts and ends and min(starts) > max(ends), (start, raster)
+        assert "not planned yet" in lines[-1]

@@ -20,6 +20,7 @@ from textual.widgets import Button, Header, Static
 
 from planner.errors import KnitStationError
 from planner.knitgraph import read_knitgraph
+from planner.mesh.load import load_mesh
 from planner.pipeline import PlanParams
 from station.jobs import Job
 from station.jobs.state import RETRYABLE
@@ -28,7 +29,7 @@ from station.tui.screens.base import StationScreen, station_footer
 from station.tui.screens.job_actions import edit_job, retry_job
 from station.tui.snapshot import Snapshot
 from station.tui.widgets.banner import NotifyBanner
-from station.tui.widgets.preview import PlanPreview, graph_view, stripes_view
+from station.tui.widgets.preview import PlanPreview, graph_view, mesh_view, stripes_view
 
 PREVIEW_SIZE = (60, 14)
 
@@ -80,6 +81,7 @@ class JobDetailScreen(StationScreen):
         self.job_id = job_id
         self._graph = None  # the knit graph, read once
         self._forms_shown = False
+        self._mesh_shown = False
 
     def compose(self) -> ComposeResult:
         yield Header()
@@ -138,6 +140,15 @@ class JobDetailScreen(StationScreen):
                 self.query_one("#stripes", PlanPreview).show_text("Stripes", stripes_view(
                     f, w, h))
             self._forms_shown = True
+        elif not self._forms_shown and not self._mesh_shown:  # queued: the mesh itself
+            self._mesh_shown = True
+            try:
+                mesh = load_mesh(folder / job.mesh, scale=job.params.scale)
+            except KnitStationError as exc:
+                self.query_one("#stripes", PlanPreview).show_message("Mesh", str(exc))
+            else:
+                self.query_one("#stripes", PlanPreview).show_text("Mesh", mesh_view(
+                    mesh, job.params.start, job.params.end, w, h))
         kg = folder / job.artefacts.get("knitgraph", "knitgraph.txt")
         if self._graph is None and kg.is_file():
             try:

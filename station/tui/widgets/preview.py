@@ -290,6 +290,39 @@ def stripes_view(forms, width: int, height: int) -> Text:
     return text
 
 
+def mesh_view(mesh, start: tuple[int, ...], end: tuple[int, ...], width: int,
+              height: int) -> Text:
+    """A job not planned yet: its mesh upright (from the start loops towards the rest), the
+    faces on the start loops marked ``▲`` and those on the end loops ``■``."""
+    v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
+    loops = {lp.id: lp.vertices for lp in mesh.loops}
+    on_start = np.zeros(len(v), bool)
+    on_end = np.zeros(len(v), bool)
+    for i in start:
+        on_start[loops.get(i, [])] = True
+    for i in end:
+        on_end[loops.get(i, [])] = True
+    up = v.mean(axis=0) - (v[on_start].mean(axis=0) if on_start.any() else v.mean(axis=0))
+    if on_end.any() and on_start.any():
+        up = v[on_end].mean(axis=0) - v[on_start].mean(axis=0)
+    xy = upright_xy(v, up, width, height)
+    code = np.where(on_start[f].any(axis=1), 4, np.where(on_end[f].any(axis=1), 5, 0))
+    raster = _raster_faces(xy, v, f, code, width, height)
+    text = Text()
+    for line in raster:
+        for value in line:
+            value = int(value)
+            text.append(" " if value < 0 else "▲" if value == 4 else "■" if value == 5
+                        else "░", style=START_STYLE if value == 4 else END_STYLE
+                        if value == 5 else "")
+        text.append("\n")
+    text.append("▲", style=START_STYLE)
+    text.append(" start loops  ")
+    text.append("■", style=END_STYLE)
+    text.append(f" end loops  ↑ knitting   {len(v)} vertices, {len(f)} faces (not planned yet)")
+    return text
+
+
 def _raster_faces(xy: np.ndarray, vertices, faces, code: np.ndarray, width: int,
                   height: int) -> np.ndarray:
     """Like ``stripe_raster`` but on given cell coordinates (depth: nearest to the viewer
