@@ -82,6 +82,7 @@ class JobDetailScreen(StationScreen):
         self._graph = None  # the knit graph, read once
         self._forms_shown = False
         self._mesh_shown = False
+        self._graph_drawn: int | None | bool = False  # highlighted row last drawn
 
     def compose(self) -> ComposeResult:
         yield Header()
@@ -153,6 +154,7 @@ class JobDetailScreen(StationScreen):
         if self._graph is None and kg.is_file():
             try:
                 self._graph = read_knitgraph(kg)
+                self._graph_drawn = False
             except KnitStationError as exc:
                 self.query_one("#graph", PlanPreview).show_message("Knit graph", str(exc))
         if self._graph is not None:
@@ -160,8 +162,12 @@ class JobDetailScreen(StationScreen):
             st = snap.status
             if job.state.value == "knitting" and st.get("courses"):
                 fraction = st.get("course", 0) / st["courses"]
-            self.query_one("#graph", PlanPreview).show_text(
-                "Knit graph", graph_view(self._graph, w, h, fraction))
+            rows = len(self._graph.rows())
+            key = None if fraction is None else int(fraction * rows)
+            if key != self._graph_drawn:  # drawn again only when the highlighted row moves
+                self._graph_drawn = key
+                self.query_one("#graph", PlanPreview).show_text(
+                    "Knit graph", graph_view(self._graph, w, h, fraction))
 
     def enabled(self, action: str, parameters: tuple) -> bool | None:
         job = self.job
@@ -180,6 +186,7 @@ class JobDetailScreen(StationScreen):
         job = self.job
         if job is not None and job.state in JobQueue.EDITABLE:
             self._graph, self._forms_shown = None, False  # it is planned again
+            self._graph_drawn = False
             edit_job(self.app, job)
 
     @on(Button.Pressed, "#retry")
