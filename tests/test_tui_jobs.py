@@ -10,7 +10,7 @@ import os
 import sys
 
 from textual.widgets import Input
-from tui_helpers import click, dialog_read, text_of, two_loop_mesh, wait_for
+from tui_helpers import click, dialog_read, text_of, to_knitting, two_loop_mesh, wait_for
 
 from planner.pipeline import PlanParams
 from station.commands.ui import build_app
@@ -80,8 +80,7 @@ async def test_edit_a_failed_job_and_it_is_planned_again(tmp_path):
 async def test_a_knitting_job_cannot_be_edited(tmp_path, mesh):
     app = KnitStationApp(StationConfig(data_root=tmp_path / "data"), poll_interval=0.1)
     job = app.queue.add(mesh, name="tube")
-    for s in (S.PLANNING, S.PLANNED, S.TRANSFERRING, S.READY, S.KNITTING):
-        app.queue.transition(job.id, s, "test")
+    to_knitting(app.queue, job.id)
     async with app.run_test(size=SIZE) as pilot:
         await pilot.press("2")
         assert app.screen.enabled("edit", ()) is False
@@ -121,8 +120,7 @@ async def test_done_and_fault_ring_raise_a_banner_and_run_the_hook(tmp_path, mes
         for count, (job, end, why) in enumerate(
                 ((a, S.DONE, "knitted 10 courses"),
                  (b, S.FAILED, "machine fault at course 4: yarn break")), start=1):
-            for s in (S.PLANNING, S.PLANNED, S.TRANSFERRING, S.READY, S.KNITTING):
-                app.queue.transition(job.id, s, "test")
+            to_knitting(app.queue, job.id)
             app.queue.transition(job.id, end, why)
             await wait_for(pilot, lambda n=count: len(app.notified) == n,
                            what=f"{end.value} noticed")

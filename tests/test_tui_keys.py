@@ -6,7 +6,7 @@ or w with a confirmation, and a stray Enter starts nothing."""
 from __future__ import annotations
 
 from textual.widgets import Input
-from tui_helpers import wait_for
+from tui_helpers import to_knitting, wait_for
 
 from planner.errors import InputError
 from station.config import StationConfig
@@ -104,13 +104,11 @@ class StubWorker:
 
 
 async def test_stopping_the_worker_while_a_job_knits_asks_first(tmp_path, mesh):
-    from station.jobs import JobState as S
     from station.tui.snapshot import Snapshot
 
     app = make_app(tmp_path)
     job = app.queue.add(mesh, name="tube")
-    for s in (S.PLANNING, S.PLANNED, S.TRANSFERRING, S.READY, S.KNITTING):
-        app.queue.transition(job.id, s, "test")
+    to_knitting(app.queue, job.id)
     async with app.run_test(size=SIZE) as pilot:
         worker = app.station_worker = StubWorker()
         app.snapshot = Snapshot(jobs=tuple(app.queue.jobs()), worker_pid=1,

@@ -9,7 +9,7 @@ import time
 
 import pytest
 from test_worker_machine_control import long_tube
-from tui_helpers import text_of, wait_for
+from tui_helpers import text_of, to_knitting, wait_for
 
 from station.config import StationConfig
 from station.jobs import JobState
@@ -88,8 +88,7 @@ async def test_pause_resume_and_abort_from_the_machine_screen(tmp_path, mesh):
 async def test_a_fault_is_shown_as_a_fault(tmp_path, mesh):
     app = make_app(tmp_path)
     job = app.queue.add(mesh, name="tube")
-    for s in (S.PLANNING, S.PLANNED, S.TRANSFERRING, S.READY, S.KNITTING):
-        app.queue.transition(job.id, s, "test")
+    to_knitting(app.queue, job.id)
     app.queue.transition(job.id, S.FAILED, "machine fault at course 7: yarn break")
     async with app.run_test(size=SIZE):
         snap = Snapshot(jobs=tuple(app.queue.jobs()), worker_pid=1,

@@ -41,6 +41,14 @@ def two_loop_mesh(folder: Path, name: str = "tube.obj") -> Path:
     return path
 
 
+def to_knitting(queue, job_id: int) -> None:
+    """Walk a queued job through the worker's states up to ``knitting`` (no worker runs)."""
+    from station.jobs import JobState as S
+
+    for state in (S.PLANNING, S.PLANNED, S.TRANSFERRING, S.READY, S.KNITTING):
+        queue.transition(job_id, state, "test")
+
+
 async def dialog_read(pilot) -> None:
     """Wait until the job dialog on screen has read its mesh."""
     dialog = pilot.app.screen
