@@ -20,6 +20,9 @@ defaults below. ``$KNIT_STATION_HOME`` overrides the default data root.
     idle_timeout = 600      # seconds to wait for the machine to become idle before pausing
     station = ""            # this worker's station name ("" = the host name)
     lease = 30              # seconds of silence after which a station's jobs are interrupted
+    [ui]
+    notify_command = ""     # run when a job is done or fails (event in KNIT_STATION_EVENT,
+                            # _JOB_ID, _JOB_NAME, _MESSAGE; see station/tui/notify.py)
 """
 
 from __future__ import annotations
@@ -77,6 +80,7 @@ class StationConfig:
     queue: str = ""  # the queue URL ("" = SQLite under data_root)
     station: str = ""  # "" = the host name
     lease: float = 30.0
+    notify_command: str = ""
     source: str = "defaults"
 
     @property
@@ -114,8 +118,9 @@ _KEYS = {
                                  "a number of seconds 1..86400"),
     ("machine", "sim_speed"): ("sim_speed", float, lambda v: 0 <= v <= 1e6,
                                "passes per second, 0..1e6 (0 = unthrottled)"),
+    ("ui", "notify_command"): ("notify_command", str, lambda v: True, "a command line"),
 }
-_SECTIONS = {"machine", "worker"}
+_SECTIONS = {"machine", "worker", "ui"}
 
 
 def config_from_dict(data: dict, source: str) -> StationConfig:

@@ -49,6 +49,7 @@ from pathlib import Path
 from drivers.link.error_codes import ErrorCode
 from planner.errors import KnitStationError, MachineError
 from planner.progress import Progress, no_progress
+from planner.text import plural
 from station.jobs import Job, JobState, JobStateError
 from station.machine_link import KnitStopped, LinkSnapshot, MachineLink
 from station.queue import JobQueue, StationInfo
@@ -106,6 +107,29 @@ def default_station(name: str | None = None, machine: str = "sim") -> StationInf
 
 class _Busy(Exception):
     """The machine is held by another host (``drivers/PROTOCOL.md``, one host per machine)."""
+
+
+class _MachineControl:
+    """While one job knits: an abort the operator asked for, and the time spent paused (kept
+    out of the ETA, which would otherwise grow with every minute of a pause)."""
+
+    def __init__(self, t0: float):
+        self.t0 = t0
+        self.aborted = ""
+        self.last_look = 0.0
+        self.paused_since: float | None = None
+        self.paused_total = 0.0
+
+    def note_state(self, state: str, now: float) -> None:
+        if state == "paused" and self.paused_since is None:
+            self.paused_since = now
+        elif state != "paused" and self.paused_since is not None:
+            self.paused_total += now - self.paused_since
+            self.paused_since = None
+
+    def knitting_seconds(self, now: float) -> float:
+        paused = self.paused_total + (now - self.paused_since if self.paused_since else 0.0)
+        return now - self.t0 - paused
 
 
 class Worker:
@@ -210,13 +234,19 @@ class Worker:
                 if self.queue.paused:
                     self.queue.resume("worker started with --unattended")
             elif summary.recovered:
-                self.queue.pause(f"{len(summary.recovered)} job(s) were interrupted by a crash; "
-                                 "check the machine, retry them, then resume the queue")
+                self.queue.pause(f"{plural(len(summary.recovered), 'job')} interrupted by a "
+                                 "crash; check the machine, retry them, then resume the queue")
             self.queue.log("worker", f"worker started: station {self.station.name} "
                            f"(pid {os.getpid()}, machine {self.station.machine})")
-            for job in follow:  # jobs the machine still knits: follow them before anything new
-                self._count(summary, job, self._follow(self._link, job, program_name(job)))
-            self._loop(summary)
+            try:
+                for job in follow:  # jobs the machine still knits: follow them first
+                    self._count(summary, job, self._follow(self._link, job, program_name(job)))
+                self._loop(summary)
+            except Exception as exc:
+                self.request_stop(f"worker crashed: {exc}")  # ends a look-ahead plan first
+                self._join_ahead(summary)
+                self._crashed(summary, exc)
+                raise
             summary.paused = self.queue.pause_reason if self.queue.paused else ""
         finally:
             if self._ahead is not None and self._ahead.is_alive():
@@ -293,6 +323,17 @@ class Worker:
                 return
             if self._watch.wait(step):
                 return
+
+    def _crashed(self, summary: WorkerSummary, exc: Exception) -> None:
+        """A bug or an unexpected error ends the worker: say why in the log and in the summary,
+        and release the jobs it held (``interrupted``, as a restart would), so none stays
+        "planning (worker N)" behind a worker that is gone."""
+        summary.stopped = f"crashed: {exc}" if str(exc) else f"crashed: {exc!r}"
+        self.queue.log("worker", f"worker crashed: {exc!r}", level="error")
+        for job in self.queue.recover_interrupted(f"the worker crashed ({exc})",
+                                                  station=self._mine):
+            self.queue.log("worker", f"job {job.id} {job.name}: interrupted ({job.reason})",
+                           level="warning", job_id=job.id)
 
     def _loop(self, summary: WorkerSummary) -> None:
         while True:
@@ -639,13 +680,17 @@ class Worker:
         first = job.start_course
         cancelled = [False]
         last_check = [0.0]
+        self.queue.take_machine_request()  # a request left from before this job is stale
+        control = _MachineControl(t0)
+        shown = {"course": first, "courses": job.total_courses or None, "eta": None}
 
         def on_course(course: int, courses: int) -> None:
             now = self._clock()
             done = course - first
-            eta = (now - t0) / done * (courses - course) if done > 0 else None
-            self._set_status(stage="knitting", job=job, course=course, courses=courses,
-                             eta=eta, link=link)
+            eta = control.knitting_seconds(now) / done * (courses - course) if done > 0 \
+                else None
+            shown.update(course=course, courses=courses, eta=eta)
+            self._set_status(stage="knitting", job=job, link=link, **shown)
             self._progress("knit", course / courses if courses else None,
                            f"course {course} of {courses}")
             if now - last_check[0] >= self.options.status_interval or course == courses:
@@ -657,12 +702,26 @@ class Worker:
                     cancelled[0] = True
 
         def should_stop() -> bool:
-            return self._stop.is_set() or cancelled[0]
+            now = self._clock()
+            if now - control.last_look >= self.options.status_interval:
+                control.last_look = now
+                self._take_machine_request(link, job, control)
+                # publish the machine's own state (paused, ...) even when no course comes
+                control.note_state(link.snapshot().state, now)
+                self._set_status(stage="knitting", job=job, link=link, **shown)
+            return self._stop.is_set() or cancelled[0] or bool(control.aborted)
 
         try:
             courses = link.follow(name, from_course=first, on_course=on_course,
                                   should_stop=should_stop)
         except KnitStopped as exc:
+            if control.aborted and not self._stop.is_set() and not cancelled[0]:
+                why = f"aborted at course {exc.course}: {control.aborted}"
+                self.queue.transition(job.id, S.INTERRUPTED, why, expect=S.KNITTING,
+                                      last_course=exc.course)
+                self.queue.pause(f"job {job.id} {job.name}: {why}; retry it (from course "
+                                 f"{exc.course}) or cancel it, then resume the queue")
+                return S.INTERRUPTED
             if cancelled[0]:
                 self.queue.log("worker", f"job {job.id}: knitting stopped at course "
                                f"{exc.course}: the job was cancelled", job_id=job.id)
@@ -675,13 +734,13 @@ class Worker:
             course = getattr(exc, "course", None)
             if course is None:
                 course = self.queue.get(job.id).last_course
-            why = f"machine fault at course {course}: {exc}"
+            why = f"machine fault at course {course}: {_fault_text(exc, course)}"
             try:
                 self.queue.transition(job.id, S.FAILED, why, expect=S.KNITTING,
                                       last_course=course)
             finally:
                 self.queue.pause(f"job {job.id} {job.name}: {why}; fix the machine, then retry "
-                                 f"the job (from course {course}) and resume")
+                                 "the job from that course and resume")
                 self._set_status(stage="fault", job=job, course=course, link=link, force=True)
             return S.FAILED
         seconds = self._clock() - t0
@@ -704,6 +763,25 @@ class Worker:
                               copies_done=copies_done, last_course=courses, stats=stats)
         self.queue.log("worker", f"job {job.id} {job.name}: done", job_id=job.id)
         return S.DONE
+
+    def _take_machine_request(self, link: MachineLink, job: Job,
+                              control: _MachineControl) -> None:
+        """Carry out an operator's pause / resume / abort (``JobQueue.request_machine``) on
+        this thread, the one that owns the link."""
+        request = self.queue.take_machine_request()
+        if request is None:
+            return
+        action, reason = request
+        if action == "abort":
+            control.aborted = reason or "aborted by the operator"
+            return
+        try:
+            link.pause() if action == "pause" else link.resume()
+        except MachineError as exc:
+            self.queue.log("machine", f"job {job.id}: {action} refused: {exc}",
+                           level="warning", job_id=job.id)
+            return
+        self.queue.log("machine", f"job {job.id}: machine {action}d ({reason})", job_id=job.id)
 
     def _drop_link(self) -> None:
         if self._link is not None:
@@ -734,6 +812,14 @@ class Worker:
         if force or changed or now - self._last_publish >= self.options.status_interval:
             self._last_publish = now
             self.queue.set_machine_status(status)
+
+
+def _fault_text(exc: Exception, course: int) -> str:
+    """The fault's own words without the session's "the machine stopped at course N: "
+    opening: the reason already starts with the course (it was said four times)."""
+    text = str(exc)
+    opening = f"the machine stopped at course {course}: "
+    return text[len(opening):] if text.startswith(opening) else text
 
 
 def install_signal_handlers(worker: Worker) -> None:

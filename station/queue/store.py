@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import threading
 import time
 import uuid
 from collections.abc import Iterable, Iterator
@@ -110,6 +111,10 @@ class JobQueue:
         #: the SQLite file, or the PostgreSQL URL (without its password), for messages
         self.path: Path | str = Path(self.url.target) if self.url.engine == "sqlite" \
             else self.url.shown
+        # change_mark's own watch, opened on first use (a poller's: the UI)
+        self._mark_lock = threading.Lock()
+        self._mark_watch = None
+        self._mark_count = 0
 
     @property
     def engine(self) -> str:
@@ -119,6 +124,10 @@ class JobQueue:
     # -- plumbing -----------------------------------------------------------------------------
 
     def close(self) -> None:
+        with self._mark_lock:
+            if self._mark_watch is not None:
+                self._mark_watch.close()
+                self._mark_watch = None
         self._db.close()
 
     def __enter__(self) -> JobQueue:
@@ -138,6 +147,24 @@ class JobQueue:
         with self._db.write() as tx:
             self._db.announce(tx, topic)
             yield tx
+
+    def change_mark(self) -> int:
+        """Changes as a cheap comparable value for a poller (the UI): a count of the bursts of
+        changes one ``watch()`` of this queue has seen, asked without waiting. Equal marks:
+        nothing in the queue changed in between (any process, either engine)."""
+        with self._mark_lock:
+            if self._mark_watch is None:
+                self._mark_watch = self.watch()
+            if self._mark_watch.wait(0.0):
+                self._mark_count += 1
+            return self._mark_count
+
+    def jobs_mark(self) -> tuple:
+        """The job list's state as a cheap comparable value (count, last update, ids in queue
+        order): equal marks mean ``jobs()`` would return the same list."""
+        count, updated = self._read("SELECT count(*), max(updated) FROM jobs")[0]
+        ids = tuple(r[0] for r in self._read(f"SELECT id FROM jobs {_ORDER}"))
+        return count, updated, ids
 
     def _read(self, sql: str, args: Iterable = ()) -> list[tuple]:
         with self._db.reading() as tx:
@@ -354,6 +381,26 @@ class JobQueue:
                              f"{max(1, job.copies_done)} (copies already knitted)")
         return self.update(job_id, copies=copies)
 
+    EDITABLE = frozenset({JobState.QUEUED}) | RETRYABLE
+
+    def edit_params(self, job_id: int, params: PlanParams) -> Job:
+        """New plan parameters for a job not yet planned (queued) or one that ended (failed,
+        cancelled, interrupted: it goes back to ``queued`` and is planned again)."""
+        with self._write() as conn:
+            job = self._row(conn, job_id)
+            if job.state not in self.EDITABLE:
+                raise JobStateError(f"job {job_id}: is {job.state.value}; only queued, failed, "
+                                    "cancelled or interrupted jobs can be edited")
+            conn.execute("UPDATE jobs SET params = ?, updated = ? WHERE id = ?",
+                         (json.dumps(params_to_dict(params)), self._clock(), job_id))
+            if job.state is not JobState.QUEUED:
+                why = "parameters edited by the operator: plan again"
+                check_transition(job_id, job.state, JobState.QUEUED)
+                self._update(conn, job_id, state=JobState.QUEUED.value, reason=why,
+                             start_course=0, last_course=0)
+                self._record(conn, job_id, job.state, JobState.QUEUED, why)
+            return self._row(conn, job_id)
+
     def next_runnable(self, station: StationInfo | None = None) -> Job | None:
         """The first job a worker may take (queued or planned), in queue order; with
         ``station``, the first that station fits (a look only: ``claim`` takes it)."""
@@ -507,6 +554,27 @@ class JobQueue:
             conn.execute("INSERT INTO machine_status (id, at, status) VALUES (1, ?, ?) "
                          "ON CONFLICT(id) DO UPDATE SET at = excluded.at, status = excluded.status",
                          (self._clock(), json.dumps(status)))
+
+    MACHINE_REQUESTS = ("pause", "resume", "abort")
+
+    def request_machine(self, action: str, reason: str) -> None:
+        """Ask the worker that drives the machine to pause, resume or abort the job it knits
+        (the UI and the worker may be different processes: the request goes through here)."""
+        if action not in self.MACHINE_REQUESTS:
+            raise InputError(f"machine request {action!r}: must be one of "
+                             f"{', '.join(self.MACHINE_REQUESTS)}")
+        self._set(machine_request=action, machine_request_reason=reason)
+        self.log("ui", f"machine {action} requested: {reason}")
+
+    def take_machine_request(self) -> tuple[str, str] | None:
+        """The pending machine request ``(action, reason)``, removed; None if there is none."""
+        with self._write() as conn:
+            rows = dict(conn.execute("SELECT key, value FROM settings WHERE key IN "
+                                     "('machine_request', 'machine_request_reason')").fetchall())
+            if not rows.get("machine_request"):
+                return None
+            conn.execute("UPDATE settings SET value = '' WHERE key = 'machine_request'")
+            return rows["machine_request"], rows.get("machine_request_reason", "")
 
     def machine_status(self) -> tuple[float, dict] | None:
         """``(time, status)`` the worker last published, or None if no worker ever ran."""

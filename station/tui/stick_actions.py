@@ -33,9 +33,13 @@ def can_export(job: Job | None) -> bool:
     return job is not None and job.state in EXPORTABLE and bool(job.artefacts.get("dat"))
 
 
-def export_in_thread(data_root: Path, job_id: int, folder: Path, require_mount: bool) -> str:
-    """Runs in a Textual thread worker: its own queue connection; returns the message."""
-    with JobQueue(data_root) as q:
+def export_in_thread(config: StationConfig, job_id: int, folder: Path,
+                     require_mount: bool) -> str:
+    """Runs in a Textual thread worker: its own connection to the configured queue (SQLite or
+    the shop's PostgreSQL); returns the message."""
+    from station.queue import open_queue
+
+    with open_queue(config) as q:
         record = export_job(q, job_id, folder, require_mount=require_mount)
     e = record.entry
     return f"job {job_id}: {record.path} written ({e.size} bytes, sha256 {e.sha256[:12]}); " \

@@ -1,32 +1,39 @@
 """Shop screen: every station on this queue (machine, state, job and course, last heartbeat,
 jobs done today), as ``knit-station shop`` prints it. Redrawn when the snapshot changes and
-every second (heartbeat ages move while nothing else does)."""
+every second while shown (heartbeat ages move while nothing else does)."""
 
 from __future__ import annotations
 
 import time
 
 from textual.app import ComposeResult
-from textual.screen import Screen
-from textual.widgets import DataTable, Footer, Header, Label
+from textual.widgets import DataTable, Header, Label
 
 from planner.errors import KnitStationError
+from planner.text import plural
+from station.tui.screens.base import StationScreen, station_footer
 from station.tui.snapshot import Snapshot
+from station.tui.widgets.banner import NotifyBanner
 
 COLUMNS = ("station", "machine", "state", "job", "course", "heartbeat", "done today")
 
 
-class ShopScreen(Screen):
+class ShopScreen(StationScreen):
     def compose(self) -> ComposeResult:
         yield Header()
+        yield NotifyBanner()
         yield Label("", id="shop-state")
         yield DataTable(id="stations", cursor_type="row", zebra_stripes=True)
-        yield Footer()
+        yield station_footer()
 
     def on_mount(self) -> None:
+        super().on_mount()
         self.query_one(DataTable).add_columns(*COLUMNS)
-        self.watch(self.app, "snapshot", self.show, init=True)
-        self.set_interval(1.0, lambda: self.show(self.app.snapshot))
+        self.set_interval(1.0, self._tick)
+
+    def _tick(self) -> None:
+        if self.is_current:  # hidden screens do no work
+            self.show(self.app.snapshot)
 
     def show(self, snap: Snapshot) -> None:
         label = self.query_one("#shop-state", Label)
@@ -36,7 +43,7 @@ class ShopScreen(Screen):
             label.update(f"stations unavailable: {exc}")
             return
         now = time.time()
-        label.update(f"{self.app.queue.url.shown}: {len(rows)} station(s), "
+        label.update(f"{self.app.queue.url.shown}: {plural(len(rows), 'station')}, "
                      f"{sum(r.live for r in rows)} live")
         table = self.query_one(DataTable)
         table.clear()
