@@ -21,6 +21,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from textual import events
+
 from station.data import DEMO_MESH
 from station.stages import PlanOutcome
 
@@ -64,10 +66,15 @@ class SoakResult:
 
 
 async def switch(pilot, key: str) -> float:
-    """Press ``key``; milliseconds until its screen is current and drawn."""
+    """Press ``key``; milliseconds until its screen is current and drawn. The key goes in the
+    way a terminal sends it (the driver's message queue); ``Pilot.press`` would also wait for
+    every widget to go idle and for animations to end, which is not what an operator waits for
+    (a progress bar animating made that up to 2 s while the screen was long drawn)."""
     app = pilot.app
     t0 = time.perf_counter()
-    await pilot.press(key)
+    key_event = events.Key(key, None)
+    key_event.set_sender(app)
+    app._driver.send_message(key_event)
     while type(app.screen).__name__ != SCREENS[key] or app.screen._stale:
         assert time.perf_counter() - t0 < 10, f"{key}: still on {type(app.screen).__name__}"
         await asyncio.sleep(0.001)

@@ -335,4 +335,4 @@ async def test_shop_screen_lists_the_stations(tmp_path):
         rows = {table.get_row_at(i)[0]: table.get_row_at(i) for i in range(2)}
         assert rows["knit-01"][2] == "stopped" and rows["knit-02"][2] == "starting"
         assert rows["knit-02"][1] == "socket://m2:9000"
-        assert "2 station(s), 1 live" in str(app.screen.query_one("#shop-state", Label).render())
+        assert "2 stations, 1 live" in str(app.screen.query_one("#shop-state", Label).render())

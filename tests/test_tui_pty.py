@@ -90,7 +90,7 @@ def test_knit_station_ui_in_a_pty_plans_knits_and_shows_it(tmp_path):
         for key in ("1 Machine", "2 Queue", "3 Planner", "4 Log"):
             assert key in footer, footer
         term.send(b"2")
-        screen = term.wait_for("Queue running - 1 job(s)", 20)
+        screen = term.wait_for("Queue running - 1 job", 20)
         row = next(line.split() for line in screen.splitlines()
                    if line.split()[:2] == ["1", "sleeve"])  # the table row, not the banner
         assert row[2] == "done" and row[3] == "1/1", row

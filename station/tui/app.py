@@ -22,6 +22,7 @@ from textual.reactive import reactive
 from textual.worker import Worker as TextualWorker
 
 from planner.errors import KnitStationError
+from planner.text import plural
 from station.config import StationConfig
 from station.queue import JobQueue, open_queue
 from station.tui.notify import StationEvent, events_between, run_hook
@@ -180,7 +181,7 @@ class KnitStationApp(App):
         pending = len([j for j in self.snapshot.jobs if j.state.value in ("queued",
                                                                            "planned")])
         self.push_screen(ConfirmDialog(
-            f"Start the worker? It plans and knits the {pending} waiting job(s) on "
+            f"Start the worker? It plans and knits the waiting {plural(pending, 'job')} on "
             f"{self.config.machine_port}.", yes="Start worker", danger=False),
             lambda yes: self.action_start_worker() if yes else None)
 

@@ -47,10 +47,10 @@ def export_in_thread(config: StationConfig, job_id: int, folder: Path,
 
 
 def export_detail(queue: JobQueue, job: Job | None) -> str:
-    """Where and when the job was last exported, for the job detail line."""
+    """Where and when the job was last exported, for the job detail line ("" if never)."""
     if job is None:
         return ""
     last = last_export(queue.history(job.id))
     if last is None:
-        return f"job {job.id} {job.name}: {job.state.value} - not exported to a stick"
+        return ""
     return f"job {job.id} {job.name}: {last.reason}"

@@ -20,6 +20,7 @@ from textual.containers import Horizontal
 from textual.widgets import Button, DataTable, Header, Label
 
 from planner.errors import KnitStationError
+from planner.text import plural
 from station.jobs import TERMINAL, Job, JobState
 from station.jobs.state import CANCELLABLE, RETRYABLE
 from station.queue import JobQueue
@@ -71,12 +72,12 @@ class QueueScreen(StationScreen):
             for label, wid, variant in (("Add", "add", "primary"), ("Open", "open", "default"),
                                         ("Edit", "edit", "default"), ("Up", "up", "default"),
                                         ("Down", "down", "default"),
-                                        ("Cancel job", "cancel", "error"),
+                                        ("Cancel", "cancel", "error"),
                                         ("Retry", "retry", "default"),
                                         # short labels: ten buttons fit in 80 columns
                                         ("Export", "export", "default"),
                                         ("Knitted", "knitted", "default"),
-                                        ("Pause queue", "pause", "default")):
+                                        ("Pause", "pause", "default")):
                 yield Button(label, id=wid, variant=variant, compact=True)
         yield station_footer()
 
@@ -93,8 +94,9 @@ class QueueScreen(StationScreen):
     def show(self, snap: Snapshot) -> None:
         self._fill(snap)
         state = f"PAUSED: {snap.pause_reason}" if snap.paused else "running"
-        self.query_one("#queue-state", Label).update(f"Queue {state} - {len(snap.jobs)} job(s)")
-        self.query_one("#pause", Button).label = "Resume queue" if snap.paused else "Pause queue"
+        self.query_one("#queue-state", Label).update(
+            f"Queue {state} - {plural(len(snap.jobs), 'job')}")
+        self.query_one("#pause", Button).label = "Resume" if snap.paused else "Pause"
         self._enable()
 
     def _fill(self, snap: Snapshot) -> None:
@@ -128,7 +130,10 @@ class QueueScreen(StationScreen):
         job = self.selected()
         self.query_one("#job-reason", Label).update(
             f"job {job.id} {job.name}: {job.state.value} - {job.reason}" if job else "")
-        self.query_one("#export-detail", Label).update(export_detail(self.app.queue, job))
+        text = export_detail(self.app.queue, job)
+        detail = self.query_one("#export-detail", Label)
+        detail.update(text)
+        detail.display = bool(text)  # a row only for a job that went to a stick
         self.update_bindings()
 
     @on(DataTable.RowHighlighted)
