@@ -336,3 +336,32 @@ async def test_shop_screen_lists_the_stations(tmp_path):
         assert rows["knit-01"][2] == "stopped" and rows["knit-02"][2] == "starting"
         assert rows["knit-02"][1] == "socket://m2:9000"
         assert "2 stations, 1 live" in str(app.screen.query_one("#shop-state", Label).render())
+
+
+async def test_add_a_bundled_garment_from_the_picker(tmp_path):
+    """The picker offers the garments: the mitten's mesh is made in the data root, the job
+    dialog reads it and comes filled with its plan arguments (its tips, S2, its periods)."""
+    from planner.garments import GARMENTS, make_garment
+
+    app = make_app(tmp_path)
+    async with app.run_test(size=SIZE) as pilot:
+        await pilot.press("2", "a")
+        picker = app.screen
+        assert isinstance(picker, FilePickerDialog)
+        assert picker.garments == tuple(GARMENTS)
+        picker.query_one("#garment", Select).value = "mitten"
+        await click(pilot, "#choose")
+        await wait_for(pilot, lambda: isinstance(app.screen, AddJobDialog), what="job dialog")
+        await dialog_read(pilot)
+        dialog = app.screen
+        built = make_garment("mitten")
+        assert dialog.info.vertices == built.mesh.n_vertices
+        assert dialog.query_one("#end-vertex", Input).value == ",".join(
+            map(str, built.end_vertices))
+        assert str(dialog.query_one("#strategy", Select).value) == "s2"
+        await click(pilot, "#add")
+        [job] = app.queue.jobs()
+        assert job.params.strategy == "s2" and job.params.end_vertices == tuple(
+            built.end_vertices)
+        assert job.params.course_height == built.values["course_height"]
+        assert (tmp_path / "data" / "garments").is_dir()

@@ -16,7 +16,6 @@ name or mesh path), 1 anything unexpected. A running worker notices every change
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import time
 from dataclasses import asdict
@@ -84,14 +83,12 @@ def params_from_args(args: argparse.Namespace) -> PlanParams:
 def garment_params(plan: dict, args: argparse.Namespace) -> PlanParams:
     """A garment's own plan arguments; periods, strategy and the rest as given on the line.
     Its start and ends come from the garment (its loop numbering), not from the flags."""
-    ends = ({"end": tuple(plan["end"])} if plan["end"]
-            else {"end_vertices": tuple(plan["end_vertices"])})
-    return PlanParams(start=tuple(plan["start"]), **ends,
-                      course_height=args.course_height or plan["course_height"],
-                      wale_width=args.wale_width or plan["wale_width"],
-                      constraints=args.constraints, strategy=args.strategy or "s2",
-                      auto_pair=args.auto_pair, pair_source=args.pair_source,
-                      verify=not args.no_verify)
+    from station.garment_jobs import garment_plan_params
+
+    return garment_plan_params(plan, course_height=args.course_height,
+                               wale_width=args.wale_width, constraints=args.constraints,
+                               strategy=args.strategy, auto_pair=args.auto_pair,
+                               pair_source=args.pair_source, verify=not args.no_verify)
 
 
 def _add(q, args: argparse.Namespace, data_root: Path) -> Job:
@@ -104,7 +101,7 @@ def _add(q, args: argparse.Namespace, data_root: Path) -> Job:
         return q.add(args.mesh, name=args.name, params=params_from_args(args),
                      profile=args.profile, copies=args.copies, priority=args.priority,
                      pins=_pins(args))
-    from station.commands.garment import settings_dict, write_garment
+    from station.commands.garment import settings_dict
 
     given = [flag for flag, value in (("--start", args.start != (0,)), ("--end", args.end),
                                       ("--end-vertex", args.end_vertex),
@@ -113,12 +110,9 @@ def _add(q, args: argparse.Namespace, data_root: Path) -> Job:
     if given:
         raise InputError(f"queue add --garment: the garment sets its start, ends and units; "
                          f"drop {' '.join(given)}")
-    # the generated mesh is kept under the data root, named by its measurements, so the job's
-    # history says where it came from
-    settings = settings_dict(args.settings)
-    tag = hashlib.sha256(json.dumps(sorted(settings.items())).encode()).hexdigest()[:10]
-    plan = write_garment(args.garment, settings,
-                         data_root / "garments" / f"{args.garment}-{tag}.obj")
+    from station.garment_jobs import write_job_garment
+
+    plan = write_job_garment(args.garment, settings_dict(args.settings), data_root)
     return q.add(plan["mesh"], name=args.name or args.garment,
                  params=garment_params(plan, args), profile=args.profile,
                  copies=args.copies, priority=args.priority, pins=_pins(args))

@@ -121,12 +121,15 @@ class ConfirmDialog(Dialog):
 
 
 class FilePickerDialog(Dialog):
-    """A directory tree filtered to meshes, plus a path field for typing."""
+    """A directory tree filtered to meshes, plus a path field for typing; with ``garments``, a
+    choice of bundled garments too. Dismisses with the file's path, or a garment's name (str)."""
 
-    def __init__(self, start: Path, suffixes: tuple[str, ...] = MESH_SUFFIXES):
+    def __init__(self, start: Path, suffixes: tuple[str, ...] = MESH_SUFFIXES, *,
+                 garments: tuple[str, ...] = ()):
         super().__init__()
         self.start = Path(start)
         self.suffixes = suffixes
+        self.garments = garments
 
     def title_text(self) -> str:
         return f"Choose a mesh ({', '.join(self.suffixes)})"
@@ -138,6 +141,11 @@ class FilePickerDialog(Dialog):
             (p.is_dir() or p.suffix.lower() in self.suffixes)]
         yield tree
         yield Input(placeholder="or type a path", id="path")
+        if self.garments:
+            with Horizontal(classes="choice"):
+                yield Label("or a garment")
+                yield Select([(g, g) for g in self.garments], prompt="(a mesh file)",
+                             id="garment", compact=True)
 
     def buttons(self) -> ComposeResult:
         yield Button("Cancel", id="cancel")
@@ -152,6 +160,11 @@ class FilePickerDialog(Dialog):
 
     @on(Button.Pressed, "#choose")
     def submit(self) -> None:
+        if self.garments:
+            garment = self.query_one("#garment", Select).value
+            if isinstance(garment, str):  # a garment: its mesh is made in the data root
+                self.dismiss(garment)
+                return
         text = self.query_one("#path", Input).value.strip()
         path = Path(text).expanduser()
         if not text or not path.is_file():

@@ -180,11 +180,24 @@ class QueueScreen(StationScreen):
             if kwargs:
                 self._do(self.app.queue.add, **kwargs)
 
-        def picked(path: Path | None) -> None:
-            if path is not None:
-                self.app.push_screen(AddJobDialog(path), added)
+        def picked(choice: Path | str | None) -> None:
+            if isinstance(choice, str):  # a bundled garment: its mesh and plan arguments
+                from station.garment_jobs import garment_plan_params, write_job_garment
 
-        self.app.push_screen(FilePickerDialog(self.app.browse_root), picked)
+                try:
+                    plan = write_job_garment(choice, {}, self.app.config.data_root)
+                except KnitStationError as exc:
+                    self.notify(str(exc), title="Garment", severity="error", timeout=10)
+                    return
+                self.app.push_screen(AddJobDialog(Path(plan["mesh"]),
+                                                  garment_plan_params(plan)), added)
+            elif choice is not None:
+                self.app.push_screen(AddJobDialog(choice), added)
+
+        from planner.garments import GARMENTS
+
+        self.app.push_screen(FilePickerDialog(self.app.browse_root,
+                                              garments=tuple(GARMENTS)), picked)
 
     @on(Button.Pressed, "#edit")
     def action_edit(self) -> None:
