@@ -740,7 +740,7 @@ class Worker:
                                       last_course=course)
             finally:
                 self.queue.pause(f"job {job.id} {job.name}: {why}; fix the machine, then retry "
-                                 "the job from that course and resume")
+                                 f"the job from course {course} and resume")
                 self._set_status(stage="fault", job=job, course=course, link=link, force=True)
             return S.FAILED
         seconds = self._clock() - t0

@@ -258,3 +258,29 @@ def arc_path(start: np.ndarray, direction: np.ndarray, turn_to: np.ndarray, leng
     phi = s / radius
     return (np.asarray(start, float) + np.outer(radius * np.sin(phi), t0)
             + np.outer(radius * (1 - np.cos(phi)), n))
+
+
+def half_axes(circumference: float, ratio: float) -> tuple[float, float]:
+    """Half axes ``(a, ratio · a)`` of an ellipse with that circumference (Ramanujan's
+    perimeter): the cross-section of a flat tube such as a hand or a body."""
+    h = ((1 - ratio) / (1 + ratio)) ** 2
+    a = circumference / (np.pi * (1 + ratio) * (1 + 3 * h / (10 + np.sqrt(4 - 3 * h))))
+    return float(a), float(a * ratio)
+
+
+def segment(b: MeshBuilder, ring: Ring, direction, turn_to, length: float, bend: float,
+            end: tuple[float, float], *, recount: bool = False,
+            drift: np.ndarray | None = None) -> Ring:
+    """One tube segment after ``ring``: ``length`` long along an arc bending ``bend`` radians
+    toward ``turn_to``, rings about an edge apart, half axes going linearly to ``end``;
+    ``recount`` lets the vertex count follow the circumference; ``drift`` moves the centre
+    sideways by that much over the length with the rings kept square to ``ring``'s direction
+    (a gusset that widens to one side only)."""
+    n = max(2, round(length / b.edge))
+    path = arc_path(ring.centre, direction, turn_to, length, bend, n)
+    f = np.linspace(0, 1, n + 1)[1:, None]
+    radii = (1 - f) * np.array(ring.radii) + f * np.array(end)
+    if drift is None:
+        return b.sweep(ring, path, radii, recount=recount)
+    return b.sweep(ring, path + f * np.asarray(drift, float), radii, recount=recount,
+                   facing=ring.direction)

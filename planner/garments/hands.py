@@ -9,7 +9,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from planner.garments.builder import MeshBuilder, Ring, arc_path
+from planner.garments.builder import MeshBuilder, Ring, half_axes, segment
 from planner.garments.catalogue import Garment, Param, Shape, period_params
 
 UP = np.array([0.0, 0.0, 1.0])
@@ -27,23 +27,7 @@ COMMON = (
 
 def _ellipse(circumference: float) -> tuple[float, float]:
     """Half axes (width, thickness) of a hand cross-section with that circumference."""
-    a = circumference / (np.pi * (1 + FLAT) * (1 + 3 * ((1 - FLAT) / (1 + FLAT)) ** 2 / 10))
-    return a, a * FLAT
-
-
-def _tube(b: MeshBuilder, ring: Ring, direction, turn_to, length: float, bend: float,
-          radius_end: tuple[float, float], recount: bool = False,
-          drift: np.ndarray | None = None) -> Ring:
-    """A tube segment whose half axes go linearly to ``radius_end``; ``drift`` moves its
-    centre sideways by that much over its length (a gusset that widens on one side)."""
-    n = max(2, round(length / b.edge))
-    path = arc_path(ring.centre, direction, turn_to, length, bend, n)
-    f = np.linspace(0, 1, n + 1)[1:, None]
-    radii = (1 - f) * np.array(ring.radii) + f * np.array(radius_end)
-    if drift is None:
-        return b.sweep(ring, path, radii, recount=recount)
-    return b.sweep(ring, path + f * np.asarray(drift, float), radii, recount=recount,
-                   facing=ring.direction)
+    return half_axes(circumference, FLAT)
 
 
 def _palm(b: MeshBuilder, v: Mapping[str, float]) -> tuple[Ring, Ring, np.ndarray]:
@@ -51,22 +35,22 @@ def _palm(b: MeshBuilder, v: Mapping[str, float]) -> tuple[Ring, Ring, np.ndarra
     r_wrist = v["wrist_circumference"] / (2 * np.pi)
     cuff = np.zeros(3)
     ring = b.ring(cuff, UP, SIDE, (r_wrist * 1.1, r_wrist * 0.9))
-    ring = _tube(b, ring, UP, SIDE, v["cuff_length"], 0.0, _ellipse(v["wrist_circumference"]))
+    ring = segment(b, ring, UP, SIDE, v["cuff_length"], 0.0, _ellipse(v["wrist_circumference"]))
     hand = _ellipse(v["hand_circumference"])
     r_thumb = v["thumb_circumference"] / (2 * np.pi)
     # the palm at the thumb's base holds the hand and the thumb side by side
     gusset = (hand[0] + 1.2 * r_thumb, hand[1])
     # widen on the thumb's side only: the little-finger edge stays straight
-    ring = _tube(b, ring, UP, SIDE, 3 * r_thumb, 0.0, gusset,
-                 drift=(gusset[0] - _ellipse(v["wrist_circumference"])[0]) * SIDE)
+    ring = segment(b, ring, UP, SIDE, 3 * r_thumb, 0.0, gusset,
+                   drift=(gusset[0] - _ellipse(v["wrist_circumference"])[0]) * SIDE)
     hand_ring, thumb_ring = b.split(ring, gusset[0] - 2.2 * r_thumb)
     return hand_ring, thumb_ring, cuff
 
 
 def _thumb(b: MeshBuilder, ring: Ring, v: Mapping[str, float]) -> int:
     r = v["thumb_circumference"] / (2 * np.pi)
-    ring = _tube(b, ring, UP, SIDE, 1.5 * r, 0.0, (r, r))  # ease into a round tube
-    ring = _tube(b, ring, ring.direction, SIDE, max(v["thumb_length"] - 2.5 * r, b.edge),
+    ring = segment(b, ring, UP, SIDE, 1.5 * r, 0.0, (r, r))  # ease into a round tube
+    ring = segment(b, ring, ring.direction, SIDE, max(v["thumb_length"] - 2.5 * r, b.edge),
                  np.radians(25), (r * 0.95, r * 0.95))
     return b.cap(ring)
 
@@ -82,8 +66,8 @@ def build_mitten(v: Mapping[str, float]) -> Shape:
     b = MeshBuilder(v["edge"])
     hand, thumb, cuff = _palm(b, v)
     width = _ellipse(v["hand_circumference"])
-    hand = _tube(b, hand, UP, SIDE, 2 * b.edge, 0.0, width)
-    hand = _tube(b, hand, UP, SIDE, max(v["hand_length"] - 2 * b.edge - width[0], b.edge), 0.0,
+    hand = segment(b, hand, UP, SIDE, 2 * b.edge, 0.0, width)
+    hand = segment(b, hand, UP, SIDE, max(v["hand_length"] - 2 * b.edge - width[0], b.edge), 0.0,
                  (width[0] * 0.95, width[1]))
     tips = (b.cap(hand, length=width[0]), _thumb(b, thumb, v))
     b.smooth(6)
@@ -106,7 +90,7 @@ def build_glove(v: Mapping[str, float]) -> Shape:
     hand, thumb, cuff = _palm(b, v)
     r_f = v["finger_circumference"] / (2 * np.pi)
     knuckles = (4 * r_f * 1.05, max(r_f * 1.05, _ellipse(v["hand_circumference"])[1]))
-    hand = _tube(b, hand, UP, SIDE, max(v["palm_length"], 2 * b.edge), 0.0, knuckles)
+    hand = segment(b, hand, UP, SIDE, max(v["palm_length"], 2 * b.edge), 0.0, knuckles)
     tips = [_thumb(b, thumb, v)]
     rest = hand
     for i, (_, share) in enumerate(FINGERS):
@@ -118,13 +102,13 @@ def build_glove(v: Mapping[str, float]) -> Shape:
         else:
             finger = rest
         spread = np.radians((i - 1.5) * 6.0)  # fingers fan out a little
-        finger = _tube(b, finger, UP, SIDE, 1.5 * r_f, 0.0, (r_f, r_f))
+        finger = segment(b, finger, UP, SIDE, 1.5 * r_f, 0.0, (r_f, r_f))
         length = max(share * v["finger_length"] - 2.5 * r_f, b.edge)
-        finger = _tube(b, finger, finger.direction, SIDE if spread > 0 else -SIDE, length,
+        finger = segment(b, finger, finger.direction, SIDE if spread > 0 else -SIDE, length,
                        abs(spread), (r_f * 0.92, r_f * 0.92))
         tips.append(b.cap(finger))
         if i < len(FINGERS) - 1:
-            rest = _tube(b, rest, UP, SIDE, b.edge, 0.0, rest.radii)
+            rest = segment(b, rest, UP, SIDE, b.edge, 0.0, rest.radii)
     b.smooth(6)
     return Shape(b.vertices, b.faces, (cuff,), (), tuple(tips))
 

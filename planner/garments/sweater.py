@@ -10,7 +10,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from planner.garments.builder import MeshBuilder, Ring, arc_path
+from planner.garments.builder import MeshBuilder, Ring, half_axes, segment
 from planner.garments.catalogue import Garment, Param, Shape, period_params
 
 UP = np.array([0.0, 0.0, 1.0])
@@ -30,52 +30,37 @@ PARAMS = (
 )
 
 
-def _half_axes(circumference: float, ratio: float) -> tuple[float, float]:
-    h = ((1 - ratio) / (1 + ratio)) ** 2
-    a = circumference / (math.pi * (1 + ratio) * (1 + 3 * h / (10 + math.sqrt(4 - 3 * h))))
-    return a, a * ratio
-
-
-def _tube(b: MeshBuilder, ring: Ring, direction, turn_to, length: float, bend: float,
-          end: tuple[float, float], recount: bool = True) -> Ring:
-    n = max(2, round(length / b.edge))
-    path = arc_path(ring.centre, direction, turn_to, length, bend, n)
-    f = np.linspace(0, 1, n + 1)[1:, None]
-    return b.sweep(ring, path, (1 - f) * np.array(ring.radii) + f * np.array(end),
-                   recount=recount)
-
-
 def _sleeve(b: MeshBuilder, ring: Ring, outward: np.ndarray, v: Mapping[str, float]) -> Ring:
     r_arm = v["arm_circumference"] / (2 * math.pi)
     r_wrist = v["wrist_circumference"] / (2 * math.pi)
     # up out of the armhole, then turn outward and down to slope like a laid-flat sleeve
-    ring = _tube(b, ring, UP, outward, 1.5 * r_arm, 0.0, (r_arm, r_arm), recount=False)
+    ring = segment(b, ring, UP, outward, 1.5 * r_arm, 0.0, (r_arm, r_arm), recount=False)
     bend = math.radians(120)
     turn = bend * 1.6 * r_arm  # centreline radius 1.6 r: the inside of the turn keeps 0.6 r
-    ring = _tube(b, ring, UP, outward, turn, bend, (r_arm, r_arm))
+    ring = segment(b, ring, UP, outward, turn, bend, (r_arm, r_arm), recount=True)
     rest = max(v["sleeve_length"] - turn, b.edge)
-    return _tube(b, ring, ring.direction, UP, rest, 0.0, (r_wrist, r_wrist))
+    return segment(b, ring, ring.direction, UP, rest, 0.0, (r_wrist, r_wrist), recount=True)
 
 
 def build(v: Mapping[str, float]) -> Shape:
     b = MeshBuilder(v["edge"])
-    body = _half_axes(v["chest_circumference"], DEPTH)
+    body = half_axes(v["chest_circumference"], DEPTH)
     waist = np.zeros(3)
     ring = b.ring(waist, UP, SIDE, (body[0] * 0.95, body[1] * 0.95))
-    ring = _tube(b, ring, UP, SIDE, v["body_length"], 0.0, body, recount=False)
+    ring = segment(b, ring, UP, SIDE, v["body_length"], 0.0, body, recount=False)
     r_arm = v["arm_circumference"] / (2 * math.pi)
     left, rest = b.split(ring, -body[0] + 2 * r_arm)
-    rest = _tube(b, rest, UP, SIDE, b.edge, 0.0, rest.radii, recount=False)
+    rest = segment(b, rest, UP, SIDE, b.edge, 0.0, rest.radii, recount=False)
     x_right = float(np.dot(ring.centre - rest.centre, ring.e1)) + body[0] - 2 * r_arm
     yoke, right = b.split(rest, x_right)
     cuff_left = _sleeve(b, left, -SIDE, v)
     cuff_right = _sleeve(b, right, SIDE, v)
     r_neck = v["neck_circumference"] / (2 * math.pi)
-    yoke = _tube(b, yoke, UP, SIDE, 1.5 * b.edge, 0.0, yoke.radii, recount=False)
+    yoke = segment(b, yoke, UP, SIDE, 1.5 * b.edge, 0.0, yoke.radii, recount=False)
     length = max(v["yoke_length"] - 1.5 * b.edge, b.edge)
     # the yoke's centre drifts back over the body's centre line as it narrows
-    neck = _tube(b, yoke, UP + (ring.centre - yoke.centre) * np.array([1, 1, 0]) / length,
-                 SIDE, length, 0.0, (r_neck, r_neck * 0.85))
+    neck = segment(b, yoke, UP + (ring.centre - yoke.centre) * np.array([1, 1, 0]) / length,
+                   SIDE, length, 0.0, (r_neck, r_neck * 0.85), recount=True)
     b.smooth(6)
     return Shape(b.vertices, b.faces, (waist,), (neck.centre, cuff_left.centre,
                                                  cuff_right.centre), ())
