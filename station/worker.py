@@ -739,8 +739,10 @@ class Worker:
                 self.queue.transition(job.id, S.FAILED, why, expect=S.KNITTING,
                                       last_course=course)
             finally:
-                self.queue.pause(f"job {job.id} {job.name}: {why}; fix the machine, then retry "
-                                 f"the job from course {course} and resume")
+                # the job's reason says what happened at which course; the pause says what to
+                # do (the course once more: where to retry from)
+                self.queue.pause(f"job {job.id} {job.name}: {_fault_text(exc, course)}; fix the "
+                                 f"machine, then retry the job from course {course} and resume")
                 self._set_status(stage="fault", job=job, course=course, link=link, force=True)
             return S.FAILED
         seconds = self._clock() - t0
