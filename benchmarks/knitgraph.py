@@ -1,5 +1,6 @@
 """Knit-graph benchmark beside the paper's Table 1 (issue 3): S2 with automatic helix
-elimination on every open mesh in ../shared/meshes.
+elimination on every open mesh of MODELS: the bundled ones (tests/data), the garments, and
+../shared when present.
 
 Prints, per model: V, F, strategy, integer count (course form, as the paper counts), solve
 seconds (Knöppel start + wale refinement + fixed-integer solves + the helix loop, tracing

@@ -1,4 +1,5 @@
-"""End-to-end sweep over the shared open meshes: the whole product, through its CLI.
+"""End-to-end sweep over the open meshes (bundled, the garments, ../shared when present): the
+whole product, through its CLI.
 
 For every model of ``benchmarks.knitgraph.MODELS`` (start/end picked by its ``_ends``) and every
 period factor F (course height = wale width = F × median edge length), it runs:

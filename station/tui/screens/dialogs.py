@@ -74,7 +74,7 @@ class Dialog(ModalScreen):
         self.query_one("#error", Label).update(message)
 
     def submit(self) -> None:
-        pass
+        """Enter in a field or the primary button; a dialog with a form overrides it."""
 
     @on(Input.Submitted)
     def _entered(self, event: Input.Submitted) -> None:
