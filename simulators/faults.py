@@ -70,8 +70,11 @@ class FaultPlan:
                 parse_yarn_out(self.yarn_out)
             except ValueError as exc:
                 raise FaultConfigError(f"fault {exc}") from None
-        if self.stall_seconds < 0:
-            raise FaultConfigError(f"fault stall_seconds = {self.stall_seconds} must be >= 0")
+        # "not >= 0" also refuses nan, which compares false with everything and would stall
+        # the device for an undefined time; inf would stall it forever
+        if not 0 <= self.stall_seconds < float("inf"):
+            raise FaultConfigError(f"fault stall_seconds = {self.stall_seconds} must be a "
+                                   "finite number of seconds >= 0")
 
     def shop_faults(self) -> ShopFaults:
         """The course faults for the machine (``simulators.shop_faults``)."""

@@ -25,6 +25,9 @@ def test_toml_file_and_flag_overrides(tmp_path):
     ("disconnect_every = 0\n", "positive"),
     ("reboot_at = 'soon'\n", "must be an integer"),
     ("stall_seconds = -1\n", ">= 0"),
+    ("stall_seconds = nan\n", "finite number of seconds"),
+    ("stall_seconds = inf\n", "finite number of seconds"),
+    ("corrupt = nan\n", "[0, 1)"),
     ("corrupt = \n", "not valid TOML"),
 ])
 def test_bad_fault_files_name_file_and_key(tmp_path, text, words):
