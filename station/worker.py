@@ -87,6 +87,10 @@ class WorkerSummary:
     reconciled: list[int] = field(default_factory=list)  # settled by the machine's report
     stopped: str = ""  # why run() returned
     paused: str = ""  # the queue's pause reason when run() returned ("" = not paused)
+    # the pause is this run's own (a machine fault, an unreachable machine, a stick problem),
+    # not one set before the loop started: ``worker --once`` then exits non-zero (the
+    # machine's exit code), since jobs are left waiting for someone
+    paused_by_worker: bool = False
     signalled: bool = False  # stopped by request_stop (a signal or the UI)
 
 
@@ -236,6 +240,9 @@ class Worker:
             elif summary.recovered:
                 self.queue.pause(f"{plural(len(summary.recovered), 'job')} interrupted by a "
                                  "crash; check the machine, retry them, then resume the queue")
+            # a pause set before now (by the operator, or for jobs a crash interrupted, which
+            # the log and the job states already tell) is not this run's fault
+            pause_at_start = self.queue.pause_reason if self.queue.paused else None
             self.queue.log("worker", f"worker started: station {self.station.name} "
                            f"(pid {os.getpid()}, machine {self.station.machine})")
             try:
@@ -248,6 +255,7 @@ class Worker:
                 self._crashed(summary, exc)
                 raise
             summary.paused = self.queue.pause_reason if self.queue.paused else ""
+            summary.paused_by_worker = bool(summary.paused) and summary.paused != pause_at_start
         finally:
             if self._ahead is not None and self._ahead.is_alive():
                 self.request_stop("worker stopping")  # kills the look-ahead planning child

@@ -133,7 +133,8 @@ def test_worker_process_without_the_stick_pauses_with_the_reason(tmp_path):
     cfg = planned_job(tmp_path, courses=10)
     stick = tmp_path / "stick"  # not inserted
     proc = cli("worker", "--config", cfg, "--port", f"folder://{stick}", "--once")
-    assert proc.returncode == 0, proc.stderr
+    # the job waits for the operator: a script must not read this as success
+    assert proc.returncode == 4, proc.stderr
     assert "queue paused: job 1 tube: not exported:" in proc.stdout
     assert "does not exist; insert the stick" in proc.stdout
     with JobQueue(tmp_path / "data") as q:

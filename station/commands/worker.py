@@ -83,10 +83,9 @@ def make_worker(cfg: StationConfig, queue: JobQueue, *, unattended: bool = False
 
 
 def exit_code(summary: WorkerSummary) -> int:
-
     if summary.signalled:
         return exit_codes.INTERRUPTED
-    if summary.failed and summary.paused:
+    if summary.paused_by_worker:  # a fault paused the queue: jobs wait for the operator
         return exit_codes.MACHINE
     return exit_codes.FAILURE if summary.failed else exit_codes.OK
 
