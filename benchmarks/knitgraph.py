@@ -110,6 +110,9 @@ def _ends(mesh, how, tips: bool = True):
     return [start.id], [], [int(np.argmax(dist))]
 
 
+model_ends = _ends  # the public name (other benchmarks still import ``_ends``)
+
+
 def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int = 1,
         tips: bool = True) -> None:
     head = (f"{'model':16} {'strat':5} {'V':>5} {'F':>5} {'ints':>6} {'sec':>6} {'it':>3} "

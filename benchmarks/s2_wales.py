@@ -30,9 +30,10 @@ from planner.dec import energy_weights  # noqa: E402
 from planner.guidance import guidance_forms  # noqa: E402
 from planner.knitgraph.stats import edge_stats  # noqa: E402
 from planner.s2 import plan_s2  # noqa: E402
+from planner.s2.form import S2Form, with_free_faces  # noqa: E402
 from planner.s2.knoppel import phase_wale, stripe_form  # noqa: E402
+from planner.s2.mover import Mover  # noqa: E402
 from planner.s2.refine import face_neighbours, refine_indices  # noqa: E402
-from planner.s2.strategy import _Form, _Mover, _with_free_faces  # noqa: E402
 from planner.s2.wale_quality import form_vectors, unit_share  # noqa: E402
 from planner.timefunction import harmonic_time  # noqa: E402
 
@@ -65,10 +66,10 @@ def run(factors: list[float], names: set[str] | None, full: bool) -> None:
         oc, ow = guidance_forms(mesh, h)
         lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
         nb = face_neighbours(mesh)
-        cset = _with_free_faces(ConstraintSet(), mesh.n_faces)
+        cset = with_free_faces(ConstraintSet(), mesh.n_faces)
         for factor in factors:
             P = factor * float(np.median(lengths))
-            wale = _Form(mesh, compile_system(mesh, cset, "wale", P), ow, energy_weights(mesh))
+            wale = S2Form(mesh, compile_system(mesh, cset, "wale", P), ow, energy_weights(mesh))
             for unit in (False, True):
                 t0 = time.perf_counter()
                 psi = phase_wale(mesh, ow, P, **({} if unit else {"iterations": 12,
@@ -77,7 +78,7 @@ def run(factors: list[float], names: set[str] | None, full: bool) -> None:
                 sigma0, _ = stripe_form(mesh, ow, psi, P)
                 k = wale.optimise_rest(mesh, wale.integers_from(sigma0))
                 sigma, e0, _ = wale.solve(k)
-                mover = _Mover(wale, k, sigma, e0)
+                mover = Mover(wale, k, sigma, e0)
                 t0 = time.perf_counter()
                 log = refine_indices(mover, np.ones(mesh.n_faces, dtype=bool), nb, 8)
                 t_ref = time.perf_counter() - t0

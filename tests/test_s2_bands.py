@@ -12,8 +12,9 @@ from planner.guidance import guidance_forms
 from planner.mesh.generate import curved_cylinder
 from planner.s2 import plan_s2
 from planner.s2.bands import arc_height, band_cycles, unbalanced
+from planner.s2.form import S2Form, with_free_faces
+from planner.s2.mover import Mover
 from planner.s2.restore import restore_pairs
-from planner.s2.strategy import _Form, _Mover, _with_free_faces
 from planner.solve import solve_s1
 from planner.timefunction import harmonic_time
 
@@ -91,8 +92,8 @@ def test_restore_reverts_when_every_trace_finds_a_helix(bend):
     assert len(plus) >= 2
     removed = [{int(p): int(knoppel.k_c[p]), int(m): int(knoppel.k_c[m])}
                for p, m in zip(plus, minus, strict=False)]
-    cset = _with_free_faces(ConstraintSet(), mesh.n_faces)
-    course = _Form(mesh, compile_system(mesh, cset, "course", P), oc, energy_weights(mesh))
+    cset = with_free_faces(ConstraintSet(), mesh.n_faces)
+    course = S2Form(mesh, compile_system(mesh, cset, "course", P), oc, energy_weights(mesh))
     k = course.optimise_rest(mesh, np.zeros(course.sys.n_integers, dtype=np.int64))
     sigma, energy, _ = course.solve(k)
     calls = []
@@ -101,12 +102,12 @@ def test_restore_reverts_when_every_trace_finds_a_helix(bend):
         calls.append(np.abs(course.faces(kk)).sum())
         return {int(plus[0])}
 
-    mover = _Mover(course, k, sigma, energy)
+    mover = Mover(course, k, sigma, energy)
     log = restore_pairs(mover, removed, np.ones(mesh.n_faces, bool), helical, rounds=2)
     assert log.candidates == len(removed) and log.rounds == len(calls) >= 1
     assert log.restored == 0 and np.array_equal(mover.k, k) and mover.energy == energy
     assert np.allclose(mover.sigma, sigma)
-    mover = _Mover(course, k, sigma, energy)
+    mover = Mover(course, k, sigma, energy)
     log = restore_pairs(mover, removed, np.ones(mesh.n_faces, bool), lambda kk: set(), 2)
     assert log.restored >= 1 and log.rounds == 1 and mover.energy < energy
     # the mover's σ is the exact solve of its integers

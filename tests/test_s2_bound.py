@@ -13,15 +13,15 @@ from planner.dec import energy_weights
 from planner.guidance import guidance_forms
 from planner.mesh.generate import cap, cylinder
 from planner.s2.bound import face_separable_bound, multiscale_bound, region_bound
-from planner.s2.strategy import _Form, _with_free_faces
+from planner.s2.form import S2Form, with_free_faces
 from planner.timefunction import harmonic_time
 
 P = 1.0
 
 
 def _form(mesh, omega):
-    cset = _with_free_faces(ConstraintSet(boundary_tight=False), mesh.n_faces)
-    return _Form(mesh, compile_system(mesh, cset, "course", P), omega, energy_weights(mesh))
+    cset = with_free_faces(ConstraintSet(boundary_tight=False), mesh.n_faces)
+    return S2Form(mesh, compile_system(mesh, cset, "course", P), omega, energy_weights(mesh))
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -67,13 +67,13 @@ def test_bound_counts_pinned_boundary_edges_in_full():
     Σ_boundary w c² exactly (σ = 0 there)."""
     mesh = cap(rings=3, around=6)
     omega = np.full(mesh.n_edges, 0.01)
-    cset = _with_free_faces(ConstraintSet(boundary_tight=False), mesh.n_faces)
+    cset = with_free_faces(ConstraintSet(boundary_tight=False), mesh.n_faces)
     sys = compile_system(mesh, cset, "course", 1e6)
     w = energy_weights(mesh)
     lb = face_separable_bound(sys, omega, w, mesh)
     pins = w[mesh.boundary_edges] @ np.full(len(mesh.boundary_edges), 1e-4)
     assert lb >= pins - 1e-15
-    sigma, e, _ = _Form(mesh, sys, omega, w).solve(np.zeros(sys.n_integers, dtype=np.int64))
+    sigma, e, _ = S2Form(mesh, sys, omega, w).solve(np.zeros(sys.n_integers, dtype=np.int64))
     assert lb <= e + 1e-12
 
 

@@ -10,8 +10,9 @@ from planner.constraints import ConstraintSet, compile_system
 from planner.dec import energy_weights
 from planner.guidance import guidance_forms
 from planner.mesh.generate import cylinder
-from planner.s2.refine import _delta, _Green, face_neighbours, refine_indices, spread_indices
-from planner.s2.strategy import _Form, _Mover, _with_free_faces
+from planner.s2.form import S2Form, with_free_faces
+from planner.s2.mover import Mover
+from planner.s2.refine import energy_change, face_neighbours, refine_indices, spread_indices
 from planner.timefunction import harmonic_time
 
 PW = 0.2
@@ -20,14 +21,14 @@ PW = 0.2
 def _wale_mover(mesh, start: dict[int, int]):
     h = harmonic_time(mesh, [0], [1])
     _, ow = guidance_forms(mesh, h)
-    cset = _with_free_faces(ConstraintSet(), mesh.n_faces)
-    form = _Form(mesh, compile_system(mesh, cset, "wale", PW), ow, energy_weights(mesh))
+    cset = with_free_faces(ConstraintSet(), mesh.n_faces)
+    form = S2Form(mesh, compile_system(mesh, cset, "wale", PW), ow, energy_weights(mesh))
     k = np.zeros(form.sys.n_integers, dtype=np.int64)
     for f, v in start.items():
         k[form.col_of_face[f]] = v
     k = form.optimise_rest(mesh, k)
     sigma, e, _ = form.solve(k)
-    return form, _Mover(form, k, sigma, e)
+    return form, Mover(form, k, sigma, e)
 
 
 @pytest.fixture(scope="module")
@@ -72,8 +73,8 @@ def test_scored_energy_changes_are_exact(tube):
     # same with an index of size 2, which moves as a whole or sheds one unit
     for size in (1, 2):
         form, mover = _wale_mover(tube, {a: size, b: -size})
-        green = _Green(form)
-        fac = form.factor
+        green = form.green
+        fac = green.factor
         lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
         for src, dst, s in ((a, far, size), (a, b, size), (-1, far, -1), (a, -1, size),
                             (a, far, 1)):  # the last: one unit split off (or all of a ±1)
@@ -83,7 +84,7 @@ def test_scored_energy_changes_are_exact(tube):
             if dst >= 0:
                 k[form.col_of_face[dst]] += s
             _, e, _ = form.solve(k)
-            d = _delta(green, lam, src, dst, s, form.P)
+            d = energy_change(green, lam, src, dst, s, form.P)
             # a net index change meets the regularisation ε of the factorisation (docstring)
             tol = 1e-9 if src >= 0 and dst >= 0 else 1e-6
             assert abs(mover.energy + d - e) < tol * max(1.0, e), (src, dst, s)
@@ -96,7 +97,7 @@ def test_refinement_goes_downhill_and_keeps_immovable_faces(tube):
     b = int(np.argmin((c[:, 2] - 1.2) ** 2 + (ang - 1.0) ** 2))
     form, mover = _wale_mover(tube, {a: 1, b: -1})
     nb = face_neighbours(tube)
-    mover._load({a, b})  # a mover with cached columns keeps them consistent
+    form.green.load_z({a, b})  # a mover with cached columns keeps them consistent
     movable = np.ones(tube.n_faces, dtype=bool)
     movable[a] = False  # a keeps its index
     e0 = mover.energy
@@ -108,7 +109,7 @@ def test_refinement_goes_downhill_and_keeps_immovable_faces(tube):
     assert abs(e - log.energy_after) < 1e-9 * max(1.0, e)
     assert np.allclose(mover.sigma, sigma)
     gz = (form.w * (mover.sigma - form.omega)) @ mover.Z
-    assert np.allclose(mover.gz, gz)
+    assert np.allclose(mover.linear_terms, gz)
     assert int(kf.sum()) == 0  # moves and cancellations keep the total index
 
 
@@ -136,15 +137,15 @@ def test_creations_add_the_indices_a_tapering_band_needs():
     _, ow = guidance_forms(mesh, h)
     period = float(np.median(np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0],
                                             axis=1)))
-    cset = _with_free_faces(ConstraintSet(), mesh.n_faces)
-    form = _Form(mesh, compile_system(mesh, cset, "wale", period), ow, energy_weights(mesh))
+    cset = with_free_faces(ConstraintSet(), mesh.n_faces)
+    form = S2Form(mesh, compile_system(mesh, cset, "wale", period), ow, energy_weights(mesh))
     k = form.optimise_rest(mesh, np.zeros(form.sys.n_integers, dtype=np.int64))
     sigma, e, _ = form.solve(k)
     nb = face_neighbours(mesh)
     everywhere = np.ones(mesh.n_faces, dtype=bool)
-    none = refine_indices(_Mover(form, k, sigma, e), everywhere, nb, creations=False)
+    none = refine_indices(Mover(form, k, sigma, e), everywhere, nb, creations=False)
     assert none.moves == 0 and none.energy_after == e  # no index to move
-    mover = _Mover(form, k, sigma, e)
+    mover = Mover(form, k, sigma, e)
     log = refine_indices(mover, everywhere, nb, rounds=8)
     assert log.creations >= 8  # the circumference falls by ~20 periods: wales must end
     assert log.energy_after < 0.5 * e

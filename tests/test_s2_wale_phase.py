@@ -11,8 +11,8 @@ from planner.dec import d1, energy_weights
 from planner.guidance import guidance_forms
 from planner.mesh.generate import cylinder
 from planner.mesh.load import load_mesh
+from planner.s2.form import S2Form, with_free_faces
 from planner.s2.knoppel import phase_wale, stripe_form
-from planner.s2.strategy import _Form, _with_free_faces
 from planner.timefunction import harmonic_time
 
 
@@ -29,8 +29,8 @@ def band():
 
 def _energy(mesh, ow, period, psi) -> tuple[float, np.ndarray]:
     """(S2 wale energy with the phase's face integers fixed, those integers (F,))."""
-    cset = _with_free_faces(ConstraintSet(), mesh.n_faces)
-    form = _Form(mesh, compile_system(mesh, cset, "wale", period), ow, energy_weights(mesh))
+    cset = with_free_faces(ConstraintSet(), mesh.n_faces)
+    form = S2Form(mesh, compile_system(mesh, cset, "wale", period), ow, energy_weights(mesh))
     sigma, _ = stripe_form(mesh, ow, psi, period)
     k = form.optimise_rest(mesh, form.integers_from(sigma))
     return form.solve(k)[1], form.faces(k)

@@ -7,7 +7,7 @@
    a node is a face-connected component of one slice, an arc joins components of neighbouring
    slices that share an edge, weighted by the slice height. The Reeb distance of two faces is
    the shortest path between their nodes, plus ``|h_a − h_b|`` inside one node; 3-D distance
-   (scaled by 1e-3 / mesh size) breaks ties.
+   (scaled by ``tolerances.REEB_TIE`` / mesh size) breaks ties.
 3. **Pairing**: +1 faces are matched to −1 faces by minimum total Reeb distance
    (``scipy.optimize.linear_sum_assignment``); a face with |k| > 1 enters |k| times.
 4. **Constraints**: each face keeps its index (``FaceIndex``) and each pair gets a level-set
@@ -42,6 +42,7 @@ from planner.progress import Progress, no_progress
 from planner.s2.cycles import face_time
 from planner.s2.knoppel import phase_course, phase_wale, stripe_form
 from planner.s2.strategy import S2Error, plan_s2
+from planner.s2.tolerances import REEB_TIE, TINY
 from planner.solve import S1Solution, solve_s1
 from planner.trace import TraceResult, trace_knitgraph
 
@@ -70,7 +71,7 @@ def reeb_distances(mesh: Mesh, time: np.ndarray, faces_a: np.ndarray, faces_b: n
     lo, hi = float(hf.min()), float(hf.max())
     # slices at least twice a face's own extent in h, so the faces of one level stay connected
     extent = float(np.median(np.ptp(np.asarray(time, dtype=float)[mesh.faces], axis=1)))
-    width = max((hi - lo) / bands, 2.0 * extent, 1e-300)
+    width = max((hi - lo) / bands, 2.0 * extent, TINY)
     bands = max(1, int(np.ceil((hi - lo) / width)))
     band = np.minimum(((hf - lo) / width).astype(np.int64), bands - 1)
     ef = mesh.edge_faces
@@ -92,7 +93,7 @@ def reeb_distances(mesh: Mesh, time: np.ndarray, faces_a: np.ndarray, faces_b: n
     centre = mesh.vertices[mesh.faces].mean(axis=1)
     size = float(np.ptp(mesh.vertices, axis=0).max()) or 1.0
     d3 = np.linalg.norm(centre[faces_a][:, None] - centre[faces_b][None, :], axis=2)
-    return d + 1e-3 * (hi - lo) * d3 / size
+    return d + REEB_TIE * (hi - lo) * d3 / size
 
 
 def pair_singular_faces(mesh: Mesh, time: np.ndarray, k_faces: np.ndarray

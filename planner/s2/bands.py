@@ -18,7 +18,7 @@ cut to carry no period:
   little for these rows. With every band sum 0, the indices pair up inside bands (between
   two neighbouring cuts), so no pair is offset by more than about ``width·P`` in u.
 * **Balancing** (``balance_bands``): a small transport problem solved greedily on the
-  caller's mover (``strategy._Mover``: exact energies by cached back-solves). For every
+  caller's ``planner.s2.mover.Mover`` (exact energies by cached back-solves). For every
   unbalanced region with excess sign s, candidates move an index s from one of the
   ``SOURCES`` faces of R closest to the cut (in u) to one of the ``TARGETS`` nearest movable
   faces just outside R, or an index −s from just outside into R; the move that leaves the
@@ -49,6 +49,8 @@ from scipy.sparse.linalg import spsolve
 from planner.dec import d0
 from planner.mesh.record import Mesh
 from planner.s2.cycles import HelixCycle, face_adjacency, face_time, region_cycle
+from planner.s2.mover import Move, Mover
+from planner.s2.moves import nearest, unbalanced
 
 SOURCES = 4  # indices per unbalanced region that may cross its cut (those closest to it)
 TARGETS = 4  # receiving faces per crossing index (nearest in 3-D across the cut)
@@ -108,18 +110,13 @@ def band_cycles(mesh: Mesh, u: np.ndarray, period: float, width: float = 1.0
     return out
 
 
-def unbalanced(k_faces: np.ndarray, cycles: list[HelixCycle]) -> int:
-    """Σ over the cycles of ``|Σ_R k|`` (0: every ``∮_γ σ_c = 0`` can hold)."""
-    return int(sum(abs(int(k_faces[c.region].sum())) for c in cycles))
-
-
-def balance_bands(mover, bands: list[HelixCycle], movable_extra: np.ndarray,
+def balance_bands(mover: Mover, bands: list[HelixCycle], movable_extra: np.ndarray,
                   centroid: np.ndarray, uf: np.ndarray, max_steps: int = 400) -> BandLog:
     """Move indices across band cuts until every band sum is 0 (module docstring). ``mover``
-    is a ``strategy._Mover`` (changed in place); ``movable_extra`` (F,) bool marks the faces
+    is changed in place; ``movable_extra`` (F,) bool marks the faces
     that may receive an index (e.g. not singular in the wale form)."""
-    form = mover.c
-    free = form.col_of_face >= 0
+    form = mover.form
+    free = form.free
     kf = form.faces(mover.k)
     before, e0 = unbalanced(kf, bands), mover.energy
     moves = cancels = 0
@@ -130,31 +127,24 @@ def balance_bands(mover, bands: list[HelixCycle], movable_extra: np.ndarray,
             break
         cand = _crossings(kf, bands, free, free & movable_extra & (kf == 0), centroid, uf)
         pick = mover.best(cand, bands) if cand else None
-        if pick is None or pick[2] >= total:
+        if pick is None or pick.unbalanced >= total:
             cand = _cancellations(kf, bands, free, centroid)
             pick = mover.best(cand, bands) if cand else None
-            if pick is None or pick[2] >= total:
+            if pick is None or pick.unbalanced >= total:
                 break
             cancels += 1
         else:
             moves += 1
-        mover.apply(pick[1], pick[3])
+        mover.apply(pick.change, pick.energy)
     return BandLog(len(bands), before, unbalanced(form.faces(mover.k), bands), moves, cancels,
                    e0, mover.energy)
 
 
-def _nearest(pool: np.ndarray, centroid: np.ndarray, src: int, n: int) -> np.ndarray:
-    if not len(pool):
-        return pool
-    d = np.linalg.norm(centroid[pool] - centroid[src], axis=1)
-    return pool[np.argsort(d)[:n]]
-
-
 def _crossings(kf: np.ndarray, bands: list[HelixCycle], free: np.ndarray, empty: np.ndarray,
-               centroid: np.ndarray, uf: np.ndarray) -> list[tuple[str, dict[int, int]]]:
+               centroid: np.ndarray, uf: np.ndarray) -> list[Move]:
     """Moves of one index across the cut of an unbalanced band, from its side of excess out or
     from the other side in, by the faces closest to the cut."""
-    moves: list[tuple[str, dict[int, int]]] = []
+    moves: list[Move] = []
     seen: set[tuple[int, int]] = set()
     for c in bands:
         s = int(np.sign(kf[c.region].sum()))
@@ -166,21 +156,21 @@ def _crossings(kf: np.ndarray, bands: list[HelixCycle], free: np.ndarray, empty:
             src = src[np.argsort(np.abs(uf[src] - c.level))[:SOURCES]]
             dest = np.nonzero(empty & ~side)[0]
             for a in src:
-                for b in _nearest(dest, centroid, int(a), TARGETS):
+                for b in nearest(dest, centroid, int(a), TARGETS):
                     if (int(a), int(b)) in seen:
                         continue
                     seen.add((int(a), int(b)))
-                    moves.append((f"band {c.level:.4g}: move {sign:+d} from face {int(a)} "
-                                  f"{word} the band to face {int(b)}",
-                                  {int(a): int(kf[a]) - sign, int(b): sign}))
+                    moves.append(Move(f"band {c.level:.4g}: move {sign:+d} from face {int(a)} "
+                                      f"{word} the band to face {int(b)}",
+                                      {int(a): int(kf[a]) - sign, int(b): sign}))
     return moves
 
 
 def _cancellations(kf: np.ndarray, bands: list[HelixCycle], free: np.ndarray,
-                   centroid: np.ndarray) -> list[tuple[str, dict[int, int]]]:
+                   centroid: np.ndarray) -> list[Move]:
     """Fallback: cancel, per unbalanced band, the nearest pair of an excess index inside and an
     opposite one outside."""
-    moves: list[tuple[str, dict[int, int]]] = []
+    moves: list[Move] = []
     for c in bands:
         s = int(np.sign(kf[c.region].sum()))
         if not s:
@@ -192,6 +182,6 @@ def _cancellations(kf: np.ndarray, bands: list[HelixCycle], free: np.ndarray,
         d = np.linalg.norm(centroid[ins][:, None] - centroid[outs][None, :], axis=2)
         i, j = np.unravel_index(int(np.argmin(d)), d.shape)
         a, b = int(ins[i]), int(outs[j])
-        moves.append((f"band {c.level:.4g}: cancel the pair at faces {a}, {b}",
-                      {a: int(kf[a]) - s, b: int(kf[b]) + s}))
+        moves.append(Move(f"band {c.level:.4g}: cancel the pair at faces {a}, {b}",
+                          {a: int(kf[a]) - s, b: int(kf[b]) + s}))
     return moves

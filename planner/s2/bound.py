@@ -19,14 +19,22 @@ coupling between faces:
 
 Every other row (paths, cycles, wale closure) is dropped, which only lowers the bound. Units: P is
 the form's period (a length), energies are in the units of ``Σ w σ²``.
+
+``relaxation_bound`` is the other valid bound S2 reports: the continuous relaxation (every
+integer real, helix cycles imposed as rows ``∮_γ σ = 0``); ~0 with a free index on every face.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from planner.constraints import EqualitySystem
 from planner.mesh.record import Mesh
+from planner.s2.cycles import HelixCycle
+from planner.s2.tolerances import EXTENT_PAD
+from planner.solve import ConstrainedLeastSquares
+from planner.solve.relaxed import fixed_rows
 
 
 def _face_parts(system: EqualitySystem, omega: np.ndarray, w: np.ndarray, n_faces: int
@@ -93,7 +101,7 @@ def multiscale_bound(mesh: Mesh, system: EqualitySystem, omega: np.ndarray,
     valid bound, so their maximum is."""
     c = mesh.vertices[mesh.faces].mean(axis=1)
     lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
-    lo, hi = float(np.median(lengths)), float(np.ptp(c, axis=0).max()) + 1e-12
+    lo, hi = float(np.median(lengths)), float(np.ptp(c, axis=0).max()) + EXTENT_PAD
     best = face_separable_bound(system, omega, weights, mesh)
     for size in np.geomspace(lo, hi, levels):
         for shift in (0.0, 0.5):
@@ -101,3 +109,22 @@ def multiscale_bound(mesh: Mesh, system: EqualitySystem, omega: np.ndarray,
             labels = np.unique(cells, axis=0, return_inverse=True)[1].ravel()
             best = max(best, region_bound(mesh, system, omega, weights, labels))
     return best
+
+
+def relaxation_bound(system: EqualitySystem, omega: np.ndarray, weights: np.ndarray,
+                     cycles: list[HelixCycle]) -> float:
+    """Continuous relaxation: every integer real, the helix cycles as rows ∮_γ σ = 0."""
+    rows = fixed_rows(system)
+    blocks = [system.A[rows]]
+    rhs = [system.b[rows]]
+    n = system.A.shape[1]
+    for c in cycles:
+        blocks.append(sp.csr_matrix((c.signs, (np.zeros(len(c.edges), dtype=np.int64),
+                                               c.edges)), shape=(1, n)))
+        rhs.append(np.zeros(1))
+    A = sp.vstack(blocks).tocsr()
+    if A.shape[0] == 0:
+        return 0.0
+    sigma, _ = ConstrainedLeastSquares(A, weights).solve(omega, np.concatenate(rhs))
+    d = sigma - omega
+    return float(d @ (weights * d))

@@ -30,8 +30,7 @@ from scipy.sparse.linalg import splu
 
 from planner.dec import d1, energy_weights
 from planner.mesh.record import Mesh
-
-PHASE_TOL = 1e-6  # unit-projected iteration: stop when no vertex's phase moves more
+from planner.s2.tolerances import PHASE_SHIFT, PHASE_TOL, TINY
 
 
 def _connection_laplacian(mesh: Mesh, omega: np.ndarray, period: float) -> sp.csc_matrix:
@@ -68,13 +67,13 @@ def phase_wale(mesh: Mesh, omega: np.ndarray, period: float, iterations: int = 3
     with ``unit`` every iterate is projected onto |ψ_i| = 1 before the next solve."""
     L = _connection_laplacian(mesh, omega, period)
     n = mesh.n_vertices
-    shift = 1e-8 * float(np.abs(L.diagonal()).max())
+    shift = PHASE_SHIFT * float(np.abs(L.diagonal()).max())
     lu = splu((L + shift * sp.identity(n, format="csc")).tocsc())
     x = np.exp(1j * np.linspace(0, 1, n))
     for _ in range(iterations):
         y = lu.solve(x)
         if unit:
-            y /= np.maximum(np.abs(y), 1e-300)
+            y /= np.maximum(np.abs(y), TINY)
             done = float(np.abs(y - x).max()) < PHASE_TOL
         else:
             y /= np.linalg.norm(y)

@@ -5,6 +5,7 @@ Energy (one form, its integers k fixed): ``E(k) = min_σ Σ_e w_e (σ_e − ω_e
 ``λ = G A(σ − ω)`` on the rows, a change Δr of the right side changes the energy by exactly
 ``ΔE = 2 λ·Δr + Δr·G Δr`` and the potential by ``G Δr``. Face index k_f enters its face row's
 right side as ``P k_f``, so moving index s from face a to face b (``Δr = sP(e_b − e_a)``) costs
+(``energy_change``)
 
     ΔE(a→b) = 2sP(λ_b − λ_a) + s²P²(G_aa + G_bb − 2 G_ab)
 
@@ -15,8 +16,8 @@ a costs ``−2sPλ_a + s²P² G_aa``: these change the total index, i.e. the wal
 boundary loop that no row ties (on the wale form the last loop,
 ``planner.constraints.WaleClosure``); where every loop is tied, Δr is inconsistent, G is of
 order 1/ε there (``planner.solve.factor``) and the score rejects it. One back-solve gives λ on
-every face, one per face its column G_{·f} (cached; S never changes). Scores are exact up to
-that regularisation ε (relative 1e-9 for moves, ~1e-6 for a net index change).
+every face, one per face its column G_{·f} (the form's ``GreenCache``; S never changes). Scores
+are exact up to that regularisation ε (relative ~10⁻⁹ for moves, ~10⁻⁶ for a net index change).
 
 Rounds. The sources are the singular movable faces; the targets of a source are the movable
 faces within ``reach`` rings (``nbr`` powers) holding 0 or −s. A move whose linear term is ≥ 0
@@ -33,7 +34,7 @@ Why: the Knöppel indices sit near a minimum of E but not at it (clusters of dec
 height whose wales converge, ±1 dipoles); the potential makes long moves as cheap to score as
 short ones, and the sequential exact acceptance replaces the spacing rule a batch of
 independently scored moves would need. The mover's σ and energy are re-solved (with iterative
-refinement) once at the end; its cached columns (if any) are kept consistent.
+refinement) once at the end (``Mover.set_state``: its potential follows the new σ).
 """
 
 from __future__ import annotations
@@ -44,8 +45,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from planner.mesh.record import Mesh
+from planner.s2.green import GreenCache
+from planner.s2.mover import Mover
+from planner.s2.tolerances import MIN_GAIN, TINY
 
-MIN_GAIN = 1e-4  # relative energy decrease below which a move is not worth making
 KEEP = 4  # exactly scored targets per source face
 REACH = 3  # face rings a source may move per round
 CREATE = 8  # exactly scored creation sites per sign and round
@@ -76,48 +79,13 @@ def face_neighbours(mesh: Mesh, by_vertex: bool = False) -> sp.csr_matrix:
     return sp.csr_matrix((np.ones(len(a), dtype=bool), (a, b)), shape=(n, n))
 
 
-class _Green:
-    """Columns of ``G = S⁻¹`` for face rows, by face, from the mover's factorisation."""
-
-    def __init__(self, form):
-        self.lu = form.factor.lu
-        self.n = form.factor.n_rows
-        self.row = np.full(len(form.col_of_face), -1, dtype=np.int64)
-        has = form.col_of_face >= 0
-        self.row[has] = form.sys.integer_rows[form.col_of_face[has]]
-        self.cols: dict[int, np.ndarray] = {}
-        self.diag: dict[int, float] = {}
-        self.solves = 0
-
-    def col(self, f: int) -> np.ndarray:
-        c = self.cols.get(f)
-        if c is None:
-            e = np.zeros(self.n)
-            e[self.row[f]] = 1.0
-            c = self.lu.solve(e)
-            self.solves += 1
-            self.cols[f] = c
-            self.diag[f] = float(c[self.row[f]])
-        return c
-
-    def gg(self, f: int) -> float:
-        if f not in self.diag:
-            self.col(f)
-        return self.diag[f]
-
-    def forget(self, keep: set[int]) -> None:
-        """Drop the columns of faces not in ``keep`` (their diagonal entries stay)."""
-        for f in [f for f in self.cols if f not in keep]:
-            del self.cols[f]
-
-
-def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int = 8, *,
+def refine_indices(mover: Mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int = 8, *,
                    reach: int = REACH, keep: int = KEEP, creations: bool = True) -> RefineLog:
     """Walk the mover's face indices downhill (module docstring); ``movable`` (F,) says which
     faces may receive or lose an index, ``reach`` how many rings of ``nbr`` (edge-adjacent
     faces, diagonal included) a move spans, ``creations`` whether single indices may be added
     or removed. Changes ``mover`` in place; its energy never rises."""
-    form = mover.c
+    form = mover.form
     P = form.P
     movable = np.asarray(movable, dtype=bool) & (form.col_of_face >= 0)
     ring = nbr.tocsr().astype(bool)
@@ -126,10 +94,10 @@ def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int =
     e0 = energy = mover.energy
     if not movable.any() or rounds <= 0:
         return RefineLog(0, 0, 0, e0, e0)
-    green = _Green(form)
+    green = form.green
+    solves0 = green.solves
     k = mover.k.copy()
-    fac = form.factor
-    lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
+    lam = green.potential(mover.sigma, form.omega)
     solves = 1
     log = RefineLog(0, 0, 0, e0, e0)
     for _ in range(rounds):
@@ -141,7 +109,7 @@ def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int =
         if not cand:
             break
         cand.sort(key=lambda m: m[0])
-        tol = MIN_GAIN * max(energy, 1e-300)
+        tol = MIN_GAIN * max(energy, TINY)
         accepted = 0
         for _, a, b, s in cand:
             # re-check against the current state: earlier moves this round may have taken a
@@ -151,14 +119,14 @@ def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int =
                 continue
             if b >= 0 and int(kf[b]) not in ((0,) if a < 0 else (0, -s)):
                 continue
-            d = _delta(green, lam, a, b, s, P)
+            d = energy_change(green, lam, a, b, s, P)
             if d >= -tol:
                 continue
             if a >= 0:
-                lam -= s * P * green.col(a)
+                lam -= s * P * green.column(a)
                 kf[a] -= s
             if b >= 0:
-                lam += s * P * green.col(b)
+                lam += s * P * green.column(b)
                 log.cancellations += int(kf[b] == -s and a >= 0)
                 kf[b] += s
             log.creations += int(a < 0)
@@ -175,29 +143,27 @@ def refine_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, rounds: int =
     if not np.array_equal(k, mover.k):
         sigma, e, _ = form.solve(k)
         if e < e0:  # the exact re-solve confirms the descent (always, barring round-off)
-            mover.k, mover.sigma, mover.energy = k, sigma, e
-            # keep the mover's W(σ−ω)·z (for its cached columns, or its potential) current
-            mover.gz = (form.w * (sigma - form.omega)) @ mover.Z
+            mover.set_state(k, sigma, e)
         else:  # nothing kept: say so
             log = RefineLog(log.rounds, 0, 0, e0, e0)
     log.energy_after = mover.energy
-    log.solves = solves + green.solves
+    log.solves = solves + green.solves - solves0
     return log
 
 
-def _candidates(green: _Green, lam: np.ndarray, kf: np.ndarray, sing: np.ndarray,
+def _candidates(green: GreenCache, lam: np.ndarray, kf: np.ndarray, sing: np.ndarray,
                 movable: np.ndarray, ring: sp.csr_matrix, P: float, keep: int,
                 removals: bool) -> list[tuple[float, int, int, int]]:
     """(exact ΔE, from a, to b or −1, amount s moved) for the ``keep`` best targets of each
     source (by the estimate ``G_bb ≈ G_aa``), for its whole index and, if that is ±2 or more,
     for one unit of it; with ``removals``, the removal of each source's index."""
-    row = green.row
+    row = green.row_of_face
     out = []
     for a in sing:
         a = int(a)
         whole = int(kf[a])
-        ga = green.col(a)
-        gaa = green.gg(a)
+        ga = green.column(a)
+        gaa = green.diag(a)
         if removals:
             out.append((-2 * whole * P * lam[row[a]] + (whole * P) ** 2 * gaa, a, -1, whole))
         tg_all = ring.indices[ring.indptr[a]:ring.indptr[a + 1]]
@@ -214,42 +180,44 @@ def _candidates(green: _Green, lam: np.ndarray, kf: np.ndarray, sing: np.ndarray
             est = lin + q * (2 * gaa - 2 * ga[row[tg]])
             for n in np.argsort(est)[:keep]:
                 b = int(tg[n])
-                d = lin[n] + q * (gaa + green.gg(b) - 2 * ga[row[b]])
+                d = lin[n] + q * (gaa + green.diag(b) - 2 * ga[row[b]])
                 out.append((float(d), a, b, s))
     return out
 
 
-def _creation_sites(green: _Green, lam: np.ndarray, kf: np.ndarray, movable: np.ndarray,
+def _creation_sites(green: GreenCache, lam: np.ndarray, kf: np.ndarray, movable: np.ndarray,
                     P: float) -> list[tuple[float, int, int, int]]:
     """(exact ΔE, −1, b, t): adding index t = ±1 at the ``CREATE`` free faces with the most
     negative linear term ``2tPλ_b`` per sign."""
     free = np.nonzero(movable & (kf == 0))[0]
     out = []
     for t in (1, -1):
-        lin = 2 * t * P * lam[green.row[free]]
+        lin = 2 * t * P * lam[green.row_of_face[free]]
         for n in np.argsort(lin)[:CREATE]:
             if lin[n] >= 0:
                 break
             b = int(free[n])
-            out.append((float(lin[n] + P * P * green.gg(b)), -1, b, t))
+            out.append((float(lin[n] + P * P * green.diag(b)), -1, b, t))
     return out
 
 
-def _delta(green: _Green, lam: np.ndarray, a: int, b: int, s: int, P: float) -> float:
-    """Exact ΔE of taking s from a (a ≥ 0) and adding s at b (b ≥ 0) in the current state."""
-    row = green.row
+def energy_change(green: GreenCache, lam: np.ndarray, a: int, b: int, s: int, P: float
+                  ) -> float:
+    """Exact ΔE of taking s from face a (a ≥ 0; −1: none) and adding s at face b (b ≥ 0;
+    −1: none) in the state of potential ``lam`` (module docstring)."""
+    row = green.row_of_face
     q = (s * P) ** 2
     d = 0.0
     if a >= 0:
-        d += -2 * s * P * lam[row[a]] + q * green.gg(a)
+        d += -2 * s * P * lam[row[a]] + q * green.diag(a)
     if b >= 0:
-        d += 2 * s * P * lam[row[b]] + q * green.gg(b)
+        d += 2 * s * P * lam[row[b]] + q * green.diag(b)
     if a >= 0 and b >= 0:
-        d -= 2 * q * green.col(a)[row[b]]
+        d -= 2 * q * green.column(a)[row[b]]
     return d
 
 
-def spread_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, *, reach: int = REACH,
+def spread_indices(mover: Mover, movable: np.ndarray, nbr: sp.csr_matrix, *, reach: int = REACH,
                    max_rings: int = 12) -> int:
     """Split every movable face index of size ≥ 2 into single units on distinct faces.
 
@@ -268,7 +236,7 @@ def spread_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, *, reach: int
     faces receive them. ``refine_indices`` never merges units again (its
     targets hold 0 or the opposite sign). Changes ``mover`` in place (σ and energy re-solved
     once at the end); returns the number of units moved."""
-    form = mover.c
+    form = mover.form
     P = form.P
     movable = np.asarray(movable, dtype=bool) & (form.col_of_face >= 0)
     source = form.col_of_face >= 0
@@ -276,9 +244,8 @@ def spread_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, *, reach: int
     if not (source & (np.abs(kf) >= 2)).any():
         return 0
     adj = nbr.tocsr().astype(bool)
-    green = _Green(form)
-    fac = form.factor
-    lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
+    green = form.green
+    lam = green.potential(mover.sigma, form.omega)
     moved = 0
     while True:
         big = np.nonzero(source & (np.abs(kf) >= 2))[0]
@@ -290,9 +257,9 @@ def spread_indices(mover, movable: np.ndarray, nbr: sp.csr_matrix, *, reach: int
         if not len(tg):
             source[a] = False  # nowhere to go: leave it (the caller sees it in k)
             continue
-        d = [_delta(green, lam, a, int(b), s, P) for b in tg]
+        d = [energy_change(green, lam, a, int(b), s, P) for b in tg]
         b = int(tg[int(np.argmin(d))])
-        lam += s * P * (green.col(b) - green.col(a))
+        lam += s * P * (green.column(b) - green.column(a))
         kf[a] -= s
         kf[b] += s
         moved += 1
@@ -327,7 +294,7 @@ def _free_near(adj: sp.csr_matrix, a: int, free: np.ndarray, reach: int, max_rin
     return np.concatenate(found) if found else np.zeros(0, dtype=np.int64)
 
 
-def lower_units(mover, sources: np.ndarray, movable: np.ndarray, nbr: sp.csr_matrix,
+def lower_units(mover: Mover, sources: np.ndarray, movable: np.ndarray, nbr: sp.csr_matrix,
                 height: np.ndarray, *, reach: int = REACH, max_rings: int = 12) -> int:
     """Move the index of every singular face in ``sources`` to a free ``movable`` face of
     lower ``height`` (face time), the one of lowest exact ΔE among the free lower faces within
@@ -340,7 +307,7 @@ def lower_units(mover, sources: np.ndarray, movable: np.ndarray, nbr: sp.csr_mat
     the decrease falls between two rows again. Each unit moves whole (``sources`` hold ±1
     after the split). Changes ``mover`` in place (σ and energy re-solved once); returns the
     number of units moved."""
-    form = mover.c
+    form = mover.form
     P = form.P
     free = np.asarray(movable, dtype=bool) & (form.col_of_face >= 0)
     kf = form.faces(mover.k)
@@ -348,18 +315,17 @@ def lower_units(mover, sources: np.ndarray, movable: np.ndarray, nbr: sp.csr_mat
     if not todo:
         return 0
     adj = nbr.tocsr().astype(bool)
-    green = _Green(form)
-    fac = form.factor
-    lam = fac.lu.solve(fac.A @ (mover.sigma - form.omega))
+    green = form.green
+    lam = green.potential(mover.sigma, form.omega)
     moved = 0
     for a in sorted(todo, key=lambda f: -height[f]):  # the highest first
         s = int(kf[a])
         tg = _free_near(adj, a, free & (kf == 0) & (height < height[a]), reach, max_rings)
         if not len(tg):
             continue
-        d = [_delta(green, lam, a, int(b), s, P) for b in tg]
+        d = [energy_change(green, lam, a, int(b), s, P) for b in tg]
         b = int(tg[int(np.argmin(d))])
-        lam += s * P * (green.col(b) - green.col(a))
+        lam += s * P * (green.column(b) - green.column(a))
         kf[a], kf[b] = 0, s
         moved += 1
     if not moved:
@@ -368,12 +334,8 @@ def lower_units(mover, sources: np.ndarray, movable: np.ndarray, nbr: sp.csr_mat
     return moved
 
 
-def _settle(mover, form, kf: np.ndarray) -> None:
-    """Give the mover the face indices ``kf`` (F,), re-solved exactly, with its W(σ−ω)·z kept
-    current for its cached columns."""
-    has = form.col_of_face >= 0
-    k = mover.k.copy()
-    k[form.col_of_face[has]] = kf[has]
+def _settle(mover: Mover, form, kf: np.ndarray) -> None:
+    """Give the mover the face indices ``kf`` (F,), re-solved exactly."""
+    k = form.with_faces(mover.k, kf)
     sigma, e, _ = form.solve(k)
-    mover.k, mover.sigma, mover.energy = k, sigma, e
-    mover.gz = (form.w * (sigma - form.omega)) @ mover.Z
+    mover.set_state(k, sigma, e)

@@ -13,7 +13,7 @@ so once the pattern is helix-free S2 tries them again:
    balanced, so the helix that cycle stands for cannot come back; the variant of lowest
    energy that keeps the cycles balanced is the pair's candidate.
 2. **Energy first**: each candidate's exact energy change on the current state is scored on
-   the caller's mover (``strategy._Mover``); in order of gain, a candidate is re-inserted when
+   the caller's ``planner.s2.mover.Mover``; in order of gain, a candidate is re-inserted when
    its exact change *given the ones already re-inserted* lowers the energy (interactions are
    exact: the mover keeps σ current) and it lies ``spacing`` or more from the pairs already
    re-inserted in this round (far-apart pairs rarely reroute each other's rows, so a helix
@@ -38,7 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-ACCEPT = 1e-9  # relative energy decrease a re-insertion must bring
+from planner.s2.mover import Move, Mover
+from planner.s2.tolerances import ACCEPT
 
 
 @dataclass
@@ -50,13 +51,13 @@ class RestoreLog:
     energy_after: float
 
 
-def restore_pairs(mover, removed: list[dict[int, int]], movable: np.ndarray,
+def restore_pairs(mover: Mover, removed: list[dict[int, int]], movable: np.ndarray,
                   verify: Callable[[np.ndarray], set[int]], rounds: int = 3,
                   cycles: list | None = None, centroid: np.ndarray | None = None,
                   near: int = 8, spacing: float = 0.0) -> RestoreLog:
     """Re-insert cancelled pairs that lower the energy without making a helix (module
-    docstring). ``mover`` (a ``strategy._Mover`` at a helix-free state) is changed in place."""
-    form = mover.c
+    docstring). ``mover`` (at a helix-free state) is changed in place."""
+    form = mover.form
     saved = mover.snapshot()
     e0 = mover.energy
     kf = form.faces(mover.k)
@@ -89,8 +90,8 @@ def restore_pairs(mover, removed: list[dict[int, int]], movable: np.ndarray,
         variants.append(opts)
     gains, best = [], []
     for opts in variants:
-        scored = [(pick[3], n) for n, ch in enumerate(opts)
-                  if (pick := mover.best([("restore", ch)], cycles))[2] == 0]
+        scored = [(pick.energy, n) for n, ch in enumerate(opts)
+                  if (pick := mover.best([Move("restore", ch)], cycles)).unbalanced == 0]
         e, n = min(scored) if scored else (np.inf, 0)
         gains.append(e0 - e)
         best.append(opts[n])
@@ -108,9 +109,9 @@ def restore_pairs(mover, removed: list[dict[int, int]], movable: np.ndarray,
             if spacing > 0 and len(taken) and len(at) and np.min(
                     np.linalg.norm(taken[:, None] - at[None, :], axis=2)) < spacing:
                 continue  # too close to a pair re-inserted in this round: the next one
-            pick = mover.best([("restore", cands[n])], cycles)
-            if pick[2] == 0 and pick[3] < mover.energy - ACCEPT * e0:
-                mover.apply(cands[n], pick[3])
+            pick = mover.best([Move("restore", cands[n])], cycles)
+            if pick.unbalanced == 0 and pick.energy < mover.energy - ACCEPT * e0:
+                mover.apply(cands[n], pick.energy)
                 accepted.append(n)
                 taken = np.vstack([taken, at])
         if not accepted:

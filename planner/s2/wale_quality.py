@@ -14,6 +14,7 @@ import numpy as np
 
 from planner.dec import face_normals
 from planner.mesh.record import Mesh
+from planner.s2.tolerances import TINY
 
 
 def form_vectors(mesh: Mesh, sigma: np.ndarray) -> np.ndarray:
@@ -24,7 +25,7 @@ def form_vectors(mesh: Mesh, sigma: np.ndarray) -> np.ndarray:
     g00 = np.einsum("ij,ij->i", e0, e0)
     g01 = np.einsum("ij,ij->i", e0, e1)
     g11 = np.einsum("ij,ij->i", e1, e1)
-    det = np.maximum(g00 * g11 - g01 ** 2, 1e-300)
+    det = np.maximum(g00 * g11 - g01 ** 2, TINY)
     a = (g11 * s[:, 0] - g01 * s[:, 1]) / det
     b = (g00 * s[:, 1] - g01 * s[:, 0]) / det
     return a[:, None] * e0 + b[:, None] * e1
@@ -34,4 +35,4 @@ def unit_share(mesh: Mesh, sigma: np.ndarray, tol: float = 0.1) -> float:
     """Share of the surface area where ``| |g| − 1 | ≤ tol`` (g = ``form_vectors``)."""
     _, area = face_normals(mesh)
     size = np.linalg.norm(form_vectors(mesh, sigma), axis=1)
-    return float(area[np.abs(size - 1.0) <= tol].sum() / max(area.sum(), 1e-300))
+    return float(area[np.abs(size - 1.0) <= tol].sum() / max(area.sum(), TINY))

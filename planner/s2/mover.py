@@ -1,0 +1,139 @@
+"""Exact scoring and application of integer moves on one S2 form (``Mover``).
+
+A move (``Move``) sets some faces' indices to new values. Changing face f's index by Δk_f
+changes its face row's right side by ``P Δk_f``, so σ changes by ``Δσ = Σ_f P Δk_f z_f`` with
+``z_f = W⁻¹AᵀS⁻¹e_row(f)`` (the form's ``GreenCache``; it depends on no integer, so one
+back-solve per face for the whole run) and the energy ``E = Σ w(σ−ω)²`` by exactly
+``ΔE = 2 Σ_f P Δk_f λ_row(f) + Δσ·WΔσ`` with the potential ``λ = S⁻¹A(σ−ω)`` (``W(σ−ω)·z_f =
+λ_row(f)``, S symmetric): one back-solve per accepted state, all candidates scored at once.
+The scores use the unrefined factorisation (relative error ~ its ε); the caller re-solves
+the accepted state with refinement (``S2Form.solve``) when it needs the exact σ.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.s2.cycles import HelixCycle
+from planner.s2.form import S2Form
+
+
+@dataclass(frozen=True)
+class Move:
+    """Set each face of ``change`` to its new index; ``note`` says what and why (the log)."""
+
+    note: str
+    change: dict[int, int]
+
+    @property
+    def is_cancellation(self) -> bool:
+        return self.note.startswith("cancel")
+
+
+@dataclass(frozen=True)
+class Pick:
+    """The best of a set of moves: the move, the cycles it leaves unbalanced (total
+    ``|Σ_R k|``), its exact energy and its sort key."""
+
+    move: Move
+    unbalanced: int
+    energy: float
+    key: tuple
+
+    @property
+    def note(self) -> str:
+        return self.move.note
+
+    @property
+    def change(self) -> dict[int, int]:
+        return self.move.change
+
+
+class Mover:
+    """One form's integer state (k, σ, energy, potential λ), scoring and applying moves."""
+
+    def __init__(self, form: S2Form, k: np.ndarray, sigma: np.ndarray, energy: float):
+        self.form, self.k, self.sigma, self.energy = form, k.copy(), sigma.copy(), energy
+        self.removed: list[dict[int, int]] = []  # pure removals (cancellations) applied
+        self.lam = form.green.potential(self.sigma, form.omega)
+
+    @property
+    def Z(self) -> np.ndarray:
+        """The form's cached z columns (``GreenCache.Z``)."""
+        return self.form.green.Z
+
+    @property
+    def linear_terms(self) -> np.ndarray:
+        """``W(σ−ω)·z`` per cached column of ``Z``, for the current σ (from λ)."""
+        return self.lam[self.form.green.zrows]
+
+    def set_state(self, k: np.ndarray, sigma: np.ndarray, energy: float) -> None:
+        """Take a new state (e.g. an exact re-solve); the potential follows σ."""
+        self.k, self.sigma, self.energy = k, sigma, energy
+        self.lam = self.form.green.potential(self.sigma, self.form.omega)
+
+    def best(self, moves: list[Move], cycles: list[HelixCycle], prefer_cancel: bool = False,
+             force: bool = False) -> Pick | None:
+        """The move with the fewest unbalanced cycles, then (with ``prefer_cancel``) a pair
+        cancellation, then the lowest energy; with ``force`` a cancellation comes first."""
+        if not moves:
+            return None
+        form, green = self.form, self.form.green
+        kf = form.faces(self.k)
+        green.load_z({f for m in moves for f in m.change})
+        n, width = len(moves), max(len(m.change) for m in moves)
+        # moves padded to ``width`` faces (a padded slot changes nothing: dv = 0)
+        face = np.zeros((n, width), dtype=np.int64)
+        dv = np.zeros((n, width))
+        for i, m in enumerate(moves):
+            for j, (f, v) in enumerate(m.change.items()):
+                face[i, j], dv[i, j] = f, v - int(kf[f])
+        col = green.z_columns(face.ravel()).reshape(n, width)
+        step = form.P * dv
+        Z, lam = green.Z, self.lam[green.zrows[col]]
+        d = sum(Z[:, col[:, j]] * step[:, j] for j in range(width))  # (E, n): Δσ per move
+        e = (self.energy + 2.0 * (lam * step).sum(axis=1)
+             + np.einsum("en,en->n", d, form.w[:, None] * d))
+        if cycles:
+            regions = np.array([c.region for c in cycles], dtype=np.int64)
+            sums = regions @ kf
+            new = sums[:, None] + sum(regions[:, face[:, j]] * dv[:, j].astype(np.int64)
+                                      for j in range(width))
+            unbalanced = np.abs(new).sum(axis=0)
+        else:
+            unbalanced = np.zeros(n, dtype=np.int64)
+        first = np.array([0 if prefer_cancel and m.is_cancellation else 1 for m in moves])
+        keys = (e, unbalanced, first) if force else (e, first, unbalanced)
+        i = int(np.lexsort(keys)[0])  # the last key is the primary one
+        key = (keys[2][i], keys[1][i], e[i])
+        return Pick(moves[i], int(unbalanced[i]), float(e[i]), key)
+
+    def snapshot(self) -> tuple[np.ndarray, np.ndarray, float]:
+        return self.k.copy(), self.sigma.copy(), self.energy
+
+    def restore(self, snap: tuple[np.ndarray, np.ndarray, float]) -> None:
+        """Back to a ``snapshot`` (the potential recomputed)."""
+        self.set_state(snap[0].copy(), snap[1].copy(), snap[2])
+
+    def apply(self, change: dict[int, int], energy: float) -> None:
+        """Take a scored move (``energy``: its score from ``best``)."""
+        form = self.form
+        kf = form.faces(self.k)
+        fs = list(change)
+        if all(v == 0 for v in change.values()):
+            self.removed.append({f: int(kf[f]) for f in fs})
+        dv = np.array([change[f] - int(kf[f]) for f in fs], dtype=float)
+        form.green.load_z(fs)
+        d = form.green.Z[:, form.green.z_columns(fs)] @ (form.P * dv)
+        for f in fs:
+            self.k[form.col_of_face[f]] = change[f]
+        self.sigma += d
+        self.energy = energy
+        self.lam = form.green.potential(self.sigma, form.omega)
+
+    def take(self, pick: Pick) -> str:
+        """Apply a pick; returns its log line."""
+        self.apply(pick.change, pick.energy)
+        return f"{pick.note} (energy {pick.energy:.6g})"
