@@ -63,8 +63,16 @@ def region_bound(mesh: Mesh, system: EqualitySystem, omega: np.ndarray, weights:
     """The bound for a partition of the faces into regions (``labels`` (F,), any integers)."""
     omega = np.asarray(omega, dtype=float)
     w = np.asarray(weights, dtype=float)
+    return _region_bound(mesh, system, w, labels,
+                         _face_parts(system, omega, w, mesh.n_faces))
+
+
+def _region_bound(mesh: Mesh, system: EqualitySystem, w: np.ndarray, labels: np.ndarray,
+                  parts: tuple[float, np.ndarray, np.ndarray, np.ndarray]) -> float:
+    """``region_bound`` with the face parts (``_face_parts``) given: they do not depend on
+    the partition, so ``multiscale_bound`` computes them once for all its partitions."""
     F = mesh.n_faces
-    pinned_energy, t, is_pinned, free_face = _face_parts(system, omega, w, F)
+    pinned_energy, t, is_pinned, free_face = parts
     _, lab = np.unique(np.asarray(labels), return_inverse=True)
     n = int(lab.max()) + 1 if F else 0
     tsum = np.bincount(lab, t, minlength=n)
@@ -102,12 +110,19 @@ def multiscale_bound(mesh: Mesh, system: EqualitySystem, omega: np.ndarray,
     c = mesh.vertices[mesh.faces].mean(axis=1)
     lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
     lo, hi = float(np.median(lengths)), float(np.ptp(c, axis=0).max()) + EXTENT_PAD
-    best = face_separable_bound(system, omega, weights, mesh)
+    omega = np.asarray(omega, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    parts = _face_parts(system, omega, w, mesh.n_faces)
+    best = _region_bound(mesh, system, w, np.arange(mesh.n_faces), parts)
     for size in np.geomspace(lo, hi, levels):
         for shift in (0.0, 0.5):
             cells = np.floor((c - c.min(axis=0)) / size + shift).astype(np.int64)
-            labels = np.unique(cells, axis=0, return_inverse=True)[1].ravel()
-            best = max(best, region_bound(mesh, system, omega, weights, labels))
+            # one integer key per cell, in the lexicographic order of (x, y, z): the labels
+            # of ``np.unique(cells, axis=0)``, whose row sort took 90 % of the bound
+            dims = cells.max(axis=0) + 1
+            key = (cells[:, 0] * dims[1] + cells[:, 1]) * dims[2] + cells[:, 2]
+            labels = np.unique(key, return_inverse=True)[1].ravel()
+            best = max(best, _region_bound(mesh, system, w, labels, parts))
     return best
 
 

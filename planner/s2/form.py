@@ -17,7 +17,8 @@ from planner.constraints import ConstraintSet, EqualitySystem, FaceIndex
 from planner.mesh.record import Mesh
 from planner.s2.green import GreenCache
 from planner.s2.tolerances import SOLVE_RESIDUAL
-from planner.solve import solve_form
+from planner.solve import integer_least_squares, reduce_to_integers, solve_form
+from planner.solve.s1 import CONFLICT_TOL, MAX_S1_INTEGERS
 
 
 def with_free_faces(cset: ConstraintSet, n_faces: int) -> ConstraintSet:
@@ -77,12 +78,37 @@ class S2Form:
         if len(faces) == self.sys.n_integers:
             return k
         fixed = self.sys.fix_integers({int(c): int(k[c]) for c in faces})
-        sol = solve_form(mesh, self.omega, self.w, fixed, self.P)
+        rest = self._rest_on_own_factor(fixed)
+        if rest is None:  # S1 itself: coupled rows, a conflict (it says which) or too many
+            sol = solve_form(mesh, self.omega, self.w, fixed, self.P)
+            rest = {lab: sol.integers[lab] for lab in fixed.integer_labels}
         out = k.copy()
         for c, lab in enumerate(self.sys.integer_labels):
             if self.sys.integer_faces[c] < 0:
-                out[c] = sol.integers[lab]
+                out[c] = rest[lab]
         return out
+
+    def _rest_on_own_factor(self, fixed: EqualitySystem) -> dict[str, int] | None:
+        """S1's exact search for the integers left in ``fixed`` on this form's factorisation
+        (``fixed`` keeps the matrix A: fixing integers moves them into b only), so S1 does not
+        factorise the same S again; None where S1's own handling is needed (coupled rows, a
+        contradiction, more than ``MAX_S1_INTEGERS``). Same steps as ``solve_form``'s
+        uncoupled path, on the identical factorisation: the same integers."""
+        if fixed.n_integers > MAX_S1_INTEGERS:
+            return None
+        factor = self.green.factor
+        red = reduce_to_integers(fixed, self.omega, self.w, factor)
+        tol = CONFLICT_TOL * self.P
+        if red.coupled or np.abs(red.res0).max(initial=0.0) > tol:
+            return None
+        H = 0.5 * (red.H + red.H.T)
+        k_hat = np.linalg.solve(H, -red.g) if fixed.n_integers else np.zeros(0)
+        k = integer_least_squares(H, k_hat).k
+        _, res = factor.solve(self.omega, fixed.b - fixed.C @ k.astype(float),
+                              SOLVE_RESIDUAL * self.P)
+        if np.abs(res).max(initial=0.0) > tol:
+            return None
+        return {lab: int(v) for lab, v in zip(fixed.integer_labels, k, strict=True)}
 
     def solve(self, k: np.ndarray) -> tuple[np.ndarray, float, float]:
         """(σ, objective, max residual) with every integer fixed to k (refined solve)."""

@@ -17,12 +17,21 @@ With ``θ_e = 2π ω_e / P`` on the canonical edge i→j, ψ minimises
   band 0.61 → 0.18, bunny 1006 → 754 at P = median edge). ``iterations`` bounds the steps; the
   iteration stops early once no vertex's phase moves by more than ``PHASE_TOL``.
 
+Both phases solve Hermitian positive definite systems (the Dirichlet block of L; L plus a small
+shift). They are factorised as the real symmetric system ``[[Re L, −Im L], [Im L, Re L]]``
+of twice the size (``_hermitian_factor``): SuperLU's complex factorisation was 20–30× slower
+than the real one here (6 s against 0.23 s CPU on a 16k-face tube, 30 s against 0.95 s at
+64k), and with a symmetric minimum-degree ordering and no pivoting (none is needed for a
+positive definite matrix) the fill is half that of the default COLAMD ordering.
+
 The stripe form is then ``σ_e = ω_e + (P/2π)·wrap(arg ψ_j − arg ψ_i − θ_e)``: closed modulo P
 by construction, so every face gets an integer index ``k_f = (d1σ)_f / P`` (the singular faces
 are where ψ winds about a zero). S2 takes these integers as its rounding (see ``strategy``).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 import scipy.sparse as sp
@@ -31,6 +40,21 @@ from scipy.sparse.linalg import splu
 from planner.dec import d1, energy_weights
 from planner.mesh.record import Mesh
 from planner.s2.tolerances import PHASE_SHIFT, PHASE_TOL, TINY
+
+
+def _hermitian_factor(L: sp.spmatrix) -> Callable[[np.ndarray], np.ndarray]:
+    """``b ↦ L⁻¹b`` for a Hermitian positive definite L (module docstring: the real form)."""
+    L = sp.csc_matrix(L)
+    n = L.shape[0]
+    M = sp.bmat([[L.real, -L.imag], [L.imag, L.real]], format="csc")
+    lu = splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+              options={"SymmetricMode": True})
+
+    def solve(b: np.ndarray) -> np.ndarray:
+        y = lu.solve(np.concatenate([b.real, b.imag]))
+        return y[:n] + 1j * y[n:]
+
+    return solve
 
 
 def _connection_laplacian(mesh: Mesh, omega: np.ndarray, period: float) -> sp.csc_matrix:
@@ -57,7 +81,7 @@ def phase_course(mesh: Mesh, omega: np.ndarray, period: float, root_loop: int = 
     if len(free):
         Lff = L[free][:, free].tocsc()
         rhs = -(L[free][:, fixed] @ psi[fixed])
-        psi[free] = splu(Lff).solve(rhs)
+        psi[free] = _hermitian_factor(Lff)(rhs)
     return psi
 
 
@@ -68,10 +92,10 @@ def phase_wale(mesh: Mesh, omega: np.ndarray, period: float, iterations: int = 3
     L = _connection_laplacian(mesh, omega, period)
     n = mesh.n_vertices
     shift = PHASE_SHIFT * float(np.abs(L.diagonal()).max())
-    lu = splu((L + shift * sp.identity(n, format="csc")).tocsc())
+    solve = _hermitian_factor(L + shift * sp.identity(n, format="csc"))
     x = np.exp(1j * np.linspace(0, 1, n))
     for _ in range(iterations):
-        y = lu.solve(x)
+        y = solve(x)
         if unit:
             y /= np.maximum(np.abs(y), TINY)
             done = float(np.abs(y - x).max()) < PHASE_TOL

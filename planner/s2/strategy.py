@@ -93,6 +93,7 @@ from __future__ import annotations
 
 import time as _time
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -152,9 +153,17 @@ class LoopContext:
     time: np.ndarray
     hf: np.ndarray  # face time
     centroid: np.ndarray  # face centroids
-    beside: tuple[np.ndarray, float]  # face arc heights u and the course period
+    omega_c: np.ndarray
+    weights: np.ndarray
     period_c: float
     root_loop: int
+
+    @cached_property
+    def beside(self) -> tuple[np.ndarray, float]:
+        """(face arc heights u, course period) for ``moves.beside_moves``: one Laplace solve,
+        made the first time a helix needs it (a helix-free start never does)."""
+        u = arc_height(self.mesh, self.omega_c, self.weights, self.time)
+        return face_time(self.mesh, u), self.period_c
 
 
 def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
@@ -195,9 +204,8 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         kw = wale_form.optimise_rest(mesh, wmover.k)
     wale = WaleState.solved(wale_form, kw)
     ctx = LoopContext(mesh, course, time, face_time(mesh, time),
-                      mesh.vertices[mesh.faces].mean(axis=1),
-                      (face_time(mesh, arc_height(mesh, omega_c, w, time)), period_c),
-                      period_c, cset.root_loop)
+                      mesh.vertices[mesh.faces].mean(axis=1), course.omega, w, period_c,
+                      cset.root_loop)
     cycles: list[HelixCycle] = []
     band_log, band_notes, removed = None, [], []  # removed: pairs cancelled (``restore``)
     if band_width is not None:
