@@ -14,6 +14,8 @@ What is cached, per face f that asks (one back-solve ``G e_row(f)`` each, the fi
 * ``g_f = G e_row(f)`` (n_rows floats) and its diagonal entry ``G_ff``: the Green's column,
   kept until ``forget`` drops it (the diagonal entries are always kept).
 
+The factorisation is SuperLU's symmetric mode (``ConstrainedLeastSquares(symmetric=True)``).
+
 Invalidation: never. S depends on the system matrix and the weights only, never on the
 integers, σ or ω, so every cached column stays valid as long as the form (one cache per form,
 created with it). Cost: the factorisation once (at construction), one back-solve per face
@@ -37,7 +39,8 @@ class GreenCache:
     ``row_of_face`` (F,) is each face's integer row (−1: the face has no free integer)."""
 
     def __init__(self, A: sp.spmatrix, weights: np.ndarray, row_of_face: np.ndarray):
-        self.factor = ConstrainedLeastSquares(A, weights)
+        # symmetric mode: half the fill of COLAMD, so every back-solve below is cheaper
+        self.factor = ConstrainedLeastSquares(A, weights, symmetric=True)
         self.row_of_face = np.asarray(row_of_face, dtype=np.int64)
         self.solves = 0  # back-solves spent on face columns so far
         self.zcol: dict[int, int] = {}  # face → its column of Z

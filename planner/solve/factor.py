@@ -10,6 +10,11 @@ singular, so ``S + εI`` is factorised with ``ε = REGULARISATION · max diag S`
 refined until the residual stops falling: for a consistent ``r`` this converges to the exact
 constrained optimum; for an inconsistent one the residual converges to the part of ``r`` that no
 σ can reach (``Π_null(Aᵀ) r``), which is how contradictions are detected and located.
+
+``symmetric=True`` factorises in SuperLU's symmetric mode (minimum-degree ordering of S, no
+pivoting, which a positive definite ``S + εI`` does not need): about half the fill of the
+default COLAMD ordering, so back-solves are cheaper (S2 asks for many; the solution is the same
+up to round-off).
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ MAX_REFINE = 12
 class ConstrainedLeastSquares:
     """Factorisation of ``A W⁻¹ Aᵀ + εI`` for one constraint matrix and weight vector."""
 
-    def __init__(self, A: sp.spmatrix, weights: np.ndarray):
+    def __init__(self, A: sp.spmatrix, weights: np.ndarray, symmetric: bool = False):
         self.A = sp.csr_matrix(A)
         self.AT = self.A.T.tocsr()
         w = np.asarray(weights, dtype=float)
@@ -36,8 +41,10 @@ class ConstrainedLeastSquares:
         n = S.shape[0]
         scale = float(S.diagonal().max()) if n else 1.0
         self.eps = REGULARISATION * max(scale, 1e-300)
+        order = ({"permc_spec": "MMD_AT_PLUS_A", "diag_pivot_thresh": 0.0,
+                  "options": {"SymmetricMode": True}} if symmetric else {"permc_spec": "COLAMD"})
         self.lu = splu((S + self.eps * sp.identity(n, format="csc")).tocsc(),
-                       permc_spec="COLAMD") if n else None
+                       **order) if n else None
 
     @property
     def n_rows(self) -> int:
