@@ -90,3 +90,22 @@ def test_s2_reports_the_region_bound_below_its_objective():
     assert res.lower_bound_w == pytest.approx(multiscale_bound(mesh, res.wale_system, ow, w))
     assert 1e-4 < res.lower_bound_w <= res.objective_w  # the relaxation alone gives 0 here
     assert 0.0 <= res.lower_bound_c <= res.objective_c
+
+
+def test_multiscale_bound_is_the_best_of_its_grid_partitions():
+    """The grid cells labelled by one integer key give the partitions of
+    ``np.unique(cells, axis=0)`` (the oracle here, through the public ``region_bound``)."""
+    mesh = cylinder(rings=8, around=14, radius=1.0, height=2.0, jitter=0.2, seed=4)
+    rng = np.random.default_rng(9)
+    omega = rng.normal(0.0, 0.3 * P, mesh.n_edges)
+    form = _form(mesh, omega)
+    c = mesh.vertices[mesh.faces].mean(axis=1)
+    lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
+    lo, hi = float(np.median(lengths)), float(np.ptp(c, axis=0).max()) + 1e-12
+    want = face_separable_bound(form.sys, omega, form.w, mesh)
+    for size in np.geomspace(lo, hi, 12):
+        for shift in (0.0, 0.5):
+            cells = np.floor((c - c.min(axis=0)) / size + shift).astype(np.int64)
+            labels = np.unique(cells, axis=0, return_inverse=True)[1].ravel()
+            want = max(want, region_bound(mesh, form.sys, omega, form.w, labels))
+    assert multiscale_bound(mesh, form.sys, omega, form.w) == pytest.approx(want, rel=1e-12)
