@@ -119,12 +119,12 @@ def test_restore_reverts_when_every_trace_finds_a_helix(bend):
 @pytest.mark.corpus
 @pytest.mark.parametrize("factor, short_rows", [(0.5, 10), (0.25, 2)])
 def test_s2_is_helix_free_on_the_sock_at_the_fine_period(shared, factor, short_rows):
-    from benchmarks.knitgraph import MODELS, _ends
+    from benchmarks.knitgraph import MODELS, model_ends
     from planner.mesh.load import load_mesh
 
     rel, how = next((r, w) for n, r, w in MODELS if n == "sock")
     mesh = load_mesh(shared / "meshes" / rel)
-    start, end, vtx = _ends(mesh, how)
+    start, end, vtx = model_ends(mesh, how)
     h = harmonic_time(mesh, start, end, vtx)
     oc, ow = guidance_forms(mesh, h)
     lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)

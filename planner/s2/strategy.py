@@ -145,6 +145,58 @@ class WaleState:
 
 
 @dataclass
+class EndlessHelixWales:
+    """The wale-side answers to a helix with no course singular ends (an endless helix: a
+    wale that comes back to its row, which no course move can fix), in the order the loop
+    tries them: undo the wale refinement (once), split wale indices of |k_w| ≥ 2 (once), and
+    at every stall move the wales near it one face ring down, then up, alternately."""
+
+    form: S2Form
+    raw: np.ndarray  # the Knöppel wale integers, before the refinement
+    refined: bool  # the refinement is in place (not undone yet)
+    spread: int | None = None  # units split off faces of |k_w| ≥ 2 (None: not tried yet)
+    shifts: int = 0  # stalls met so far (even: wales down next, odd: up)
+
+    def undo_refinement(self, entry: IterationLog) -> WaleState:
+        """Back to the Knöppel wales: the endless helix comes from the wales."""
+        self.refined = False
+        entry.actions.append("a helix has no course singular ends: wale refinement undone")
+        return WaleState.solved(self.form, self.raw)
+
+    def split(self, ctx: LoopContext, wale: WaleState, now: Traced, entry: IterationLog
+              ) -> WaleState:
+        """Still one (or the refinement was off): the Knöppel wales hold faces of |k_w| ≥ 2
+        where P is small against the faces, whose interpolant bends wales back across the
+        rows; split them into single units (``refine.spread_indices``)."""
+        wmover = wale.mover()
+        self.spread = spread_indices(wmover, self.form.free & (ctx.course.faces(now.k) == 0),
+                                     face_neighbours(ctx.mesh))
+        if not self.spread:
+            return wale
+        entry.actions.append(f"a helix has no course singular ends: {self.spread} wale "
+                             f"index units split off faces of |k_w| ≥ 2")
+        return WaleState.solved(self.form, self.form.optimise_rest(ctx.mesh, wmover.k))
+
+    def shift(self, ctx: LoopContext, wale: WaleState, now: Traced, entry: IterationLog
+              ) -> WaleState:
+        """An endless helix outlived the split: where no course index is near its wale path,
+        move the wale indices on and round the path one face ring down in time, at the next
+        stall up (a wale over a tip needs an end) (``fallbacks.lower_wales``; near course
+        indices ``moves.cancel_nearest`` acts instead)."""
+        up = self.shifts % 2 == 1
+        self.shifts += 1
+        lowered = lower_wales(ctx.mesh, self.form, ctx.course, now.k, wale.k, wale.sigma,
+                              wale.energy, now.trace, now.check.helices,
+                              -ctx.hf if up else ctx.hf, ctx.centroid, CLUSTER * ctx.period_c)
+        if lowered is None:
+            return wale
+        entry.actions.append(f"a helix with no course singular ends keeps coming back, no "
+                             f"course index near it: {lowered[1]} wale index units moved one "
+                             f"ring {'up' if up else 'down'}")
+        return WaleState.solved(self.form, lowered[0])
+
+
+@dataclass
 class LoopContext:
     """What every helix-loop step reads and never changes."""
 
@@ -219,8 +271,7 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
     tracer = CourseTracer(mesh, course, period_w, time)
     log: list[IterationLog] = []
     visited = {course.faces(kc).tobytes()}
-    spread = None  # wale units split off faces of |k_w| ≥ 2 (None: not tried yet)
-    wale_shifts = 0  # stalled endless helices met so far (even: wales down, odd: up)
+    walefix = EndlessHelixWales(wale_form, kw_raw, refine_log is not None)
     for it in range(max_iterations + 1):
         now = tracer(kc, wale.sigma)
         rep, tr = now.check, now.trace
@@ -233,41 +284,15 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         if not rep.helices or it == max_iterations:
             break
         endless = any(not h.birth_faces or not h.death_faces for h in rep.helices)
-        if endless and refine_log is not None:
-            # a helix with no course singular ends comes from the wales, which no course move
-            # changes: undo the wale refinement (back to the Knöppel placement) and re-trace
-            wale, refine_log = WaleState.solved(wale_form, kw_raw), None
-            kc = now.k
-            entry.actions.append("a helix has no course singular ends: wale refinement undone")
-            continue
-        if endless and spread is None:
-            # still one (or the refinement was off): the Knöppel wales hold faces of |k_w| ≥ 2
-            # where P is small against the faces, whose interpolant bends wales back across
-            # the rows; split them into single units (``refine.spread_indices``)
-            wmover = wale.mover()
-            spread = spread_indices(wmover, wale_form.free & (course.faces(now.k) == 0),
-                                    face_neighbours(mesh))
-            if spread:
-                wale = WaleState.solved(wale_form, wale_form.optimise_rest(mesh, wmover.k))
-                entry.actions.append(f"a helix has no course singular ends: {spread} wale "
-                                     f"index units split off faces of |k_w| ≥ 2")
-                # no re-trace first: the helices with course ends get their moves now too
+        if endless and walefix.refined:
+            wale, refine_log, kc = walefix.undo_refinement(entry), None, now.k
+            continue  # re-trace on the Knöppel wales
+        if endless and walefix.spread is None:
+            wale = walefix.split(ctx, wale, now, entry)  # no re-trace: course moves follow
         n_cycles = len(cycles)
         stalled = it >= CANCEL_AFTER + STALL and entry.helices >= log[-1 - STALL].helices
         if endless and stalled:
-            # an endless helix outlived the split: where no course index is near its wale
-            # path, move the wale indices on and round the path one face ring down in time
-            # (``refine.lower_units``; near course indices ``cancel_nearest`` acts instead)
-            up = wale_shifts % 2 == 1  # down first; up next (a wale over a tip needs an end)
-            lowered = lower_wales(mesh, wale_form, course, now.k, wale.k, wale.sigma,
-                                  wale.energy, tr, rep.helices, -ctx.hf if up else ctx.hf,
-                                  ctx.centroid, CLUSTER * period_c)
-            wale_shifts += 1
-            if lowered is not None:
-                wale = WaleState.solved(wale_form, lowered[0])
-                entry.actions.append(f"a helix with no course singular ends keeps coming "
-                                     f"back, no course index near it: {lowered[1]} wale "
-                                     f"index units moved one ring {'up' if up else 'down'}")
+            wale = walefix.shift(ctx, wale, now, entry)
         # many helices need cancellations early to be gone within max_iterations
         cancel_first = it >= CANCEL_AFTER or (it > 0 and entry.helices > CANCEL_MANY)
         if stalled:
