@@ -103,7 +103,7 @@ def main() -> None:
 
         extra = ((["--only", *args.only] if args.only else [])
                  + ["--repeat", str(args.repeat), "--shared", str(args.shared.resolve())])
-        base = {r["model"]: r for r in run_at_ref(args.base, "benchmarks.s2_models", extra)}
+        base = {r["model"]: r for r in run_at_ref(args.base, "s2_models", extra)}
     rows = run(only, args.repeat, args.shared)
     if args.json:
         print(json.dumps(rows))
