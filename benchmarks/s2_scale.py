@@ -16,6 +16,14 @@ its own helix-loop traces included), ``trace`` (``trace_knitgraph`` of the final
 ``--repeat`` runs. The exponent column is ``log(t_i / t_{i−1}) / log(F_i / F_{i−1})`` of the
 S2 stage between consecutive sizes (1: linear). ``--base REF`` (default ``main``) runs the same
 script on REF's planner in the same run (``benchmarks.base.run_at_ref``), side by side.
+
+Measured (``--repeat 3 --base main``, one run, 2 cores shared with six other jobs, so the
+figures are pessimistic and the exponents noisy by ±0.2): S2 CPU seconds now | main at
+1k 0.11 | 0.15, 4k 0.28 | 1.42, 16k 1.63 | 9.82, 64k 4.79 | 33.3, 100k 8.41 | 73.9; exponent
+16k → 64k 0.77 (main 0.88 in that run, 1.3 in the issue's), 64k → 100k 1.26 (main 1.78). The
+tube is helix-free from the Knöppel start at every size, so the helix loop does not run here;
+what grows faster than F are the four sparse factorisations (the two Knöppel phases, the two
+forms' S: ~F^1.5 on a 2-D mesh), about a third of S2 at 100k faces.
 """
 
 from __future__ import annotations
