@@ -23,7 +23,9 @@ figures are pessimistic and the exponents noisy by ±0.2): S2 CPU seconds now | 
 16k → 64k 0.77 (main 0.88 in that run, 1.3 in the issue's), 64k → 100k 1.26 (main 1.78). The
 tube is helix-free from the Knöppel start at every size, so the helix loop does not run here;
 what grows faster than F are the four sparse factorisations (the two Knöppel phases, the two
-forms' S: ~F^1.5 on a 2-D mesh), about a third of S2 at 100k faces.
+forms' S: ~F^1.5 on a 2-D mesh), about half of S2 at 100k faces (1.5 s CPU per Knöppel
+factorisation, 0.47 s per S, plus the wale phase's inverse iterations); the rest is linear
+(compiling the systems, the trace, the bound).
 """
 
 from __future__ import annotations
