@@ -35,6 +35,9 @@ class SessionLink:
         self.simulated = simulated
         self._on_close = on_close
         self._events: list[KnitProgress] = []
+        # while ``follow`` runs: where its course events go (``pause``/``resume`` hand over
+        # the events that came with the machine's answer, see ``_deliver``)
+        self._on_course: Callable[[int, int], None] | None = None
         session.subscribe(self._on_event)
         session.connect()
 
@@ -70,31 +73,52 @@ class SessionLink:
 
     def follow(self, name: str, *, from_course: int, on_course: Callable[[int, int], None],
                should_stop: Callable[[], bool]) -> int:
-        last = max(from_course - 1, 0)
+        last = [max(from_course - 1, 0)]
+
+        def deliver(course: int, courses: int) -> None:
+            last[0] = course
+            on_course(course, courses)
+
         if self.session.state not in (S.KNITTING, S.PAUSED, S.FINISHED, S.FAULT):
             self.session.status()  # re-attached after a restart: learn the machine's state
+        self._on_course = deliver
+        try:
+            return self._follow(name, last, should_stop)
+        finally:
+            self._on_course = None
+
+    def _follow(self, name: str, last: list[int], should_stop: Callable[[], bool]) -> int:
         while True:
-            while self._events:
-                ev = self._events.pop(0)
-                last = ev.course
-                on_course(ev.course, ev.courses)
+            self._deliver()
             state = self.session.state
             if state in (S.FINISHED, S.FAULT):
                 # returns the result, or raises JobFaultError (a MachineError with .course)
                 return self.session.wait_finished(timeout=0).courses
             if state not in (S.KNITTING, S.PAUSED):
                 raise MachineError(f"{name}: knitting ended unexpectedly, the machine is {state}"
-                                   f" (last course {last})")
+                                   f" (last course {last[0]})")
             if should_stop():
                 self.session.abort()
-                raise KnitStopped(f"{name}: stopped at course {last}", course=last)
+                self._deliver()  # courses the machine finished before it took the abort
+                raise KnitStopped(f"{name}: stopped at course {last[0]}", course=last[0])
             self.session.poll(0.05)
+
+    def _deliver(self) -> None:
+        """Hand the course events received so far to the follower, in order."""
+        while self._events and self._on_course is not None:
+            ev = self._events.pop(0)
+            self._on_course(ev.course, ev.courses)
 
     def pause(self) -> None:
         self.session.pause()
+        # the courses the machine knitted before it took the pause came in ahead of its
+        # answer: hand them over now, so whoever shows "paused" shows it at the right course
+        # (not at an older one that then moves on while paused)
+        self._deliver()
 
     def resume(self) -> None:
         self.session.resume()
+        self._deliver()
 
     def close(self) -> None:
         try:

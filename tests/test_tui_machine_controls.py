@@ -42,9 +42,9 @@ def detail(app) -> str:
     return text_of(app.screen.query_one("#job-detail"))
 
 
-# slow-marked: timing-sensitive (once in three bare-clone CI runs the course shown PAUSED was
-# read before the simulator had stopped: 10 vs 15); run with -m slow; see the closing note
-@pytest.mark.slow
+# once in three CI runs this saw the course shown PAUSED move on (10, then 15): the worker
+# published "paused" before the course reports that came with the machine's answer;
+# SessionLink.pause now hands those over first (tests/test_session_link_pause.py)
 @pytest.mark.integration
 async def test_pause_resume_and_abort_from_the_machine_screen(tmp_path, mesh):
     app = make_app(tmp_path)
