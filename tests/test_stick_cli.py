@@ -140,3 +140,20 @@ def test_worker_process_without_the_stick_pauses_with_the_reason(tmp_path):
     with JobQueue(tmp_path / "data") as q:
         assert q.get(1).state is S.PLANNED and q.paused
     assert not stick.exists()
+
+
+def test_machine_status_on_a_stick_port_lists_what_stations_wrote(tmp_path, dat):
+    stick = tmp_path / "stick"
+    stick.mkdir()
+    assert cli("export", dat, "--drive", stick, "--any-folder").returncode == 0
+    status = cli("machine", "status", "--port", f"folder://{stick}", "--json")
+    assert status.returncode == 0, status.stderr
+    doc = json.loads(status.stdout)
+    assert doc["state"] == "stick mounted"
+    assert [f["name"] for f in doc["stick"]["files"]] == [p.name for p in stick.glob("*.dat")]
+    text = cli("machine", "status", "--port", f"folder://{stick}")
+    assert "programs  1 written by knit stations" in text.stdout
+    one_line_error(cli("machine", "pause", "--port", f"folder://{stick}"), 3,
+                   "a USB stick is not a link to the machine")
+    gone = cli("machine", "status", "--port", f"folder://{tmp_path / 'pulled'}", "--json")
+    assert gone.returncode == 4 and json.loads(gone.stdout)["state"] == "no stick"

@@ -7,8 +7,11 @@ course, and with ``--wait`` follows it to the end. The port is a URL or device p
 ``knitsim://NAME``, ``usb://VID:PID``); without ``--port`` the station config's machine port is
 used. One host holds the machine at a time: from another host ``status`` works read-only and
 the rest is refused as busy (naming the holder) unless ``--take-over`` (for a crashed holder).
-``ports`` lists the serial ports the OS knows (ptys and URLs are never listed). Exit 0 on
-success, 4 when the machine refuses or cannot be reached.
+``ports`` lists the serial ports the OS knows (ptys and URLs are never listed). On a USB-stick
+port (``drive://DIR``, ``folder://DIR``) ``status`` tells what the stick holds (mounted, space,
+the programs stations wrote to it) and job control is refused: the machine knits from the stick
+at its own panel. Exit 0 on success, 4 when the machine refuses or cannot be reached (or the
+stick cannot take a program).
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from dataclasses import asdict
 from typing import TYPE_CHECKING
 
 from planner.errors import InputError
+from station import exit_codes
 from station.commands._bar import ProgressBar
 
 if TYPE_CHECKING:
@@ -89,6 +93,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.action == "ports":
         return _list_ports()
+    from station.stick.port import is_drive_port
+
+    if is_drive_port(port_url(args)):
+        return _stick(args)
     if args.action == "start" and args.name:
         check_file_name(args.name)  # before the port is opened: nothing is sent for a bad name
     session = open_session(args)
@@ -135,6 +143,32 @@ def _print_status(session: MachineSession, info: MachineInfo) -> None:
     health = session.stats()
     print("link      " + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}"
                                     for k, v in health.items()))
+
+
+def _stick(args: argparse.Namespace) -> int:
+    """A USB-stick port (``drive://DIR``, ``folder://DIR``): ``status`` tells what the stick
+    holds; the machine knits from it at its own panel, so job control has no link to use."""
+    from station.stick.port import parse_drive_port
+    from station.stick.status import size_text, stick_status
+
+    url = port_url(args)
+    if args.action != "status":
+        raise InputError(f"machine {args.action} --port {url}: a USB stick is not a link to the "
+                         "machine; start, pause and abort at the machine's panel, then record "
+                         "the result with 'knit-station queue knitted JOB'")
+    folder, require_mount = parse_drive_port(url)
+    st = stick_status(folder, require_mount=require_mount)
+    if args.json:
+        print(json.dumps({"stick": asdict(st), "state": st.state}))
+    else:
+        print(f"stick     {st.folder}")
+        print(f"state     {st.state}" + (f": {st.problem}" if st.problem else ""))
+        if st.mounted:
+            print(f"space     {size_text(st.free)} free of {size_text(st.total)}")
+            print(f"programs  {len(st.files)} written by knit stations"
+                  + "".join(f"\n  {e.name}  {e.courses} courses  job {e.job or '-'} "
+                            f"{e.job_name}  written {e.written}" for e in st.files))
+    return exit_codes.MACHINE if st.problem else exit_codes.OK
 
 
 def _os_ports():
