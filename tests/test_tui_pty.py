@@ -9,6 +9,7 @@ import fcntl
 import os
 import pty
 import select
+import socket
 import struct
 import subprocess
 import sys
@@ -93,7 +94,8 @@ def test_knit_station_ui_in_a_pty_plans_knits_and_shows_it(tmp_path):
         screen = term.wait_for("Queue running - 1 job", 20)
         row = next(line.split() for line in screen.splitlines()
                    if line.split()[:2] == ["1", "sleeve"])  # the table row, not the banner
-        assert row[2] == "done" and row[3] == "1/1", row
+        # the station that knitted it (this host by default), then the copies
+        assert row[2:5] == ["done", socket.gethostname().split(".")[0], "1/1"], row
         term.send(b"\x11")  # ctrl+q
         deadline = time.monotonic() + 30
         while term.proc.poll() is None and time.monotonic() < deadline:

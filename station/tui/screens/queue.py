@@ -39,12 +39,14 @@ from station.tui.stick_actions import (
 )
 from station.tui.widgets.banner import NotifyBanner
 
-COLUMNS = ("id", "name", "state", "copies", "course", "reason")
+# "station": in a shop (many stations on one queue) which one has, or last had, the job
+COLUMNS = ("id", "name", "state", "station", "copies", "course", "reason")
 
 
 def job_cells(j: Job) -> tuple[str, ...]:
     course = f"{j.last_course}/{j.total_courses}" if j.total_courses else "-"
-    return (str(j.id), j.name, j.state.value, f"{j.copies_done}/{j.copies}", course, j.reason)
+    return (str(j.id), j.name, j.state.value, j.station or "-", f"{j.copies_done}/{j.copies}",
+            course, j.reason)
 
 
 class QueueScreen(StationScreen):
