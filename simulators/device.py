@@ -123,7 +123,7 @@ class DeviceLoop:
         self._identified = False
         self._uploading = ""
         self._verified: set[str] = set()  # uploads whose VERIFY matched: COMMIT may follow
-        self._events: deque[m._Msg] = deque(maxlen=PENDING_EVENTS)
+        self._events: deque[m.AppMessage] = deque(maxlen=PENDING_EVENTS)
         self._last_state = machine.state
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -403,7 +403,7 @@ class DeviceLoop:
             self._flush_events(link, patience=2.0)
             self._reply(link, reply)
 
-    def _reply(self, link: ReliableLink, msg: m._Msg) -> None:
+    def _reply(self, link: ReliableLink, msg: m.AppMessage) -> None:
         m.send_message(link, msg, timeout=2.0)
 
     def _handlers(self) -> dict[type, Callable]:
@@ -426,7 +426,7 @@ class DeviceLoop:
         self.ownership.release()  # a host that says goodbye gives the machine up
         return m.ByeAck()
 
-    def _ok(self, msg: m._Msg, fn: Callable, *args: object) -> m.Ok:
+    def _ok(self, msg: m.AppMessage, fn: Callable, *args: object) -> m.Ok:
         fn(*args)
         return m.Ok(msg.KIND)
 
@@ -449,7 +449,7 @@ class DeviceLoop:
         self._uploading = msg.name
         return m.UploadReady(msg.name, offset)
 
-    def _chunk(self, msg: m.UploadChunk) -> m._Msg | None:
+    def _chunk(self, msg: m.UploadChunk) -> m.AppMessage | None:
         name = self._uploading
         part = self.machine.files.partials.get(name)
         if part is None:

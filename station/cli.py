@@ -51,7 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _merge_globals(args: argparse.Namespace) -> argparse.Namespace:
+def merge_globals(args: argparse.Namespace) -> argparse.Namespace:
     """Options given before the sub-command fill the sub-command's own where it left them
     unset (the one after the sub-command wins)."""
     for name in ("config", "data_root", "queue"):
@@ -71,7 +71,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return exit_codes.USAGE
         args = parser.parse_args([*(argv if argv is not None else sys.argv[1:]), "ui"])
         run = args._run
-    args = _merge_globals(args)
+    args = merge_globals(args)
     try:
         return int(run(args) or 0)
     except KnitStationError as exc:

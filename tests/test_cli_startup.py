@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from station.cli import _merge_globals, build_parser
+from station.cli import merge_globals, build_parser
 
 PROBE = """
 import json, sys
@@ -46,10 +46,10 @@ def test_queue_list_loads_no_scipy_or_textual(tmp_path):
 
 def test_config_and_data_root_before_the_sub_command(tmp_path):
     p = build_parser()
-    args = _merge_globals(p.parse_args(["--config", "a.toml", "--data-root", "/d", "worker"]))
+    args = merge_globals(p.parse_args(["--config", "a.toml", "--data-root", "/d", "worker"]))
     assert (args.config, args.data_root) == ("a.toml", "/d")
     # the one after the sub-command wins
-    args = _merge_globals(p.parse_args(["--config", "a.toml", "worker", "--config", "b.toml"]))
+    args = merge_globals(p.parse_args(["--config", "a.toml", "worker", "--config", "b.toml"]))
     assert args.config == "b.toml"
 
 

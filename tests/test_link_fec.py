@@ -59,7 +59,7 @@ def test_parity_is_the_remainder_by_the_generator_and_every_block_is_a_code_word
 @settings(max_examples=60, deadline=None)
 @given(st.binary(min_size=17, max_size=800))
 def test_vectorised_syndromes_are_the_code_word_polynomial_at_the_roots(word):
-    synd = fec._syndromes(word)
+    synd = fec.syndromes(word)
     for b, start in enumerate(range(0, len(word), fec.BLOCK)):
         block = word[start:start + fec.BLOCK]
         assert synd[b].tolist() == [_evaluate(block, _alpha(i)) for i in range(fec.PARITY)]

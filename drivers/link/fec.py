@@ -129,7 +129,7 @@ def _products(rows: np.ndarray, table: np.ndarray) -> np.ndarray:
     return out.view(np.uint8).reshape(len(rows), PARITY)
 
 
-def _syndromes(coded: bytes | bytearray) -> np.ndarray:
+def syndromes(coded: bytes | bytearray) -> np.ndarray:
     """Syndromes of every 255-byte block of ``coded`` (the last may be short): blocks x 16."""
     return _products(_blocks(np.frombuffer(bytes(coded), dtype=np.uint8), BLOCK), _SYN_TABLE)
 
@@ -202,7 +202,7 @@ def _correct(block: bytearray, synd: list[int] | None = None) -> int | None:
     """Repair ``block`` in place given its syndromes (computed when None); the number of bytes
     fixed, or None if beyond repair."""
     if synd is None:
-        synd = _syndromes(block)[0].tolist()
+        synd = syndromes(block)[0].tolist()
     if not any(synd):
         return 0
     c = _berlekamp_massey(synd)
@@ -259,7 +259,7 @@ def decode(coded: bytes) -> tuple[bytes, int] | None:
     """Undo ``encode``: ``(data, bytes_corrected)``, or None when a block cannot be repaired."""
     if len(coded) % BLOCK and len(coded) % BLOCK <= PARITY or not coded:
         return None
-    synd = _syndromes(coded)
+    synd = syndromes(coded)
     data = bytearray()
     fixed = 0
     for b, i in enumerate(range(0, len(coded), BLOCK)):
@@ -319,7 +319,7 @@ def _syndromes_ahead(buf: bytearray, pos: int, total: int) -> dict[int, list[int
     end = min(total, len(buf))
     if end - pos <= PARITY:
         return {}
-    synd = _syndromes(buf[pos:end])
+    synd = syndromes(buf[pos:end])
     starts = range(pos, end, BLOCK)
     return {p: synd[b].tolist() for b, p in enumerate(starts)
             if p + _block_len(total, p, len(buf)) <= end}

@@ -99,7 +99,10 @@ class _Reader:
         return struct.unpack(">" + codec, self._take(size, name))[0]
 
 
-class _Msg:
+class AppMessage:
+    """Base of every application message: its ``KIND`` byte and a ``LAYOUT`` that packs and
+    unpacks its dataclass fields in order (the device side types its replies with it)."""
+
     KIND: ClassVar[int]
     LAYOUT: ClassVar[tuple[str, ...]] = ()  # one codec per dataclass field, in order
 
@@ -130,7 +133,7 @@ class _Msg:
 # --- identification (frozen) ------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class Hello(_Msg):
+class Hello(AppMessage):
     """Host → device, first message. Reply: ``Ident``. FROZEN layout."""
 
     KIND: ClassVar[int] = 0x10
@@ -149,7 +152,7 @@ HELLO_TAKE_OVER = 0x01
 
 
 @dataclass(frozen=True)
-class Ident(_Msg):
+class Ident(AppMessage):
     """Device → host, answer to ``Hello``. FROZEN layout (later versions may append fields)."""
 
     KIND: ClassVar[int] = 0x11
@@ -175,7 +178,7 @@ def check_version(ident: Ident, mine: tuple[int, int] = PROTOCOL_VERSION) -> Non
 # --- generic replies --------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class Ok(_Msg):
+class Ok(AppMessage):
     """Device → host: the request of kind ``request`` was carried out."""
 
     KIND: ClassVar[int] = 0x12
@@ -184,7 +187,7 @@ class Ok(_Msg):
 
 
 @dataclass(frozen=True)
-class Error(_Msg):
+class Error(AppMessage):
     """Either way: the request of kind ``request`` failed with ``code`` (error_codes.py)."""
 
     KIND: ClassVar[int] = 0x13
@@ -200,7 +203,7 @@ class Error(_Msg):
 # --- upload -----------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class UploadBegin(_Msg):
+class UploadBegin(AppMessage):
     """Host → device: announce a file. Reply: ``UploadReady`` with the offset to continue from
     (0 for a new file; the bytes already held when the same name + size + digest was begun
     before, so an interrupted upload resumes)."""
@@ -213,7 +216,7 @@ class UploadBegin(_Msg):
 
 
 @dataclass(frozen=True)
-class UploadReady(_Msg):
+class UploadReady(AppMessage):
     KIND: ClassVar[int] = 0x21
     LAYOUT: ClassVar[tuple[str, ...]] = (_STR, "Q")
     name: str
@@ -221,7 +224,7 @@ class UploadReady(_Msg):
 
 
 @dataclass(frozen=True)
-class UploadChunk(_Msg):
+class UploadChunk(AppMessage):
     """Host → device: file bytes at ``offset``. No reply per chunk (the link acknowledges);
     a chunk beyond the bytes held gets ``Error(OFFSET_GAP)``, one before it is accepted again
     (idempotent)."""
@@ -236,7 +239,7 @@ CHUNK_OVERHEAD = 12  # UploadChunk payload bytes around the data
 
 
 @dataclass(frozen=True)
-class UploadVerify(_Msg):
+class UploadVerify(AppMessage):
     """Host → device. Reply: ``VerifyReport`` of what the device holds."""
 
     KIND: ClassVar[int] = 0x23
@@ -245,7 +248,7 @@ class UploadVerify(_Msg):
 
 
 @dataclass(frozen=True)
-class VerifyReport(_Msg):
+class VerifyReport(AppMessage):
     KIND: ClassVar[int] = 0x24
     LAYOUT: ClassVar[tuple[str, ...]] = (_STR, "Q", _SHA)
     name: str
@@ -254,7 +257,7 @@ class VerifyReport(_Msg):
 
 
 @dataclass(frozen=True)
-class UploadCommit(_Msg):
+class UploadCommit(AppMessage):
     """Host → device: store the verified file under its name. Reply: ``Ok`` or ``Error``
     (NOT_VERIFIED, VERIFY_MISMATCH, validation codes 0x03xx)."""
 
@@ -266,7 +269,7 @@ class UploadCommit(_Msg):
 # --- job control ------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class Start(_Msg):
+class Start(AppMessage):
     """Host → device: knit the committed file ``name`` from course ``from_course`` (1-based).
     Reply: ``Ok`` / ``Error``."""
 
@@ -277,22 +280,22 @@ class Start(_Msg):
 
 
 @dataclass(frozen=True)
-class Pause(_Msg):
+class Pause(AppMessage):
     KIND: ClassVar[int] = 0x31
 
 
 @dataclass(frozen=True)
-class Resume(_Msg):
+class Resume(AppMessage):
     KIND: ClassVar[int] = 0x32
 
 
 @dataclass(frozen=True)
-class Abort(_Msg):
+class Abort(AppMessage):
     KIND: ClassVar[int] = 0x33
 
 
 @dataclass(frozen=True)
-class Clear(_Msg):
+class Clear(AppMessage):
     """Host → device: the operator cleared a jam (1.1). Reply: ``Ok`` / ``Error``."""
 
     KIND: ClassVar[int] = 0x34
@@ -301,14 +304,14 @@ class Clear(_Msg):
 # --- status and events ------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class StatusRequest(_Msg):
+class StatusRequest(AppMessage):
     """Host → device. Reply: ``StatusReport``."""
 
     KIND: ClassVar[int] = 0x40
 
 
 @dataclass(frozen=True)
-class StatusReport(_Msg):
+class StatusReport(AppMessage):
     KIND: ClassVar[int] = 0x41
     LAYOUT: ClassVar[tuple[str, ...]] = ("B", _STR, "I", "I", "I", _LIST8, "Q", "H", _SHA, "I",
                                          _STR)
@@ -326,7 +329,7 @@ class StatusReport(_Msg):
 
 
 @dataclass(frozen=True)
-class StateEvent(_Msg):
+class StateEvent(AppMessage):
     """Device → host, unsolicited: the device changed state."""
 
     KIND: ClassVar[int] = 0x50
@@ -336,7 +339,7 @@ class StateEvent(_Msg):
 
 
 @dataclass(frozen=True)
-class ProgressEvent(_Msg):
+class ProgressEvent(AppMessage):
     """Device → host, unsolicited: course ``course`` of ``courses`` done."""
 
     KIND: ClassVar[int] = 0x51
@@ -348,7 +351,7 @@ class ProgressEvent(_Msg):
 
 
 @dataclass(frozen=True)
-class FaultEvent(_Msg):
+class FaultEvent(AppMessage):
     """Device → host, unsolicited: the job stopped at ``course`` for ``code`` / ``reason``."""
 
     KIND: ClassVar[int] = 0x52
@@ -361,7 +364,7 @@ class FaultEvent(_Msg):
 # --- closing ----------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class Bye(_Msg):
+class Bye(AppMessage):
     """Host → device before closing. Reply: ``ByeAck`` — sent after every queued event, so the
     host that waits for it has seen the last event."""
 
@@ -369,7 +372,7 @@ class Bye(_Msg):
 
 
 @dataclass(frozen=True)
-class ByeAck(_Msg):
+class ByeAck(AppMessage):
     KIND: ClassVar[int] = 0x71
 
 
@@ -384,7 +387,7 @@ class Rejected:
     text: str
 
 
-MESSAGE_TYPES: dict[int, type[_Msg]] = {
+MESSAGE_TYPES: dict[int, type[AppMessage]] = {
     cls.KIND: cls for cls in (Hello, Ident, Ok, Error, UploadBegin, UploadReady, UploadChunk,
                               UploadVerify, VerifyReport, UploadCommit, Start, Pause, Resume,
                               Abort, Clear, StatusRequest, StatusReport, StateEvent, ProgressEvent,
@@ -396,7 +399,7 @@ _EXTENSIBLE = frozenset({Ident.KIND, Hello.KIND})
 AnyMessage = Any  # one of the dataclasses above
 
 
-def encode(msg: _Msg) -> tuple[int, bytes]:
+def encode(msg: AppMessage) -> tuple[int, bytes]:
     """``(kind, payload)`` for ``ReliableLink.send``."""
     return msg.KIND, msg.pack()
 
@@ -417,7 +420,7 @@ def error_for(exc: MessageFormatError, request: int) -> Error:
     return Error(code, request & 0xFF, str(exc))
 
 
-def send_message(link: Any, msg: _Msg, timeout: float | None = None) -> None:
+def send_message(link: Any, msg: AppMessage, timeout: float | None = None) -> None:
     """``link.send(*encode(msg))`` for a ``ReliableLink``."""
     kind, payload = encode(msg)
     link.send(kind, payload, timeout=timeout)
