@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner.knitgraph.check import _link_problems, _node_link_problems, check_knitgraph
+from planner.knitgraph.check import check_knitgraph, link_problems, node_link_problems
 from planner.knitgraph.graph import NONE, KnitGraph, order_places
 
 
@@ -31,17 +31,17 @@ def test_prefilter_finds_every_link_problem_a_full_scan_finds(seed):
         a = arrays[int(rng.integers(4))]
         k = int(rng.integers(len(a)))
         a[k] = rng.choice([NONE, int(rng.integers(g.n)), k % g.n])
-    full = [p for i in range(g.n) for p in _node_link_problems(g, i)]
-    fast = _link_problems(g)
+    full = [p for i in range(g.n) for p in node_link_problems(g, i)]
+    fast = link_problems(g)
     assert [(p.kind, p.node, p.message) for p in fast] == \
         [(p.kind, p.node, p.message) for p in full]
 
 
 def test_a_sound_graph_has_no_suspects_and_each_edit_is_found():
     g = _tube(5, 4)
-    assert _link_problems(g) == [] and check_knitgraph(g).ok
+    assert link_problems(g) == [] and check_knitgraph(g).ok
     g.col_in[7] = (NONE, 3)  # slot 0 empty; 3 has no col_out 7; 2 lost its partner
-    kinds = [(p.kind, p.node) for p in _link_problems(g)]
+    kinds = [(p.kind, p.node) for p in link_problems(g)]
     assert kinds == [("link", 2), ("slot", 7), ("link", 7)]
 
 

@@ -17,7 +17,7 @@ from planner.schedule import generators as gen
 from planner.schedule.builder import Builder
 from planner.schedule.layout import is_laid_out, layout_cycle
 from planner.schedule.needles import home_of, needle_of, park_of
-from planner.schedule.rows import _links_sound
+from planner.schedule.rows import links_sound
 from planner.schedule.transfers import MovePlanner
 
 
@@ -139,7 +139,7 @@ def test_quick_link_test_agrees_with_the_knittability_check():
     for _ in range(300):
         g = corrupted(rng.choice(bases), rng)
         report = check_knitgraph(g)
-        assert _links_sound(g, g.rows()) == (not report.problems), report.lines()
+        assert links_sound(g, g.rows()) == (not report.problems), report.lines()
 
 
 def test_builder_writes_inhook_before_the_first_stitch_only():

@@ -101,7 +101,7 @@ def check_knitgraph(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = N
                     ) -> CheckReport:
     """Check every rule of the module docstring; ``row_ends`` (from the tracer) lets helix
     reports name the singular faces where each helical stripe is born and dies."""
-    problems = _link_problems(graph)
+    problems = link_problems(graph)
     link_ok = not problems
     order, lengths = graph.row_order() if link_ok else (np.zeros(0, np.int64),) * 2
     ends = np.cumsum(lengths)
@@ -126,12 +126,12 @@ def check_knitgraph(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = N
                        degenerate_cause(graph) if link_ok else None)
 
 
-def _link_problems(g: KnitGraph) -> list[Problem]:
+def link_problems(g: KnitGraph) -> list[Problem]:
     """Rule 1 on every node, in node order (only the suspects need the per-node look)."""
-    return [p for i in _suspect_nodes(g).tolist() for p in _node_link_problems(g, i)]
+    return [p for i in _suspect_nodes(g).tolist() for p in node_link_problems(g, i)]
 
 
-def _node_link_problems(g: KnitGraph, i: int) -> list[Problem]:
+def node_link_problems(g: KnitGraph, i: int) -> list[Problem]:
     """Rule 1 at node i: self links, non-mutual links, col pairs in the wrong form."""
     out: list[Problem] = []
     j = int(g.row_out[i])
@@ -162,8 +162,8 @@ def _node_link_problems(g: KnitGraph, i: int) -> list[Problem]:
 
 
 def _suspect_nodes(g: KnitGraph) -> np.ndarray:
-    """Ids of the nodes that break a rule of ``_link_problems`` (vectorised; a superset is
-    fine, since ``_link_problems`` re-checks each one, but no offender may be missed)."""
+    """Ids of the nodes that break a rule of ``link_problems`` (vectorised; a superset is
+    fine, since ``link_problems`` re-checks each one, but no offender may be missed)."""
     ids = np.arange(g.n)
     bad = (g.row_out == ids) | (g.row_in == ids)
     for mine, other in ((g.row_out, g.row_in), (g.row_in, g.row_out)):

@@ -37,7 +37,7 @@ class RowStep:
     deferred: bool = False  # a small row knit just before its child row (see yarn_order)
 
 
-def _links_sound(g: KnitGraph, rows: list[list[int]]) -> bool:
+def links_sound(g: KnitGraph, rows: list[list[int]]) -> bool:
     """Vectorised test of the link and slot rules of ``planner.knitgraph.check`` (mutual links,
     no self links, distinct col pairs filled from slot 0, slot 0 earlier along the row). When
     it fails, the full check runs to say what is wrong."""
@@ -75,7 +75,7 @@ def row_infos(graph: KnitGraph) -> tuple[list[RowInfo], list[int]]:
     """Rows with their wale neighbours, and the row of every node; refuses unknittable graphs
     (helices first, with the helix named; then any other rule of ``check_knitgraph``)."""
     rows = graph.rows()
-    if not _links_sound(graph, rows):
+    if not links_sound(graph, rows):
         report = check_knitgraph(graph)
         if report.helices:
             raise _helix_error(graph)
