@@ -8,8 +8,9 @@ Knöppel start after wale refinement) gives one pair of stripe forms; they are s
 ``--no-relax``) are timed on them (median of ``--repeat`` runs, in a fresh process). With
 ``--base DIR`` (a checkout of earlier code, e.g. ``git worktree add /tmp/base <commit>``) the
 same forms are also timed with that code, side by side, with the ratios base / current (trace +
-check, and relax) and whether the results are the same (a hash of knitgraph.txt, the check
-report and the relaxed embedding's arrays).
+check, and relax), whether the results are the same (a hash of knitgraph.txt, the check
+report and the relaxed embedding's arrays) and, where they are not, the largest difference of
+the relaxed node positions (``Δpos``, model units, 0 when identical; ``-`` without relax).
 
 Run: ``.venv/bin/python -m benchmarks.trace [--factor 1 0.5] [--only sock bunny]
 [--base /tmp/base] [--repeat 5] [--no-relax]``.
@@ -52,8 +53,9 @@ def _forms(name: str, factor: float, iterations: int, out: Path) -> Path:
     return path
 
 
-def _time(forms: Path, repeat: int, relax: bool) -> dict:
-    """Median trace, check and relax seconds on saved forms, with the code first on sys.path."""
+def _time(forms: Path, repeat: int, relax: bool, dump: Path | None = None) -> dict:
+    """Median trace, check and relax seconds on saved forms, with the code first on sys.path;
+    the relaxed positions are saved to ``dump`` (.npy) when given."""
     import numpy as np
 
     from planner.knitgraph.check import check_knitgraph
@@ -84,6 +86,8 @@ def _time(forms: Path, repeat: int, relax: bool) -> dict:
         for a in (rx.positions, rx.node_faces, rx.node_bary, rx.course_arc, rx.slide,
                   rx.course_surface):
             digest.update(np.ascontiguousarray(a).tobytes())
+        if dump is not None:
+            np.save(dump, rx.positions)
         digest.update(json.dumps([rx.rows_moved, rx.nodes_moved, list(rx.passes),
                                   rx.surface]).encode())
     return {"trace": float(np.median(tt)), "check": float(np.median(tc)),
@@ -91,12 +95,22 @@ def _time(forms: Path, repeat: int, relax: bool) -> dict:
             "helices": len(rep.helices), "hash": digest.hexdigest()[:12]}
 
 
-def _measure(code: Path, forms: Path, repeat: int, relax: bool) -> dict:
+def _measure(code: Path, forms: Path, repeat: int, relax: bool, dump: Path | None = None
+             ) -> dict:
     out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--worker", str(forms),
                           "--code", str(code), "--repeat", str(repeat)]
-                         + ([] if relax else ["--no-relax"]),
+                         + ([] if relax else ["--no-relax"])
+                         + ([] if dump is None else ["--dump", str(dump)]),
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _largest_difference(a: Path, b: Path) -> str:
+    """Largest |Δ| between two saved position arrays ('shape' when the node counts differ)."""
+    import numpy as np
+
+    pa, pb = np.load(a), np.load(b)
+    return f"{float(np.abs(pa - pb).max(initial=0.0)):.2g}" if pa.shape == pb.shape else "shape"
 
 
 def run(factors: list[float], names: set[str] | None, base: Path | None, repeat: int,
@@ -107,7 +121,7 @@ def run(factors: list[float], names: set[str] | None, base: Path | None, repeat:
             f"{'total':>7} {'relax':>7}")
     if base:
         head += (f" | {'base tr':>7} {'base ch':>7} {'total':>7} {'relax':>7} {'ratio':>6} "
-                 f"{'rx rat':>6} same")
+                 f"{'rx rat':>6} same {'Δpos':>8}")
     print(head)
     print("-" * len(head))
     with tempfile.TemporaryDirectory() as tmp:
@@ -116,18 +130,20 @@ def run(factors: list[float], names: set[str] | None, base: Path | None, repeat:
                 if names and name not in names:
                     continue
                 forms = _forms(name, factor, iterations, Path(tmp))
-                cur = _measure(ROOT, forms, repeat, relax)
+                dumps = (forms.with_suffix(".cur.npy"), forms.with_suffix(".base.npy"))
+                cur = _measure(ROOT, forms, repeat, relax, dumps[0] if base else None)
                 tot = cur["trace"] + cur["check"]
                 line = (f"{name:16} {factor:4.2g} {cur['nodes']:6d} {cur['helices']:3d} "
                         f"{cur['trace']:7.3f} {cur['check']:7.3f} {tot:7.3f} "
                         f"{cur['relax']:7.3f}")
                 if base:
-                    old = _measure(base, forms, repeat, relax)
+                    old = _measure(base, forms, repeat, relax, dumps[1])
                     btot = old["trace"] + old["check"]
                     line += (f" | {old['trace']:7.3f} {old['check']:7.3f} {btot:7.3f} "
                              f"{old['relax']:7.3f} {btot / tot:6.2f} "
                              f"{old['relax'] / cur['relax']:6.2f} "
-                             f"{'yes' if old['hash'] == cur['hash'] else 'NO'}")
+                             f"{'yes' if old['hash'] == cur['hash'] else 'NO':4} "
+                             f"{_largest_difference(*dumps) if relax else '-':>8}")
                 print(line, flush=True)
 
 
@@ -143,10 +159,11 @@ def main() -> None:
     ap.add_argument("--no-relax", action="store_true", help="time trace and check only")
     ap.add_argument("--worker", type=Path, help=argparse.SUPPRESS)
     ap.add_argument("--code", type=Path, help=argparse.SUPPRESS)
+    ap.add_argument("--dump", type=Path, help=argparse.SUPPRESS)
     args = ap.parse_args()
     sys.path.insert(0, str(args.code or ROOT))  # the code to time comes first
     if args.worker:
-        print(json.dumps(_time(args.worker, args.repeat, not args.no_relax)))
+        print(json.dumps(_time(args.worker, args.repeat, not args.no_relax, args.dump)))
         return
     run(args.factor, set(args.only) if args.only else None, args.base, args.repeat,
         args.iterations, not args.no_relax)
