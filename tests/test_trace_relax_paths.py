@@ -16,7 +16,8 @@ from planner.s2 import plan_s2
 from planner.timefunction import harmonic_time
 from planner.trace.curves import PieceArrays
 from planner.trace.polylines import FlatParts
-from planner.trace.relax import _step, relax_rows
+from planner.trace.relax import relax_rows
+from planner.trace.relax_layout import RowLayout, RowLimits, step_rows
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +50,7 @@ def test_kept_and_rebuilt_course_polylines_give_the_same_embedding(tube):
 
 
 def _step_row_by_row(rows, row_closed, Lp, s, target, gaps0, min_gap, lower, upper, line):
-    """The step of ``_step`` written one row at a time (the reference)."""
+    """The step of ``step_rows`` written one row at a time (the reference)."""
     out, limited = s.copy(), np.zeros(len(rows), dtype=bool)
     for k, r in enumerate(rows):
         lim = []
@@ -94,7 +95,11 @@ def test_step_of_all_rows_equals_the_row_by_row_step(seed):
                      else g)
     lower = np.where(closed, -np.inf, [min(s[r[0]], 0.01) for r in rows])
     upper = np.where(closed, np.inf, [max(s[r[-1]], Lp[k] - 0.01) for k, r in enumerate(rows)])
-    args = (rows, closed, Lp, s, target, gaps0, 0.05, lower, upper, line)
-    got, ref = _step(*args), _step_row_by_row(*args)
-    assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1])
+    ref = _step_row_by_row(rows, closed, Lp, s, target, gaps0, 0.05, lower, upper, line)
+    # row k lies on polyline k, so the per-row closed flags are the per-polyline ones
+    layout = RowLayout(tuple(rows), line, closed, Lp, s)
+    assert np.array_equal(layout.row_closed, closed)
+    limits = RowLimits(tuple(np.minimum(g, 0.05) for g in gaps0), lower, upper)
+    got = step_rows(layout, limits, s, target)
+    assert np.array_equal(got.arcs, ref[0]) and np.array_equal(got.limited, ref[1])
     assert 0 < ref[1].sum() < len(rows)  # some rows limited, some not
