@@ -17,8 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from planner.mesh.record import Mesh
-
-WEIGHT_FLOOR = 1e-3
+from planner.tolerances import DIVISOR_FLOOR, WEIGHT_FLOOR
 
 
 def d0(mesh: Mesh) -> sp.csr_matrix:
@@ -41,7 +40,7 @@ def face_normals(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
     x = mesh.vertices[mesh.faces]
     n = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
     a2 = np.linalg.norm(n, axis=1)
-    return n / np.maximum(a2, 1e-300)[:, None], 0.5 * a2
+    return n / np.maximum(a2, DIVISOR_FLOOR)[:, None], 0.5 * a2
 
 
 def cotan_weights(mesh: Mesh) -> np.ndarray:
@@ -54,7 +53,7 @@ def cotan_weights(mesh: Mesh) -> np.ndarray:
         a = x[:, m] - o
         b = x[:, (m + 1) % 3] - o
         cross = np.linalg.norm(np.cross(a, b), axis=1)
-        cot = np.einsum("ij,ij->i", a, b) / np.maximum(cross, 1e-300)
+        cot = np.einsum("ij,ij->i", a, b) / np.maximum(cross, DIVISOR_FLOOR)
         np.add.at(w, mesh.face_edges[:, m], 0.5 * cot)
     return w
 

@@ -22,8 +22,7 @@ import numpy as np
 
 from planner.dec import face_normals
 from planner.mesh.record import Mesh
-
-GRADIENT_FLOOR = 1e-8
+from planner.tolerances import DIVISOR_FLOOR, GRADIENT_FLOOR
 
 
 def face_gradients(mesh: Mesh, h: np.ndarray) -> np.ndarray:
@@ -35,7 +34,7 @@ def face_gradients(mesh: Mesh, h: np.ndarray) -> np.ndarray:
     for m in range(3):
         e = x[:, (m + 2) % 3] - x[:, (m + 1) % 3]
         grad += hv[:, m, None] * np.cross(n, e)
-    return grad / (2.0 * np.maximum(area, 1e-300))[:, None]
+    return grad / (2.0 * np.maximum(area, DIVISOR_FLOOR))[:, None]
 
 
 def unit_fields(mesh: Mesh, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -44,8 +43,8 @@ def unit_fields(mesh: Mesh, h: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.n
     grad = face_gradients(mesh, h)
     norm = np.linalg.norm(grad, axis=1)
     ref = float(np.median(norm)) if len(norm) else 0.0
-    flat = norm <= GRADIENT_FLOOR * max(ref, 1e-300)
-    g = np.where(flat[:, None], 0.0, grad / np.maximum(norm, 1e-300)[:, None])
+    flat = norm <= GRADIENT_FLOOR * max(ref, DIVISOR_FLOOR)
+    g = np.where(flat[:, None], 0.0, grad / np.maximum(norm, DIVISOR_FLOOR)[:, None])
     n, _ = face_normals(mesh)
     return g, np.cross(n, g), flat
 

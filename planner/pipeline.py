@@ -56,13 +56,11 @@ from planner.params import (  # noqa: F401  (re-exported: the pipeline's public 
 )
 from planner.progress import Progress, no_progress
 from planner.timefunction import harmonic_time
+from planner.tolerances import CLOSURE_TOL, INTEGRALITY_TOL
 
 if TYPE_CHECKING:
     from planner.knitout.program import Program
     from planner.profile import MachineProfile
-
-INTEGRALITY_TOL = 1e-9  # |d1σ/P − k| allowed in forms.npz
-CLOSURE_TOL = 1e-6  # edge mismatch of the integrated texture, in periods
 
 
 class PlanError(KnitStationError):

@@ -13,6 +13,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
+from planner.constraints.tolerances import PATH_LENGTH_FLOOR
 from planner.mesh.record import Mesh
 
 
@@ -23,7 +24,7 @@ class PathFinder:
         self.mesh = mesh
         x = mesh.vertices
         i, j = mesh.edges[:, 0], mesh.edges[:, 1]
-        length = np.maximum(np.linalg.norm(x[j] - x[i], axis=1), 1e-300)
+        length = np.maximum(np.linalg.norm(x[j] - x[i], axis=1), PATH_LENGTH_FLOOR)
         n = mesh.n_vertices
         self.graph = sp.csr_matrix((np.r_[length, length], (np.r_[i, j], np.r_[j, i])),
                                    shape=(n, n))

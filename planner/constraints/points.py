@@ -24,9 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.constraints.tolerances import BARY_TOL, BARYCENTRE_TOL
 from planner.mesh.record import Mesh
-
-BARY_TOL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -113,7 +112,7 @@ def knoppel_angle(b: np.ndarray) -> float:
     return float(knoppel_angles(np.asarray(b, dtype=float).reshape(1, 3))[0])
 
 
-def is_barycentre(b: np.ndarray, tol: float = 1e-9) -> bool:
+def is_barycentre(b: np.ndarray, tol: float = BARYCENTRE_TOL) -> bool:
     return bool(np.all(np.abs(np.asarray(b) - 1.0 / 3.0) < tol))
 
 

@@ -41,6 +41,7 @@ from planner.constraints.records import (
     VertexPath,
     WaleClosure,
 )
+from planner.constraints.tolerances import BARY_SUM_TOL, NEGATIVE_BARY_SLACK, ZERO_COEFFICIENT
 from planner.mesh.record import BoundaryLoop, Mesh
 
 
@@ -167,8 +168,8 @@ class SystemBuilder:
     def check_point(self, p: SurfacePoint, label: str) -> None:
         self.check_face(p.face, label)
         b = np.asarray(p.bary, dtype=float)
-        if b.shape != (3,) or not np.all(np.isfinite(b)) or np.any(b < -1e-12) \
-                or abs(b.sum() - 1.0) > 1e-6:
+        if b.shape != (3,) or not np.all(np.isfinite(b)) or np.any(b < -NEGATIVE_BARY_SLACK) \
+                or abs(b.sum() - 1.0) > BARY_SUM_TOL:
             raise self.error(label, f"barycentric coordinates {list(p.bary)} on face {p.face} "
                                     "must be three numbers ≥ 0 that sum to 1")
 
@@ -190,7 +191,7 @@ class SystemBuilder:
                 rhs: float, label: str, integer: str | None = None) -> int:
         edges = np.asarray(edges, dtype=np.int64)
         coefs = np.asarray(coefs, dtype=float)
-        if not np.any(np.abs(np.bincount(edges, coefs, minlength=1)) > 1e-12):
+        if not np.any(np.abs(np.bincount(edges, coefs, minlength=1)) > ZERO_COEFFICIENT):
             raise self.error(label.split(":")[0], "the constraint's path has zero length (its "
                              "ends coincide, or the point lies on the root boundary), so the "
                              "row says nothing or cannot hold; move the point or drop the entry")

@@ -17,6 +17,7 @@ import numpy as np
 
 from planner.dec import face_normals
 from planner.export.stripes import FaceTexture, in_stripe
+from planner.export.tolerances import DEGENERATE_AREA, DIVISOR_FLOOR, EDGE_SLACK
 from planner.mesh.record import Mesh
 
 VIEW_AZIMUTHS = (-60.0, 120.0)  # degrees about +z
@@ -49,7 +50,7 @@ def rasterise(mesh: Mesh, size: int, azimuth: float, elevation: float) -> Raster
     right, up, cam = view_basis(azimuth, elevation)
     p = mesh.vertices
     sx, sy, depth = p @ right, p @ up, -(p @ cam)
-    span = max(np.ptp(sx), np.ptp(sy), 1e-300)
+    span = max(np.ptp(sx), np.ptp(sy), DIVISOR_FLOOR)
     s = 0.9 * size / span
     x = (sx - 0.5 * (sx.max() + sx.min())) * s + 0.5 * size
     y = 0.5 * size - (sy - 0.5 * (sy.max() + sy.min())) * s
@@ -97,12 +98,12 @@ def _raster_chunk(faces, n, w, x0, y0, fx, fy, fz, W, zbuf, fbuf, bbuf) -> None:
     cx, cy = fx[f, 2] - ax, fy[f, 2] - ay
     qx, qy = px - ax, py - ay
     den = bx * cy - by * cx
-    ok = np.abs(den) > 1e-12
+    ok = np.abs(den) > DEGENERATE_AREA
     den = np.where(ok, den, 1.0)
     l1 = (qx * cy - qy * cx) / den
     l2 = (bx * qy - by * qx) / den
     l0 = 1.0 - l1 - l2
-    eps = -1e-9
+    eps = -EDGE_SLACK
     inside = ok & (l0 >= eps) & (l1 >= eps) & (l2 >= eps)
     pid = (py - 0.5).astype(np.int64) * W + (px - 0.5).astype(np.int64)
     z = l0 * fz[f, 0] + l1 * fz[f, 1] + l2 * fz[f, 2]

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.garments.tolerances import MIN_RADIUS, PARALLEL_SINE, STRAIGHT_BEND, TURN_FLOOR
+
 
 @dataclass
 class Ring:
@@ -44,7 +46,7 @@ def _transport(e1: np.ndarray, t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
     """``e1`` carried from tangent ``t0`` to ``t1`` by the rotation between them (no twist)."""
     axis = np.cross(t0, t1)
     s, c = np.linalg.norm(axis), float(np.dot(t0, t1))
-    if s < 1e-12:
+    if s < PARALLEL_SINE:
         return e1
     k = axis / s
     rotated = e1 * c + np.cross(k, e1) * s + k * np.dot(k, e1) * (1 - c)
@@ -188,7 +190,8 @@ class MeshBuilder:
             x, y, t = q @ ring.e1, q @ ring.e2, q @ ring.direction
             c = (ring.centre + 0.5 * (x.min() + x.max()) * ring.e1
                  + 0.5 * (y.min() + y.max()) * ring.e2 + t.mean() * ring.direction)
-            radii = (max(0.5 * float(np.ptp(x)), 1e-3), max(0.5 * float(np.ptp(y)), 1e-3))
+            radii = (max(0.5 * float(np.ptp(x)), MIN_RADIUS),
+                     max(0.5 * float(np.ptp(y)), MIN_RADIUS))
             children.append(Ring(ids, c, ring.direction, ring.e1, radii))
         return children[0], children[1]
 
@@ -251,7 +254,7 @@ def arc_path(start: np.ndarray, direction: np.ndarray, turn_to: np.ndarray, leng
     t0 = _unit(np.asarray(direction, float))
     n = np.asarray(turn_to, float) - np.dot(turn_to, t0) * t0
     s = np.linspace(0.0, length, steps + 1)[1:]
-    if abs(bend) < 1e-9 or np.linalg.norm(n) < 1e-12:
+    if abs(bend) < STRAIGHT_BEND or np.linalg.norm(n) < TURN_FLOOR:
         return np.asarray(start, float) + np.outer(s, t0)
     n = _unit(n)
     radius = length / bend

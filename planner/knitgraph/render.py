@@ -16,6 +16,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from planner.knitgraph.graph import NONE, KnitGraph
+from planner.knitgraph.tolerances import DIVISOR_FLOOR, MIN_SPAN
 from planner.mesh.record import Mesh
 
 COURSE = (40, 90, 200)
@@ -32,7 +33,7 @@ def write_knitgraph_png(graph: KnitGraph, path: str | Path, *, mesh: Mesh | None
     draw = ImageDraw.Draw(img)
     pts = graph.positions if mesh is None else np.vstack([graph.positions, mesh.vertices])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
-    span = float(max(hi[0] - lo[0], hi[2] - lo[2], 1e-12))
+    span = float(max(hi[0] - lo[0], hi[2] - lo[2], MIN_SPAN))
     centre = 0.5 * (lo + hi)
     scale = 0.9 * size / span
     for view, sign in enumerate((1.0, -1.0)):  # sign: +1 looks along +y (from −y)
@@ -47,7 +48,7 @@ def write_knitgraph_png(graph: KnitGraph, path: str | Path, *, mesh: Mesh | None
         if mesh is not None:
             x = mesh.vertices[mesh.faces]
             n = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
-            n /= np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+            n /= np.maximum(np.linalg.norm(n, axis=1), DIVISOR_FLOOR)[:, None]
             toward = -sign * n[:, 1]  # component toward the viewer
             facing = toward > 0
             order = np.argsort(sign * x[:, :, 1].mean(axis=1))[::-1]  # far faces first

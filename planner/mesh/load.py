@@ -28,6 +28,7 @@ from scipy.spatial import cKDTree
 
 from planner.mesh.record import Mesh, build_mesh
 from planner.mesh.textcheck import first_bad_line
+from planner.mesh.tolerances import MERGE_TOLERANCE
 from planner.mesh.validate import (
     EmptyMeshError,
     MeshError,
@@ -37,7 +38,6 @@ from planner.mesh.validate import (
 )
 
 FORMATS = ("obj", "ply", "stl", "off")
-MERGE_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)

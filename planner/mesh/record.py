@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planner.mesh.tolerances import DIVISOR_FLOOR
+
 
 @dataclass(frozen=True)
 class BoundaryLoop:
@@ -137,6 +139,6 @@ def _boundary_loops(mesh: Mesh, tails: np.ndarray, heads: np.ndarray, inverse: n
         seg = mesh.vertices[ws] - mesh.vertices[vs]
         lengths = np.linalg.norm(seg, axis=1)
         mid = 0.5 * (mesh.vertices[ws] + mesh.vertices[vs])
-        centroid = (mid * lengths[:, None]).sum(0) / max(lengths.sum(), 1e-300)
+        centroid = (mid * lengths[:, None]).sum(0) / max(lengths.sum(), DIVISOR_FLOOR)
         loops.append(BoundaryLoop(len(loops), vs, eids, signs, float(lengths.sum()), centroid))
     return loops

@@ -22,9 +22,9 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from planner.errors import InputError
+from planner.mesh.tolerances import AREA_TOLERANCE
 from planner.text import plural
 
-AREA_TOLERANCE = 1e-14
 #: Largest coordinate accepted (1000 km in mm): far past any garment, far below overflow.
 MAX_COORDINATE = 1e9
 SHOW = 5

@@ -27,10 +27,7 @@ from scipy.sparse.csgraph import breadth_first_order
 from planner.dec import d1
 from planner.errors import KnitStationError
 from planner.mesh.record import Mesh
-
-LEVEL_MARGIN = 1e-4
-MIN_CLEARANCE = 1e-6  # × P: the least clearance accepted on dense meshes (see choose_level)
-RESIDUAL_TOL = 1e-6  # × P, on every edge and every face
+from planner.trace.tolerances import LEVEL_MARGIN, MIN_CLEARANCE, RESIDUAL_TOL
 
 
 class TraceError(KnitStationError):

@@ -15,9 +15,9 @@ from __future__ import annotations
 from planner.tolerances import DIVISOR_FLOOR
 
 __all__ = [
-    "ARC_SLACK", "CROSSING_DENOMINATOR", "DIVISOR_FLOOR", "LENGTH_RTOL", "LEVEL_MARGIN",
-    "MATCH_TOL", "MERGE_TOL", "MIN_CLEARANCE", "NEAR_TIE", "RESIDUAL_TOL", "SCORE_TIE",
-    "SEGMENT_SLACK", "SIGN_TIE",
+    "ARC_SLACK", "DIVISOR_FLOOR", "LENGTH_RTOL", "LEVEL_MARGIN", "MATCH_TOL", "MERGE_TOL",
+    "MIN_CLEARANCE", "NEAR_TIE", "PARALLEL_DET", "RESIDUAL_TOL", "SCORE_TIE", "SEGMENT_SLACK",
+    "SIGN_TIE",
 ]
 
 # --- stripe texture (texture.py) ---
@@ -48,7 +48,7 @@ NEAR_TIE = 1e-9
 SEGMENT_SLACK = 1e-12
 # barycentric units squared: a 2×2 determinant at or below this is parallel segments (no
 # crossing); segments of a face piece have determinants of order their lengths², ≫ 1e-18.
-CROSSING_DENOMINATOR = 1e-18
+PARALLEL_DET = 1e-18
 
 # --- row relaxation (relax*.py) ---
 # × P_w: a traced node must lie this close to its rebuilt course polyline (the same arrays

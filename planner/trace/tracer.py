@@ -77,8 +77,15 @@ from planner.trace.curves import Piece, PieceArrays, edge_crossings, piece_array
 from planner.trace.polylines import FlatParts, Polyline, chain_ends, chain_flat, flat_parts
 from planner.trace.reroute import repair_dead_ends
 from planner.trace.texture import StripeTexture, TraceError, integrate, lifted_values
+from planner.trace.tolerances import (
+    DIVISOR_FLOOR,
+    MERGE_TOL,
+    NEAR_TIE,
+    PARALLEL_DET,
+    SEGMENT_SLACK,
+    SIGN_TIE,
+)
 
-MERGE_TOL = 1e-7  # × min(P_c, P_w)
 TOUCH = -2  # a wale end made by splitting where the wale touches a row
 
 
@@ -240,7 +247,7 @@ def _face_gradients(mesh: Mesh, A: np.ndarray, normals: np.ndarray) -> np.ndarra
     """∇ of the linear interpolant of corner values A (F, 3): (1/2A) Σ_m A_m (N × e_m)."""
     x = mesh.vertices[mesh.faces]
     n2 = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
-    area2 = np.maximum(np.linalg.norm(n2, axis=1), 1e-300)
+    area2 = np.maximum(np.linalg.norm(n2, axis=1), DIVISOR_FLOOR)
     g = np.zeros((len(A), 3))
     for m in range(3):
         e = x[:, (m + 2) % 3] - x[:, (m + 1) % 3]
@@ -266,7 +273,7 @@ def _orient(lines: list[Polyline], flat: FlatParts, score: np.ndarray) -> FlatPa
     terms = np.where(flat.rev, -score[flat.piece], score[flat.piece])
     total = np.bincount(flat.line, weights=terms, minlength=len(lines))
     size = np.bincount(flat.line, weights=np.abs(terms), minlength=len(lines))
-    for li in np.flatnonzero(np.abs(total) <= 1e-9 * size).tolist():
+    for li in np.flatnonzero(np.abs(total) <= SIGN_TIE * size).tolist():
         total[li] = sum(-score[p] if r else score[p] for p, r in lines[li].parts)
     flip = total < 0
     for li in np.flatnonzero(flip).tolist():
@@ -318,8 +325,8 @@ def _segment_pair_hits(pc: PieceArrays, pw: PieceArrays, pi: np.ndarray, pj: np.
     with np.errstate(divide="ignore", invalid="ignore"):
         u = (qp[:, 0] * q2[:, 1] - qp[:, 1] * q2[:, 0]) / den
         v = (qp[:, 0] * r2[:, 1] - qp[:, 1] * r2[:, 0]) / den
-    eps = 1e-12
-    ok = (np.abs(den) > 1e-18) & (u >= -eps) & (u <= 1 + eps) & (v >= -eps) & (v <= 1 + eps)
+    eps, flat = SEGMENT_SLACK, PARALLEL_DET
+    ok = (np.abs(den) > flat) & (u >= -eps) & (u <= 1 + eps) & (v >= -eps) & (v <= 1 + eps)
     h = np.flatnonzero(ok)
     return m[h], sa[h], np.clip(u[h], 0, 1), sb[h], np.clip(v[h], 0, 1)
 
@@ -369,7 +376,7 @@ def _nodes(mesh: Mesh, pc: PieceArrays, pw: PieceArrays, fc: FlatParts, fw: Flat
     val = np.einsum("pj,pj->p", w3, grad[face])
     size = np.einsum("pj,pj->p", np.einsum("pi,pij->pj", np.abs(wd), np.abs(x[face])),
                      np.abs(grad[face]))
-    for q in np.flatnonzero(np.abs(val) <= 1e-9 * size).tolist():  # near 0: as a loop would
+    for q in np.flatnonzero(np.abs(val) <= SIGN_TIE * size).tolist():  # near 0: as a loop would
         val[q] = float(wd[q] @ x[face[q]] @ grad[face[q]])
     return {
         "face": face, "bary": bpt[kept].reshape(-1, 3), "pos": pos3[kept].reshape(-1, 3),
@@ -573,7 +580,7 @@ def _nearest(pos: np.ndarray, u: int, cand: list[int]) -> int:
     by the 1-D norms one by one, as a plain ``min`` would."""
     d = np.linalg.norm(pos[cand] - pos[u], axis=1)
     two = np.partition(d, 1)[:2]
-    if two[1] - two[0] > 1e-9 * two[1]:
+    if two[1] - two[0] > NEAR_TIE * two[1]:
         return cand[int(np.argmin(d))]
     return min(cand, key=lambda c: np.linalg.norm(pos[c] - pos[u]))
 
