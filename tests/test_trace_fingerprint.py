@@ -47,7 +47,7 @@ def _dual_path(mesh: Mesh, a: int, b: int) -> list[tuple[int, int]]:
     return steps[::-1]
 
 
-def _with_pair(mesh: Mesh, sigma: np.ndarray, P: float, a: int, b: int) -> np.ndarray:
+def with_pair(mesh: Mesh, sigma: np.ndarray, P: float, a: int, b: int) -> np.ndarray:
     """σ plus one period across every edge of a dual path: k = +1 at face a, −1 at face b."""
     s = sigma.copy()
     for f, e in _dual_path(mesh, a, b):
@@ -75,8 +75,8 @@ def analytic_tube():
 @pytest.fixture(scope="module")
 def case():
     mesh, dz, dangle, face_at = analytic_tube()
-    sc = _with_pair(mesh, dz, P_C, face_at(1.0, 0.3), face_at(1.0, 2.5))
-    sw = _with_pair(mesh, dangle, P_W, face_at(0.6, -2.0), face_at(1.5, -2.0))
+    sc = with_pair(mesh, dz, P_C, face_at(1.0, 0.3), face_at(1.0, 2.5))
+    sw = with_pair(mesh, dangle, P_W, face_at(0.6, -2.0), face_at(1.5, -2.0))
     return mesh, sc, sw, mesh.vertices[:, 2]
 
 

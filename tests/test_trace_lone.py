@@ -17,14 +17,14 @@ import planner.trace.tracer as tracer
 from planner.knitgraph.check import check_knitgraph
 from planner.knitgraph.graph import NONE, KnitGraph
 from planner.trace import trace_knitgraph
-from tests.test_trace_fingerprint import P_C, P_W, _with_pair, analytic_tube
+from tests.test_trace_fingerprint import P_C, P_W, analytic_tube, with_pair
 
 
 @pytest.fixture(scope="module")
 def case():
     mesh, dz, dangle, face_at = analytic_tube()
-    sc = _with_pair(mesh, dz, P_C, face_at(1.02, -2.1), face_at(1.02, -1.9))
-    sw = _with_pair(mesh, dangle, P_W, face_at(1.6, -2.0), face_at(0.93, -2.0))
+    sc = with_pair(mesh, dz, P_C, face_at(1.02, -2.1), face_at(1.02, -1.9))
+    sw = with_pair(mesh, dangle, P_W, face_at(1.6, -2.0), face_at(0.93, -2.0))
     return mesh, sc, sw, mesh.vertices[:, 2]
 
 
