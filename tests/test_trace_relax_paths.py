@@ -1,6 +1,8 @@
 """``relax_rows`` gives the same embedding, bit for bit, whether it follows the course polylines
 the tracer kept (``TraceResult.course_pieces`` / ``course_chains``) or rebuilds them from the
-course texture; the all-rows step equals a row-by-row step."""
+course texture; the all-rows step equals a row-by-row step; the polylines put every node where
+the tracer did (a flipped one read backwards) and the wale rows' residual is the lateral
+offset minus its target."""
 
 from __future__ import annotations
 
@@ -17,7 +19,9 @@ from planner.timefunction import harmonic_time
 from planner.trace.curves import PieceArrays
 from planner.trace.polylines import FlatParts
 from planner.trace.relax import relax_rows
-from planner.trace.relax_layout import RowLayout, RowLimits, step_rows
+from planner.trace.relax_layout import RowLayout, RowLimits, row_layout, step_rows
+from planner.trace.relax_objective import wale_edges, wale_terms
+from planner.trace.relax_polylines import course_polylines, node_polylines
 
 
 @pytest.fixture(scope="module")
@@ -103,3 +107,35 @@ def test_step_of_all_rows_equals_the_row_by_row_step(seed):
     got = step_rows(layout, limits, s, target)
     assert np.array_equal(got.arcs, ref[0]) and np.array_equal(got.limited, ref[1])
     assert 0 < ref[1].sum() < len(rows)  # some rows limited, some not
+
+
+def test_polylines_put_every_node_where_the_tracer_did(tube):
+    mesh, P, tr = tube
+    curves, line = node_polylines(course_polylines(mesh, tr), tr, P)
+    face, bary, p, tan = curves.at(line, np.asarray(tr.course_arc))
+    assert np.abs(p - tr.graph.positions).max() <= 1e-6 * P
+    assert np.allclose(np.linalg.norm(tan, axis=1), 1.0)
+    assert np.allclose(bary.sum(axis=1), 1.0) and bary.min() >= -1e-12
+    # the tracer's arc s on a flipped polyline is the rebuilt arc L − s, walked backwards
+    L = curves.total[line]
+    s = np.asarray(tr.course_arc)
+    _, _, pr, tr_ = curves.at_rebuilt(line, np.where(curves.flip[line], L - s, s))
+    assert np.array_equal(pr, p)
+    assert np.array_equal(np.where(curves.flip[line][:, None], -tr_, tr_), tan)
+
+
+def test_wale_rows_residual_is_the_lateral_offset_minus_its_target(tube):
+    mesh, P, tr = tube
+    curves, line = node_polylines(course_polylines(mesh, tr), tr, P)
+    layout = row_layout(tr.graph, line, np.asarray(tr.course_arc, dtype=float), curves.closed,
+                        curves.total, P)
+    wales = wale_edges(tr.graph)
+    assert len(wales.ends) and set(np.unique(wales.offsets)) <= {-0.5, 0.0, 0.5}
+    _, _, p, tan = curves.at(line, layout.wrap(layout.s0) * P)
+    terms = wale_terms(wales, p / P, tan, layout.s0)
+    u, v = wales.ends[:, 0], wales.ends[:, 1]
+    t = tan[u] + tan[v]
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    offset = np.einsum("ij,ij->i", (p[v] - p[u]) / P, t)
+    assert np.allclose(terms.matrix @ layout.s0 - terms.rhs, offset - wales.offsets,
+                       atol=1e-12)

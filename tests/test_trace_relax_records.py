@@ -1,22 +1,16 @@
 """The records and steps of the row relaxation (``planner.trace.relax_*``) keep the identities
-their module docstrings state: the step never leaves the row limits, the even-spacing rows
-vanish on evenly spaced rows, the wale rows' residual is the current lateral offset minus its
-target, and a flipped polyline reads the rebuilt one backwards."""
+their module docstrings state: the step never leaves the row limits and the even-spacing rows
+vanish on evenly spaced rows; ``RelaxParams`` refuses bad values by name. (The identities that
+need a trace, on polylines and wale rows, are in ``test_trace_relax_paths``.)"""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from material import MESHES
 
-from planner.guidance import guidance_forms
-from planner.mesh.load import load_mesh
-from planner.s2 import plan_s2
-from planner.timefunction import harmonic_time
-from planner.trace.relax_layout import RowLayout, row_layout, row_limits, step_rows
-from planner.trace.relax_objective import spacing_terms, wale_edges, wale_terms
+from planner.trace.relax_layout import RowLayout, row_limits, step_rows
+from planner.trace.relax_objective import spacing_terms
 from planner.trace.relax_params import RelaxError, RelaxParams
-from planner.trace.relax_polylines import course_polylines, node_polylines
 
 
 def _random_rows(rng, n_rows: int = 30):
@@ -81,50 +75,6 @@ def test_even_spacing_rows_vanish_on_evenly_spaced_rows():
     moved[node] += 0.25
     hit = np.abs(terms.matrix @ moved - terms.rhs) > 1e-12
     assert hit.sum() == 2 and np.allclose(np.abs((terms.matrix @ moved - terms.rhs)[hit]), 0.25)
-
-
-@pytest.fixture(scope="module")
-def tube():
-    """S2 on the curved 6-sided cylinder at half its median edge (as test_trace_relax)."""
-    mesh = load_mesh(MESHES / "curved-cylinder-9x6.obj")
-    loops = sorted(mesh.loops, key=lambda lp: -lp.length)
-    h = harmonic_time(mesh, [loops[0].id], [lp.id for lp in loops[1:]])
-    oc, ow = guidance_forms(mesh, h)
-    lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
-    P = 0.5 * float(np.median(lengths))
-    return mesh, P, plan_s2(mesh, oc, ow, None, P, P, time=h).trace
-
-
-def test_polylines_put_every_node_where_the_tracer_did(tube):
-    mesh, P, tr = tube
-    curves, line = node_polylines(course_polylines(mesh, tr), tr, P)
-    face, bary, p, tan = curves.at(line, np.asarray(tr.course_arc))
-    assert np.abs(p - tr.graph.positions).max() <= 1e-6 * P
-    assert np.allclose(np.linalg.norm(tan, axis=1), 1.0)
-    assert np.allclose(bary.sum(axis=1), 1.0) and bary.min() >= -1e-12
-    # the tracer's arc s on a flipped polyline is the rebuilt arc L − s, walked backwards
-    L = curves.total[line]
-    s = np.asarray(tr.course_arc)
-    _, _, pr, tr_ = curves.at_rebuilt(line, np.where(curves.flip[line], L - s, s))
-    assert np.array_equal(pr, p)
-    assert np.array_equal(np.where(curves.flip[line][:, None], -tr_, tr_), tan)
-
-
-def test_wale_rows_residual_is_the_lateral_offset_minus_its_target(tube):
-    mesh, P, tr = tube
-    curves, line = node_polylines(course_polylines(mesh, tr), tr, P)
-    layout = row_layout(tr.graph, line, np.asarray(tr.course_arc, dtype=float), curves.closed,
-                        curves.total, P)
-    wales = wale_edges(tr.graph)
-    assert len(wales.ends) and set(np.unique(wales.offsets)) <= {-0.5, 0.0, 0.5}
-    _, _, p, tan = curves.at(line, layout.wrap(layout.s0) * P)
-    terms = wale_terms(wales, p / P, tan, layout.s0)
-    u, v = wales.ends[:, 0], wales.ends[:, 1]
-    t = tan[u] + tan[v]
-    t /= np.linalg.norm(t, axis=1)[:, None]
-    offset = np.einsum("ij,ij->i", (p[v] - p[u]) / P, t)
-    assert np.allclose(terms.matrix @ layout.s0 - terms.rhs, offset - wales.offsets,
-                       atol=1e-12)
 
 
 @pytest.mark.parametrize("bad, message", [

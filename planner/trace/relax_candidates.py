@@ -74,6 +74,4 @@ def _points(curves: CoursePolylines, layout: RowLayout, x: np.ndarray, P: float)
     """(C, n, 3) points of the (C, n) arcs ``x`` (P_w), every candidate read at once."""
     C, n = x.shape
     line = np.tile(layout.line, C)
-    L = layout.length[line]
-    wrapped = np.where(layout.closed[line], np.mod(x.ravel(), L), np.clip(x.ravel(), 0.0, L))
-    return curves.points(line, wrapped * P).reshape(C, n, 3)
+    return curves.points(line, layout.wrap_on(line, x.ravel()) * P).reshape(C, n, 3)

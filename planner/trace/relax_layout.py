@@ -31,11 +31,22 @@ class RowLayout:
         """(R,) bool: the row's polyline is a loop."""
         return self.closed[[self.line[r[0]] for r in self.rows]]
 
+    @property
+    def last_of_row(self) -> np.ndarray:
+        """(n,) bool: the node is its row's last (a closed row's closing edge starts there)."""
+        last = np.zeros(len(self.line), dtype=bool)
+        last[[r[-1] for r in self.rows]] = True
+        return last
+
     def wrap(self, s: np.ndarray) -> np.ndarray:
-        """(n,) arcs ``s`` in [0, L]: closed rows modulo their length, open rows clipped
-        (rounding only)."""
-        L = self.length[self.line]
-        return np.where(self.closed[self.line], np.mod(s, L), np.clip(s, 0.0, L))
+        """(n,) arcs ``s`` of the nodes in [0, L] (``wrap_on`` their own polylines)."""
+        return self.wrap_on(self.line, s)
+
+    def wrap_on(self, line: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """Arcs ``s`` on polylines ``line`` in [0, L]: closed ones modulo their length, open
+        ones clipped (rounding only)."""
+        L = self.length[line]
+        return np.where(self.closed[line], np.mod(s, L), np.clip(s, 0.0, L))
 
 
 @dataclass(frozen=True)

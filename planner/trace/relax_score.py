@@ -41,9 +41,7 @@ def scored_edges(g: KnitGraph, layout: RowLayout, wales: np.ndarray, period_c: f
     wrap = np.zeros(len(E))
     if len(ce):
         a, b = ce[:, 0], ce[:, 1]
-        line, closed = layout.line, layout.closed
-        last = np.zeros(g.n, dtype=bool)
-        last[[r[-1] for r in layout.rows]] = True
+        line, closed, last = layout.line, layout.closed, layout.last_of_row
         on_row[:len(ce)] = line[a] == line[b]
         wrap[:len(ce)] = np.where(closed[line[a]] & last[a], layout.length[line[a]], 0.0)
     return ScoredEdges(E, target, on_row, wrap)
@@ -91,9 +89,7 @@ def course_arcs(g: KnitGraph, layout: RowLayout, s: np.ndarray, pos: np.ndarray,
     if len(ce) == 0:
         return np.zeros(0)
     a, b = ce[:, 0], ce[:, 1]
-    line, closed, Lp = layout.line, layout.closed, layout.length
-    last = np.zeros(g.n, dtype=bool)
-    last[[r[-1] for r in layout.rows]] = True
+    line, closed, Lp, last = layout.line, layout.closed, layout.length, layout.last_of_row
     d = s[b] - s[a]
     d = np.where(closed[line[a]] & last[a], d + Lp[line[a]], d)
     chord = np.linalg.norm(pos[b] - pos[a], axis=1) / period_w
