@@ -125,7 +125,7 @@ from planner.mesh.record import Mesh
 from planner.trace.relax_accept_nodes import accept_nodes
 from planner.trace.relax_accept_rows import accept_rows
 from planner.trace.relax_candidates import candidates, nudged
-from planner.trace.relax_layout import RowLayout, row_layout, row_limits
+from planner.trace.relax_layout import RowLayout, RowLimits, row_layout, row_limits
 from planner.trace.relax_objective import relax_once, spacing_terms, wale_edges
 from planner.trace.relax_params import (
     MAX_PASSES,
@@ -245,7 +245,7 @@ def relax_rows(mesh: Mesh, trace: TraceResult, period_c: float, period_w: float,
     return _embedding(curves, layout, g, trace, chosen, arc, params, int(limited.sum()), t0)
 
 
-def _accepted(curves: CoursePolylines, layout: RowLayout, limits, g: KnitGraph,
+def _accepted(curves: CoursePolylines, layout: RowLayout, limits: RowLimits, g: KnitGraph,
               solutions: list[np.ndarray], wales: np.ndarray, params: RelaxParams) -> _Chosen:
     """The row stage, then (``params.nodes``) up to ``NUDGE_ROUNDS`` node stages, each with
     the nudges of the state the last one left."""
