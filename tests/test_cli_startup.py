@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from station.cli import merge_globals, build_parser
+from station.cli import build_parser, merge_globals
 
 PROBE = """
 import json, sys
