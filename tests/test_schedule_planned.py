@@ -20,7 +20,7 @@ import pytest
 from planner.knitgraph import read_knitgraph
 from planner.knitgraph.check import check_knitgraph
 from planner.knitgraph.graph import KnitGraph
-from planner.knitout.bed import BedError, VirtualBed
+from planner.knitout.bed import VirtualBed
 from planner.profile import MachineProfile
 from planner.schedule import ScheduleError, ScheduleResult, schedule_knitgraph
 from planner.schedule import generators as gen
@@ -145,32 +145,24 @@ def test_parentless_nodes_are_tucked_on_empty_needles():
         assert first.op == "tuck", (v, first)
 
 
-# Known limitation (issue 11, left open): in the re-planned bunny graph a 5-stitch short row's
-# last stitch sits on a loop 12 needles from the others, and the layout does not bring it
-# nearer; the scheduler floats 24 needles there, which the bed (like the peer) refuses with
-# the "float" rule, naming the line. Strict: the day the layout handles it, this fails.
-FLOAT_LIMITATION = pytest.mark.xfail(strict=True, raises=BedError, reason="a 24-needle float "
-                                     "inside a short row the layout leaves spread out")
+# The re-planned bunny graph (issue 11, items 1 and 3) has a 5-stitch short row whose last
+# stitch sits on a loop 12 needles from the others; the scheduler brings that loop next to the
+# row by transfers (``planner.schedule.gaps``) instead of floating 22-24 needles inside it.
+PLANNED = ["cactus-p040", "cactus-p045", "cactus-p050", "sock-p035", "bunny-tips"]
 
 
-@pytest.mark.parametrize("name", ["cactus-p040", "cactus-p045", "cactus-p050", "sock-p035",
-                                  pytest.param("bunny-tips", marks=FLOAT_LIMITATION)])
+@pytest.mark.parametrize("name", PLANNED)
 def test_planned_graphs(name):
     g = read_knitgraph(DATA / f"schedule-{name}.txt")
     result, _ = proved(g)
     assert result.max_rack <= 4
 
 
-# The bunny graph re-planned without dead ends (issue 11, item 3) has a 5-stitch short row
-# whose stitches sit on loops 11 needles apart: the scheduler floats 22 needles inside it
-# (floats longer than the profile's limit are issue 11, item 1).
-@pytest.mark.parametrize("name", ["cactus-p040", "cactus-p045", "cactus-p050", "sock-p035",
-                                  pytest.param("bunny-tips", marks=pytest.mark.xfail(
-                                      strict=True, reason="a 22-needle float inside a short "
-                                      "row: issue 11 item 1 (yarn and float discipline)"))])
+@pytest.mark.parametrize("name", PLANNED)
 def test_planned_graphs_float_no_longer_than_the_limit(name):
     result = schedule_knitgraph(read_knitgraph(DATA / f"schedule-{name}.txt"), MachineProfile())
-    # a row that starts far from the yarn gets a new yarn instead of a long float
+    # a row that starts far from the yarn gets a new yarn instead of a long float, and a
+    # short row's stitches far apart are brought together
     assert result.max_float <= MAX_FLOAT
 
 

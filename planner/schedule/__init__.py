@@ -3,7 +3,8 @@
 ``schedule_knitgraph`` makes the program, ``check_program`` runs it on the virtual bed
 (``planner.knitout.bed``) and ``prove_fidelity`` rebuilds the fabric from it and proves it
 equals the knit graph. Modules: ``rows`` (course order for the yarn), ``layout`` and
-``needles`` (half-gauge needle layout), ``transfers`` (moves within the racking limit),
+``needles`` (half-gauge needle layout), ``gaps`` (a short row's stitches brought together
+where they lie too far apart to float between), ``transfers`` (moves within the racking limit),
 ``finish`` (bind-off, waste yarn), ``builder`` (knitout writing), ``fidelity``, ``generators``
 (test and benchmark graphs).
 """

@@ -16,7 +16,9 @@ node) grouped in cycles (tubes) in yarn order, each laid on the beds by
 
 1. build the cycle the row leaves: a closed row replaces its parents' loops (a whole tube, or
    one branch of a tube that splits, or two tubes that merge); a short row (open chain)
-   replaces an arc of its tube (or, across a split's crotch, several arcs it visits in turn);
+   replaces an arc of its tube (or, across a split's crotch, several arcs it visits in turn;
+   where two of those lie so far apart that the yarn would float longer than the limit, the
+   far arc's nodes move next to the others in the cycle, ``planner.schedule.gaps``);
    a short row over arcs of two or three tubes merges them into one cycle where it joins them
    (each tube cut where the row enters or leaves it), and a tube it takes whole (a lone node
    cast on by itself to start a wale) joins the row where the row reaches its loops;
@@ -63,6 +65,7 @@ from planner.progress import Progress, no_progress
 from planner.schedule.builder import Builder, node_tag
 from planner.schedule.errors import ScheduleError
 from planner.schedule.finish import bind_off, waste_and_drop
+from planner.schedule.gaps import gap_lengths, groups, long_gaps, merge_groups
 from planner.schedule.layout import is_laid_out, layout_cycle
 from planner.schedule.needles import Home, home_of, needle_of, park_of
 from planner.schedule.rows import RowStep, node_degrees, row_infos, yarn_order
@@ -101,6 +104,16 @@ class Token:
     child: int  # node that will knit through it (NONE for a top node)
     needle: Needle
     tucks: int = 0  # turn tucks riding on the same needle
+
+
+@dataclass
+class _Placement:
+    """Where a row's cycle goes: the quick plan's transfer estimate, the needle of each slot,
+    the needles of each remainder's loops (what a split leaves of its tubes)."""
+
+    cost: int
+    targets: list[Needle]
+    rest: list[list[Needle]]
 
 
 @dataclass
@@ -308,7 +321,13 @@ class _Scheduler:
                                             nodes, ptoks, where)
             for cid in cids:
                 self._drop_cycle(cid)
-        targets = self._layout_and_move(r, post, remainders, ptoks, where)
+        if not info.closed and with_parents:
+            post, placement = self._close_gaps(r, post, ptoks, where)
+            arc = [i for i, (kind, _) in enumerate(post) if kind == "n"]
+        else:
+            placement = self._placement(post, remainders, ptoks, where)
+        self._move_to(r, post, remainders, ptoks, placement, where)
+        targets = placement.targets
         self._knit(r, post, arc, targets, info.closed, bool(with_parents))
         # the row's cycle now holds its nodes' loops
         toks: list[int] = []
@@ -438,16 +457,15 @@ class _Scheduler:
             return self.profile.needles // 4
         return max(others) + 2 + (width + 3) // 4
 
-    def _layout_and_move(self, r: int, post: list[tuple[str, int]],
-                         remainders: list[list[int]], ptoks: dict[int, list[int]], where: str
-                         ) -> list[Needle]:
-        """Lay out the row's cycle (and what is left of split tubes), move loops there; returns
-        the needle of every slot of ``post``."""
+    def _placement(self, post: list[tuple[str, int]], remainders: list[list[int]],
+                   ptoks: dict[int, list[int]], where: str) -> _Placement:
+        """Where the row's cycle (and what is left of split tubes) is laid out; nothing is
+        moved yet (``_move_to`` does it), so a short row can try layouts (``_close_gaps``)."""
         desired = [self._desired(kind, x, ptoks) for kind, x in post]
         if not remainders and all(len(d) == 1 for d in desired):
             homes = [d[0] for d in desired]
             if is_laid_out(homes):
-                return [needle_of(*h) for h in homes]  # nothing moves (most rows)
+                return _Placement(0, [needle_of(*h) for h in homes], [])  # most rows
         involved = {t for kind, x in post for t in ([x] if kind == "t" else ptoks[x])}
         involved |= {t for rest in remainders for t in rest}
         for kind, x in post:
@@ -470,8 +488,14 @@ class _Scheduler:
         if not options:
             assert failed is not None
             raise failed
-        _, post_homes, rest_homes = min(options, key=lambda o: o[0])
-        targets = [needle_of(*h) for h in post_homes]
+        cost, post_homes, rest_homes = min(options, key=lambda o: o[0])
+        return _Placement(cost, [needle_of(*h) for h in post_homes],
+                          [[needle_of(*h) for h in homes] for homes in rest_homes])
+
+    def _move_to(self, r: int, post: list[tuple[str, int]], remainders: list[list[int]],
+                 ptoks: dict[int, list[int]], placement: _Placement, where: str) -> None:
+        """Move every loop of the row's cycle and of the remainders to its ``placement``."""
+        targets = placement.targets
         moves: list[tuple[Needle, Needle]] = []
         stack_ok: set[Needle] = set()
         for (kind, x), dst in zip(post, targets, strict=True):
@@ -480,10 +504,10 @@ class _Scheduler:
             if kind == "n" and len(ptoks[x]) > 1:
                 stack_ok.add(dst)
         remainder_targets: list[tuple[int, Needle]] = []
-        for rest, homes in zip(remainders, rest_homes, strict=True):
-            for t, home in zip(rest, homes, strict=True):
-                moves.append((self.tokens[t].needle, needle_of(*home)))
-                remainder_targets.append((t, needle_of(*home)))
+        for rest, needles in zip(remainders, placement.rest, strict=True):
+            for t, dst in zip(rest, needles, strict=True):
+                moves.append((self.tokens[t].needle, dst))
+                remainder_targets.append((t, dst))
         if any(s != d for s, d in moves):
             self.b.comment(f"row {r}: transfers for the new layout")
         self.mover.run_moves(moves, where, stack_ok)
@@ -494,7 +518,45 @@ class _Scheduler:
             self.tokens[t].needle = dst
         for rest in remainders:
             self._add_cycle(rest)
-        return targets
+
+    def _close_gaps(self, r: int, post: list[tuple[str, int]], ptoks: dict[int, list[int]],
+                    where: str) -> tuple[list[tuple[str, int]], _Placement]:
+        """A short row's cycle and its placement with no float inside the row longer than the
+        limits: where the row's stitches lie farther apart (``planner.schedule.gaps``), one
+        group of them moves next to the other in the cycle, so the layout brings its loops
+        there by transfers before the row is knit (as a decrease brings loops together). Each
+        time the merge that leaves the fewest long gaps, then the fewest transfers of the
+        quick plan, is taken. The limit is the tighter of ``MAX_FLOAT`` needles beyond the
+        half-gauge step of 2 (the measure of ``ScheduleResult.max_float``) and the profile's
+        ``max_float`` slots (the virtual bed's and the peer's), so a row within both is left
+        as it is."""
+        limit = min(MAX_FLOAT + 2, self.profile.max_float)
+        placement = self._placement(post, [], ptoks, where)
+        gaps = long_gaps(post, placement.targets, limit)
+        spans = gap_lengths(post, placement.targets)
+        while gaps:
+            best: tuple[tuple[int, int], list[tuple[str, int]], _Placement] | None = None
+            failed: ScheduleError | None = None
+            for g in gaps:
+                for forward in (True, False):
+                    cand = merge_groups(post, g, forward)
+                    try:
+                        p = self._placement(cand, [], ptoks, where)
+                    except ScheduleError as exc:  # no room for that layout: try the others
+                        failed = failed or exc
+                        continue
+                    key = (len(long_gaps(cand, p.targets, limit)), p.cost)
+                    if best is None or key < best[0]:
+                        best = (key, cand, p)
+            if best is None:
+                assert failed is not None
+                raise failed
+            _, post, placement = best
+            gaps = long_gaps(post, placement.targets, limit)
+        if len(spans) > len(groups(post)) - 1:
+            self.b.comment(f"row {r}: stitches {max(spans)} needles apart brought together "
+                           "(no long float inside the short row)")
+        return post, placement
 
     def _plan_layout(self, post: list[tuple[str, int]], remainders: list[list[int]],
                      ptoks: dict[int, list[int]], involved: set[int], rest_first: bool,
