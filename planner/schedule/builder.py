@@ -38,11 +38,13 @@ class Builder:
         self.transfers = 0
         self.max_rack = 0
         self.stitches = 0
-        self._last_pos: dict[str, tuple[str, int]] = {}
+        self._last_pos: dict[str, int] = {}  # needle index of each carrier's last stitch
         # needle holding each carrier's latest loop while it is still on a needle (the bed and
         # the peer measure a float from there, across outhook and inhook: one strand per carrier)
         self.held: dict[str, Needle] = {}
-        self.max_float = 0  # longest run of needles a yarn crossed without a stitch (pitches)
+        # longest run of needles a yarn crossed without a stitch beyond the half-gauge step of
+        # 2, between consecutive stitches of one carrier on either bed (pitches)
+        self.max_float = 0
         self.append(Instruction("x-stitch-number", value=profile.stitch_number))
         self.append(Instruction("x-speed-number", value=profile.speed_number))
 
@@ -120,9 +122,9 @@ class Builder:
         if op != "miss":
             self._track(op, needle, needle2, carrier)
         pos = self._last_pos.get(carrier)
-        if pos is not None and pos[0] == needle.bed:
-            self.max_float = max(self.max_float, abs(needle.index - pos[1]) - 2)
-        self._last_pos[carrier] = (needle.bed, needle.index)
+        if pos is not None:  # across the beds too: a float from f to b is as long (racking 0)
+            self.max_float = max(self.max_float, abs(needle.index - pos) - 2)
+        self._last_pos[carrier] = needle.index
         if op != "miss":
             self.stitches += 1
         return self.append(Instruction(op, direction, needle, needle2, carriers=(carrier,),
