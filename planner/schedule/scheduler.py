@@ -65,7 +65,7 @@ from planner.progress import Progress, no_progress
 from planner.schedule.builder import Builder, node_tag
 from planner.schedule.errors import ScheduleError
 from planner.schedule.finish import bind_off, waste_and_drop
-from planner.schedule.gaps import gap_lengths, groups, long_gaps, merge_groups
+from planner.schedule.gaps import gap_lengths, long_gaps, merge_groups
 from planner.schedule.layout import is_laid_out, layout_cycle
 from planner.schedule.needles import Home, home_of, needle_of, park_of
 from planner.schedule.rows import RowStep, node_degrees, row_infos, yarn_order
@@ -372,9 +372,10 @@ class _Scheduler:
 
         The parent loops are usually one stretch of one tube; at a split the planner may run a
         short row across the crotch, over several stretches (the yarn then floats from one
-        stretch to the next). A cycle the row takes whole (a lone node the planner started a
-        wale at, cast on by itself) has no place of its own: its loops join the row where the
-        row reaches them, like cast-on nodes. A row that takes part of two tubes joins them:
+        stretch to the next, unless that float is too long: ``_close_gaps``). A cycle the row
+        takes whole (a lone node the planner started a wale at, cast on by itself) has no
+        place of its own: its loops join the row where the row reaches them, like cast-on
+        nodes. A row that takes part of two tubes joins them:
         the tubes are walked one after the other, each cut where the row enters or leaves it,
         so the rows' stretches meet and the row's cycle is the two tubes merged there. The walk
         starts where the row's order agrees best with its parents' order (fewest inversions,
@@ -533,7 +534,10 @@ class _Scheduler:
         limit = min(MAX_FLOAT + 2, self.profile.max_float)
         placement = self._placement(post, [], ptoks, where)
         gaps = long_gaps(post, placement.targets, limit)
-        spans = gap_lengths(post, placement.targets)
+        widest = max(gap_lengths(post, placement.targets), default=0)
+        if gaps:
+            self.b.comment(f"row {r}: stitches {widest} needles apart brought together (no "
+                           "long float inside the short row)")
         while gaps:
             best: tuple[tuple[int, int], list[tuple[str, int]], _Placement] | None = None
             failed: ScheduleError | None = None
@@ -553,9 +557,6 @@ class _Scheduler:
                 raise failed
             _, post, placement = best
             gaps = long_gaps(post, placement.targets, limit)
-        if len(spans) > len(groups(post)) - 1:
-            self.b.comment(f"row {r}: stitches {max(spans)} needles apart brought together "
-                           "(no long float inside the short row)")
         return post, placement
 
     def _plan_layout(self, post: list[tuple[str, int]], remainders: list[list[int]],
