@@ -60,7 +60,8 @@ def merge_groups(post: list[Slot], gap: int, forward: bool) -> list[Slot]:
     a, b = gs[gap], gs[gap + 1]
     mover, anchor = (b, a[-1]) if forward else (a, b[0])
     moving = [post[i] for i in mover]
-    rest = [(i, s) for i, s in enumerate(post) if i not in set(mover)]
+    skip = set(mover)
+    rest = [(i, s) for i, s in enumerate(post) if i not in skip]
     out: list[Slot] = []
     for i, s in rest:
         if i == anchor and not forward:
