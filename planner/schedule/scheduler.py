@@ -71,7 +71,9 @@ from planner.schedule.needles import Home, home_of, needle_of, park_of
 from planner.schedule.rows import RowStep, node_degrees, row_infos, yarn_order
 from planner.schedule.transfers import MovePlanner, estimate_transfers
 
-MAX_FLOAT = 16  # needles the yarn may float to a row's first stitch; farther, a new yarn starts
+#: needles the yarn may float to a row's first stitch (farther: a new yarn starts), and inside
+#: a short row beyond the half-gauge step of 2 (farther: ``_close_gaps`` brings the loops nearer)
+MAX_FLOAT = 16
 
 
 @dataclass
