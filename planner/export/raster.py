@@ -1,0 +1,193 @@
+"""Bulk rasterisation with NumPy for the plan's pictures: triangles with a z-buffer, wide lines,
+square and round markers. No Python loop runs per primitive, so 100k faces cost a few array
+passes (issue 16: the per-face Pillow loop took seconds).
+
+Conventions, shared by every function here:
+
+* Image coordinates: x to the right, y down, in pixels; pixel (row r, column c) is the unit
+  square ``[c, c+1) × [r, r+1)`` with its centre at ``(c + ½, r + ½)``. Pixels are addressed
+  flat as ``r · width + c``. Whatever falls outside the image is clipped.
+* A triangle covers a pixel when the pixel centre lies inside it or on its boundary (every
+  barycentric ≥ −``EDGE_EPS``), so two triangles sharing an edge leave no gap between them.
+  Barycentrics ``(l0, l1, l2)`` are those of the centre: ``l0 + l1 + l2 = 1`` and
+  ``Σ l_k p_k`` is the centre. Degenerate triangles (zero area on screen) cover nothing.
+* Depth is given at the corners and interpolated linearly; where several triangles cover a
+  pixel the least depth wins (ties: the lowest-numbered triangle). A constant depth per
+  triangle makes this the painter's algorithm (nearer-keyed triangles drawn last).
+* A line of width w is stepped along its major axis (x when ``|dx| ≥ |dy|``): every column
+  (row) whose pixels hold a point of the segment gets the w pixels across the minor axis whose
+  centres lie in ``[m − w/2, m + w/2)``, m the segment's minor coordinate at that column's
+  centre (clamped to the segment's ends). So a line is exactly w pixels thick across its
+  minor axis, has no gaps, and a segment shorter than a pixel still marks its pixel.
+* A marker of radius ρ at (x, y) covers the pixels whose offset ``(Δc, Δr)`` from the pixel
+  holding (x, y) has ``max(|Δc|, |Δr|) ≤ ρ`` (square) or ``Δc² + Δr² ≤ ρ (ρ + ½)`` (round).
+  For ρ ≤ 4 these are the pixels Pillow's ``rectangle`` and ``ellipse`` fill in the box
+  ``[x − ρ, y − ρ, x + ρ, y + ρ]`` (tested), so the markers look as they did when drawn one
+  by one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+EDGE_EPS = 1e-9  # barycentric slack: a centre on a shared edge belongs to both triangles
+CHUNK = 2_000_000  # candidate pixels per pass (bounds memory)
+
+
+@dataclass
+class Coverage:
+    """Nearest triangle per pixel (−1 = none) and, when asked for, barycentrics there."""
+
+    face: np.ndarray  # (height, width) int64
+    bary: np.ndarray | None  # (height, width, 3) float, 0 where face == −1
+
+
+def cover_triangles(x: np.ndarray, y: np.ndarray, depth: np.ndarray, width: int, height: int,
+                    *, bary: bool = False) -> Coverage:
+    """Rasterise triangles ``(x[f], y[f])`` (each (F, 3) pixel coordinates) with a z-buffer on
+    ``depth`` ((F, 3) per corner, or (F,) per triangle)."""
+    x = np.asarray(x, dtype=float).reshape(-1, 3)
+    y = np.asarray(y, dtype=float).reshape(-1, 3)
+    depth = np.asarray(depth, dtype=float)
+    if depth.ndim == 1:
+        depth = np.repeat(depth[:, None], 3, axis=1)
+    if not (len(x) == len(y) == len(depth)):
+        raise ValueError(f"cover_triangles: x, y and depth hold {len(x)}, {len(y)} and "
+                         f"{len(depth)} triangles; give one row per triangle to each")
+    W, H = int(width), int(height)
+    xs, ys = np.ascontiguousarray(x.T), np.ascontiguousarray(y.T)  # (3, F): fast columns
+    coef, keep = _plane_coefficients(xs, ys, np.ascontiguousarray(depth.T))
+    # pixel-centre bounding box of every triangle (column-wise min/max: faster than axis=1)
+    c0 = _clip_int(np.ceil(np.minimum(np.minimum(xs[0], xs[1]), xs[2]) - 0.5), 0, W)
+    c1 = _clip_int(np.floor(np.maximum(np.maximum(xs[0], xs[1]), xs[2]) - 0.5), -1, W - 1)
+    r0 = _clip_int(np.ceil(np.minimum(np.minimum(ys[0], ys[1]), ys[2]) - 0.5), 0, H)
+    r1 = _clip_int(np.floor(np.maximum(np.maximum(ys[0], ys[1]), ys[2]) - 0.5), -1, H - 1)
+    w = np.maximum(c1 - c0 + 1, 0)
+    n = w * np.maximum(r1 - r0 + 1, 0)
+    faces = np.flatnonzero(keep & (n > 0))
+    zbuf = np.full(H * W, np.inf)
+    fbuf = np.full(H * W, -1, dtype=np.int64)
+    bbuf = np.zeros((H * W, 3)) if bary else None
+    for part in _chunks(n[faces]):
+        _cover_chunk(faces[part], n, w, c0, r0, coef, W, zbuf, fbuf, bbuf)
+    return Coverage(fbuf.reshape(H, W), None if bbuf is None else bbuf.reshape(H, W, 3))
+
+
+def _clip_int(a: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    return np.clip(a, lo, hi).astype(np.int64)
+
+
+def _plane_coefficients(x: np.ndarray, y: np.ndarray, depth: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """(9, F) affine maps (a, b, c) with value = a·px + b·py + c for l1, l2 and depth, from
+    (3, F) corner coordinates, and which triangles have area on screen. Precomputed per
+    triangle so that each candidate pixel costs gathers instead of a barycentric solve."""
+    ax, ay = x[0], y[0]
+    bx, by = x[1] - ax, y[1] - ay
+    cx, cy = x[2] - ax, y[2] - ay
+    den = bx * cy - by * cx
+    keep = np.abs(den) > 1e-12
+    inv = 1.0 / np.where(keep, den, 1.0)
+    a1, b1 = cy * inv, -cx * inv
+    a2, b2 = -by * inv, bx * inv
+    c1 = -(a1 * ax + b1 * ay)
+    c2 = -(a2 * ax + b2 * ay)
+    dz1, dz2 = depth[1] - depth[0], depth[2] - depth[0]
+    coef = np.stack([a1, b1, c1, a2, b2, c2, dz1 * a1 + dz2 * a2, dz1 * b1 + dz2 * b2,
+                     depth[0] + dz1 * c1 + dz2 * c2])
+    return coef, keep
+
+
+def _chunks(counts: np.ndarray) -> list[slice]:
+    """Consecutive slices of ``counts`` summing to about ``CHUNK`` each (at least one item)."""
+    ends = np.cumsum(counts)
+    out, start = [], 0
+    while start < len(counts):
+        before = int(ends[start - 1]) if start else 0
+        stop = max(int(np.searchsorted(ends, before + CHUNK, "right")), start + 1)
+        out.append(slice(start, stop))
+        start = stop
+    return out
+
+
+def _cover_chunk(faces, n, w, c0, r0, coef, W, zbuf, fbuf, bbuf) -> None:
+    counts = n[faces]
+    total = int(counts.sum())
+    f = np.repeat(faces, counts)
+    idx = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
+    wf = w[f]
+    row, col = np.divmod(idx, wf)
+    col += c0[f]
+    row += r0[f]
+    px, py = col + 0.5, row + 0.5
+    l1 = coef[0][f] * px + coef[1][f] * py + coef[2][f]
+    l2 = coef[3][f] * px + coef[4][f] * py + coef[5][f]
+    l0 = 1.0 - l1 - l2
+    inside = np.flatnonzero((l0 >= -EDGE_EPS) & (l1 >= -EDGE_EPS) & (l2 >= -EDGE_EPS))
+    if len(inside) == 0:
+        return
+    f, px, py = f[inside], px[inside], py[inside]
+    pid = row[inside] * W + col[inside]
+    z = coef[6][f] * px + coef[7][f] * py + coef[8][f]
+    # Unbuffered minimum per pixel, then the candidates that attain it and beat the earlier
+    # chunks (lower ids) strictly; a tie inside the chunk goes to the lowest triangle id, so
+    # that the face and its barycentrics come from one candidate.
+    before = zbuf[pid]
+    np.minimum.at(zbuf, pid, z)
+    best = np.flatnonzero((z <= zbuf[pid]) & (z < before))
+    tie = np.full(len(zbuf), np.iinfo(np.int64).max)
+    np.minimum.at(tie, pid[best], f[best])
+    best = best[f[best] == tie[pid[best]]]
+    fbuf[pid[best]] = f[best]
+    if bbuf is not None:
+        b = np.column_stack([l0[inside[best]], l1[inside[best]], l2[inside[best]]])
+        bbuf[pid[best]] = np.clip(b, 0.0, 1.0)
+
+
+def cover_lines(x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray, width: int,
+                height: int, line_width: int = 1) -> np.ndarray:
+    """Flat ids of the pixels covered by segments (x0, y0)–(x1, y1) ``line_width`` pixels
+    thick (see the module docstring); may repeat a pixel."""
+    x0, y0, x1, y1 = (np.asarray(a, dtype=float).reshape(-1) for a in (x0, y0, x1, y1))
+    if line_width < 1:
+        raise ValueError(f"cover_lines: line_width must be a whole number ≥ 1, not {line_width}")
+    horiz = np.abs(x1 - x0) >= np.abs(y1 - y0)
+    # swap to (major, minor) coordinates so both orientations share one stepping code
+    ma0, ma1 = np.where(horiz, x0, y0), np.where(horiz, x1, y1)
+    mi0, mi1 = np.where(horiz, y0, x0), np.where(horiz, y1, x1)
+    lo, hi = np.minimum(ma0, ma1), np.maximum(ma0, ma1)
+    s0, s1 = np.floor(lo).astype(np.int64), np.floor(hi).astype(np.int64)
+    steps = s1 - s0 + 1
+    seg = np.repeat(np.arange(len(x0)), steps)
+    major = s0[seg] + np.arange(int(steps.sum())) - np.repeat(np.cumsum(steps) - steps, steps)
+    span = ma1 - ma0
+    t = np.where(span[seg] != 0, (major + 0.5 - ma0[seg]) / np.where(span == 0, 1, span)[seg],
+                 0.0)
+    m = mi0[seg] + np.clip(t, 0.0, 1.0) * (mi1 - mi0)[seg]
+    first = np.ceil(m - 0.5 * line_width - 0.5).astype(np.int64)  # centre ≥ m − w/2
+    minor = (first[:, None] + np.arange(line_width)).reshape(-1)
+    major = np.repeat(major, line_width)
+    h = np.repeat(horiz[seg], line_width)
+    col, row = np.where(h, major, minor), np.where(h, minor, major)
+    return _flat(col, row, width, height)
+
+
+def cover_markers(x: np.ndarray, y: np.ndarray, radius: int, width: int, height: int,
+                  *, round_: bool = False) -> np.ndarray:
+    """Flat ids of the pixels of square (or round) markers centred at (x, y); may repeat."""
+    x, y = np.asarray(x, dtype=float).reshape(-1), np.asarray(y, dtype=float).reshape(-1)
+    d = np.arange(-radius, radius + 1)
+    dc, dr = (a.reshape(-1) for a in np.meshgrid(d, d))
+    if round_:
+        inside = 2 * (dc * dc + dr * dr) <= radius * (2 * radius + 1)  # exact in integers
+        dc, dr = dc[inside], dr[inside]
+    col = (np.floor(x).astype(np.int64)[:, None] + dc).reshape(-1)
+    row = (np.floor(y).astype(np.int64)[:, None] + dr).reshape(-1)
+    return _flat(col, row, width, height)
+
+
+def _flat(col: np.ndarray, row: np.ndarray, width: int, height: int) -> np.ndarray:
+    ok = (col >= 0) & (col < width) & (row >= 0) & (row < height)
+    return row[ok] * width + col[ok]
