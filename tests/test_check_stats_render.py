@@ -93,3 +93,50 @@ def test_given_lengths_replace_the_chords_and_must_match_the_edges():
     assert st.course.within == 1.0 and st.wale.within == 0.0
     with pytest.raises(ValueError, match="course and .* wale values"):
         edge_stats(g, 0.3, 0.2, lengths=(np.zeros(1), np.zeros(len(we))))
+
+
+def square_graph():
+    """Two closed rows of two nodes (x ∈ {0, 1}, z ∈ {0, 1}, y = 0) joined by two wales: no
+    short-row ends, increases or decreases, so only edges are drawn."""
+    pos = np.array([[0.0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 0, 1]])
+    return KnitGraph(pos, row_in=[1, 0, 3, 2], row_out=[1, 0, 3, 2],
+                     col_in=[[NONE, NONE], [NONE, NONE], [0, NONE], [1, NONE]],
+                     col_out=[[2, NONE], [3, NONE], [NONE, NONE], [NONE, NONE]])
+
+
+def _read(path):
+    return np.asarray(Image.open(path).convert("RGB"))
+
+
+def test_render_pixels_of_a_tiny_graph_are_where_its_edges_are(tmp_path):
+    # size 105: scale 0.9·105 = 94.5 px per unit, centred: the nodes land on x ∈ {5.25, 99.75}
+    # (left view; mirrored 204.75, 110.25 on the right) and y ∈ {99.75, 5.25} (z = 0, 1)
+    out = tmp_path / "knitgraph.png"
+    write_knitgraph_png(square_graph(), out, size=105)
+    img = _read(out)
+    assert img.shape == (105, 210, 3)
+    expect = np.full(img.shape, 255, dtype=np.uint8)
+    for c0, c1 in ((4, 6), (99, 101), (109, 111), (204, 206)):  # wales: 2 columns each
+        expect[5:100, c0:c1] = WALE  # rows 5..99 (the pixels holding y from 5.25 to 99.75)
+    for r0 in (4, 99):  # courses on top: rows whose centres lie within 1 px of y
+        expect[r0:r0 + 2, 5:100] = COURSE  # columns 5..99, left view
+        expect[r0:r0 + 2, 110:205] = COURSE
+    assert (img == expect).all(), f"{(img != expect).any(axis=2).sum()} pixels differ"
+
+
+def test_render_shades_the_mesh_and_hides_edges_on_its_far_side(tmp_path):
+    from planner.mesh.record import build_mesh
+
+    # a square sheet behind the graph's plane, its normal −y: it faces the left view only
+    verts = np.array([[-0.1, 0.5, -0.1], [1.1, 0.5, -0.1], [1.1, 0.5, 1.1], [-0.1, 0.5, 1.1]])
+    mesh = build_mesh(verts, np.array([[0, 1, 2], [0, 2, 3]]))
+    out = tmp_path / "knitgraph.png"
+    write_knitgraph_png(square_graph(), out, mesh=mesh, node_faces=np.zeros(4, int), size=105)
+    img = _read(out)
+    left, right = img[:, :105].reshape(-1, 3), img[:, 105:].reshape(-1, 3)
+    grey = (240, 240, 240)  # 170 + 70·|n_y| with |n_y| = 1
+    for half in (left, right):
+        assert (half == grey).all(axis=1).sum() > 0.5 * 105 * 105  # the sheet fills the view
+    assert (left == COURSE).all(axis=1).sum() > 300 and (left == WALE).all(axis=1).sum() > 300
+    assert not (right == COURSE).all(axis=1).any() and not (right == WALE).all(axis=1).any()
+    assert (img[52, 52] == grey).all() and (img[0, 0] == 255).all()

@@ -1,11 +1,15 @@
-"""``knitgraph.png``: a picture of a knit graph on its mesh (Pillow).
+"""``knitgraph.png``: a picture of a knit graph on its mesh (NumPy rasterised, Pillow encodes).
 
 Two orthographic views side by side (from −y and from +y, z up). The mesh, when given, is drawn
-as Lambert-shaded grey faces back to front (painter's algorithm); course edges are drawn in
-blue, wale edges in orange, each only where the face holding its first node faces the viewer
-(so the far side does not clutter the picture; without faces every edge is drawn). Markers:
-red dots at short-row ends (the ends of open rows), green squares at increases (two col_out),
-purple squares at decreases (two col_in).
+as Lambert-shaded grey faces (shade ``170 + 70 |n_y|``) in painter's order: where faces overlap
+on screen the one whose centroid is nearest the viewer shows. Course edges are drawn in blue
+over wale edges in orange, 2 pixels wide, each only where the face holding one of its nodes
+faces the viewer (so the far side does not clutter the picture; without faces every edge is
+drawn). Markers: red dots at short-row ends (the ends of open rows), green squares at
+increases (two col_out), purple squares at decreases (two col_in); 9 pixels across.
+
+Everything is drawn in bulk (``planner.export.raster``, whose docstring gives the pixel
+conventions), so a 100k-face mesh costs a few array passes rather than a loop per face.
 """
 
 from __future__ import annotations
@@ -13,8 +17,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, ImageDraw
+from PIL import Image
 
+from planner.export.raster import cover_lines, cover_markers, cover_triangles
 from planner.knitgraph.graph import NONE, KnitGraph
 from planner.mesh.record import Mesh
 
@@ -23,52 +28,68 @@ WALE = (230, 130, 20)
 SHORT_END = (210, 30, 30)
 INCREASE = (20, 160, 60)
 DECREASE = (140, 40, 170)
+BACKGROUND = (255, 255, 255)
+LINE_WIDTH = 2
+MARKER_RADIUS = 4
 
 
-def write_knitgraph_png(graph: KnitGraph, path: str | Path, *, mesh: Mesh | None = None,
-                     node_faces: np.ndarray | None = None, size: int = 640) -> None:
-    """Write the two-view picture to ``path`` (PNG)."""
-    img = Image.new("RGB", (2 * size, size), (255, 255, 255))
-    draw = ImageDraw.Draw(img)
+def knitgraph_image(graph: KnitGraph, *, mesh: Mesh | None = None,
+                    node_faces: np.ndarray | None = None, size: int = 640) -> np.ndarray:
+    """The two-view picture as a (size, 2·size, 3) uint8 array."""
+    W, H = 2 * size, size
+    img = np.empty((H * W, 3), dtype=np.uint8)
+    img[:] = BACKGROUND
     pts = graph.positions if mesh is None else np.vstack([graph.positions, mesh.vertices])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     span = float(max(hi[0] - lo[0], hi[2] - lo[2], 1e-12))
     centre = 0.5 * (lo + hi)
     scale = 0.9 * size / span
+    nodes = _marked_nodes(graph)
+    course, wale = graph.course_edges(), graph.wale_edges()
+    if mesh is not None:
+        x = mesh.vertices[mesh.faces]
+        n = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
+        n_y = n[:, 1] / np.maximum(np.linalg.norm(n, axis=1), 1e-300)
+        grey = (170 + 70 * np.abs(n_y)).astype(np.uint8)  # int(): truncation, as before
+        mid_y = x[:, :, 1].mean(axis=1)
     for view, sign in enumerate((1.0, -1.0)):  # sign: +1 looks along +y (from −y)
         ox = view * size
 
-        def project(p: np.ndarray, sign: float = sign, ox: int = ox) -> np.ndarray:
-            x = sign * (p[..., 0] - centre[0]) * scale + size / 2 + ox
-            y = -(p[..., 2] - centre[2]) * scale + size / 2
-            return np.stack([x, y], axis=-1)
+        def project(p: np.ndarray, sign: float = sign, ox: int = ox) -> tuple[np.ndarray, ...]:
+            return (sign * (p[..., 0] - centre[0]) * scale + size / 2 + ox,
+                    -(p[..., 2] - centre[2]) * scale + size / 2)
 
-        facing = None
-        if mesh is not None:
-            x = mesh.vertices[mesh.faces]
-            n = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
-            n /= np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
-            toward = -sign * n[:, 1]  # component toward the viewer
-            facing = toward > 0
-            order = np.argsort(sign * x[:, :, 1].mean(axis=1))[::-1]  # far faces first
-            for f in order:
-                shade = int(170 + 70 * abs(toward[f]))
-                poly = [tuple(q) for q in project(x[f])]
-                draw.polygon(poly, fill=(shade, shade, shade))
         visible = np.ones(graph.n, dtype=bool)
-        if facing is not None and node_faces is not None and len(node_faces) == graph.n:
-            visible = facing[np.asarray(node_faces, dtype=np.int64)]
-        q = project(graph.positions)
-        for edges, colour in ((graph.wale_edges(), WALE), (graph.course_edges(), COURSE)):
-            for a, b in edges:
-                if visible[a] or visible[b]:
-                    draw.line([tuple(q[a]), tuple(q[b])], fill=colour, width=2)
-        for i in np.nonzero(visible)[0]:
-            x0, y0 = q[i]
-            if (graph.col_out[i] != NONE).all():
-                draw.rectangle([x0 - 4, y0 - 4, x0 + 4, y0 + 4], fill=INCREASE)
-            if (graph.col_in[i] != NONE).all():
-                draw.rectangle([x0 - 4, y0 - 4, x0 + 4, y0 + 4], fill=DECREASE)
-            if graph.row_in[i] == NONE or graph.row_out[i] == NONE:
-                draw.ellipse([x0 - 4, y0 - 4, x0 + 4, y0 + 4], fill=SHORT_END)
-    img.save(Path(path), format="PNG")
+        if mesh is not None:
+            fx, fy = project(x)
+            # painter's order as a z-buffer on a constant depth per face: its centroid's
+            # distance along the view direction (nearest drawn last = least depth wins)
+            cov = cover_triangles(fx, fy, sign * mid_y, W, H).face.reshape(-1)
+            hit = np.flatnonzero(cov >= 0)
+            img[hit] = grey[cov[hit]][:, None]
+            facing = -sign * n_y > 0  # the normal has a component toward the viewer
+            if node_faces is not None and len(node_faces) == graph.n:
+                visible = facing[np.asarray(node_faces, dtype=np.int64)]
+        qx, qy = project(graph.positions)
+        for edges, colour in ((wale, WALE), (course, COURSE)):  # courses on top
+            e = edges[visible[edges[:, 0]] | visible[edges[:, 1]]]
+            a, b = e[:, 0], e[:, 1]
+            img[cover_lines(qx[a], qy[a], qx[b], qy[b], W, H, LINE_WIDTH)] = colour
+        for mask, colour, round_ in ((nodes[0], INCREASE, False), (nodes[1], DECREASE, False),
+                                     (nodes[2], SHORT_END, True)):
+            i = np.flatnonzero(mask & visible)
+            img[cover_markers(qx[i], qy[i], MARKER_RADIUS, W, H, round_=round_)] = colour
+    return img.reshape(H, W, 3)
+
+
+def _marked_nodes(graph: KnitGraph) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(increases, decreases, short-row ends) as (n,) masks."""
+    return ((graph.col_out != NONE).all(axis=1), (graph.col_in != NONE).all(axis=1),
+            (graph.row_in == NONE) | (graph.row_out == NONE))
+
+
+def write_knitgraph_png(graph: KnitGraph, path: str | Path, *, mesh: Mesh | None = None,
+                     node_faces: np.ndarray | None = None, size: int = 640) -> None:
+    """Write the two-view picture to ``path`` (PNG)."""
+    img = knitgraph_image(graph, mesh=mesh, node_faces=node_faces, size=size)
+    Image.fromarray(img, "RGB").save(Path(path), format="PNG")
