@@ -6,8 +6,10 @@ Every picture ``plan`` writes is timed: ``stripes.png`` (``planner.export.render
 warm-up draw, in a fresh process, for the current code and, side by side in the same run, for
 ``--base REF`` (default ``main``, checked out with ``git worktree add --detach`` into a
 temporary folder that is removed after).
-``diff`` is the share of pixels whose colour differs between the two pictures (any channel),
-``diff>64`` the share differing by more than 64 in some channel.
+Both wall-clock (``s``) and CPU seconds of the process (``cpu``, ``time.process_time``: less
+swayed by other work on a shared machine; the drawing is single-threaded) are given, with
+their ratios base / new. ``diff`` is the share of pixels whose colour differs between the two
+pictures (any channel), ``diff>64`` the share differing by more than 64 in some channel.
 
 Inputs: an open tube (``planner.mesh.generate.cylinder``, about three times as tall as round)
 subdivided to each of ``--faces`` (default 1k, 10k, 100k); its stripe forms are the height and
@@ -140,12 +142,14 @@ def _draw(inputs: Path, out: Path, repeat: int) -> dict:
               "nodes": graph.n}
     for name, draw in draws.items():
         draw(out / name)  # warm-up, untimed: lazy imports and first-touch allocations
-        times = []
+        wall, cpu = [], []
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             draw(out / name)
-            times.append(time.perf_counter() - t0)
-        result[name] = float(np.median(times))
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+        result[name] = float(np.median(wall))
+        result[name + ":cpu"] = float(np.median(cpu))
     return result
 
 
@@ -182,8 +186,9 @@ def base_checkout(ref: str, where: Path) -> Path:
 
 
 def run(faces: list[int], ref: str, repeat: int, sleeve: bool, keep: Path | None) -> None:
-    head = (f"{'case':10} {'faces':>7} {'nodes':>6} {'picture':20} {'new s':>8} {'base s':>8} "
-            f"{'base/new':>8} {'diff':>7} {'diff>64':>7}")
+    head = (f"{'case':10} {'faces':>7} {'nodes':>6} {'picture':20} {'new s':>7} {'base s':>7} "
+            f"{'ratio':>6} | {'new cpu':>7} {'base cpu':>8} {'ratio':>6} | {'diff':>6} "
+            f"{'diff>64':>7}")
     print(f"base: {ref}; medians of {repeat}")
     print(head)
     print("-" * len(head))
@@ -202,9 +207,11 @@ def run(faces: list[int], ref: str, repeat: int, sleeve: bool, keep: Path | None
             for pic in PREVIEWS:
                 share, big = pixel_difference((keep or tmp) / name / "new" / pic,
                                               (keep or tmp) / name / "base" / pic)
+                cpu, bcpu = new[pic + ":cpu"], old[pic + ":cpu"]
                 print(f"{name:10} {new['faces']:7d} {new['nodes']:6d} {pic:20} "
-                      f"{new[pic]:8.3f} {old[pic]:8.3f} {old[pic] / new[pic]:8.1f} "
-                      f"{share:7.2%} {big:7.2%}", flush=True)
+                      f"{new[pic]:7.3f} {old[pic]:7.3f} {old[pic] / new[pic]:6.1f} | "
+                      f"{cpu:7.3f} {bcpu:8.3f} {bcpu / max(cpu, 1e-9):6.1f} | "
+                      f"{share:6.2%} {big:7.2%}", flush=True)
     finally:
         subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(base)],
                        check=False, capture_output=True)

@@ -59,19 +59,19 @@ def cover_triangles(x: np.ndarray, y: np.ndarray, depth: np.ndarray, width: int,
     W, H = int(width), int(height)
     xs, ys = np.ascontiguousarray(x.T), np.ascontiguousarray(y.T)  # (3, F): fast columns
     coef, keep = _plane_coefficients(xs, ys, np.ascontiguousarray(depth.T))
-    # pixel-centre bounding box of every triangle (column-wise min/max: faster than axis=1)
-    c0 = _clip_int(np.ceil(np.minimum(np.minimum(xs[0], xs[1]), xs[2]) - 0.5), 0, W)
-    c1 = _clip_int(np.floor(np.maximum(np.maximum(xs[0], xs[1]), xs[2]) - 0.5), -1, W - 1)
+    # pixel rows whose centres lie within each triangle's height (column-wise min/max is
+    # faster than axis=1 on (F, 3))
     r0 = _clip_int(np.ceil(np.minimum(np.minimum(ys[0], ys[1]), ys[2]) - 0.5), 0, H)
     r1 = _clip_int(np.floor(np.maximum(np.maximum(ys[0], ys[1]), ys[2]) - 0.5), -1, H - 1)
-    w = np.maximum(c1 - c0 + 1, 0)
-    n = w * np.maximum(r1 - r0 + 1, 0)
-    faces = np.flatnonzero(keep & (n > 0))
+    x_lo = np.minimum(np.minimum(xs[0], xs[1]), xs[2])
+    keep &= (np.maximum(np.maximum(xs[0], xs[1]), xs[2]) > 0.0) & (x_lo < W)  # on screen
+    rows = np.where(keep, np.maximum(r1 - r0 + 1, 0), 0)
+    span = _row_spans(coef, r0, rows, W)
     zbuf = np.full(H * W, np.inf)
     fbuf = np.full(H * W, -1, dtype=np.int64)
     bbuf = np.zeros((H * W, 3)) if bary else None
-    for part in _chunks(n[faces]):
-        _cover_chunk(faces[part], n, w, c0, r0, coef, W, zbuf, fbuf, bbuf)
+    for part in _chunks(span.count):
+        _cover_chunk(span, part, coef, W, zbuf, fbuf, bbuf)
     return Coverage(fbuf.reshape(H, W), None if bbuf is None else bbuf.reshape(H, W, 3))
 
 
@@ -81,9 +81,8 @@ def _clip_int(a: np.ndarray, lo: int, hi: int) -> np.ndarray:
 
 def _plane_coefficients(x: np.ndarray, y: np.ndarray, depth: np.ndarray
                         ) -> tuple[np.ndarray, np.ndarray]:
-    """(9, F) affine maps (a, b, c) with value = a·px + b·py + c for l1, l2 and depth, from
-    (3, F) corner coordinates, and which triangles have area on screen. Precomputed per
-    triangle so that each candidate pixel costs gathers instead of a barycentric solve."""
+    """(12, F) affine maps (a, b, c) with value = a·px + b·py + c for l1, l2, depth and l0,
+    from (3, F) corner coordinates, and which triangles have area on screen."""
     ax, ay = x[0], y[0]
     bx, by = x[1] - ax, y[1] - ay
     cx, cy = x[2] - ax, y[2] - ay
@@ -96,8 +95,43 @@ def _plane_coefficients(x: np.ndarray, y: np.ndarray, depth: np.ndarray
     c2 = -(a2 * ax + b2 * ay)
     dz1, dz2 = depth[1] - depth[0], depth[2] - depth[0]
     coef = np.stack([a1, b1, c1, a2, b2, c2, dz1 * a1 + dz2 * a2, dz1 * b1 + dz2 * b2,
-                     depth[0] + dz1 * c1 + dz2 * c2])
+                     depth[0] + dz1 * c1 + dz2 * c2, -a1 - a2, -b1 - b2, 1.0 - c1 - c2])
     return coef, keep
+
+
+@dataclass
+class _Spans:
+    """Per (triangle, pixel row) pair: the triangle, the flat id of its first pixel in the row
+    and how many pixels follow."""
+
+    face: np.ndarray
+    row: np.ndarray
+    first: np.ndarray
+    count: np.ndarray
+
+
+def _row_spans(coef: np.ndarray, r0: np.ndarray, rows: np.ndarray, W: int) -> _Spans:
+    """The pixels of every triangle, row by row: on the line through a row's pixel centres
+    each barycentric l_k = A_k·px + B_k is ≥ −EDGE_EPS on a half-line; the triangle's chord
+    is their intersection (the three A_k sum to 0, so a chord is bounded on both sides)."""
+    f = np.repeat(np.arange(len(rows)), rows)
+    row = r0[f] + np.arange(len(f)) - np.repeat(np.cumsum(rows) - rows, rows)
+    py = row + 0.5
+    lo = np.full(len(f), -np.inf)
+    hi = np.full(len(f), np.inf)
+    for a, b, c in ((0, 1, 2), (3, 4, 5), (9, 10, 11)):  # l1, l2, l0
+        A = coef[a][f]
+        B = coef[b][f] * py + coef[c][f] + EDGE_EPS
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bound = -B / A
+        lo = np.where(A > 0, np.maximum(lo, bound), lo)
+        hi = np.where(A < 0, np.minimum(hi, bound), hi)
+        hi = np.where((A == 0) & (B < 0), -np.inf, hi)  # a level edge the row misses
+    c_lo = _clip_int(np.ceil(lo - 0.5), 0, W)
+    c_hi = _clip_int(np.floor(hi - 0.5), -1, W - 1)
+    count = np.maximum(c_hi - c_lo + 1, 0)
+    has = np.flatnonzero(count)
+    return _Spans(f[has], row[has], row[has] * W + c_lo[has], count[has])
 
 
 def _chunks(counts: np.ndarray) -> list[slice]:
@@ -112,24 +146,14 @@ def _chunks(counts: np.ndarray) -> list[slice]:
     return out
 
 
-def _cover_chunk(faces, n, w, c0, r0, coef, W, zbuf, fbuf, bbuf) -> None:
-    counts = n[faces]
-    total = int(counts.sum())
-    f = np.repeat(faces, counts)
-    idx = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
-    wf = w[f]
-    row, col = np.divmod(idx, wf)
-    col += c0[f]
-    row += r0[f]
-    px, py = col + 0.5, row + 0.5
-    l1 = coef[0][f] * px + coef[1][f] * py + coef[2][f]
-    l2 = coef[3][f] * px + coef[4][f] * py + coef[5][f]
-    l0 = 1.0 - l1 - l2
-    inside = np.flatnonzero((l0 >= -EDGE_EPS) & (l1 >= -EDGE_EPS) & (l2 >= -EDGE_EPS))
-    if len(inside) == 0:
-        return
-    f, px, py = f[inside], px[inside], py[inside]
-    pid = row[inside] * W + col[inside]
+def _cover_chunk(span: _Spans, part: slice, coef, W, zbuf, fbuf, bbuf) -> None:
+    counts = span.count[part]
+    pair = np.repeat(np.arange(part.start, part.stop), counts)
+    pid = span.first[pair] + np.arange(len(pair)) - np.repeat(np.cumsum(counts) - counts,
+                                                               counts)
+    f = span.face[pair]
+    px = pid % W + 0.5
+    py = span.row[pair] + 0.5
     z = coef[6][f] * px + coef[7][f] * py + coef[8][f]
     # Unbuffered minimum per pixel, then the candidates that attain it and beat the earlier
     # chunks (lower ids) strictly; a tie inside the chunk goes to the lowest triangle id, so
@@ -142,7 +166,10 @@ def _cover_chunk(faces, n, w, c0, r0, coef, W, zbuf, fbuf, bbuf) -> None:
     best = best[f[best] == tie[pid[best]]]
     fbuf[pid[best]] = f[best]
     if bbuf is not None:
-        b = np.column_stack([l0[inside[best]], l1[inside[best]], l2[inside[best]]])
+        fb, xb, yb = f[best], px[best], py[best]
+        l1 = coef[0][fb] * xb + coef[1][fb] * yb + coef[2][fb]
+        l2 = coef[3][fb] * xb + coef[4][fb] * yb + coef[5][fb]
+        b = np.column_stack([1.0 - l1 - l2, l1, l2])
         bbuf[pid[best]] = np.clip(b, 0.0, 1.0)
 
 

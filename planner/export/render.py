@@ -70,14 +70,15 @@ def rasterise(mesh: Mesh, size: int, azimuth: float, elevation: float, *,
     return Raster(cov.face, cov.bary, shade)
 
 
-def _colour(r: Raster, tex: FaceTexture, colours) -> np.ndarray:
-    img = np.empty(r.face.shape + (3,))
+def _colour(r: Raster, hit: np.ndarray, tex: FaceTexture, colours) -> np.ndarray:
+    """One panel as uint8: the stripe colour times the shade where ``hit`` (flat pixel ids)."""
+    img = np.empty((r.face.size, 3), dtype=np.uint8)
     img[:] = BACKGROUND
-    hit = r.face >= 0
-    on = in_stripe(tex, r.face[hit], r.bary[hit])
-    base = np.where(on[:, None], np.array(colours[0], float), np.array(colours[1], float))
-    img[hit] = base * r.shade[hit][:, None]
-    return img
+    face = r.face.reshape(-1)[hit]
+    on = in_stripe(tex, face, r.bary.reshape(-1, 3)[hit])
+    base = np.array(colours, dtype=float)[np.where(on, 0, 1)]
+    img[hit] = np.clip(base * r.shade.reshape(-1)[hit][:, None], 0, 255).astype(np.uint8)
+    return img.reshape(r.face.shape + (3,))
 
 
 def render_stripes(mesh: Mesh, course: FaceTexture, wale: FaceTexture, size: int = 480
@@ -87,9 +88,10 @@ def render_stripes(mesh: Mesh, course: FaceTexture, wale: FaceTexture, size: int
     normals, _ = face_normals(mesh)  # once for both views
     for az in VIEW_AZIMUTHS:
         r = rasterise(mesh, size, az, VIEW_ELEVATION, normals=normals)
-        rows.append(np.concatenate([_colour(r, course, COURSE_COLOURS),
-                                    _colour(r, wale, WALE_COLOURS)], axis=1))
-    return np.clip(np.concatenate(rows, axis=0), 0, 255).astype(np.uint8)
+        hit = np.flatnonzero(r.face.reshape(-1) >= 0)
+        rows.append(np.concatenate([_colour(r, hit, course, COURSE_COLOURS),
+                                    _colour(r, hit, wale, WALE_COLOURS)], axis=1))
+    return np.concatenate(rows, axis=0)
 
 
 def write_stripes_png(path: str | Path, mesh: Mesh, course: FaceTexture, wale: FaceTexture,

@@ -36,15 +36,12 @@ MARKER_RADIUS = 4
 def knitgraph_image(graph: KnitGraph, *, mesh: Mesh | None = None,
                     node_faces: np.ndarray | None = None, size: int = 640) -> np.ndarray:
     """The two-view picture as a (size, 2·size, 3) uint8 array."""
-    W, H = 2 * size, size
-    img = np.empty((H * W, 3), dtype=np.uint8)
-    img[:] = BACKGROUND
     pts = graph.positions if mesh is None else np.vstack([graph.positions, mesh.vertices])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     span = float(max(hi[0] - lo[0], hi[2] - lo[2], 1e-12))
     centre = 0.5 * (lo + hi)
     scale = 0.9 * size / span
-    nodes = _marked_nodes(graph)
+    marked = _marked_nodes(graph)
     course, wale = graph.course_edges(), graph.wale_edges()
     if mesh is not None:
         x = mesh.vertices[mesh.faces]
@@ -52,19 +49,21 @@ def knitgraph_image(graph: KnitGraph, *, mesh: Mesh | None = None,
         n_y = n[:, 1] / np.maximum(np.linalg.norm(n, axis=1), 1e-300)
         grey = (170 + 70 * np.abs(n_y)).astype(np.uint8)  # int(): truncation, as before
         mid_y = x[:, :, 1].mean(axis=1)
-    for view, sign in enumerate((1.0, -1.0)):  # sign: +1 looks along +y (from −y)
-        ox = view * size
+    views = []
+    for sign in (1.0, -1.0):  # +1 looks along +y (from −y); each view is its own square
 
-        def project(p: np.ndarray, sign: float = sign, ox: int = ox) -> tuple[np.ndarray, ...]:
-            return (sign * (p[..., 0] - centre[0]) * scale + size / 2 + ox,
+        def project(p: np.ndarray, sign: float = sign) -> tuple[np.ndarray, np.ndarray]:
+            return (sign * (p[..., 0] - centre[0]) * scale + size / 2,
                     -(p[..., 2] - centre[2]) * scale + size / 2)
 
+        img = np.empty((size * size, 3), dtype=np.uint8)
+        img[:] = BACKGROUND
         visible = np.ones(graph.n, dtype=bool)
         if mesh is not None:
             fx, fy = project(x)
             # painter's order as a z-buffer on a constant depth per face: its centroid's
             # distance along the view direction (nearest drawn last = least depth wins)
-            cov = cover_triangles(fx, fy, sign * mid_y, W, H).face.reshape(-1)
+            cov = cover_triangles(fx, fy, sign * mid_y, size, size).face.reshape(-1)
             hit = np.flatnonzero(cov >= 0)
             img[hit] = grey[cov[hit]][:, None]
             facing = -sign * n_y > 0  # the normal has a component toward the viewer
@@ -74,12 +73,14 @@ def knitgraph_image(graph: KnitGraph, *, mesh: Mesh | None = None,
         for edges, colour in ((wale, WALE), (course, COURSE)):  # courses on top
             e = edges[visible[edges[:, 0]] | visible[edges[:, 1]]]
             a, b = e[:, 0], e[:, 1]
-            img[cover_lines(qx[a], qy[a], qx[b], qy[b], W, H, LINE_WIDTH)] = colour
-        for mask, colour, round_ in ((nodes[0], INCREASE, False), (nodes[1], DECREASE, False),
-                                     (nodes[2], SHORT_END, True)):
+            img[cover_lines(qx[a], qy[a], qx[b], qy[b], size, size, LINE_WIDTH)] = colour
+        for mask, colour, round_ in ((marked[0], INCREASE, False),
+                                     (marked[1], DECREASE, False),
+                                     (marked[2], SHORT_END, True)):
             i = np.flatnonzero(mask & visible)
-            img[cover_markers(qx[i], qy[i], MARKER_RADIUS, W, H, round_=round_)] = colour
-    return img.reshape(H, W, 3)
+            img[cover_markers(qx[i], qy[i], MARKER_RADIUS, size, size, round_=round_)] = colour
+        views.append(img.reshape(size, size, 3))
+    return np.concatenate(views, axis=1)
 
 
 def _marked_nodes(graph: KnitGraph) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
