@@ -58,21 +58,35 @@ def cover_triangles(x: np.ndarray, y: np.ndarray, depth: np.ndarray, width: int,
                          f"{len(depth)} triangles; give one row per triangle to each")
     W, H = int(width), int(height)
     xs, ys = np.ascontiguousarray(x.T), np.ascontiguousarray(y.T)  # (3, F): fast columns
-    coef, keep = _plane_coefficients(xs, ys, np.ascontiguousarray(depth.T))
-    # pixel rows whose centres lie within each triangle's height (column-wise min/max is
-    # faster than axis=1 on (F, 3))
+    # pixel-centre bounds of every triangle (column-wise min/max: faster than axis=1)
+    c0 = _clip_int(np.ceil(np.minimum(np.minimum(xs[0], xs[1]), xs[2]) - 0.5), 0, W)
+    c1 = _clip_int(np.floor(np.maximum(np.maximum(xs[0], xs[1]), xs[2]) - 0.5), -1, W - 1)
     r0 = _clip_int(np.ceil(np.minimum(np.minimum(ys[0], ys[1]), ys[2]) - 0.5), 0, H)
     r1 = _clip_int(np.floor(np.maximum(np.maximum(ys[0], ys[1]), ys[2]) - 0.5), -1, H - 1)
-    x_lo = np.minimum(np.minimum(xs[0], xs[1]), xs[2])
-    keep &= (np.maximum(np.maximum(xs[0], xs[1]), xs[2]) > 0.0) & (x_lo < W)  # on screen
-    rows = np.where(keep, np.maximum(r1 - r0 + 1, 0), 0)
-    span = _row_spans(coef, r0, rows, W)
-    zbuf = np.full(H * W, np.inf)
-    fbuf = np.full(H * W, -1, dtype=np.int64)
-    bbuf = np.zeros((H * W, 3)) if bary else None
+    on = np.flatnonzero((c1 >= c0) & (r1 >= r0))
+    face = np.full((H, W), -1, dtype=np.int64)
+    out = np.zeros((H, W, 3)) if bary else None
+    if len(on) == 0:
+        return Coverage(face, out)
+    # work in the window the triangles reach: the buffers (and their first-touch cost) shrink
+    # to the drawing, e.g. a quarter of the square for a tall tube
+    cw, rw = int(c0[on].min()), int(r0[on].min())
+    w, h = int(c1[on].max()) - cw + 1, int(r1[on].max()) - rw + 1
+    coef, keep = _plane_coefficients(xs[:, on] - cw, ys[:, on] - rw,
+                                     np.ascontiguousarray(depth[on].T))
+    rows = np.where(keep, r1[on] - r0[on] + 1, 0)
+    span = _row_spans(coef, r0[on] - rw, rows, w)
+    zbuf = np.full(h * w, np.inf)
+    fbuf = np.full(h * w, -1, dtype=np.int64)
+    bbuf = np.zeros((h * w, 3)) if bary else None
     for part in _chunks(span.count):
-        _cover_chunk(span, part, coef, W, zbuf, fbuf, bbuf)
-    return Coverage(fbuf.reshape(H, W), None if bbuf is None else bbuf.reshape(H, W, 3))
+        _cover_chunk(span, part, coef, w, zbuf, fbuf, bbuf)
+    hit = fbuf >= 0
+    fbuf[hit] = on[fbuf[hit]]  # window ids back to the caller's triangle ids
+    face[rw:rw + h, cw:cw + w] = fbuf.reshape(h, w)
+    if out is not None:
+        out[rw:rw + h, cw:cw + w] = bbuf.reshape(h, w, 3)
+    return Coverage(face, out)
 
 
 def _clip_int(a: np.ndarray, lo: int, hi: int) -> np.ndarray:
@@ -101,13 +115,14 @@ def _plane_coefficients(x: np.ndarray, y: np.ndarray, depth: np.ndarray
 
 @dataclass
 class _Spans:
-    """Per (triangle, pixel row) pair: the triangle, the flat id of its first pixel in the row
-    and how many pixels follow."""
+    """Per (triangle, pixel row) pair: the triangle, the flat id of its first pixel in the row,
+    how many pixels follow, and the depth at the first one and its step per pixel."""
 
     face: np.ndarray
-    row: np.ndarray
     first: np.ndarray
     count: np.ndarray
+    depth: np.ndarray
+    step: np.ndarray
 
 
 def _row_spans(coef: np.ndarray, r0: np.ndarray, rows: np.ndarray, W: int) -> _Spans:
@@ -131,7 +146,10 @@ def _row_spans(coef: np.ndarray, r0: np.ndarray, rows: np.ndarray, W: int) -> _S
     c_hi = _clip_int(np.floor(hi - 0.5), -1, W - 1)
     count = np.maximum(c_hi - c_lo + 1, 0)
     has = np.flatnonzero(count)
-    return _Spans(f[has], row[has], row[has] * W + c_lo[has], count[has])
+    f, row, c_lo = f[has], row[has], c_lo[has]
+    step = coef[6][f]
+    depth = step * (c_lo + 0.5) + coef[7][f] * (row + 0.5) + coef[8][f]
+    return _Spans(f, row * W + c_lo, count[has], depth, step)
 
 
 def _chunks(counts: np.ndarray) -> list[slice]:
@@ -148,29 +166,44 @@ def _chunks(counts: np.ndarray) -> list[slice]:
 
 def _cover_chunk(span: _Spans, part: slice, coef, W, zbuf, fbuf, bbuf) -> None:
     counts = span.count[part]
-    pair = np.repeat(np.arange(part.start, part.stop), counts)
-    pid = span.first[pair] + np.arange(len(pair)) - np.repeat(np.cumsum(counts) - counts,
-                                                               counts)
-    f = span.face[pair]
-    px = pid % W + 0.5
-    py = span.row[pair] + 0.5
-    z = coef[6][f] * px + coef[7][f] * py + coef[8][f]
+    start = np.cumsum(counts) - counts  # each pair's first candidate
+    i = np.arange(int(counts.sum()))
+    # per-pair values shifted by the pair's start, so one repeat and one add give each
+    # candidate's pixel and depth (the fewest passes over the candidates)
+    pid = np.repeat(span.first[part] - start, counts) + i
+    f = np.repeat(span.face[part], counts)
+    step = span.step[part]
+    z = np.repeat(span.depth[part] - step * start, counts)
+    if step.any():  # constant depth per triangle (the painter's order) skips this
+        z += np.repeat(step, counts) * i
     # Unbuffered minimum per pixel, then the candidates that attain it and beat the earlier
     # chunks (lower ids) strictly; a tie inside the chunk goes to the lowest triangle id, so
     # that the face and its barycentrics come from one candidate.
     before = zbuf[pid]
     np.minimum.at(zbuf, pid, z)
     best = np.flatnonzero((z <= zbuf[pid]) & (z < before))
-    tie = np.full(len(zbuf), np.iinfo(np.int64).max)
-    np.minimum.at(tie, pid[best], f[best])
-    best = best[f[best] == tie[pid[best]]]
-    fbuf[pid[best]] = f[best]
+    pb, fb = pid[best], f[best]
+    if _repeats(pb, len(zbuf)):
+        tie = np.full(len(zbuf), np.iinfo(np.int64).max)
+        np.minimum.at(tie, pb, fb)
+        keep = fb == tie[pb]
+        best, pb, fb = best[keep], pb[keep], fb[keep]
+    fbuf[pb] = fb
     if bbuf is not None:
-        fb, xb, yb = f[best], px[best], py[best]
+        yb, xb = np.divmod(pb, W)
+        xb, yb = xb + 0.5, yb + 0.5
         l1 = coef[0][fb] * xb + coef[1][fb] * yb + coef[2][fb]
         l2 = coef[3][fb] * xb + coef[4][fb] * yb + coef[5][fb]
-        b = np.column_stack([1.0 - l1 - l2, l1, l2])
-        bbuf[pid[best]] = np.clip(b, 0.0, 1.0)
+        bbuf[pb] = np.clip(np.column_stack([1.0 - l1 - l2, l1, l2]), 0.0, 1.0)
+
+
+def _repeats(ids: np.ndarray, size: int) -> bool:
+    """Whether ``ids`` (in ``range(size)``) holds a value twice. Scattering positions and
+    reading them back finds it whichever duplicate the scatter kept."""
+    slot = np.empty(size, dtype=np.int64)
+    pos = np.arange(len(ids))
+    slot[ids] = pos
+    return bool((slot[ids] != pos).any())
 
 
 def cover_lines(x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray, width: int,
