@@ -14,9 +14,11 @@ pictures (any channel), ``diff>64`` the share differing by more than 64 in some 
 Inputs: an open tube (``planner.mesh.generate.cylinder``, about three times as tall as round)
 subdivided to each of ``--faces`` (default 1k, 10k, 100k); its stripe forms are the height and
 the angle around (20 course and 12 wale stripes' worth); its knit graph is synthetic at the
-matching size: one node per mesh vertex, rings as closed course rows, wales straight up,
-every 97th node an increase and every 50th row open (so all three markers are drawn); each
-node's face is one of the two faces above its vertex. Then the bundled sleeve
+matching size: one node per mesh vertex (denser than a real plan's graph: the most edges a
+mesh of that size could carry), rings as closed course rows, wales straight up, every 97th
+node an increase (the node its second wale reaches then a decrease) and every 50th row open
+(so all three markers are drawn); each node's face is one of the two faces above its
+vertex. Then the bundled sleeve
 (``station/data/sleeve.obj``) planned with S2 at 4 mm as the garment suggests (``--no-sleeve``
 skips it), with its real knit graph and relaxed node faces. Inputs are built once, with the
 current code, and passed to both.
