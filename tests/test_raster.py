@@ -131,6 +131,10 @@ def test_a_segment_shorter_than_a_pixel_marks_its_pixel():
     assert len(cover_lines([-5.0], [-5.0], [-1.0], [-2.0], 8, 8, 2)) == 0  # clipped away
     with pytest.raises(ValueError, match="line_width"):
         cover_lines([0.0], [0.0], [1.0], [1.0], 8, 8, 0)
+    with pytest.raises(ValueError, match="one per segment"):
+        cover_lines([0.0, 1.0], [0.0], [1.0], [1.0], 8, 8)
+    with pytest.raises(ValueError, match="one y per x"):
+        cover_markers([1.0, 2.0], [1.0], 4, 8, 8)
 
 
 @pytest.mark.parametrize("radius", [1, 2, 3, 4])

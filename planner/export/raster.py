@@ -211,6 +211,9 @@ def cover_lines(x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray, 
     """Flat ids of the pixels covered by segments (x0, y0)–(x1, y1) ``line_width`` pixels
     thick (see the module docstring); may repeat a pixel."""
     x0, y0, x1, y1 = (np.asarray(a, dtype=float).reshape(-1) for a in (x0, y0, x1, y1))
+    if not (len(x0) == len(y0) == len(x1) == len(y1)):
+        raise ValueError(f"cover_lines: x0, y0, x1, y1 hold {len(x0)}, {len(y0)}, {len(x1)} "
+                         f"and {len(y1)} values; give one per segment to each")
     if line_width < 1:
         raise ValueError(f"cover_lines: line_width must be a whole number ≥ 1, not {line_width}")
     horiz = np.abs(x1 - x0) >= np.abs(y1 - y0)
@@ -238,6 +241,9 @@ def cover_markers(x: np.ndarray, y: np.ndarray, radius: int, width: int, height:
                   *, round_: bool = False) -> np.ndarray:
     """Flat ids of the pixels of square (or round) markers centred at (x, y); may repeat."""
     x, y = np.asarray(x, dtype=float).reshape(-1), np.asarray(y, dtype=float).reshape(-1)
+    if len(x) != len(y) or radius < 0:
+        raise ValueError(f"cover_markers: {len(x)} x and {len(y)} y values with radius "
+                         f"{radius}; give one y per x and a radius ≥ 0")
     d = np.arange(-radius, radius + 1)
     dc, dr = (a.reshape(-1) for a in np.meshgrid(d, d))
     if round_:
