@@ -140,3 +140,50 @@ def test_render_shades_the_mesh_and_hides_edges_on_its_far_side(tmp_path):
     assert (left == COURSE).all(axis=1).sum() > 300 and (left == WALE).all(axis=1).sum() > 300
     assert not (right == COURSE).all(axis=1).any() and not (right == WALE).all(axis=1).any()
     assert (img[52, 52] == grey).all() and (img[0, 0] == 255).all()
+
+
+@pytest.mark.parametrize("which", ["tube", "elbow"])
+def test_render_faces_agree_with_pillow_drawing_them_one_by_one(which):
+    """Peer check of the shaded faces (left view) against Pillow's polygon fill in painter's
+    order, as knitgraph.png was drawn before issue 16. Pillow also fills each polygon's
+    outline, so it covers up to half a pixel more along every edge: the pictures may differ
+    along edges, nowhere else."""
+    from PIL import ImageDraw
+
+    from planner.knitgraph.render import knitgraph_image
+    from planner.mesh.generate import curved_cylinder
+    from planner.mesh.record import build_mesh
+
+    if which == "tube":  # elliptic and turned: its near and far walls differ in shade
+        t = cylinder(12, 24, radius=1.0, height=3.0, jitter=0.3)
+        c, s = np.cos(0.6), np.sin(0.6)
+        turn = np.array([[2 * c, -2 * s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        mesh = build_mesh(t.vertices @ turn.T, t.faces)
+    else:
+        mesh = curved_cylinder()
+    size = 200
+    x = mesh.vertices[mesh.faces]
+    n = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    hidden = int(np.argmax(n[:, 1]))  # one node on a face turned away: no marker, no edges
+    g = KnitGraph(x[hidden].mean(axis=0)[None], [NONE], [NONE], [[NONE, NONE]],
+                  [[NONE, NONE]])
+    ours = knitgraph_image(g, mesh=mesh, node_faces=np.array([hidden]), size=size)[:, :size]
+    pts = np.vstack([g.positions, mesh.vertices])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre, scale = 0.5 * (lo + hi), 0.9 * size / max(hi[0] - lo[0], hi[2] - lo[2])
+    img = Image.new("RGB", (size, size), (255, 255, 255))
+    draw = ImageDraw.Draw(img)
+    for f in np.argsort(x[:, :, 1].mean(axis=1))[::-1]:  # far faces first
+        q = np.column_stack([(x[f, :, 0] - centre[0]) * scale + size / 2,
+                             -(x[f, :, 2] - centre[2]) * scale + size / 2])
+        shade = int(170 + 70 * abs(n[f, 1]))
+        draw.polygon([tuple(p) for p in q], fill=(shade, shade, shade))
+    pillow = np.asarray(img)
+    ours_on, pillow_on = (ours != 255).any(axis=2), (pillow != 255).any(axis=2)
+    assert pillow_on.sum() > 0.4 * size * size  # the mesh fills the view
+    assert (ours_on & ~pillow_on).sum() <= 0.005 * pillow_on.sum()  # not beyond Pillow's
+    assert (pillow_on & ~ours_on).sum() <= 0.03 * pillow_on.sum()  # its outline, at most
+    both = ours_on & pillow_on
+    off = np.abs(ours.astype(int) - pillow.astype(int)).max(axis=2) > 10
+    assert (off & both).sum() <= 0.04 * both.sum()
