@@ -107,3 +107,80 @@ def test_a_job_not_planned_yet_shows_its_mesh_upright_from_start_to_end_loops():
         ends = [y for y, line in enumerate(raster) if "■" in line]
         assert starts and ends and min(starts) > max(ends), (start, raster)
         assert "not planned yet" in lines[-1]
+
+
+# -- the bulk drawing against a cell-by-cell oracle ---------------------------------------------
+
+def brute_face_cells(xy, vertices, faces, code, width, height):
+    """Per cell, every face tried: the nearest (largest depth along the third principal axis)
+    whose triangle holds the cell's point (barycentrics >= -1e-9, the raster's edge rule)."""
+    c = np.asarray(vertices, float) - np.mean(vertices, axis=0)
+    depth = (c @ np.linalg.svd(c, full_matrices=False)[2][-1])[faces].mean(axis=1)
+    out = np.full((height, width), -1)
+    best = np.full((height, width), -np.inf)
+    for fi, tri in enumerate(faces):
+        p = xy[tri]
+        m = np.array([p[1] - p[0], p[2] - p[0]]).T
+        if abs(np.linalg.det(m)) < 1e-12:
+            continue
+        for y in range(height):
+            for x in range(width):
+                a, b = np.linalg.solve(m, np.array([x, y], float) - p[0])
+                if min(a, b, 1 - a - b) >= -1e-9 and depth[fi] > best[y, x]:
+                    best[y, x], out[y, x] = depth[fi], code[fi]
+    return out
+
+
+def test_face_cells_match_a_cell_by_cell_drawing_on_the_demo_sleeve():
+    from planner.mesh.load import load_mesh
+    from station.demo import DEMO_MESH
+    from station.tui.widgets.preview import principal_xy, stripe_raster
+
+    mesh = load_mesh(DEMO_MESH)
+    v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces)
+    code = np.arange(len(f)) % 7
+    xy, _ = principal_xy(v, 24, 10)
+    assert np.array_equal(stripe_raster(v, f, code, 24, 10),
+                          brute_face_cells(xy, v, f, code, 24, 10))
+
+
+def test_knit_graph_cells_match_a_stitch_by_stitch_drawing():
+    from station.tui.widgets.preview import EDGE, EMPTY, graph_upright
+
+    g = tube_graph()
+    rows = g.rows()
+    edges = np.concatenate([g.course_edges().reshape(-1, 2), g.wale_edges().reshape(-1, 2)])
+    got, _ = graph_upright(g.positions, rows, edges, g.wale_edges(), 40, 14)
+    we = g.wale_edges().reshape(-1, 2)
+    xy = upright_xy(g.positions, (g.positions[we[:, 1]] - g.positions[we[:, 0]]).sum(0), 40, 14)
+    want = np.full((14, 40), EMPTY)
+    for r, row in enumerate(rows):  # stitches: a later row drawn over an earlier one
+        for i in row:
+            x, y = np.rint(xy[i]).astype(int)
+            if 0 <= x < 40 and 0 <= y < 14:
+                want[y, x] = r
+    stitches = want >= 0
+    assert np.array_equal(got[stitches], want[stitches])
+    # edges: an edge cell lies on a segment (its centre within one cell of it), and every
+    # segment is drawn without gaps: each cell column (row, for a steep one) it crosses has a
+    # drawn cell (edge or stitch) next to it
+    drawn = got != EMPTY
+    seg_a, seg_b = xy[edges[:, 0]], xy[edges[:, 1]]
+
+    def distance(p):
+        d = seg_b - seg_a
+        t = np.clip(((p - seg_a) * d).sum(1) / np.maximum((d * d).sum(1), 1e-12), 0, 1)
+        return np.linalg.norm(seg_a + t[:, None] * d - p, axis=1)
+
+    for y, x in zip(*np.nonzero(got == EDGE), strict=True):
+        assert distance(np.array([x, y], float)).min() <= 1.0, (x, y)
+    for a, b in zip(seg_a, seg_b, strict=True):
+        major = 0 if abs(b[0] - a[0]) >= abs(b[1] - a[1]) else 1
+        lo, hi = sorted((a[major], b[major]))
+        for m in range(int(np.ceil(lo)), int(np.floor(hi)) + 1):
+            t = (m - a[major]) / (b[major] - a[major]) if b[major] != a[major] else 0.0
+            c = np.rint(a + t * (b - a)).astype(int)
+            near = [(c[0] + dx, c[1] + dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)]
+            assert any(0 <= x < 40 and 0 <= y < 14 and drawn[y, x] for x, y in near
+                       ) or not (0 <= c[0] < 40 and 0 <= c[1] < 14), (a, b, m)
+    assert set(np.unique(got[~stitches])) <= {EMPTY, EDGE}

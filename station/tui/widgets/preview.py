@@ -18,8 +18,6 @@ a legend under it (``stripes_view``, ``graph_view``).
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 from rich.text import Text
 from textual.widgets import Static
@@ -28,7 +26,7 @@ STRIPE_STYLES = ["on #3465a4", "on #73d216", "on #cc0000", "on #edd400"]
 ROW_STYLES = ["#729fcf", "#fcaf3e"]
 
 
-def _project(points: np.ndarray, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+def principal_xy(points: np.ndarray, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
     """(n,2) cell coordinates and (n,) depth for (n,3) points (see the module docstring)."""
     c = points - points.mean(axis=0)
     _, _, vt = np.linalg.svd(c, full_matrices=False)
@@ -44,31 +42,46 @@ def _project(points: np.ndarray, width: int, height: int) -> tuple[np.ndarray, n
 
 
 def vertex_phase(n_vertices: int, edges: np.ndarray, sigma: np.ndarray) -> np.ndarray:
-    """Integral of ``sigma`` along a BFS tree from vertex 0 (NaN where unreachable)."""
-    adj: list[list[tuple[int, float]]] = [[] for _ in range(n_vertices)]
-    for (a, b), s in zip(edges, sigma, strict=True):
-        adj[a].append((b, s))
-        adj[b].append((a, -s))
-    phi = np.full(n_vertices, np.nan)
-    for root in range(n_vertices):
-        if not np.isnan(phi[root]):
-            continue
-        phi[root] = 0.0
-        todo = deque([root])
-        while todo:
-            v = todo.popleft()
-            for w, s in adj[v]:
-                if np.isnan(phi[w]):
-                    phi[w] = phi[v] + s
-                    todo.append(w)
-    return phi
+    """Integral of ``sigma`` along a BFS tree from vertex 0 (each other component from its
+    lowest vertex; an isolated vertex gets 0)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+    e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    s = np.asarray(sigma, float).reshape(-1)
+    n = int(n_vertices)
+    if n == 0:
+        return np.zeros(0)
+    # signed edge ids +-(e+1) as entries: walking a -> b adds sigma[e], b -> a subtracts it
+    # (mesh edges are unique, so no entry is the sum of two)
+    ids = np.arange(1, len(e) + 1)
+    graph = coo_matrix((np.r_[ids, -ids], (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])),
+                       shape=(n, n)).tocsr()
+    _, label = connected_components(graph, directed=False)
+    up = np.zeros(n)  # phi[v] - phi[parent of v] along the tree (0 at a root)
+    anc = np.arange(n)  # parent of v (a root is its own)
+    roots = np.unique(label, return_index=True)[1]  # the lowest vertex of each component
+    for root in roots.tolist():
+        order, pred = breadth_first_order(graph, root, directed=True, return_predecessors=True)
+        child = order[1:]
+        if len(child):
+            parent = pred[child]
+            signed = np.asarray(graph[parent, child]).reshape(-1).astype(np.int64)
+            up[child] = np.sign(signed) * s[np.abs(signed) - 1]
+            anc[child] = parent
+    # pointer doubling: after k rounds up[v] sums the 2^k tree steps above v, so log2(depth)
+    # array passes give every path sum (a Python walk over 100k vertices took seconds)
+    # (up[root] = 0 keeps a vertex whose ancestor is already the root as it is)
+    while not np.array_equal(anc[anc], anc):
+        up, anc = up + up[anc], anc[anc]
+    return up
 
 
 def stripe_raster(vertices: np.ndarray, faces: np.ndarray, band: np.ndarray, width: int,
                   height: int) -> np.ndarray:
     """(height, width) int array: -1 empty, else the ``band`` value (per face) of the nearest
     face covering the cell centre."""
-    xy, _depth = _project(np.asarray(vertices, float), width, height)
+    xy, _depth = principal_xy(np.asarray(vertices, float), width, height)
     return _raster_faces(xy, vertices, faces, band, width, height)
 
 
@@ -86,16 +99,28 @@ def stripe_bands(vertices, faces, edges, sigma_c, sigma_w, period_c, period_w) -
 def graph_raster(positions: np.ndarray, rows: list[list[int]], width: int,
                  height: int) -> np.ndarray:
     """(height, width) int array: -1 empty, else the row index of the nearest stitch there."""
-    xy, depth = _project(np.asarray(positions, float), width, height)
+    xy, depth = principal_xy(np.asarray(positions, float), width, height)
     out = np.full((height, width), -1, dtype=np.int64)
-    zbuf = np.full((height, width), -np.inf)
-    for r, row in enumerate(rows):
-        for i in row:
-            x, y = int(round(xy[i, 0])), int(round(xy[i, 1]))
-            if 0 <= x < width and 0 <= y < height and depth[i] > zbuf[y, x]:
-                zbuf[y, x] = depth[i]
-                out[y, x] = r
+    node, row = _row_of_nodes(rows)
+    if len(node) == 0:
+        return out
+    x, y = np.rint(xy[node, 0]).astype(np.int64), np.rint(xy[node, 1]).astype(np.int64)
+    ok = (x >= 0) & (x < width) & (y >= 0) & (y < height)
+    node, row, cell = node[ok], row[ok], y[ok] * width + x[ok]
+    # nearest (largest depth) per cell; among equal depths the first in row order, as a
+    # stitch-by-stitch drawing that only overwrites when strictly nearer leaves it
+    pick = np.lexsort((np.arange(len(cell)), -depth[node], cell))
+    first = pick[np.r_[True, cell[pick][1:] != cell[pick][:-1]]]
+    out.reshape(-1)[cell[first]] = row[first]
     return out
+
+
+def _row_of_nodes(rows: list[list[int]]) -> tuple[np.ndarray, np.ndarray]:
+    """The stitches of ``rows`` in row order and the row index of each."""
+    sizes = np.array([len(r) for r in rows], dtype=np.int64)
+    node = (np.concatenate([np.asarray(r, dtype=np.int64) for r in rows]) if sizes.sum()
+            else np.zeros(0, dtype=np.int64))
+    return node, np.repeat(np.arange(len(rows)), sizes)
 
 
 def raster_text(raster: np.ndarray, *, stripes: bool) -> Text:
@@ -144,7 +169,7 @@ def upright_xy(points: np.ndarray, up: np.ndarray, width: int, height: int) -> n
     u = np.asarray(up, float)
     norm = np.linalg.norm(u)
     if not np.isfinite(norm) or norm < 1e-12:  # no direction: the principal axes
-        return _project(points, width, height)[0]
+        return principal_xy(points, width, height)[0]
     u = u / norm
     rest = c - np.outer(c @ u, u)
     _, _, vt = np.linalg.svd(rest, full_matrices=False)
@@ -165,16 +190,6 @@ def time_direction(points: np.ndarray, time: np.ndarray) -> np.ndarray:
     return c.T @ t
 
 
-def _line(out: np.ndarray, a: np.ndarray, b: np.ndarray) -> None:
-    """Mark the cells from ``a`` to ``b`` as EDGE where nothing else is drawn yet."""
-    h, w = out.shape
-    steps = int(max(abs(b[0] - a[0]), abs(b[1] - a[1]))) + 1
-    for f in np.linspace(0.0, 1.0, steps + 1):
-        x, y = (int(round(v)) for v in a + f * (b - a))
-        if 0 <= x < w and 0 <= y < h and out[y, x] == EMPTY:
-            out[y, x] = EDGE
-
-
 def graph_upright(positions: np.ndarray, rows: list[list[int]], edges: np.ndarray,
                   wale_edges: np.ndarray, width: int, height: int
                   ) -> tuple[np.ndarray, list[int]]:
@@ -184,15 +199,21 @@ def graph_upright(positions: np.ndarray, rows: list[list[int]], edges: np.ndarra
     we = np.asarray(wale_edges).reshape(-1, 2)
     up = (pos[we[:, 1]] - pos[we[:, 0]]).sum(axis=0) if len(we) else np.zeros(3)
     xy = upright_xy(pos, up, width, height)
+    from planner.export.raster import cover_lines
+
     out = np.full((height, width), EMPTY, dtype=np.int64)
-    cells = np.rint(xy).astype(int)
-    for r, row in enumerate(rows):
-        for i in row:
-            x, y = cells[i]
-            if 0 <= x < width and 0 <= y < height:
-                out[y, x] = r
-    for a, b in np.asarray(edges).reshape(-1, 2):
-        _line(out, xy[a], xy[b])
+    node, row = _row_of_nodes(rows)
+    x, y = np.rint(xy[node, 0]).astype(np.int64), np.rint(xy[node, 1]).astype(np.int64)
+    ok = (x >= 0) & (x < width) & (y >= 0) & (y < height)
+    # a cell shared by stitches of several rows shows the last row (the highest index)
+    np.maximum.at(out.reshape(-1), y[ok] * width + x[ok], row[ok])
+    e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    if len(e):  # edges only where no stitch is drawn (cell (x, y) = pixel centred x+1/2, y+1/2)
+        flat = out.reshape(-1)
+        on = cover_lines(xy[e[:, 0], 0] + 0.5, xy[e[:, 0], 1] + 0.5, xy[e[:, 1], 0] + 0.5,
+                         xy[e[:, 1], 1] + 0.5, width, height)
+        on = on[flat[on] == EMPTY]
+        flat[on] = EDGE
     level = [float(np.mean(xy[row, 1])) if len(row) else 0.0 for row in rows]
     order = sorted(range(len(rows)), key=lambda r: -level[r])  # bottom (largest y) first
     return out, order
@@ -325,29 +346,18 @@ def mesh_view(mesh, start: tuple[int, ...], end: tuple[int, ...], width: int,
 
 def _raster_faces(xy: np.ndarray, vertices, faces, code: np.ndarray, width: int,
                   height: int) -> np.ndarray:
-    """Like ``stripe_raster`` but on given cell coordinates (depth: nearest to the viewer
-    along the third axis)."""
+    """Like ``stripe_raster`` but on given cell coordinates: cell (x, y) shows ``code`` of the
+    nearest face (depth along the vertices' third principal axis, larger = nearer, one depth
+    per face) whose triangle holds the point (x, y); -1 where none does."""
+    from planner.export.raster import cover_triangles
+
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    if len(f) == 0:
+        return np.full((height, width), -1, dtype=np.int64)
     c = np.asarray(vertices, float) - np.mean(vertices, axis=0)
     _, _, vt = np.linalg.svd(c, full_matrices=False)
-    depth = c @ vt[-1]
-    out = np.full((height, width), -1, dtype=np.int64)
-    zbuf = np.full((height, width), -np.inf)
-    for fi, (i, j, k) in enumerate(np.asarray(faces)):
-        p = xy[[i, j, k]]
-        x0, y0 = np.floor(p.min(axis=0)).astype(int)
-        x1, y1 = np.ceil(p.max(axis=0)).astype(int)
-        d = float(depth[[i, j, k]].mean())
-        m = np.array([[p[1, 0] - p[0, 0], p[2, 0] - p[0, 0]],
-                      [p[1, 1] - p[0, 1], p[2, 1] - p[0, 1]]])
-        det = np.linalg.det(m)
-        for y in range(max(y0, 0), min(y1, height - 1) + 1):
-            for x in range(max(x0, 0), min(x1, width - 1) + 1):
-                if abs(det) < 1e-12:
-                    inside = round(p[0, 0]) == x and round(p[0, 1]) == y
-                else:
-                    a, b = np.linalg.solve(m, np.array([x, y], float) - p[0])
-                    inside = a >= -0.05 and b >= -0.05 and a + b <= 1.05
-                if inside and d > zbuf[y, x]:
-                    zbuf[y, x] = d
-                    out[y, x] = code[fi]
-    return out
+    depth = (c @ vt[-1])[f].mean(axis=1)
+    # cell (x, y) is the raster's pixel whose centre is (x + 1/2, y + 1/2); least depth wins
+    # there, so the depth is negated
+    cover = cover_triangles(xy[f, 0] + 0.5, xy[f, 1] + 0.5, -depth, width, height)
+    return np.where(cover.face >= 0, np.asarray(code)[np.maximum(cover.face, 0)], -1)
