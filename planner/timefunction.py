@@ -5,9 +5,24 @@ Conventions (paper §3.1, planner-math §1):
 * ``h`` is piecewise linear, one value per vertex, and discrete harmonic for the cotan Laplacian
   ``L = d0ᵀ diag(w) d0`` (raw weights, ``planner.dec.laplacian``) at every vertex that is not
   fixed: ``L_II h_I = −L_IB h_B``.
-* Fixed (Dirichlet) vertices: ``h = 0`` on every vertex of the start loops, ``h = 1`` on every
-  vertex of the end loops, or ``h = 1`` at one or more end vertices (a cap, e.g. the pole of a
-  hat; the tips of a glove's fingers, ``planner.ends``).
+* Fixed (Dirichlet) vertices: ``h = 0`` on every vertex of the start loops; on every vertex of
+  end loop e, ``h = d_e / max d`` (``balance_ends``, the default) or 1, where ``d_e`` is the mean
+  over e's vertices of the shortest edge-path length from the start loops; with one end loop
+  that is 1. ``h = 1`` at one or more end vertices (a cap, e.g. the pole of a hat; the tips of
+  a glove's fingers, ``planner.ends``).
+* Why the end loops are balanced: rows follow the unit gradient of h, so the course form
+  wants rows ``P_c`` apart everywhere, but a level set of h lies at the same arc distance from
+  the start only where ``|∇h|`` is the same along it. With h = 1 on every end, a short branch
+  gets a steep h and a long one a shallow h (the sweater: the neck 160 mm, the cuffs ~520 mm
+  above the armpits), so the level sets through the junction bend and the rows spread there
+  unless S2 keeps short rows. With end values in proportion to the ends' distances every
+  branch climbs at about the same rate. Measured (sweater, 16 mm): wale edges within 10 %
+  83.7 → 87.7 %. End vertices stay at 1: a point value hardly sets the gradient of its branch
+  (the harmonic function has a log singularity there), and scaling the bunny's tips lowered
+  its wale share 86 → 82 %.
+* Safeguard: if a balanced end loop is not above its neighbours (``h`` at some vertex next to
+  the loop ≥ its value: a short branch next to a junction that is already higher, so
+  knitting would run backwards into it), every end loop gets 1 instead.
 * Every other boundary loop is free: the natural (Neumann) condition of ``L`` applies there.
 * With obtuse triangles ``L`` has negative off-diagonal weights and the discrete maximum principle
   can fail slightly, so ``h`` may leave [0, 1] by a small amount; it is not clipped.
@@ -18,7 +33,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import dijkstra
 
 from planner.dec import laplacian
 from planner.errors import InputError
@@ -44,9 +61,11 @@ def _check_loops(mesh: Mesh, ids: Sequence[int], what: str) -> list[int]:
 
 
 def harmonic_time(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[int] = (),
-                  end_vertex: int | Sequence[int] | None = None) -> np.ndarray:
-    """Harmonic ``h`` (V,) with 0 on ``start_loops`` and 1 on ``end_loops`` or at
-    ``end_vertex`` (one vertex id or several).
+                  end_vertex: int | Sequence[int] | None = None, *,
+                  balance_ends: bool = True) -> np.ndarray:
+    """Harmonic ``h`` (V,) with 0 on ``start_loops`` and, on ``end_loops``, 1 or (with
+    ``balance_ends`` and several end loops) each loop's distance from the start over the
+    largest (module docstring), or 1 at ``end_vertex`` (one vertex id or several).
 
     Raises ``TimeFunctionError`` for unknown loop ids, a loop used as start and end, no start, no
     end, both an end loop and an end vertex, an end vertex out of range, given twice or on a
@@ -86,9 +105,48 @@ def harmonic_time(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[in
         if h_fixed[int(v)] == 1.0:
             raise TimeFunctionError(f"end vertex {int(v)} is given twice")
         h_fixed[int(v)] = 1.0
+    if len(end) > 1 and balance_ends:
+        values = end_loop_values(mesh, start, end)
+        balanced = h_fixed.copy()
+        for i, v in zip(end, values, strict=True):
+            balanced[mesh.loops[i].vertices] = v
+        h = _dirichlet_solve(mesh, balanced)
+        if _ends_on_top(mesh, h, end, values):
+            return h
     for i in end:
         h_fixed[mesh.loops[i].vertices] = 1.0
     return _dirichlet_solve(mesh, h_fixed)
+
+
+def end_loop_values(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[int]
+                    ) -> np.ndarray:
+    """``d_e / max d`` per end loop (module docstring): ``d_e`` the mean over the loop's
+    vertices of the shortest edge-path length from any start loop vertex. All 1 where some
+    end is not reachable from the start (a mesh in pieces: nothing to balance)."""
+    i, j = mesh.edges[:, 0], mesh.edges[:, 1]
+    length = np.linalg.norm(mesh.vertices[j] - mesh.vertices[i], axis=1)
+    n = mesh.n_vertices
+    graph = sp.coo_matrix((np.r_[length, length], (np.r_[i, j], np.r_[j, i])),
+                          shape=(n, n)).tocsr()
+    src = np.concatenate([mesh.loops[s].vertices for s in start_loops])
+    dist = dijkstra(graph, indices=src, min_only=True)
+    d = np.array([float(dist[mesh.loops[e].vertices].mean()) for e in end_loops])
+    if not np.isfinite(d).all() or d.max() <= 0:
+        return np.ones(len(end_loops))
+    return d / d.max()
+
+
+def _ends_on_top(mesh: Mesh, h: np.ndarray, end_loops: Sequence[int],
+                 values: np.ndarray) -> bool:
+    """Whether every vertex next to an end loop (not on it) lies below the loop's value."""
+    i, j = mesh.edges[:, 0], mesh.edges[:, 1]
+    for e, v in zip(end_loops, values, strict=True):
+        on = np.zeros(mesh.n_vertices, dtype=bool)
+        on[mesh.loops[e].vertices] = True
+        nbr = np.r_[j[on[i] & ~on[j]], i[on[j] & ~on[i]]]
+        if len(nbr) and h[nbr].max() >= v:
+            return False
+    return True
 
 
 def _dirichlet_solve(mesh: Mesh, h_fixed: np.ndarray) -> np.ndarray:
