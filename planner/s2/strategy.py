@@ -101,6 +101,7 @@ from planner.s2.bands import BandLog, arc_height, balance_bands, band_cycles
 from planner.s2.bound import multiscale_bound
 from planner.s2.cycles import HelixCycle, face_time, helix_cycle
 from planner.s2.knoppel import phase_course, phase_wale, stripe_form
+from planner.s2.level_pairs import level_candidates
 from planner.s2.refine import (
     RefineLog,
     face_neighbours,
@@ -121,6 +122,7 @@ REPAIRS = 4  # repair moves per helix for cycles left unbalanced
 REPAIR_SOURCES = 8  # indices per side of an unbalanced cycle a repair may move
 BESIDE = (1.0, 4.0)  # periods from the other end that a side-by-side move may go
 CANCEL_NEAR = 4  # nearest opposite indices a helix end may be cancelled with
+LEVEL_ROUNDS = 3  # traces spent verifying level pairs (``level_pairs``)
 RESTORE_SPACING = 4.0  # periods kept between the pairs re-inserted in one restore round
 CLUSTER = 3.0  # periods about a stalled helix's ends within which its pairs are cancelled
 STALL = 1  # iterations without fewer helices after which cancellations come first (forced)
@@ -488,6 +490,15 @@ def plan_s2(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
         elif restore_log.rounds:
             log[-1].actions.append("restore: no helix-free re-insertion found, the last "
                                    "helix-free state is kept")
+        # cancelled pairs offered level, ends side by side: short rows (``level_pairs``)
+        lmover = _Mover(course, kc, sigma_c, obj_c)
+        level = level_candidates(lmover, removed, beside[0], centroid, kw_faces == 0, period_c,
+                                 held)
+        level_log = restore_pairs(lmover, level, kw_faces == 0, verify, LEVEL_ROUNDS, held,
+                                  centroid, near=0, spacing=RESTORE_SPACING * period_c)
+        if level_log.restored:
+            kc, sigma_c, obj_c, res_c, tr, rep = state["out"]
+            log[-1].actions.append(f"level pairs: kept {level_log.restored} of {len(level)}")
     k_faces = course.faces(kc)
     cycles = [c for c in cycles if int(k_faces[c.region].sum()) == 0]  # those that hold
     lb_c = max(_lower_bound(course, cycles), multiscale_bound(mesh, course.sys, course.omega,
