@@ -19,6 +19,9 @@ their tips. Where the tree has ``planner.garments``, every garment is measured t
 
 Models: the shared meshes of ``benchmarks.knitgraph`` (``../shared``) where present and the
 bundled ones (``tests/data/meshes``: cactus, BFF hemisphere, the Table 1 primitives).
+``--time distance`` plans with the geodesic-distance time function
+(``planner.timefunction.distance_time``) instead of the harmonic one; a base checkout without
+it runs harmonic (and the header says so).
 Run: ``.venv/bin/python -m benchmarks.evenness [--only bunny] [--base /tmp/base] [--repeat 3]``.
 """
 
@@ -57,7 +60,8 @@ def _models(extra: list[str]) -> list[tuple[str, Path, str]]:
     return out
 
 
-def measure(mesh_path: str, how: str, factor: float, strategy: str, repeat: int) -> dict:
+def measure(mesh_path: str, how: str, factor: float, strategy: str, repeat: int,
+            time_kind: str = "harmonic") -> dict:
     """One model with the code on sys.path: figures of the module docstring."""
     import numpy as np
 
@@ -89,10 +93,15 @@ def measure(mesh_path: str, how: str, factor: float, strategy: str, repeat: int)
         start, end, vtx = _ends(mesh, how)
     lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
     P = factor * float(np.median(lengths)) if period is None else period
+    try:  # the time functions of this tree; a base checkout may only have the harmonic one
+        from planner.timefunction import time_function
+    except ImportError:
+        def time_function(mesh, start, end, vtx, kind):
+            return harmonic_time(mesh, start, end, vtx)
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        h = harmonic_time(mesh, start, end, vtx)
+        h = time_function(mesh, start, end, vtx, time_kind)
         oc, ow = guidance_forms(mesh, h)
         if strategy == "s2":
             from planner.s2 import plan_s2
@@ -158,6 +167,8 @@ def main() -> None:
     ap.add_argument("--mesh", nargs="*", default=[], help="FILE or FILE:START (one opening)")
     ap.add_argument("--base", type=Path, help="a checkout of earlier code, run side by side")
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--time", choices=("harmonic", "distance"), default="harmonic",
+                    help="time function (planner.timefunction)")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--code", type=Path, help=argparse.SUPPRESS)
     ap.add_argument("--path", help=argparse.SUPPRESS)
@@ -165,18 +176,18 @@ def main() -> None:
     args = ap.parse_args()
     if args.worker:
         sys.path.insert(0, str(args.code))
-        print(json.dumps(measure(args.path, args.how, args.factor, args.strategy, 1)))
+        print(json.dumps(measure(args.path, args.how, args.factor, args.strategy, 1, args.time)))
         return
     head = (f"{'model':18} {'nodes':>6} {'dead':>4} {'mend':>4} {'hel':>3} ok  {'course':>7} "
             f"{'wale':>7} {'passes':>6} {'xfers':>6} {'sec':>7}")
-    print(f"strategy {args.strategy}, factor {args.factor}: shares of the relaxed embedding "
-          "(3-D chords) within 10 %")
+    print(f"strategy {args.strategy}, factor {args.factor}, {args.time} time: shares of the "
+          "relaxed embedding (3-D chords) within 10 %")
     print(head + ("   | base: " + head[19:] + "  ratio" if args.base else ""))
     for name, path, how in _models(args.mesh):
         if args.only and name not in args.only:
             continue
         job = ["--path", str(path), "--how", how, "--factor", str(args.factor),
-               "--strategy", args.strategy]
+               "--strategy", args.strategy, "--time", args.time]
         runs: dict[str, list[dict]] = {"new": [], "base": []}
         for _ in range(args.repeat):  # alternate, so load changes hit both alike
             runs["new"].append(_run(ROOT, job))

@@ -3,7 +3,9 @@ garment NAME --json`` tells ``plan`` to: mesh size, knit-graph nodes and rows, S
 (median of ``--repeat``, the whole ``plan_mesh`` without pictures), helices left, and the share
 of edges within 10 % of their target (all / course / wale, the written positions).
 
-Run: ``.venv/bin/python -m benchmarks.garments [--repeat 3] [--only sock glove]``.
+``--time distance`` plans with the geodesic-distance time function (``plan --time``).
+
+Run: ``.venv/bin/python -m benchmarks.garments [--repeat 3] [--only sock glove] [--time distance]``.
 """
 
 from __future__ import annotations
@@ -24,14 +26,15 @@ from planner.params import PlanParams  # noqa: E402
 from planner.pipeline import plan_mesh  # noqa: E402
 
 
-def plan_once(name: str, work: Path) -> tuple[float, dict]:
+def plan_once(name: str, work: Path, time_kind: str = "harmonic") -> tuple[float, dict]:
     g = make_garment(name)
     mesh_path = work / f"{name}.obj"
     mesh_path.write_text(g.obj_text(), encoding="utf-8")
     a = g.plan_arguments(mesh_path)
     ends = {"end": tuple(a["end"])} if a["end"] else {"end_vertices": tuple(a["end_vertices"])}
     params = PlanParams(start=tuple(a["start"]), **ends, course_height=a["course_height"],
-                        wale_width=a["wale_width"], strategy="s2", render=False)
+                        wale_width=a["wale_width"], strategy="s2", render=False,
+                        time=time_kind)
     t0 = time.perf_counter()
     result = plan_mesh(mesh_path, params, work / name)
     seconds = time.perf_counter() - t0
@@ -50,6 +53,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--only", nargs="*", choices=sorted(GARMENTS))
+    ap.add_argument("--time", choices=("harmonic", "distance"), default="harmonic",
+                    help="time function (planner.timefunction)")
     args = ap.parse_args()
     print(f"{'garment':<8} {'V':>5} {'F':>5} {'P mm':>5} {'nodes':>6} {'rows':>5} "
           f"{'plan s':>7} {'helices':>7} {'check':>5}  within 10 % all / course / wale")
@@ -57,7 +62,7 @@ def main() -> None:
         times, fig = [], {}
         for _ in range(args.repeat):
             with tempfile.TemporaryDirectory() as tmp:
-                s, fig = plan_once(name, Path(tmp))
+                s, fig = plan_once(name, Path(tmp), args.time)
             times.append(s)
         w = fig["within"]
         print(f"{name:<8} {fig['V']:>5} {fig['F']:>5} {fig['period']:>5g} {fig['nodes']:>6} "

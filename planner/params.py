@@ -14,6 +14,8 @@ from planner.errors import InputError
 STRATEGIES = ("s1", "s2")
 MACHINE_COURSES_PER_ROW = 2  # the scheduler knits each knit-graph node twice (two loops)
 PAIR_SOURCES = ("s2", "knoppel")  # where --auto-pair takes its singular triangles from
+# the time function (planner.timefunction): the paper's harmonic one, or a geodesic distance
+TIME_FUNCTIONS = ("harmonic", "distance")
 
 
 @dataclass(frozen=True)
@@ -47,6 +49,7 @@ class PlanParams:
     knit: bool = True  # run trace, check and schedule when they exist
     relax: bool = True  # slide nodes along their rows for even spacing (planner.trace.relax)
     verify: bool = True  # the virtual-bed check and the fidelity proof (--no-verify skips)
+    time: str = "harmonic"  # time function: harmonic or distance (planner.timefunction)
 
     def __post_init__(self) -> None:
         for key in ("course_height", "wale_width", "scale"):
@@ -73,6 +76,9 @@ class PlanParams:
         if self.pair_source not in PAIR_SOURCES:
             raise InputError(f"plan: unknown pair source {self.pair_source!r} (use "
                              f"{' or '.join(PAIR_SOURCES)})")
+        if self.time not in TIME_FUNCTIONS:
+            raise InputError(f"plan: unknown time function {self.time!r} (use --time "
+                             f"{' or '.join(TIME_FUNCTIONS)})")
 
 
 FINISHES = ("bind-off", "waste")  # how the scheduler ends a knit (planner.schedule.finish)

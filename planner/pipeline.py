@@ -55,7 +55,7 @@ from planner.params import (  # noqa: F401  (re-exported: the pipeline's public 
     PlanParams,
 )
 from planner.progress import Progress, no_progress
-from planner.timefunction import harmonic_time
+from planner.timefunction import time_function
 
 if TYPE_CHECKING:
     from planner.knitout.program import Program
@@ -139,9 +139,9 @@ def plan_mesh(mesh_or_path: Mesh | str | Path, params: PlanParams, out_dir: str 
             mesh, source = load_mesh(mesh_or_path, scale=params.scale), str(mesh_or_path)
     report.mesh = {"path": source, "vertices": mesh.n_vertices, "faces": mesh.n_faces,
                    "edges": mesh.n_edges, "loops": len(mesh.loops), "scale": params.scale}
-    with st.stage("time", "harmonic time function"):
+    with st.stage("time", f"{params.time} time function"):
         ends = _end_vertices(mesh, params)
-        h = harmonic_time(mesh, params.start, params.end, ends)
+        h = time_function(mesh, params.start, params.end, ends, params.time)
         if ends is not None:
             report.extra["end_vertices"] = {"vertices": list(ends),
                                             "source": "tips" if params.end_tips else "given"}

@@ -1,4 +1,7 @@
-"""Harmonic time function ``h``: where the knit starts (0) and where it ends (1).
+"""Time functions ``h``: where the knit starts (0) and where it ends (1 at the farthest end).
+
+Two kinds (``TIME_FUNCTIONS``; ``time_function`` picks one): ``harmonic_time`` (the paper's)
+and ``distance_time`` (a smoothed geodesic distance from the start, below).
 
 Conventions (paper §3.1, planner-math §1):
 
@@ -26,6 +29,37 @@ Conventions (paper §3.1, planner-math §1):
 * Every other boundary loop is free: the natural (Neumann) condition of ``L`` applies there.
 * With obtuse triangles ``L`` has negative off-diagonal weights and the discrete maximum principle
   can fail slightly, so ``h`` may leave [0, 1] by a small amount; it is not clipped.
+
+``distance_time`` (why: rows follow the unit gradient of h and are ``P_c`` apart only where
+a level set of h lies at one arc distance from the start; a harmonic h is steep in short
+branches and flat in long ones or round a bend, so its rows spread unless S2 keeps short
+rows, which its helix elimination mostly cancels; a distance's level sets are ``P_c`` apart
+by construction):
+
+* Heat method (Crane, Weischedel, Wardetzky 2013): ``(M + t L) u = δ`` with M the lumped
+  vertex areas (a third of each adjacent face), L as above, ``t`` = (mean edge length)² and
+  δ = 1 on the start loop vertices; ``X_f = −∇u_f / |∇u_f|`` per face (faces with
+  ``|∇u_f|`` below ``GRADIENT_FLOOR`` times the median left out).
+* ``φ`` minimises ``Σ_e w_e ((d0 φ)_e − x_e)²`` (clamped cotan weights
+  ``planner.dec.energy_weights``, ``x`` the edge form of X as in ``planner.guidance``) with
+  φ = 0 on the start loops: a geodesic distance in mesh units. Solved once with the ends free,
+  which gives each end's distance ``d_e`` (the mean of φ over its vertices, or the largest φ
+  next to it if that is higher: the smoothed distance peaks a little off a tip vertex), and
+  again with φ = ``d_e`` fixed on every end, so the ends are Dirichlet values as for the
+  harmonic kind.
+* ``h = φ / max d_e``: 0 on the start, 1 at the farthest end, the others at their distance.
+* Fallback: if a vertex next to an end lies more than ``FLANK`` median edge lengths above
+  the end's value, or any vertex that much above the farthest end, an end is on a flank of
+  the distance or part of the mesh lies beyond every end (not where the knit closes), so the
+  harmonic h (whose maxima are the ends) is returned instead. Less than that is allowed: the
+  smoothed distance peaks up to half an edge off a tip vertex (bunny, sock), and on a
+  rounded tip it can have a few more maxima within a few edges of it, which the tracer
+  closes like the tip (measured: no helices or dead ends on the shared and bundled models).
+* Measured (S2 at the benchmark periods, ``benchmarks.evenness --time``): wale edges within
+  10 % rise on the bunny, the sweater, the mitten, the glove and the sock at half period;
+  they fall on the cactus and on the sock at F = 1 (more decreases: geodesic wales converge
+  where the fronts meet, and a decrease's diagonal edges are √(1 + ¼) P long at ideal
+  spacing). So the harmonic kind stays the default.
 """
 
 from __future__ import annotations
@@ -37,9 +71,14 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import dijkstra
 
-from planner.dec import laplacian
+from planner.dec import d0, energy_weights, face_normals, laplacian
 from planner.errors import InputError
+from planner.guidance import edge_form, face_gradients
 from planner.mesh.record import Mesh
+from planner.params import TIME_FUNCTIONS
+
+GRADIENT_FLOOR = 1e-8  # |∇u| below this × the median: no direction (heat method)
+FLANK = 0.75  # median edges an end's neighbour may rise above it (distance_time)
 
 
 class TimeFunctionError(InputError):
@@ -71,6 +110,25 @@ def harmonic_time(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[in
     end, both an end loop and an end vertex, an end vertex out of range, given twice or on a
     start loop.
     """
+    start, end, h_fixed = _fixed_values(mesh, start_loops, end_loops, end_vertex)
+    if len(end) > 1 and balance_ends:
+        values = end_loop_values(mesh, start, end)
+        balanced = h_fixed.copy()
+        for i, v in zip(end, values, strict=True):
+            balanced[mesh.loops[i].vertices] = v
+        h = _dirichlet_solve(mesh, balanced)
+        if _ends_on_top(mesh, h, [mesh.loops[i].vertices for i in end], values):
+            return h
+    for i in end:
+        h_fixed[mesh.loops[i].vertices] = 1.0
+    return _dirichlet_solve(mesh, h_fixed)
+
+
+def _fixed_values(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[int],
+                  end_vertex: int | Sequence[int] | None
+                  ) -> tuple[list[int], list[int], np.ndarray]:
+    """(start loops, end loops, values: 0 on the start loops, 1 at the end vertices, NaN
+    elsewhere), after checking the choice (the errors ``harmonic_time`` lists)."""
     start = _check_loops(mesh, start_loops, "start")
     end = _check_loops(mesh, end_loops, "end")
     if not start:
@@ -105,17 +163,79 @@ def harmonic_time(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[in
         if h_fixed[int(v)] == 1.0:
             raise TimeFunctionError(f"end vertex {int(v)} is given twice")
         h_fixed[int(v)] = 1.0
-    if len(end) > 1 and balance_ends:
-        values = end_loop_values(mesh, start, end)
-        balanced = h_fixed.copy()
-        for i, v in zip(end, values, strict=True):
-            balanced[mesh.loops[i].vertices] = v
-        h = _dirichlet_solve(mesh, balanced)
-        if _ends_on_top(mesh, h, end, values):
-            return h
-    for i in end:
-        h_fixed[mesh.loops[i].vertices] = 1.0
-    return _dirichlet_solve(mesh, h_fixed)
+    return start, end, h_fixed
+
+
+def distance_time(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[int] = (),
+                  end_vertex: int | Sequence[int] | None = None) -> np.ndarray:
+    """Smoothed geodesic distance from ``start_loops`` (V,), 0 there and 1 at the farthest of
+    ``end_loops`` or ``end_vertex`` (module docstring; the harmonic h where an end is not a
+    local maximum). Raises ``TimeFunctionError`` as ``harmonic_time`` does."""
+    start, end, h_fixed = _fixed_values(mesh, start_loops, end_loops, end_vertex)
+    ends = [np.asarray(mesh.loops[i].vertices) for i in end] + \
+        [np.array([v]) for v in np.nonzero(h_fixed == 1.0)[0]]
+    src = np.concatenate([mesh.loops[i].vertices for i in start])
+    x = _unit_distance_form(mesh, src)
+    fixed = np.full(mesh.n_vertices, np.nan)
+    fixed[src] = 0.0
+    phi = _fit_potential(mesh, x, fixed)
+    d = np.array([max(float(phi[e].mean()), float(phi[_ring(mesh, e)].max(initial=0.0)))
+                  for e in ends])
+    if not (np.isfinite(d).all() and (d > 0).all()):
+        return harmonic_time(mesh, start_loops, end_loops, end_vertex)
+    for e, v in zip(ends, d, strict=True):
+        fixed[e] = v
+    phi = _fit_potential(mesh, x, fixed)
+    length = np.linalg.norm(mesh.vertices[mesh.edges[:, 1]] - mesh.vertices[mesh.edges[:, 0]],
+                            axis=1)
+    rise = FLANK * float(np.median(length))
+    if phi.max() > d.max() + rise or not _ends_on_top(mesh, phi, ends, d + rise):
+        return harmonic_time(mesh, start_loops, end_loops, end_vertex)
+    return phi / d.max()
+
+
+def time_function(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[int] = (),
+                  end_vertex: int | Sequence[int] | None = None, kind: str = "harmonic"
+                  ) -> np.ndarray:
+    """``harmonic_time`` or ``distance_time`` by ``kind`` (one of ``TIME_FUNCTIONS``)."""
+    if kind == "harmonic":
+        return harmonic_time(mesh, start_loops, end_loops, end_vertex)
+    if kind == "distance":
+        return distance_time(mesh, start_loops, end_loops, end_vertex)
+    raise TimeFunctionError(f"unknown time function {kind!r}: use "
+                            f"{' or '.join(TIME_FUNCTIONS)}")
+
+
+def _unit_distance_form(mesh: Mesh, src: np.ndarray) -> np.ndarray:
+    """Edge form (E,) of the heat method's unit field X pointing away from ``src``."""
+    _, area = face_normals(mesh)
+    mass = np.bincount(mesh.faces.ravel(), np.repeat(area / 3.0, 3), minlength=mesh.n_vertices)
+    length = np.linalg.norm(mesh.vertices[mesh.edges[:, 1]] - mesh.vertices[mesh.edges[:, 0]],
+                            axis=1)
+    t = float(np.mean(length)) ** 2 if len(length) else 1.0
+    delta = np.zeros(mesh.n_vertices)
+    delta[src] = 1.0
+    u = spla.splu((sp.diags(mass) + t * laplacian(mesh)).tocsc()).solve(delta)
+    grad = face_gradients(mesh, u)
+    norm = np.linalg.norm(grad, axis=1)
+    valid = norm > GRADIENT_FLOOR * max(float(np.median(norm)), 1e-300)
+    field = -grad / np.maximum(norm, 1e-300)[:, None]
+    return edge_form(mesh, field, valid)
+
+
+def _fit_potential(mesh: Mesh, x: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+    """φ minimising ``Σ_e w_e ((d0 φ)_e − x_e)²`` with φ = ``fixed`` where that is not NaN."""
+    D = d0(mesh)
+    W = sp.diags(energy_weights(mesh))
+    A = (D.T @ W @ D).tocsr()
+    b = D.T @ (W @ x)
+    known = ~np.isnan(fixed)
+    free, fx = np.nonzero(~known)[0], np.nonzero(known)[0]
+    phi = np.where(known, fixed, 0.0)
+    if len(free):
+        rhs = b[free] - A[free][:, fx] @ phi[fx]
+        phi[free] = spla.splu(A[free][:, free].tocsc()).solve(rhs)
+    return phi
 
 
 def end_loop_values(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[int]
@@ -136,14 +256,19 @@ def end_loop_values(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[
     return d / d.max()
 
 
-def _ends_on_top(mesh: Mesh, h: np.ndarray, end_loops: Sequence[int],
-                 values: np.ndarray) -> bool:
-    """Whether every vertex next to an end loop (not on it) lies below the loop's value."""
+def _ring(mesh: Mesh, vertices: np.ndarray) -> np.ndarray:
+    """The vertices next to ``vertices`` (sharing an edge), not among them."""
     i, j = mesh.edges[:, 0], mesh.edges[:, 1]
-    for e, v in zip(end_loops, values, strict=True):
-        on = np.zeros(mesh.n_vertices, dtype=bool)
-        on[mesh.loops[e].vertices] = True
-        nbr = np.r_[j[on[i] & ~on[j]], i[on[j] & ~on[i]]]
+    on = np.zeros(mesh.n_vertices, dtype=bool)
+    on[vertices] = True
+    return np.r_[j[on[i] & ~on[j]], i[on[j] & ~on[i]]]
+
+
+def _ends_on_top(mesh: Mesh, h: np.ndarray, ends: Sequence[np.ndarray],
+                 values: np.ndarray) -> bool:
+    """Whether every vertex next to an end (its vertices, not on it) lies below its value."""
+    for e, v in zip(ends, values, strict=True):
+        nbr = _ring(mesh, e)
         if len(nbr) and h[nbr].max() >= v:
             return False
     return True

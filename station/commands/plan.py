@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from planner.params import PAIR_SOURCES, STRATEGIES
+from planner.params import PAIR_SOURCES, STRATEGIES, TIME_FUNCTIONS
 from station import exit_codes
 
 NAME = "plan"
@@ -101,6 +101,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "solve, default) or knoppel (its start only, faster)")
     parser.add_argument("--profile", metavar="FILE",
                         help="machine profile (TOML) for scheduling (default SWG091N2)")
+    parser.add_argument("--time", choices=TIME_FUNCTIONS, default="harmonic",
+                        help="time function the rows follow: harmonic (the paper's, default) "
+                             "or distance (geodesic distance from the start: rows evenly "
+                             "spaced, more decreases; planner.timefunction)")
     parser.add_argument("--no-render", action="store_true", help="skip the PNG pictures")
     parser.add_argument("--no-relax", action="store_true",
                         help="write the raw level-set node positions instead of the relaxed "
@@ -123,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
                         auto_pair=args.auto_pair, pair_source=args.pair_source,
                         profile=args.profile, render=not args.no_render,
                         knit=not args.forms_only, relax=not args.no_relax,
-                        verify=not args.no_verify)
+                        verify=not args.no_verify, time=args.time)
     progress = StderrProgress()
     result = plan_mesh(args.mesh, params, args.out, progress)
     progress.flush()
