@@ -1,0 +1,52 @@
+"""Issue 11 item 6: wale edges within 10 % of their target with the distance time function
+(``plan --time distance``), where the harmonic time left the share short (the mitten 89 %, the
+sweater 84–88 % at their default periods, benchmarks.evenness)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from planner.garments import make_garment
+from planner.guidance import guidance_forms
+from planner.knitgraph.check import check_knitgraph
+from planner.knitgraph.deadends import dead_ends
+from planner.knitgraph.stats import edge_stats
+from planner.s2 import plan_s2
+from planner.timefunction import time_function
+from planner.trace.relax import relax_rows
+from station.cli import main
+
+
+def test_mitten_wales_within_ten_percent_with_the_distance_time():
+    g = make_garment("mitten")
+    m, P = g.mesh, float(g.values["course_height"])
+    h = time_function(m, list(g.start), list(g.end), list(g.end_vertices) or None, "distance")
+    oc, ow = guidance_forms(m, h)
+    res = plan_s2(m, oc, ow, None, P, P, time=h)
+    tr = res.trace
+    assert res.helices_after == 0 and check_knitgraph(tr.graph, tr.row_ends).ok
+    assert len(dead_ends(tr.graph)) == 0
+    st = edge_stats(relax_rows(m, tr, P, P).graph(tr.graph), P, P)  # the positions plan writes
+    assert st.wale.within >= 0.90 and st.course.within >= 0.90, (st.course.within,
+                                                                  st.wale.within)
+
+
+@pytest.mark.slow
+def test_sweater_plan_with_distance_time_meets_both_shares(tmp_path, capsys):
+    """Through the CLI as an operator runs it: garment → plan --time distance → check."""
+    obj = tmp_path / "sweater.obj"
+    assert main(["garment", "sweater", "--out", str(obj), "--json"]) == 0
+    a = json.loads(capsys.readouterr().out)
+    out = tmp_path / "plan"
+    assert main(["plan", str(obj), "--start", ",".join(map(str, a["start"])),
+                 "--end", ",".join(map(str, a["end"])),
+                 "--course-height", str(a["course_height"]),
+                 "--wale-width", str(a["wale_width"]), "--strategy", "s2", "--time", "distance",
+                 "--no-render", "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    es = report["extra"]["edge_stats"]
+    assert es["wale"]["within_10pct"] >= 0.90 and es["course"]["within_10pct"] >= 0.90
+    assert report["params"]["time"] == "distance"
+    assert main(["check", str(out / "knitgraph.txt")]) == 0
