@@ -37,16 +37,18 @@ rows, which its helix elimination mostly cancels; a distance's level sets are ``
 by construction):
 
 * Heat method (Crane, Weischedel, Wardetzky 2013): ``(M + t L) u = δ`` with M the lumped
-  vertex areas (a third of each adjacent face), L as above, ``t`` = (mean edge length)² and
-  δ = 1 on the start loop vertices; ``X_f = −∇u_f / |∇u_f|`` per face (faces with
-  ``|∇u_f|`` below ``GRADIENT_FLOOR`` times the median left out).
+  vertex areas (a third of each adjacent face), L as above, δ = 1 on the start loop
+  vertices and ``t`` = (mean edge length)², or ``D² / (4 HEAT_DECAY)`` if larger (D the
+  longest edge path from the start): u decays like ``exp(−d²/4t)`` and must not underflow to
+  0 before the far end, where it would give no direction (the bunny, ~60 edges long, lost its
+  head's directions at t = h²). ``X_f = −∇u_f / |∇u_f|`` per face (faces with ∇u = 0 left
+  out).
 * ``φ`` minimises ``Σ_e w_e ((d0 φ)_e − x_e)²`` (clamped cotan weights
   ``planner.dec.energy_weights``, ``x`` the edge form of X as in ``planner.guidance``) with
   φ = 0 on the start loops: a geodesic distance in mesh units. Solved once with the ends free,
-  which gives each end's distance ``d_e`` (the mean of φ over its vertices, or the largest φ
-  next to it if that is higher: the smoothed distance peaks a little off a tip vertex), and
-  again with φ = ``d_e`` fixed on every end, so the ends are Dirichlet values as for the
-  harmonic kind.
+  which gives each end's distance ``d_e`` (the mean of φ over its vertices), and, with end
+  loops, again with φ = ``d_e`` fixed on each (rows parallel to the loop, as the boundary
+  alignment wants); an end vertex keeps its free value, which is its d_e.
 * ``h = φ / max d_e``: 0 on the start, 1 at the farthest end, the others at their distance.
 * Fallback: if a vertex next to an end lies more than ``FLANK`` median edge lengths above
   the end's value, or any vertex that much above the farthest end, an end is on a flank of
@@ -77,7 +79,7 @@ from planner.guidance import edge_form, face_gradients
 from planner.mesh.record import Mesh
 from planner.params import TIME_FUNCTIONS
 
-GRADIENT_FLOOR = 1e-8  # |∇u| below this × the median: no direction (heat method)
+HEAT_DECAY = 300.0  # heat method: u may fall to exp(−HEAT_DECAY) at the farthest vertex
 FLANK = 0.75  # median edges an end's neighbour may rise above it (distance_time)
 
 
@@ -179,13 +181,13 @@ def distance_time(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[in
     fixed = np.full(mesh.n_vertices, np.nan)
     fixed[src] = 0.0
     phi = _fit_potential(mesh, x, fixed)
-    d = np.array([max(float(phi[e].mean()), float(phi[_ring(mesh, e)].max(initial=0.0)))
-                  for e in ends])
+    d = np.array([float(phi[e].mean()) for e in ends])
     if not (np.isfinite(d).all() and (d > 0).all()):
         return harmonic_time(mesh, start_loops, end_loops, end_vertex)
-    for e, v in zip(ends, d, strict=True):
-        fixed[e] = v
-    phi = _fit_potential(mesh, x, fixed)
+    if end:  # end loops hold one value each (rows parallel to them); end vertices stay free
+        for e, v in zip(ends, d, strict=True):
+            fixed[e] = v
+        phi = _fit_potential(mesh, x, fixed)
     length = np.linalg.norm(mesh.vertices[mesh.edges[:, 1]] - mesh.vertices[mesh.edges[:, 0]],
                             axis=1)
     rise = FLANK * float(np.median(length))
@@ -206,19 +208,32 @@ def time_function(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[in
                             f"{' or '.join(TIME_FUNCTIONS)}")
 
 
+def _path_distance(mesh: Mesh, src: np.ndarray) -> np.ndarray:
+    """Shortest edge-path length (V,) from any vertex of ``src`` (inf where unreachable)."""
+    i, j = mesh.edges[:, 0], mesh.edges[:, 1]
+    length = np.linalg.norm(mesh.vertices[j] - mesh.vertices[i], axis=1)
+    n = mesh.n_vertices
+    graph = sp.coo_matrix((np.r_[length, length], (np.r_[i, j], np.r_[j, i])),
+                          shape=(n, n)).tocsr()
+    return dijkstra(graph, indices=src, min_only=True)
+
+
 def _unit_distance_form(mesh: Mesh, src: np.ndarray) -> np.ndarray:
     """Edge form (E,) of the heat method's unit field X pointing away from ``src``."""
     _, area = face_normals(mesh)
     mass = np.bincount(mesh.faces.ravel(), np.repeat(area / 3.0, 3), minlength=mesh.n_vertices)
     length = np.linalg.norm(mesh.vertices[mesh.edges[:, 1]] - mesh.vertices[mesh.edges[:, 0]],
                             axis=1)
-    t = float(np.mean(length)) ** 2 if len(length) else 1.0
+    far = _path_distance(mesh, src)
+    far = float(far[np.isfinite(far)].max(initial=0.0))
+    # t = h² (Crane et al.), larger where exp(−d²/4t) would underflow before the far end
+    t = max(float(np.mean(length)) ** 2 if len(length) else 1.0, far ** 2 / (4.0 * HEAT_DECAY))
     delta = np.zeros(mesh.n_vertices)
     delta[src] = 1.0
     u = spla.splu((sp.diags(mass) + t * laplacian(mesh)).tocsc()).solve(delta)
     grad = face_gradients(mesh, u)
     norm = np.linalg.norm(grad, axis=1)
-    valid = norm > GRADIENT_FLOOR * max(float(np.median(norm)), 1e-300)
+    valid = norm > 0.0  # u decays like exp(−d²/4t): tiny gradients far away still point right
     field = -grad / np.maximum(norm, 1e-300)[:, None]
     return edge_form(mesh, field, valid)
 
@@ -243,13 +258,7 @@ def end_loop_values(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[
     """``d_e / max d`` per end loop (module docstring): ``d_e`` the mean over the loop's
     vertices of the shortest edge-path length from any start loop vertex. All 1 where some
     end is not reachable from the start (a mesh in pieces: nothing to balance)."""
-    i, j = mesh.edges[:, 0], mesh.edges[:, 1]
-    length = np.linalg.norm(mesh.vertices[j] - mesh.vertices[i], axis=1)
-    n = mesh.n_vertices
-    graph = sp.coo_matrix((np.r_[length, length], (np.r_[i, j], np.r_[j, i])),
-                          shape=(n, n)).tocsr()
-    src = np.concatenate([mesh.loops[s].vertices for s in start_loops])
-    dist = dijkstra(graph, indices=src, min_only=True)
+    dist = _path_distance(mesh, np.concatenate([mesh.loops[s].vertices for s in start_loops]))
     d = np.array([float(dist[mesh.loops[e].vertices].mean()) for e in end_loops])
     if not np.isfinite(d).all() or d.max() <= 0:
         return np.ones(len(end_loops))
