@@ -3,6 +3,8 @@ the sphere's geodesic distance as the oracle, the fallbacks, the plan option."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -84,3 +86,24 @@ def test_time_function_picks_and_names_the_kind():
         distance_time(m, [b])
     with pytest.raises(InputError, match="unknown time function 'heat' .*--time harmonic"):
         PlanParams(start=(0,), end=(1,), time="heat")
+
+
+def test_plan_time_flag_writes_the_distance_time(tmp_path, capsys):
+    from material import MESHES
+
+    from planner.mesh.load import load_mesh
+    from station.cli import main
+
+    obj = MESHES / "misc-cactus.obj"
+    base = ["plan", str(obj), "--start", "0", "--end", "1,2", "--course-height", "0.5",
+            "--wale-width", "0.5", "--forms-only", "--no-render"]
+    assert main(base + ["--time", "distance", "--out", str(tmp_path / "d")]) == 0
+    rep = json.loads((tmp_path / "d" / "report.json").read_text())
+    assert rep["params"]["time"] == "distance"
+    m = load_mesh(obj)
+    with np.load(tmp_path / "d" / "forms.npz") as f:
+        assert np.allclose(f["time"], distance_time(m, [0], [1, 2]))
+        assert not np.allclose(f["time"], harmonic_time(m, [0], [1, 2]))
+    with pytest.raises(SystemExit):
+        main(base + ["--time", "heat", "--out", str(tmp_path / "e")])
+    assert "invalid choice: 'heat'" in capsys.readouterr().err
