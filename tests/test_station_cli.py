@@ -179,3 +179,16 @@ def test_queue_add_pair_source_must_be_known(root, mesh):
     with pytest.raises(SystemExit) as info:
         q(root, "add", str(mesh), "--auto-pair", "--pair-source", "magic")
     assert info.value.code == 2
+
+
+def test_queue_add_keeps_the_time_function(root, mesh, capsys):
+    assert q(root, "add", str(mesh), "--end", "1", "--time", "distance") == 0
+    assert q(root, "add", "--garment", "sleeve", "--time", "distance") == 0
+    assert q(root, "add", str(mesh), "--end", "1") == 0
+    capsys.readouterr()
+    assert q(root, "list", "--json") == 0
+    times = [j["params"]["time"] for j in json.loads(capsys.readouterr().out)["jobs"]]
+    assert times == ["distance", "distance", "harmonic"]
+    with pytest.raises(SystemExit) as info:
+        q(root, "add", str(mesh), "--time", "fastest")
+    assert info.value.code == 2
