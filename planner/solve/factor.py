@@ -18,7 +18,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-REGULARISATION = 1e-11
+from planner.solve.tolerances import REGULARISATION, TINY
+
 MAX_REFINE = 12
 
 
@@ -35,7 +36,7 @@ class ConstrainedLeastSquares:
         S = (self.A @ sp.diags(self.winv) @ self.AT).tocsc()
         n = S.shape[0]
         scale = float(S.diagonal().max()) if n else 1.0
-        self.eps = REGULARISATION * max(scale, 1e-300)
+        self.eps = REGULARISATION * max(scale, TINY)
         self.lu = splu((S + self.eps * sp.identity(n, format="csc")).tocsc(),
                        permc_spec="COLAMD") if n else None
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from planner.constraints.system import EqualitySystem
 from planner.solve.factor import ConstrainedLeastSquares
+from planner.solve.tolerances import SOLVE_ATOL
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,7 @@ def solve_relaxed(system: EqualitySystem, omega: np.ndarray, weights: np.ndarray
     if factor.n_rows != len(rows):
         raise ValueError("the factorisation belongs to a different set of free integers")
     sigma, res = factor.solve(np.asarray(omega, dtype=float), system.b[rows],
-                              1e-13 * system.period)
+                              SOLVE_ATOL * system.period)
     r = system.integer_rows
     k = (system.A[r] @ sigma - system.b[r]) / system.period
     d = sigma - omega

@@ -10,6 +10,10 @@ Problem for one form: ``min_{σ, k} Σ_e w_e (σ_e − ω_e)²  s.t.  A σ + C k
    ``k̂`` (continuous relaxation) gives the lower bound ``J(k̂)``.
 3. The integer optimum is found exactly by LLL + Schnorr–Euchner enumeration
    (``planner.solve.lattice``); ``σ`` is re-solved for that k and every row's residual checked.
+   The search has a deadline (``deadline_s``, default ``DEFAULT_S1_DEADLINE_S``): when it runs
+   out the result is the best point found, ``proven_optimal`` is False, ``stopped_by`` says why
+   and ``proven_lower_bound`` is a proven lower bound on the integer optimum's objective
+   (continuous relaxation plus the search's frontier bound), so ``gap`` is honest.
 
 Rows the factorisation cannot satisfy for k = 0 while no integer column can change that are a
 contradiction (``ConstraintConflictError`` naming the rows). When integer columns themselves are
@@ -32,10 +36,11 @@ from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
 from planner.solve.factor import ConstrainedLeastSquares
 from planner.solve.lattice import integer_least_squares
+from planner.solve.tolerances import CONFLICT_TOL, PENALTY, PERIOD_RTOL, SOLVE_ATOL, TINY
 
-CONFLICT_TOL = 1e-7  # × P: a row residual above this after refinement is a contradiction
 MAX_S1_INTEGERS = 400
-PENALTY = 1e8
+DEFAULT_S1_DEADLINE_S = 10.0  # seconds of integer search per form before "not proven"
+COUPLED = "coupled rows (exact penalty)"  # stopped_by when dependent rows tie the integers
 
 
 @dataclass(frozen=True)
@@ -54,6 +59,27 @@ class FormSolution:
     integrality_error: float  # max over faces of |d1σ − P k_faces|
     proven_optimal: bool
     nodes: int = 0  # enumeration nodes visited
+    proven_lower_bound: float = 0.0  # no integer k does better (= objective when proven)
+    stopped_by: str = ""  # why not proven: "deadline", "node cap", COUPLED; "" when proven
+    search_seconds: float = 0.0  # lattice reduction and enumeration
+
+    @property
+    def gap(self) -> float:
+        """objective − proven_lower_bound (0 when proven optimal)."""
+        return max(self.objective - self.proven_lower_bound, 0.0)
+
+    def proof_note(self) -> str:
+        """One line for logs and report.json: proven, or why not and how far from proven."""
+        if self.proven_optimal:
+            return (f"S1 integers: proven optimal ({self.n_integers} integers, "
+                    f"{self.nodes} nodes, {self.search_seconds:.2f} s)")
+        if self.stopped_by == COUPLED:
+            return (f"S1 integers: best found, not proven optimal: {COUPLED} "
+                    f"({self.n_integers} integers)")
+        return (f"S1 integers: best found, not proven optimal after {self.search_seconds:.1f} s "
+                f"({self.stopped_by}; {self.n_integers} integers, {self.nodes} nodes, objective "
+                f"{self.objective:.6g}, proven lower bound {self.proven_lower_bound:.6g}, gap "
+                f"{self.gap:.3g})")
 
 
 @dataclass(frozen=True)
@@ -88,7 +114,7 @@ def reduce_to_integers(system: EqualitySystem, omega: np.ndarray, weights: np.nd
     """Eliminate σ (steps 1–2 of the module docstring)."""
     factor = factor or ConstrainedLeastSquares(system.A, weights)
     P = system.period
-    atol = 1e-13 * P
+    atol = SOLVE_ATOL * P
     sigma0, res0 = factor.solve(omega, system.b, atol)
     K = system.n_integers
     G = np.zeros((system.A.shape[1], K))
@@ -123,12 +149,19 @@ def _conflict(system: EqualitySystem, residual: np.ndarray) -> ConstraintConflic
 
 
 def solve_form(mesh: Mesh, omega: np.ndarray, weights: np.ndarray, system: EqualitySystem,
-               period: float, *, progress: Progress = no_progress) -> FormSolution:
+               period: float, *, progress: Progress = no_progress,
+               deadline_s: float | None = DEFAULT_S1_DEADLINE_S) -> FormSolution:
     """Solve one form exactly (S1). ``period`` must be the period the system was compiled
-    with (mesh units). Raises ``ConstraintConflictError`` if the rows contradict each other."""
+    with (mesh units). ``deadline_s`` bounds the integer search (seconds; None: no limit but
+    the node cap); past it the best point found is returned, not proven (module docstring).
+    Raises ``ConstraintConflictError`` if the rows contradict each other."""
     t0 = time.perf_counter()
-    if abs(period - system.period) > 1e-12 * max(abs(period), 1.0):
+    if abs(period - system.period) > PERIOD_RTOL * max(abs(period), 1.0):
         raise ValueError(f"period {period} differs from the system's {system.period}")
+    if deadline_s is not None and not (isinstance(deadline_s, int | float)
+                                       and np.isfinite(deadline_s) and deadline_s > 0):
+        raise ValueError(f"S1 deadline_s = {deadline_s!r}: give a positive number of seconds "
+                         "(or None for no limit)")
     if system.n_integers > MAX_S1_INTEGERS:
         raise ConstraintError(f"{system.form}: {system.n_integers} integer unknowns is too many "
                               f"for the exact S1 search (at most {MAX_S1_INTEGERS}); fix "
@@ -146,17 +179,17 @@ def solve_form(mesh: Mesh, omega: np.ndarray, weights: np.ndarray, system: Equal
     if red.coupled:
         rows = np.abs(red.M).max(axis=1) > CONFLICT_TOL * P
         Mr, nr = red.M[rows], red.res0[rows]
-        lam = PENALTY * max(np.abs(np.diag(H)).max(initial=1.0), 1e-300) / max(
-            np.abs(Mr).max() ** 2, 1e-300)
+        lam = PENALTY * max(np.abs(np.diag(H)).max(initial=1.0), TINY) / max(
+            np.abs(Mr).max() ** 2, TINY)
         H = H + lam * Mr.T @ Mr
         g = g + lam * Mr.T @ nr
     H = 0.5 * (H + H.T)
     k_hat = np.linalg.solve(H, -g) if K else np.zeros(0)
     lower = red.objective(k_hat) if not red.coupled else _constrained_bound(red)
     progress("solve", 0.5, f"{system.form}: integer search over {K} unknowns")
-    ils = integer_least_squares(H, k_hat)
+    ils = integer_least_squares(H, k_hat, deadline_s=deadline_s)
     k = ils.k
-    sigma, res = factor.solve(omega, system.b - system.C @ k.astype(float), 1e-13 * P)
+    sigma, res = factor.solve(omega, system.b - system.C @ k.astype(float), SOLVE_ATOL * P)
     if np.abs(res).max(initial=0.0) > CONFLICT_TOL * P:
         raise _conflict(system, res)
     Dk = dec.d1(mesh) @ sigma
@@ -165,13 +198,24 @@ def solve_form(mesh: Mesh, omega: np.ndarray, weights: np.ndarray, system: Equal
     integers.update({lab: int(v) for lab, v in zip(system.integer_labels, k, strict=True)})
     d = sigma - omega
     seconds = time.perf_counter() - t0
-    progress("solve", 1.0, f"{system.form}: done in {seconds:.3f}s")
-    return FormSolution(
+    objective = float(d @ (weights * d))
+    proven = bool(ils.complete and not red.coupled)
+    if proven:
+        bound = objective
+    elif red.coupled:
+        bound = float(lower)  # the penalised search bounds nothing about the tied problem
+    else:
+        bound = min(float(lower) + ils.lower_bound, objective)  # J(k) = J(k̂) + (k−k̂)ᵀH(k−k̂)
+    sol = FormSolution(
         form=system.form, sigma=sigma, k_faces=k_faces, integers=integers,
-        objective=float(d @ (weights * d)), lower_bound=float(lower), n_integers=K,
+        objective=objective, lower_bound=float(lower), n_integers=K,
         seconds=seconds, max_residual=float(np.abs(system.residual(sigma, k)).max(initial=0.0)),
         integrality_error=float(np.abs(Dk - P * k_faces).max(initial=0.0)),
-        proven_optimal=bool(ils.complete and not red.coupled), nodes=ils.nodes)
+        proven_optimal=proven, nodes=ils.nodes, proven_lower_bound=bound,
+        stopped_by="" if proven else (COUPLED if red.coupled else ils.stopped_by),
+        search_seconds=ils.seconds)
+    progress("solve", 1.0, f"{system.form}: done in {seconds:.3f}s; {sol.proof_note()}")
+    return sol
 
 
 def _constrained_bound(red: IntegerReduction) -> float:
@@ -186,12 +230,15 @@ def _constrained_bound(red: IntegerReduction) -> float:
 
 def solve_s1(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
              constraints: ConstraintSet, period_c: float, period_w: float, *,
-             weights: np.ndarray | None = None, progress: Progress = no_progress
-             ) -> S1Solution:
-    """Compile and solve both forms (S1). ``weights`` default to ``dec.energy_weights``."""
+             weights: np.ndarray | None = None, progress: Progress = no_progress,
+             deadline_s: float | None = DEFAULT_S1_DEADLINE_S) -> S1Solution:
+    """Compile and solve both forms (S1). ``weights`` default to ``dec.energy_weights``;
+    ``deadline_s`` bounds each form's integer search (``solve_form``)."""
     w = dec.energy_weights(mesh) if weights is None else np.asarray(weights, dtype=float)
     sys_c = compile_system(mesh, constraints, "course", period_c)
     sys_w = compile_system(mesh, constraints, "wale", period_w)
-    course = solve_form(mesh, omega_c, w, sys_c, period_c, progress=progress)
-    wale = solve_form(mesh, omega_w, w, sys_w, period_w, progress=progress)
+    course = solve_form(mesh, omega_c, w, sys_c, period_c, progress=progress,
+                        deadline_s=deadline_s)
+    wale = solve_form(mesh, omega_w, w, sys_w, period_w, progress=progress,
+                      deadline_s=deadline_s)
     return S1Solution(course, wale, sys_c, sys_w)
