@@ -28,7 +28,9 @@ class PlanParams:
     (``planner.s2.autopair``) instead of using the constraints file's alone. ``relax`` writes
     the relaxed embedding (``planner.trace.relax``: nodes slid along their course rows so
     stitches are evenly spaced, kept where that does not lower the share of edges within
-    10 %; topology unchanged) instead of the raw level-set positions."""
+    10 %; topology unchanged) instead of the raw level-set positions. ``s1_deadline`` bounds
+    each form's S1 integer search; past it the best point found is used and the report says
+    it is not proven optimal, with the proven lower bound and the gap."""
 
     start: tuple[int, ...]
     end: tuple[int, ...] = ()
@@ -47,8 +49,15 @@ class PlanParams:
     knit: bool = True  # run trace, check and schedule when they exist
     relax: bool = True  # slide nodes along their rows for even spacing (planner.trace.relax)
     verify: bool = True  # the virtual-bed check and the fidelity proof (--no-verify skips)
+    s1_deadline: float = 10.0  # seconds of S1 integer search per form, then "not proven"
 
     def __post_init__(self) -> None:
+        d = self.s1_deadline
+        if isinstance(d, bool) or not (isinstance(d, int | float) and math.isfinite(d)
+                                       and d > 0):
+            raise InputError(f"plan: s1-deadline = {d!r} must be a positive number of seconds "
+                             "(the S1 integer search stops there with its best point, marked "
+                             "not proven optimal)")
         for key in ("course_height", "wale_width", "scale"):
             v = getattr(self, key)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):

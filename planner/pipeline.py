@@ -165,9 +165,9 @@ def plan_mesh(mesh_or_path: Mesh | str | Path, params: PlanParams, out_dir: str 
         for form, omega in (("course", omega_c), ("wale", omega_w)):
             with st.stage(f"solve {form}", f"S1 solve of σ_{form[0]}"):
                 sys_ = systems[form]
-                sol = solve_form(mesh, omega, weights, sys_, sys_.period, progress=progress)
-                solved[form] = _Solved(sol.sigma, sol.objective, sol.lower_bound,
-                                       bool(sol.proven_optimal), sol.seconds, sol.nodes)
+                sol = solve_form(mesh, omega, weights, sys_, sys_.period, progress=progress,
+                                 deadline_s=params.s1_deadline)
+                solved[form] = _solved_s1(sol)
     else:
         from planner.s2 import plan_s2
 
@@ -217,6 +217,17 @@ class _Solved:
     optimal: bool
     seconds: float
     nodes: int = 0
+    proof: dict[str, Any] = field(default_factory=dict)  # S1: proven or why not (report.json)
+
+
+def _solved_s1(fs: Any) -> _Solved:
+    """An S1 ``FormSolution`` with its proof account: proven, or the best point found with
+    the proven lower bound, the gap and why the search stopped."""
+    proof = {"proven": bool(fs.proven_optimal), "stopped_by": fs.stopped_by,
+             "proven_lower_bound": fs.proven_lower_bound, "gap": fs.gap,
+             "search_seconds": fs.search_seconds, "note": fs.proof_note()}
+    return _Solved(fs.sigma, fs.objective, fs.lower_bound, bool(fs.proven_optimal), fs.seconds,
+                   fs.nodes, proof)
 
 
 def _constraint_set(mesh: Mesh, params: PlanParams) -> Any:
@@ -242,9 +253,7 @@ def _auto_pair(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray, cset: Any,
                      time=h, source=params.pair_source, progress=progress)
     sol = r.solution
     systems = {"course": sol.course_system, "wale": sol.wale_system}
-    solved = {form: _Solved(fs.sigma, fs.objective, fs.lower_bound, bool(fs.proven_optimal),
-                            fs.seconds, fs.nodes)
-              for form, fs in (("course", sol.course), ("wale", sol.wale))}
+    solved = {form: _solved_s1(fs) for form, fs in (("course", sol.course), ("wale", sol.wale))}
     added = r.constraints.entries[len(cset.entries):]  # auto_pair_s1 appends to the user's
     report.extra["auto_pair"] = {
         "source": r.source, "seconds": r.seconds,
@@ -284,7 +293,7 @@ def _form_report(mesh: Mesh, system: Any, sol: _Solved, k_faces: np.ndarray) -> 
         integrality=float(np.abs(curl - np.rint(curl)).max()) if len(curl) else 0.0,
         optimal=sol.optimal,
         solver={"seconds": sol.seconds, "lower_bound": sol.lower_bound, "nodes": sol.nodes,
-                "rows": system.n_rows})
+                "rows": system.n_rows, **sol.proof})
 
 
 def _forms(mesh: Mesh, h: np.ndarray, sol: dict[str, Any], params: PlanParams) -> PlanForms:

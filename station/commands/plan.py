@@ -109,6 +109,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="skip the virtual-bed check and the fidelity proof of program.k")
     parser.add_argument("--forms-only", action="store_true",
                         help="stop after the stripe forms (no tracing or scheduling)")
+    parser.add_argument("--s1-deadline", type=positive, default=10.0, metavar="SECONDS",
+                        help="seconds of S1 integer search per form (default 10); past it the "
+                             "best point found is used and reported as not proven optimal, with "
+                             "its gap (report.json forms.*.solver)")
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
 
 
@@ -123,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
                         auto_pair=args.auto_pair, pair_source=args.pair_source,
                         profile=args.profile, render=not args.no_render,
                         knit=not args.forms_only, relax=not args.no_relax,
-                        verify=not args.no_verify)
+                        verify=not args.no_verify, s1_deadline=args.s1_deadline)
     progress = StderrProgress()
     result = plan_mesh(args.mesh, params, args.out, progress)
     progress.flush()
@@ -135,6 +139,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{form}: objective {fr.objective:.6g}, {fr.integers} integers, "
               f"{len(fr.singular_faces)} singular faces, max residual {fr.max_residual:.2e}"
               + ("" if fr.optimal else " (not proven optimal)"))
+        if not fr.optimal and fr.solver.get("note"):
+            print(f"{form}: {fr.solver['note']}")
     pairs = r.extra.get("auto_pair")
     if pairs is not None:
         print(f"auto-pair ({pairs['source']}): {len(pairs['pairs'])} course pairs, "
