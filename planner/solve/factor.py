@@ -44,6 +44,30 @@ class ConstrainedLeastSquares:
     def n_rows(self) -> int:
         return self.A.shape[0]
 
+    def solve_columns(self, rhs: np.ndarray, atol: float = 0.0
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """``solve(0, rhs[:, j])`` for every column j at once (one LU solve per refinement
+        step for the columns still refining): (σ (E, K), residuals (rows, K)); each column
+        stops refining when its residual is below ``atol`` or stops falling, as in ``solve``."""
+        rhs = np.asarray(rhs, dtype=float)
+        K = rhs.shape[1]
+        sigma = np.zeros((self.A.shape[1], K))
+        if self.lu is None or K == 0:
+            return sigma, np.zeros((self.n_rows, K))
+        r = rhs.copy()
+        best = np.full(K, np.inf)
+        active = np.arange(K)  # columns still refining (each stops as solve() would)
+        for _ in range(MAX_REFINE):
+            sigma[:, active] += self.winv[:, None] * (self.AT @ self.lu.solve(r[:, active]))
+            r[:, active] = rhs[:, active] - self.A @ sigma[:, active]
+            size = np.abs(r[:, active]).max(axis=0) if self.n_rows else np.zeros(len(active))
+            go_on = (size > atol) & (size <= 0.5 * best[active])
+            best[active] = size
+            active = active[go_on]
+            if not len(active):
+                break
+        return sigma, r
+
     def solve(self, omega: np.ndarray, rhs: np.ndarray, atol: float = 0.0
               ) -> tuple[np.ndarray, np.ndarray]:
         """(σ, residual ``rhs − Aσ``) for the target ``omega`` and right side ``rhs``."""

@@ -117,12 +117,9 @@ def reduce_to_integers(system: EqualitySystem, omega: np.ndarray, weights: np.nd
     atol = SOLVE_ATOL * P
     sigma0, res0 = factor.solve(omega, system.b, atol)
     K = system.n_integers
-    G = np.zeros((system.A.shape[1], K))
-    M = np.zeros((system.n_rows, K))
-    zero = np.zeros_like(sigma0)
-    for j in range(K):
-        col = -system.C[:, j].toarray().ravel()
-        G[:, j], M[:, j] = factor.solve(zero, col, atol)
+    # all K responses in one batched solve (the integer columns of C are sparse, few rows)
+    G, M = factor.solve_columns(-system.C.toarray() if K else np.zeros((system.n_rows, 0)),
+                                atol)
     d = sigma0 - omega
     WG = weights[:, None] * G
     coupled = bool(K and np.abs(M).max() > CONFLICT_TOL * P)
