@@ -3,8 +3,9 @@
 Method: Cholesky ``H = L Lᵀ`` turns it into a closest-vector problem in the lattice with basis
 ``B = Lᵀ`` and target ``t = Lᵀ c``; the basis is LLL-reduced (``planner.solve.reduction``,
 δ = 0.99) to ``B U = Q R`` and the problem becomes ``min_z ‖R z − y‖²`` with ``y = Qᵀ t`` and
-``k = U z``. Schnorr–Euchner depth-first enumeration solves that: the first leaf is the Babai
-point, and the radius shrinks with every better leaf. The search visits every lattice point
+``k = U z``. Schnorr–Euchner depth-first enumeration solves that. Its radius starts at
+Babai's point improved by basis-vector descent (``planner.solve.start_point``) and shrinks with
+every better leaf. The search visits every lattice point
 inside the current radius, so a finished search is optimal (to float rounding).
 
 A search stopped by its node cap or its deadline returns the best point found and a proven
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.solve.reduction import LLL_DELTA, lll
+from planner.solve.start_point import babai, descend
 from planner.solve.tolerances import RADIUS_RTOL
 
 DEADLINE_CHECK_NODES = 2048  # the clock is read once per this many nodes
@@ -75,6 +77,8 @@ def integer_least_squares(H: np.ndarray, c: np.ndarray, max_nodes: int = 2_000_0
     stop_at = None if deadline_s is None else t0 + deadline_s
     search = _Search(R, y, max_nodes, stop_at)
     search.run()
+    if not search.complete:  # the best leaf of an unfinished search may still descend
+        search.best_z = descend(R, y, search.best_z)
     k = np.zeros(n, dtype=np.int64)
     k[order] = np.rint(red.U @ search.best_z).astype(np.int64)
     d = k - c
@@ -93,6 +97,7 @@ class _Search:
 
     def __init__(self, R: np.ndarray, y: np.ndarray, max_nodes: int, stop_at: float | None):
         diag = np.diagonal(R).copy()
+        self.R, self.y = R, y
         self.n = len(y)
         self.Rn = R / diag[:, None]  # row i divided by R_ii: centres need no division
         self.yn = y / diag
@@ -115,7 +120,8 @@ class _Search:
         sgn = [1.0] * n  # zig-zag direction: first step towards the centre's side
         step = [0] * n  # candidates visited so far at the level
         dist = [0.0] * (n + 1)  # dist[i]: partial distance of levels ≥ i
-        best = self._babai()  # a point even if the clock stops the search at once
+        # a point even if the clock stops the search at once, and a low first radius
+        best = self._start(R_full=self.R, y_full=self.y)
         nodes = 0
         check = DEADLINE_CHECK_NODES
         i = n - 1
@@ -162,16 +168,13 @@ class _Search:
         self.nodes = nodes
         self.best = best
 
-    def _babai(self) -> float:
-        """The Babai point (the search's first leaf) as best_z; returns its distance."""
-        z = np.zeros(self.n)
-        total = 0.0
-        for i in range(self.n - 1, -1, -1):
-            c = self.yn[i] - float(self.Rn[i, i + 1:] @ z[i + 1:])
-            z[i] = round(c)
-            total += self.d2[i] * (z[i] - c) ** 2
+    def _start(self, R_full: np.ndarray, y_full: np.ndarray) -> float:
+        """Babai's point improved by descent (``planner.solve.start_point``) as best_z;
+        returns its distance."""
+        z = descend(R_full, y_full, babai(R_full, y_full))
         self.best_z = z
-        return total
+        r = R_full @ z - y_full
+        return float(r @ r)
 
     def _frontier_bound(self, i: int, zl: list, centre: list, x0: list, sgn: list,
                         step: list, dist: list, best: float) -> float:
