@@ -71,10 +71,10 @@ def integer_least_squares(H: np.ndarray, c: np.ndarray, max_nodes: int = 2_000_0
     except np.linalg.LinAlgError:
         raise ValueError("H is not positive definite: the integer least-squares problem has "
                          "no finite optimum (a direction of zero cost)") from None
-    red = lll(L.T)
+    stop_at = None if deadline_s is None else t0 + deadline_s
+    red = lll(L.T, stop_at=stop_at)  # an unfinished reduction still gives a valid basis
     Q, R = np.linalg.qr(red.basis)
     y = Q.T @ (L.T @ c[order])
-    stop_at = None if deadline_s is None else t0 + deadline_s
     search = _Search(R, y, max_nodes, stop_at)
     search.run()
     if not search.complete:  # the best leaf of an unfinished search may still descend
@@ -123,7 +123,8 @@ class _Search:
         # a point even if the clock stops the search at once, and a low first radius
         best = self._start(R_full=self.R, y_full=self.y)
         nodes = 0
-        check = DEADLINE_CHECK_NODES
+        cap = self.max_nodes + 1
+        check = min(DEADLINE_CHECK_NODES, cap)
         i = n - 1
         centre[i] = yn[i]
         x0[i] = zl[i] = float(round(centre[i]))
@@ -131,11 +132,12 @@ class _Search:
         step[i] = 0
         while True:
             nodes += 1
-            if nodes >= check:
-                check += DEADLINE_CHECK_NODES
-                if nodes > self.max_nodes or (self.stop_at is not None
-                                              and time.perf_counter() > self.stop_at):
-                    self.stopped_by = "node cap" if nodes > self.max_nodes else "deadline"
+            if nodes >= check:  # the node cap exactly, the clock every few thousand nodes
+                check = min(check + DEADLINE_CHECK_NODES, cap)
+                if nodes >= cap or (self.stop_at is not None
+                                    and time.perf_counter() > self.stop_at):
+                    nodes -= 1  # this node was not visited
+                    self.stopped_by = "node cap" if nodes >= self.max_nodes else "deadline"
                     self.lower_bound = self._frontier_bound(i, zl, centre, x0, sgn, step,
                                                             dist, best)
                     break

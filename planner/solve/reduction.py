@@ -18,6 +18,7 @@ conditions checked; if rounding drift broke one, the pass runs again from the fr
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +26,9 @@ import numpy as np
 from planner.solve.tolerances import SIZE_REDUCED_SLACK, UNIMODULAR_INTEGER_LIMIT
 
 LLL_DELTA = 0.99
+MAX_PASSES = 4  # LLL passes (each ends with a fresh R) before precision is declared lost
+CLOCK_STEPS = 64  # the clock is read once per this many steps when there is a stop time
+MAX_SWAPS_PER_N2 = 200  # × n² swaps per pass: far above what a double-precision basis needs
 
 
 @dataclass(frozen=True)
@@ -35,10 +39,13 @@ class ReducedBasis:
     U: np.ndarray  # (n, n) unimodular, integer-valued float64 (exact below 2^53)
     R: np.ndarray  # (n, n) upper triangular with basis = Q R, Q orthonormal columns
     swaps: int
+    reduced: bool = True  # False when stop_at ended the reduction first
 
 
-def lll(B: np.ndarray, delta: float = LLL_DELTA) -> ReducedBasis:
-    """LLL-reduce the columns of B (module docstring); B must have full column rank."""
+def lll(B: np.ndarray, delta: float = LLL_DELTA, stop_at: float | None = None) -> ReducedBasis:
+    """LLL-reduce the columns of B (module docstring); B must have full column rank. At
+    ``time.perf_counter() > stop_at`` it stops early: the basis is still a basis of the same
+    lattice, only ``reduced`` is False."""
     B = np.array(B, dtype=float, copy=True)
     if B.ndim != 2 or B.shape[0] < B.shape[1]:
         raise ValueError(f"lll needs an m × n basis with m ≥ n, got shape {B.shape}")
@@ -49,23 +56,34 @@ def lll(B: np.ndarray, delta: float = LLL_DELTA) -> ReducedBasis:
     V = np.eye(n)
     T = _r_factor(B).T.copy()
     swaps = 0
-    while True:
-        swaps += _lll_pass(T, V, delta)
+    reduced = False
+    for _ in range(MAX_PASSES):
+        done, count = _lll_pass(T, V, delta, MAX_SWAPS_PER_N2 * n * n, stop_at)
+        swaps += count
         basis = B @ V.T
         T = _r_factor(basis).T.copy()
-        if _is_reduced(T, delta):  # rounding drift over many swaps is caught here
+        reduced = _is_reduced(T, delta)  # rounding drift over many swaps is caught here
+        if reduced or not done:
             break
+    else:
+        raise ArithmeticError(f"LLL did not converge in double precision after {swaps} swaps "
+                              f"({MAX_PASSES} passes): the basis is too badly conditioned")
     if n and np.abs(V).max() > UNIMODULAR_INTEGER_LIMIT:
         raise ArithmeticError("LLL transform entries exceed 2^50; the basis is too badly "
                               "conditioned for double precision")
-    return ReducedBasis(basis, V.T.copy(), T.T.copy(), swaps)
+    return ReducedBasis(basis, V.T.copy(), T.T.copy(), swaps, reduced)
 
 
-def _lll_pass(T: np.ndarray, V: np.ndarray, delta: float) -> int:
+def _lll_pass(T: np.ndarray, V: np.ndarray, delta: float, max_swaps: int,
+              stop_at: float | None) -> tuple[bool, int]:
+    """One LLL pass on R's transpose T; (finished, swaps). Stops at ``stop_at``."""
     n = len(T)
-    swaps = 0
+    swaps = steps = 0
     k = 1
-    while k < n:
+    while k < n and swaps < max_swaps:
+        steps += 1
+        if stop_at is not None and steps % CLOCK_STEPS == 0 and time.perf_counter() > stop_at:
+            return False, swaps
         _size_reduce(T, V, k)
         a, b, c = T[k - 1, k - 1], T[k, k - 1], T[k, k]
         if c * c + b * b >= delta * a * a:
@@ -76,7 +94,7 @@ def _lll_pass(T: np.ndarray, V: np.ndarray, delta: float) -> int:
         _givens(T, k - 1)
         swaps += 1
         k = max(k - 1, 1)
-    return swaps
+    return k >= n, swaps
 
 
 def _is_reduced(T: np.ndarray, delta: float) -> bool:
