@@ -112,8 +112,13 @@ class _Search:
         self.lower_bound = 0.0
 
     def run(self) -> None:
-        n, Rn, yn, d2 = self.n, self.Rn, self.yn, self.d2
-        z = np.zeros(n)
+        n, yn, d2 = self.n, self.yn.tolist(), self.d2
+        rows = self.Rn.tolist()
+        # Centre partial sums (as fplll keeps them): sums[i][j] = Σ_{l ≥ j} Rn[i][l] z[l] for
+        # j > i. Row i is stale for j in (i, top[i]]: only levels whose z changed since row i
+        # was last used are re-added, so a node costs O(1) on average, not O(n).
+        sums = [[0.0] * (n + 1) for _ in range(n)]
+        top = [n - 1] * n
         zl = [0.0] * n  # z as Python floats (fast scalar arithmetic)
         centre = [0.0] * n
         x0 = [0.0] * n  # the rounded centre
@@ -147,14 +152,21 @@ class _Search:
                 if i == 0:
                     if d < best * (1.0 - RADIUS_RTOL):
                         best = d
-                        z[:] = zl
-                        self.best_z = z.copy()
+                        self.best_z = np.array(zl)
                     # the next sibling is farther than this leaf: the level is done
                 else:
                     dist[i] = d
-                    z[i] = zl[i]
                     i -= 1
-                    c = yn[i] - float(Rn[i, i + 1:] @ z[i + 1:])
+                    hi = top[i]
+                    if hi < i + 1:
+                        hi = i + 1  # z at level i+1 was just set
+                    row, srow = rows[i], sums[i]
+                    for j in range(hi, i, -1):
+                        srow[j] = srow[j + 1] + row[j] * zl[j]
+                    if i and top[i - 1] < hi:
+                        top[i - 1] = hi  # the rows below saw none of these changes yet
+                    top[i] = i
+                    c = yn[i] - srow[i + 1]
                     centre[i] = c
                     x0[i] = zl[i] = float(round(c))
                     sgn[i] = 1.0 if c >= x0[i] else -1.0
@@ -167,6 +179,8 @@ class _Search:
                 break
             step[i] += 1
             zl[i] = _zigzag(x0[i], sgn[i], step[i])
+            if top[i - 1] < i:
+                top[i - 1] = i
         self.nodes = nodes
         self.best = best
 

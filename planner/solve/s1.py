@@ -24,6 +24,7 @@ flagged ``proven_optimal``.
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -40,6 +41,7 @@ from planner.solve.tolerances import CONFLICT_TOL, PENALTY, PERIOD_RTOL, SOLVE_A
 
 MAX_S1_INTEGERS = 400
 DEFAULT_S1_DEADLINE_S = 10.0  # seconds of integer search per form before "not proven"
+NODE_CAP_WITHOUT_DEADLINE = 2_000_000  # enumeration nodes when deadline_s is None
 COUPLED = "coupled rows (exact penalty)"  # stopped_by when dependent rows tie the integers
 
 
@@ -184,7 +186,10 @@ def solve_form(mesh: Mesh, omega: np.ndarray, weights: np.ndarray, system: Equal
     k_hat = np.linalg.solve(H, -g) if K else np.zeros(0)
     lower = red.objective(k_hat) if not red.coupled else _constrained_bound(red)
     progress("solve", 0.5, f"{system.form}: integer search over {K} unknowns")
-    ils = integer_least_squares(H, k_hat, deadline_s=deadline_s)
+    # with a deadline the clock alone stops the search; without one, the node cap does
+    ils = integer_least_squares(H, k_hat, deadline_s=deadline_s,
+                                max_nodes=NODE_CAP_WITHOUT_DEADLINE if deadline_s is None
+                                else sys.maxsize)
     k = ils.k
     sigma, res = factor.solve(omega, system.b - system.C @ k.astype(float), SOLVE_ATOL * P)
     if np.abs(res).max(initial=0.0) > CONFLICT_TOL * P:
