@@ -87,3 +87,15 @@ def test_bad_input_names_the_problem():
         lll(np.ones((2, 3)))
     with pytest.raises(ValueError, match="δ"):
         lll(np.eye(2), delta=1.5)
+
+
+def test_stopped_reduction_is_still_a_basis_of_the_lattice():
+    import time
+
+    B = random_basis(9, 30)
+    red = lll(B, stop_at=time.perf_counter() - 1.0)  # already past: stops at once
+    assert not red.reduced
+    assert abs(round(np.linalg.det(red.U))) == 1
+    np.testing.assert_array_equal(red.U, np.rint(red.U))
+    np.testing.assert_allclose(B @ red.U, red.basis, atol=1e-9 * np.abs(B).max() * 30)
+    assert lll(B).reduced
