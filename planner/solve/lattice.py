@@ -5,8 +5,8 @@ Method: Cholesky ``H = L Lᵀ`` turns it into a closest-vector problem in the la
 δ = 0.99) to ``B U = Q R`` and the problem becomes ``min_z ‖R z − y‖²`` with ``y = Qᵀ t`` and
 ``k = U z``. Schnorr–Euchner depth-first enumeration solves that. Its radius starts at
 Babai's point improved by basis-vector descent (``planner.solve.start_point``) and shrinks with
-every better leaf. The search visits every lattice point
-inside the current radius, so a finished search is optimal (to float rounding).
+every better leaf. The search visits every lattice point inside the current radius, so a
+finished search is optimal (to float rounding).
 
 A search stopped by its node cap or its deadline returns the best point found and a proven
 lower bound on the optimum: every unvisited leaf lies below an unvisited sibling of a node on the
@@ -126,7 +126,7 @@ class _Search:
         step = [0] * n  # candidates visited so far at the level
         dist = [0.0] * (n + 1)  # dist[i]: partial distance of levels ≥ i
         # a point even if the clock stops the search at once, and a low first radius
-        best = self._start(R_full=self.R, y_full=self.y)
+        best = self._start()
         nodes = 0
         cap = self.max_nodes + 1
         check = min(DEADLINE_CHECK_NODES, cap)
@@ -184,12 +184,11 @@ class _Search:
         self.nodes = nodes
         self.best = best
 
-    def _start(self, R_full: np.ndarray, y_full: np.ndarray) -> float:
+    def _start(self) -> float:
         """Babai's point improved by descent (``planner.solve.start_point``) as best_z;
         returns its distance."""
-        z = descend(R_full, y_full, babai(R_full, y_full))
-        self.best_z = z
-        r = R_full @ z - y_full
+        self.best_z = descend(self.R, self.y, babai(self.R, self.y))
+        r = self.R @ self.best_z - self.y
         return float(r @ r)
 
     def _frontier_bound(self, i: int, zl: list, centre: list, x0: list, sgn: list,
