@@ -128,3 +128,26 @@ def test_solve_form_refuses_a_bad_deadline():
     m, omega, w, system, P = placements_case(2)
     with pytest.raises(ValueError, match="deadline_s"):
         solve_form(m, omega, w, system, P, deadline_s=-1)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_search_matches_brute_force_in_a_box_that_holds_every_better_point(seed):
+    """n = 5–6, correlated H. Every k with (k−c)ᵀH(k−c) ≤ v satisfies
+    |k_i − c_i| ≤ √(v · (H⁻¹)_ii), so brute force over that box (v = the search's value) is an
+    exact oracle: nothing in it may beat the search."""
+    n = 5 + seed % 2
+    rng = np.random.default_rng(1000 + seed)
+    X = rng.normal(size=(n, n))
+    H = X @ X.T + 0.05 * np.eye(n) + 3.0 * np.outer(np.ones(n), np.ones(n))
+    c = rng.normal(size=n) * 3
+    res = integer_least_squares(H, c)
+    assert res.complete
+    half = np.sqrt(res.value * np.diagonal(np.linalg.inv(H)))
+    lo = np.ceil(c - half).astype(int)
+    hi = np.floor(c + half).astype(int)
+    axes = [np.arange(a, b + 1) for a, b in zip(lo, hi, strict=True)]
+    assert np.prod([len(a) for a in axes]) <= 2_000_000
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, n) - c
+    values = np.einsum("ij,jk,ik->i", grid, H, grid)
+    assert values.min() >= res.value * (1 - 1e-9) - 1e-12
+    assert res.value == pytest.approx(value(H, c, res.k), rel=1e-12)
