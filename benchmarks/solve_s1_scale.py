@@ -17,7 +17,17 @@ bound and gap, enumeration nodes, and what stopped an unproven search.
 prints both side by side. A base whose ``solve_form`` has no ``deadline_s`` has only its node
 cap (2M nodes) and an LLL of unbounded time, so there each solve runs in a child process that
 is stopped after the deadline plus ``--base-grace`` seconds (row ``stopped_by`` "timeout").
-Timing on a machine shared with other work is pessimistic; compare the two sides of one run.
+Timing on a machine shared with other work is pessimistic; compare the two sides of one run
+(on a crowded machine set OPENBLAS_NUM_THREADS=1: threaded BLAS thrashes there, a 200 × 200 QR
+took 0.7 s instead of 2 ms). "seconds" is the whole ``solve_form``; the deadline bounds only its
+integer search (LLL + enumeration), the rest is the factorisation and the K responses.
+
+Reach: the issue's target (200 integers proven in ≤ 2 s) is out of reach of exact enumeration on
+this workload. The Gram matrix is dense and strongly coupled (normalised eigenvalues down to
+1e-4, the smooth modes couple every placement), and the Gaussian-heuristic node count of a full
+enumeration at the best radius found is ~3e9 at 81 integers, ~1e12 at 121 and ~5e17 at 200
+(with a BKZ-20 basis from fpylll ~1e17 at 200); fplll's own C enumeration proves 81 in ~3 s and
+not 121 within 100 s.
 """
 
 from __future__ import annotations
