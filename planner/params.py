@@ -14,6 +14,8 @@ from planner.errors import InputError
 STRATEGIES = ("s1", "s2")
 MACHINE_COURSES_PER_ROW = 2  # the scheduler knits each knit-graph node twice (two loops)
 PAIR_SOURCES = ("s2", "knoppel")  # where --auto-pair takes its singular triangles from
+# the time function (planner.timefunction): the paper's harmonic one, or a geodesic distance
+TIME_FUNCTIONS = ("harmonic", "distance")
 
 
 @dataclass(frozen=True)
@@ -28,7 +30,9 @@ class PlanParams:
     (``planner.s2.autopair``) instead of using the constraints file's alone. ``relax`` writes
     the relaxed embedding (``planner.trace.relax``: nodes slid along their course rows so
     stitches are evenly spaced, kept where that does not lower the share of edges within
-    10 %; topology unchanged) instead of the raw level-set positions."""
+    10 %; topology unchanged) instead of the raw level-set positions. ``s1_deadline`` bounds
+    each form's S1 integer search; past it the best point found is used and the report says
+    it is not proven optimal, with the proven lower bound and the gap."""
 
     start: tuple[int, ...]
     end: tuple[int, ...] = ()
@@ -47,8 +51,16 @@ class PlanParams:
     knit: bool = True  # run trace, check and schedule when they exist
     relax: bool = True  # slide nodes along their rows for even spacing (planner.trace.relax)
     verify: bool = True  # the virtual-bed check and the fidelity proof (--no-verify skips)
+    time: str = "harmonic"  # time function: harmonic or distance (planner.timefunction)
+    s1_deadline: float = 10.0  # seconds of S1 integer search per form, then "not proven"
 
     def __post_init__(self) -> None:
+        d = self.s1_deadline
+        if isinstance(d, bool) or not (isinstance(d, int | float) and math.isfinite(d)
+                                       and d > 0):
+            raise InputError(f"plan: s1-deadline = {d!r} must be a positive number of seconds "
+                             "(the S1 integer search stops there with its best point, marked "
+                             "not proven optimal)")
         for key in ("course_height", "wale_width", "scale"):
             v = getattr(self, key)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
@@ -73,6 +85,9 @@ class PlanParams:
         if self.pair_source not in PAIR_SOURCES:
             raise InputError(f"plan: unknown pair source {self.pair_source!r} (use "
                              f"{' or '.join(PAIR_SOURCES)})")
+        if self.time not in TIME_FUNCTIONS:
+            raise InputError(f"plan: unknown time function {self.time!r} (use --time "
+                             f"{' or '.join(TIME_FUNCTIONS)})")
 
 
 FINISHES = ("bind-off", "waste")  # how the scheduler ends a knit (planner.schedule.finish)

@@ -18,7 +18,8 @@ from planner.mesh.record import Mesh
 from planner.s2.green import GreenCache
 from planner.s2.tolerances import SOLVE_RESIDUAL
 from planner.solve import integer_least_squares, reduce_to_integers, solve_form
-from planner.solve.s1 import CONFLICT_TOL, MAX_S1_INTEGERS
+from planner.solve.s1 import MAX_S1_INTEGERS
+from planner.solve.tolerances import CONFLICT_TOL
 
 
 def with_free_faces(cset: ConstraintSet, n_faces: int) -> ConstraintSet:

@@ -107,6 +107,7 @@ from planner.s2.cycles import HelixCycle, face_time, helix_cycle
 from planner.s2.fallbacks import knoppel_restart, lower_wales
 from planner.s2.form import S2Form, with_free_faces
 from planner.s2.knoppel import phase_course, phase_wale, stripe_form
+from planner.s2.level_pairs import level_candidates
 from planner.s2.mover import Mover
 from planner.s2.moves import cancel_cluster, cancel_nearest, eliminate_helix, unbalanced
 from planner.s2.refine import face_neighbours, refine_indices, spread_indices
@@ -119,6 +120,7 @@ __all__ = ["IterationLog", "S2Error", "S2Result", "plan_s2"]
 
 CANCEL_AFTER = 2  # from this iteration on, cancelling a helix's ±1 pair comes first
 CANCEL_MANY = 20  # ... and from iteration 1 on while more helices than this are left
+LEVEL_ROUNDS = 3  # traces spent verifying level pairs (``level_pairs``)
 RESTORE_SPACING = 4.0  # periods kept between the pairs re-inserted in one restore round
 CLUSTER = 3.0  # periods about a stalled helix's ends within which its pairs are cancelled
 STALL = 1  # iterations without fewer helices after which cancellations come first (forced)
@@ -444,21 +446,33 @@ class _RestoreTrial:
 def _restore(ctx: LoopContext, tracer: CourseTracer, now: Traced, wale: WaleState,
              removed: list[dict[int, int]], cycles: list[HelixCycle], rounds: int,
              log: list[IterationLog], t0: float) -> tuple[RestoreLog, Traced | None]:
-    """Re-insert cancelled pairs once helix-free (``restore``): (its log, the accepted trace
-    or None when the helix-free state is kept)."""
+    """Re-insert cancelled pairs once helix-free (``restore``), then offer them level
+    (``level_pairs``): (the restore log, the accepted trace or None when the helix-free state
+    is kept)."""
     course = ctx.course
     trial = _RestoreTrial(tracer, wale, log, t0)
     rmover = Mover(course, now.k, now.sigma, now.objective)
     held = [c for c in cycles if int(course.faces(now.k)[c.region].sum()) == 0]
     restore_log = restore_pairs(rmover, removed, wale.faces == 0, trial, rounds, held,
                                 ctx.centroid, spacing=RESTORE_SPACING * ctx.period_c)
+    kept = None
     if restore_log.restored:
+        kept = trial.last
         log[-1].actions.append(f"restore: kept {restore_log.restored} of "
                                f"{restore_log.candidates} pairs (energy "
                                f"{restore_log.energy_before:.6g} → "
                                f"{restore_log.energy_after:.6g})")
-        return restore_log, trial.last
-    if restore_log.rounds:
+    elif restore_log.rounds:
         log[-1].actions.append("restore: no helix-free re-insertion found, the last "
                                "helix-free state is kept")
-    return restore_log, None
+    # cancelled pairs offered level, ends side by side: short rows (``level_pairs``)
+    start = kept or now
+    lmover = Mover(course, start.k, start.sigma, start.objective)
+    level = level_candidates(lmover, removed, ctx.beside[0], ctx.centroid, wale.faces == 0,
+                             ctx.period_c, held)
+    level_log = restore_pairs(lmover, level, wale.faces == 0, trial, LEVEL_ROUNDS, held,
+                              ctx.centroid, near=0, spacing=RESTORE_SPACING * ctx.period_c)
+    if level_log.restored:
+        kept = trial.last
+        log[-1].actions.append(f"level pairs: kept {level_log.restored} of {len(level)}")
+    return restore_log, kept

@@ -39,3 +39,6 @@ REEB_TIE = 1e-3
 # Mesh length units added to the largest extent of the face centroids (``bound``), so the
 # coarsest grid cell of the region bound holds every face even on a flat patch.
 EXTENT_PAD = 1e-12
+
+__all__ = ["ACCEPT", "EXTENT_PAD", "HEIGHT_WINDOW", "MIN_GAIN", "PHASE_SHIFT", "PHASE_TOL",
+           "REEB_TIE", "SOLVE_RESIDUAL", "TINY"]

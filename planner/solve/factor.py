@@ -23,7 +23,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-REGULARISATION = 1e-11
+from planner.solve.tolerances import REGULARISATION, TINY
+
 MAX_REFINE = 12
 
 
@@ -40,7 +41,7 @@ class ConstrainedLeastSquares:
         S = (self.A @ sp.diags(self.winv) @ self.AT).tocsc()
         n = S.shape[0]
         scale = float(S.diagonal().max()) if n else 1.0
-        self.eps = REGULARISATION * max(scale, 1e-300)
+        self.eps = REGULARISATION * max(scale, TINY)
         order = ({"permc_spec": "MMD_AT_PLUS_A", "diag_pivot_thresh": 0.0,
                   "options": {"SymmetricMode": True}} if symmetric else {"permc_spec": "COLAMD"})
         self.lu = splu((S + self.eps * sp.identity(n, format="csc")).tocsc(),
@@ -49,6 +50,30 @@ class ConstrainedLeastSquares:
     @property
     def n_rows(self) -> int:
         return self.A.shape[0]
+
+    def solve_columns(self, rhs: np.ndarray, atol: float = 0.0
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """``solve(0, rhs[:, j])`` for every column j at once (one LU solve per refinement
+        step for the columns still refining): (σ (E, K), residuals (rows, K)); each column
+        stops refining when its residual is below ``atol`` or stops falling, as in ``solve``."""
+        rhs = np.asarray(rhs, dtype=float)
+        K = rhs.shape[1]
+        sigma = np.zeros((self.A.shape[1], K))
+        if self.lu is None or K == 0:
+            return sigma, np.zeros((self.n_rows, K))
+        r = rhs.copy()
+        best = np.full(K, np.inf)
+        active = np.arange(K)  # columns still refining (each stops as solve() would)
+        for _ in range(MAX_REFINE):
+            sigma[:, active] += self.winv[:, None] * (self.AT @ self.lu.solve(r[:, active]))
+            r[:, active] = rhs[:, active] - self.A @ sigma[:, active]
+            size = np.abs(r[:, active]).max(axis=0) if self.n_rows else np.zeros(len(active))
+            go_on = (size > atol) & (size <= 0.5 * best[active])
+            best[active] = size
+            active = active[go_on]
+            if not len(active):
+                break
+        return sigma, r
 
     def solve(self, omega: np.ndarray, rhs: np.ndarray, atol: float = 0.0
               ) -> tuple[np.ndarray, np.ndarray]:
