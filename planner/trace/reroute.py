@@ -19,6 +19,8 @@ or near a cap's tip). Left so, u's loop is a dropped stitch. Two repairs, tried 
    the row above has) and each wale parent of u that has no other child is joined to its
    row's next row (``tracer._join``, then a shift) or lowered in turn, at most
    ``LOWER_ROWS`` rows down. A parent that was an increase just loses that child.
+   (``lower_decrease`` is this repair alone; the tracer calls it with one row as soon as
+   a decrease is stuck, before this pass, so what reaches this pass needs more.)
 
 Before them, a dead end with no wale parent either (a stitch cast on in a short row and
 never knit through) is simply taken out of its row: it holds nothing. After them, where the
@@ -86,17 +88,14 @@ def repair_dead_ends(g: KnitGraph, join: Join, where: Callable[[int], str]) -> R
             rep.lines.append(f"dead end {where(u)}: decrease moved {steps} stitch(es) along "
                              "its row (the wales between lean by one stitch)")
             continue
-        snapshot = _copy(g)
-        work = _Lowering(g, join)
-        if work.lower(u, 0):
+        low = lower_decrease(g, u, join, LOWER_ROWS)
+        if low is not None:
             rep.lowered += 1
-            rep.dropped += work.dropped
-            rep.increases += work.d_inc
-            rep.decreases += work.d_dec
-            rep.lines.append(f"dead end {where(u)}: decrease moved down {work.depth} row(s) "
-                             f"({len(work.dropped)} stitch(es) out of their rows)")
+            rep.dropped += low.dropped
+            rep.increases += low.increases
+            rep.decreases += low.decreases
+            rep.lines.append(low.line(where(u)))
             continue
-        _restore(g, snapshot)
         top = _tip_rows(g, u)
         if top:
             for v in top:
@@ -202,18 +201,44 @@ def _shift(g: KnitGraph, u: int) -> int | None:
     return (len(best) + 1) // 2
 
 
+@dataclass(frozen=True)
+class Lowered:
+    """What moving one decrease down changed (``lower_decrease``)."""
+
+    rows: int  # rows the decrease moved down
+    dropped: list[int]  # nodes taken out of their rows
+    increases: int  # change in the number of increases (a cancelled increase: −1)
+    decreases: int  # change in the number of decreases
+
+    def line(self, where: str, when: str = "") -> str:
+        """The report line; ``when`` (e.g. " as the wales were joined") says which pass."""
+        return (f"dead end {where}: decrease moved down {self.rows} row(s){when} "
+                f"({len(self.dropped)} stitch(es) out of their rows)")
+
+
+def lower_decrease(g: KnitGraph, u: int, join: Join, rows: int) -> Lowered | None:
+    """Move the decrease that the wale end u could not make down (module docstring, repair 2),
+    at most ``rows`` rows; g is changed only when that mends it (else None, g unchanged)."""
+    snapshot = _copy(g)
+    work = _Lowering(g, join, rows)
+    if work.lower(u, 0):
+        return Lowered(work.depth, work.dropped, work.d_inc, work.d_dec)
+    _restore(g, snapshot)
+    return None
+
+
 class _Lowering:
     """One dead end moved down (module docstring, repair 2); records what it changed."""
 
-    def __init__(self, g: KnitGraph, join: Join):
-        self.g, self.join = g, join
+    def __init__(self, g: KnitGraph, join: Join, rows: int):
+        self.g, self.join, self.rows = g, join, rows
         self.dropped: list[int] = []
         self.d_inc = self.d_dec = 0
         self.depth = 0
 
     def lower(self, u: int, depth: int) -> bool:
         g = self.g
-        if depth == LOWER_ROWS:
+        if depth == self.rows:
             return False
         parents = _parents(g, u)
         if not parents:  # a cast-on node: nothing below to decrease instead

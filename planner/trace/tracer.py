@@ -38,14 +38,20 @@ Choices the paper leaves open, made here:
   the row above and an increase from the row below, or a cast-on in place), so nothing is
   lost and the warning is information. Two upward crossings of one row are a helix and stay
   linked, so the check reports it.
-* **Stuck decreases** (left as they are). Where several wales end side by side (2-3 in one
-  face, or at a cap's tip), every wale successor of a wale end's row neighbours can have two
-  wale parents already. The end is then a loop with no child inside the fabric: the
-  scheduler holds it on its needle until its tube is bound off (a decrease lost, the row
-  above still has the one stitch fewer), and a warning names the face. Moving the decrease
-  down a row instead (dropping the end from its row, its parents decreasing into it) removes
-  the held loops on every shared mesh but changes the first trace of S2's endless-helix test
-  case (a hat at F = 0.35 traces helix-free), so it waits for that test to move.
+* **Stuck decreases.** Where several wales end side by side (2-3 in one face, or at a cap's
+  tip), every wale successor of a wale end's row neighbours can have two wale parents
+  already: the end would be a loop with no child inside the fabric (a dead end). Where one
+  row down mends it, the decrease moves there at once, while the wales are joined
+  (``reroute.lower_decrease``, ``STUCK_ROWS`` = 1: the end leaves its row, which then has
+  the one stitch fewer the row above has, and its parents decrease into its row), and the
+  ends still without a wale neighbour are tried again; the rest is left to the repair pass
+  (``reroute.repair_dead_ends``: shift along the row, deeper lowering, tip). Why the
+  lowering first: on the same forms it leaves fewer transfers and passes than the shift,
+  whose leaning wales the scheduler pays for in transfers (bunny at F = 1: 1504 → 1470
+  transfers, 694 → 680 passes; mitten 905 → 867; a few cases a handful worse, e.g. the BFF
+  hemisphere at F = 0.5: 3754 → 3766). Deeper than one row the lowering cascades at a tip
+  (a95cf2f's parent lowered up to 6 rows first: the glove at F = 0.5 hit that limit 9 times,
+  1731 → 1754 passes), so deeper cases keep the shift first.
 * **Lone nodes.** A node with no row links (a course polyline crossed by one wale only, e.g.
   a short arc between a close ±1 pair of course singular faces) that starts or ends its wale
   would be one stitch cast on or bound off by itself (the scheduler's separate cast-on and
@@ -75,11 +81,12 @@ from planner.text import plural
 from planner.trace.arclength import along, flat_arcs
 from planner.trace.curves import Piece, PieceArrays, edge_crossings, piece_arrays
 from planner.trace.polylines import FlatParts, Polyline, chain_ends, chain_flat, flat_parts
-from planner.trace.reroute import repair_dead_ends
+from planner.trace.reroute import lower_decrease, repair_dead_ends
 from planner.trace.texture import StripeTexture, TraceError, integrate, lifted_values
 
 MERGE_TOL = 1e-7  # × min(P_c, P_w)
 TOUCH = -2  # a wale end made by splitting where the wale touches a row
+STUCK_ROWS = 1  # rows a stuck decrease moves down while the wales are joined (deeper: reroute)
 
 
 @dataclass
@@ -458,18 +465,34 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
         if born != -1:  # wale born at a centre: an increase below ``first``
             todo.append((first, False, born))
     while todo:  # ends with no wale neighbour yet are tried again once others are linked
-        again = []
-        for u, up, face in todo:
-            done = _join(g, u, up)
-            if done == 1:
-                n_dec += up
-                n_inc += not up
-            elif done == 0:
-                again.append((u, up, face))
-            elif not up:  # (a decrease with every slot above taken: repaired below)
-                warnings.append(f"wale born {_where(face)}: no node to increase from (cast on "
-                                "in place)")
-        todo = again if len(again) < len(todo) else []
+        gone = set(dropped)
+        todo = [t for t in todo if t[0] not in gone]
+        stuck: list[int] = []  # decreases with every slot above taken
+        size = len(todo)
+        while todo:
+            again = []
+            for u, up, face in todo:
+                done = _join(g, u, up)
+                if done == 1:
+                    n_dec += up
+                    n_inc += not up
+                elif done == 0:
+                    again.append((u, up, face))
+                elif up:
+                    stuck.append(u)
+                else:
+                    warnings.append(f"wale born {_where(face)}: no node to increase from "
+                                    "(cast on in place)")
+            todo, left = (again if len(again) < len(todo) else []), again
+        for u in stuck:  # a decrease that one row down mends moves there now
+            low = lower_decrease(g, u, _join, STUCK_ROWS) if (g.col_out[u] == NONE).all() \
+                else None
+            if low is not None:
+                warnings.append(low.line(f"in face {int(nodes['face'][u])}",
+                                         " as the wales were joined"))
+                n_inc, n_dec = n_inc + low.increases, n_dec + low.decreases
+                dropped += low.dropped
+        todo = left if len(left) < size else []  # lowering links new wale neighbours
     fix = repair_dead_ends(g, _join, lambda u: f"in face {int(nodes['face'][u])}")
     warnings += fix.lines
     n_inc, n_dec = n_inc + fix.increases, n_dec + fix.decreases
