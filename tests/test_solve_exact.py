@@ -53,6 +53,11 @@ def _free_cluster(seed: int):
     return mesh, system, omega, energy_weights(mesh), P
 
 
+def _above(x: float, optimum: float) -> bool:
+    """x lies above the optimum by more than rounding."""
+    return x > optimum * (1 + 1e-9) + 1e-12
+
+
 def _integers(system, sol) -> np.ndarray:
     return np.array([sol.integers[lab] for lab in system.integer_labels], dtype=np.int64)
 
@@ -74,7 +79,7 @@ def test_s1_reaches_the_enumerated_optimum():
         assert sol.objective == pytest.approx(opt.value, rel=1e-9, abs=1e-12), seed
         if opt.unique:
             assert k.tolist() == opt.k.tolist(), seed
-        assert sol.lower_bound <= opt.value * (1 + 1e-9) + 1e-12, seed
+        assert not _above(sol.lower_bound, opt.value), seed
         not_rounding += not _rounding_is_optimal(system, omega, w, opt.value)
     # the instances are not all solved by rounding the continuous optimum
     assert not_rounding >= 5, not_rounding
@@ -114,34 +119,34 @@ def test_s1_on_tied_integers_is_feasible_and_not_below_the_optimum(tied_cases):
         assert sol.max_residual <= 1e-9, seed
         # its energy is that of its own integers (feasible), so not below the optimum
         assert sol.objective == pytest.approx(own.value, rel=1e-9, abs=1e-12), seed
-        assert opt.value <= sol.objective * (1 + 1e-9) + 1e-12, seed
+        assert not _above(opt.value, sol.objective), seed
 
 
-@pytest.mark.xfail(strict=True, reason="bug (planner/solve/s1.py, _constrained_bound): for "
-                   "integers tied by dependent rows the reported lower_bound exceeds the exact "
-                   "optimum in 37 of these 40 cases (up to 5.3 times), above the energy of "
-                   "S1's own feasible answer; solve_relaxed's objective stays below it")
+BOUND_BUG = ("bug (planner/solve/s1.py, _constrained_bound): for integers tied by dependent "
+             "rows the reported lower_bound exceeds the exact optimum in 37 of these 40 cases "
+             "(up to 5.3 times), above the energy of S1's own feasible answer; "
+             "solve_relaxed's objective stays below it")
+PENALTY_LIMIT = ("known limitation: S1's penalty path for integers tied by dependent rows "
+                 "(Stokes, free faces with boundary alignment) ends at a feasible but not "
+                 "optimal point in 5 of these 40 cases (up to 8 % above the optimum); it does "
+                 "not flag them proven_optimal")
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=BOUND_BUG)
 def test_s1_lower_bound_on_tied_integers_is_below_the_optimum(tied_cases):
-    above = [seed for seed, sol, _, opt in tied_cases
-             if sol.lower_bound > opt.value * (1 + 1e-9) + 1e-12]
-    assert not above, above
+    assert not [seed for seed, sol, _, opt in tied_cases if _above(sol.lower_bound, opt.value)]
 
 
-@pytest.mark.xfail(strict=True, reason="known limitation: S1's penalty path for integers tied "
-                   "by dependent rows (Stokes, free faces with boundary alignment) ends at a "
-                   "feasible but not optimal point in 5 of these 40 cases (up to 8 % above the "
-                   "optimum); it does not flag them proven_optimal")
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=PENALTY_LIMIT)
 def test_s1_on_tied_integers_reaches_the_optimum(tied_cases):
-    missed = [seed for seed, sol, _, opt in tied_cases
-              if sol.objective > opt.value * (1 + 1e-9) + 1e-12]
-    assert not missed, missed
+    assert not [seed for seed, sol, _, opt in tied_cases if _above(sol.objective, opt.value)]
 
 
 def test_the_relaxation_is_below_the_optimum_on_tied_integers(tied_cases):
     """The continuous relaxation (``solve_relaxed``) is the valid bound there."""
     for seed, _, _, opt in tied_cases:
         mesh, system, omega, w = _tied(seed)
-        assert solve_relaxed(system, omega, w).objective <= opt.value * (1 + 1e-9) + 1e-12
+        assert not _above(solve_relaxed(system, omega, w).objective, opt.value), seed
 
 
 @pytest.mark.parametrize("seed", range(24))
