@@ -1,7 +1,8 @@
 """A stuck decrease (``tracer._join``): hand-made flat rows, row C (7 nodes) feeding row A
 (7 nodes) one to one; in row B above, the successors of A3's row neighbours (and of the next
 ones out) have two wale parents each, so the wale end A3 cannot decrease (−1, not 0: the
-tracer warns of a loop with no child instead of taking A3 for a top-row node).
+tracer then moves the decrease down a row or leaves it to the dead-end repair, instead of
+taking A3 for a top-row node; ``test_trace_lowering``, ``test_trace_reroute``).
 """
 
 from __future__ import annotations
