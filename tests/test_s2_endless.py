@@ -12,8 +12,8 @@ Which of the hats trace helical at first depends on how the tracer links wale en
 moving stuck decreases down a row made one of them helix-free), so the test does not pin one
 hat: every hat of the family whose first trace has such a helix must end helix-free through
 that handling, and at least two of them must show the situation at all (the family is wide
-enough for every tracer variant measured: the one of this commit, the one without the
-in-loop lowering, and a95cf2f's parent's lowering of up to 6 rows).
+enough for the three tracers measured: the one before issue 16, the one with its one-row
+lowering of stuck decreases, and a95cf2f's parent's lowering of up to 6 rows).
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ def _actions(res) -> list[str]:
     return [a for e in res.log for a in e.actions]
 
 
-def test_the_hats_start_with_several_decreases_in_a_face(runs):
+def test_the_hats_start_with_a_wale_index_of_two_or_more(runs):
     """The situation S2's handling is for, on S2's own start (no trace involved): no course
     index at all, and Knöppel wale indices of size ≥ 2 on every hat."""
     for hat, (start, _) in runs.items():
