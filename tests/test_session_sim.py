@@ -272,7 +272,9 @@ def test_a_machine_that_restarts_mid_job_reports_the_lost_course(sim):
 def test_status_from_another_thread_while_a_job_is_followed(sim):
     import threading
 
-    s = sim(speed=200.0)
+    # 82 courses at 60 passes/s: over a second of knitting, so a loaded machine still gets
+    # several status answers in (at 200 passes/s it once got only 2)
+    s = sim(speed=60.0)
     s.session.connect()
     s.session.upload("t.k", tube_program(3, 40).encode())
     s.session.start()

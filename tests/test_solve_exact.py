@@ -122,18 +122,15 @@ def test_s1_on_tied_integers_is_feasible_and_not_below_the_optimum(tied_cases):
         assert not _above(opt.value, sol.objective), seed
 
 
-BOUND_BUG = ("bug (planner/solve/s1.py, _constrained_bound): for integers tied by dependent "
-             "rows the reported lower_bound exceeds the exact optimum in 37 of these 40 cases "
-             "(up to 5.3 times), above the energy of S1's own feasible answer; "
-             "solve_relaxed's objective stays below it")
 PENALTY_LIMIT = ("known limitation: S1's penalty path for integers tied by dependent rows "
                  "(Stokes, free faces with boundary alignment) ends at a feasible but not "
                  "optimal point in 5 of these 40 cases (up to 8 % above the optimum); it does "
                  "not flag them proven_optimal")
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=BOUND_BUG)
 def test_s1_lower_bound_on_tied_integers_is_below_the_optimum(tied_cases):
+    """(It was above the optimum in 37 of these 40 cases, up to 5.3 times, while it came from
+    the reduced problem's KKT point; it is the whole system's relaxation now.)"""
     assert not [seed for seed, sol, _, opt in tied_cases if _above(sol.lower_bound, opt.value)]
 
 

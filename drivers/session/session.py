@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import hashlib
 import logging
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -52,6 +51,7 @@ from drivers.session.events import (
     SessionEvent,
     UploadCommitted,
 )
+from drivers.session.lock import SessionLock
 from drivers.session.names import check_file_name
 from drivers.session.records import JobResult, MachineInfo, MachineStatus, UploadResult
 from drivers.session.retry import RetryPolicy
@@ -106,7 +106,7 @@ class MachineSession:
         if on_event is not None:
             self._subscribers.append(on_event)
         self._sm = StateMachine(self._emit)
-        self._lock = threading.RLock()
+        self._lock = SessionLock()
         self._link: ReliableLink | None = None
         self._transport: Transport | None = None  # the one the link is on
         self.info: MachineInfo | None = None
@@ -563,6 +563,7 @@ class MachineSession:
                         raise MachineError(f"the job did not finish within {timeout:g}s "
                                            f"(machine {state})")
                     self._robust(self._wait_step)
+                self._lock.yield_to_waiters()  # a status call from another thread goes first
         finally:
             unsubscribe()
 

@@ -37,6 +37,7 @@ from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
 from planner.solve.factor import ConstrainedLeastSquares
 from planner.solve.lattice import integer_least_squares
+from planner.solve.relaxed import solve_relaxed
 from planner.solve.tolerances import CONFLICT_TOL, PENALTY, PERIOD_RTOL, SOLVE_ATOL, TINY
 
 MAX_S1_INTEGERS = 400
@@ -184,7 +185,11 @@ def solve_form(mesh: Mesh, omega: np.ndarray, weights: np.ndarray, system: Equal
         g = g + lam * Mr.T @ nr
     H = 0.5 * (H + H.T)
     k_hat = np.linalg.solve(H, -g) if K else np.zeros(0)
-    lower = red.objective(k_hat) if not red.coupled else _constrained_bound(red)
+    # the continuous minimum bounds the integer one from below; with tied integers the
+    # reduced problem's KKT point was no such bound (above the optimum in tests), so there
+    # the relaxation of the whole system gives it (every integer real: a superset)
+    lower = (red.objective(k_hat) if not red.coupled
+             else solve_relaxed(system, omega, weights).objective)
     progress("solve", 0.5, f"{system.form}: integer search over {K} unknowns")
     # with a deadline the clock alone stops the search; without one, the node cap does
     ils = integer_least_squares(H, k_hat, deadline_s=deadline_s,
@@ -218,16 +223,6 @@ def solve_form(mesh: Mesh, omega: np.ndarray, weights: np.ndarray, system: Equal
         search_seconds=ils.seconds)
     progress("solve", 1.0, f"{system.form}: done in {seconds:.3f}s; {sol.proof_note()}")
     return sol
-
-
-def _constrained_bound(red: IntegerReduction) -> float:
-    """min J(k) over real k with the coupling rows ``res0 + M k = 0`` (dense KKT)."""
-    rows = np.abs(red.M).max(axis=1) > 0
-    M, n0 = red.M[rows], red.res0[rows]
-    K = len(red.g)
-    kkt = np.block([[red.H, M.T], [M, np.zeros((len(M), len(M)))]])
-    sol = np.linalg.lstsq(kkt, np.r_[-red.g, -n0], rcond=None)[0]
-    return red.objective(sol[:K])
 
 
 def solve_s1(mesh: Mesh, omega_c: np.ndarray, omega_w: np.ndarray,
