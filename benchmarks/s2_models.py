@@ -13,7 +13,7 @@ objective column ``Δobj`` is this checkout minus the base (≤ 0: no worse).
 
 Measured (issue 16, ``--repeat 3 --base main``): all 19 models helix-free on both sides with
 the same nodes and iterations; |Δobj| ≤ 4e-12 (relative ≤ 4e-16, the round-off of the
-symmetric factorisation); S2 CPU 0.75–0.9× main's.
+symmetric factorisation); S2 CPU 0.5–0.9× main's.
 """
 
 from __future__ import annotations

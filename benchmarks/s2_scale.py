@@ -17,10 +17,13 @@ its own helix-loop traces included), ``trace`` (``trace_knitgraph`` of the final
 S2 stage between consecutive sizes (1: linear). ``--base REF`` (default ``main``) runs the same
 script on REF's planner in the same run (``benchmarks.base.run_at_ref``), side by side.
 
-Measured (``--repeat 3 --base main``, one run, 2 cores shared with six other jobs, so the
-figures are pessimistic and the exponents noisy by ±0.2): S2 CPU seconds now | main at
-1k 0.11 | 0.15, 4k 0.28 | 1.42, 16k 1.63 | 9.82, 64k 4.79 | 33.3, 100k 8.41 | 73.9; exponent
-16k → 64k 0.77 (main 0.88 in that run, 1.3 in the issue's), 64k → 100k 1.26 (main 1.78). The
+Measured (two runs, each with ``--base main`` side by side, 2 cores shared with six other
+jobs: pessimistic, and CPU seconds still vary with the load, e.g. main at 64k 33.3 s in the
+first run and 11.4 s in the second). S2 CPU seconds now | main, run 1 (``--repeat 3``, main at
+bb88327): 1k 0.11 | 0.15, 4k 0.28 | 1.42, 16k 1.63 | 9.82, 64k 4.79 | 33.3, 100k 8.41 | 73.9;
+run 2 (``--repeat 1``, main at 8504055): 1k 0.12 | 0.17, 4k 0.27 | 0.59, 16k 1.43 | 2.71,
+64k 5.13 | 11.4, 100k 8.98 | 20.6. Exponent 16k → 64k: 0.77 and 0.92 (main 0.88 and 1.03;
+the issue measured 1.3 on main); 64k → 100k: 1.26 and 1.25 (main 1.78 and 1.32). The
 tube is helix-free from the Knöppel start at every size, so the helix loop does not run here;
 what grows faster than F are the four sparse factorisations (the two Knöppel phases, the two
 forms' S: ~F^1.5 on a 2-D mesh), about half of S2 at 100k faces (1.5 s CPU per Knöppel
