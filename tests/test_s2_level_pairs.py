@@ -10,11 +10,12 @@ import numpy as np
 
 from planner.mesh.generate import cylinder
 from planner.s2.level_pairs import ALONG, LEVEL, level_candidates
+from planner.s2.mover import Move, Pick
 
 
 @dataclass
 class _Form:
-    col_of_face: np.ndarray
+    free: np.ndarray
 
     def faces(self, k: np.ndarray) -> np.ndarray:
         return k.copy()
@@ -24,17 +25,17 @@ class _Mover:
     """Energy of a state with the pair added: the pair's length (shorter rows cheaper)."""
 
     def __init__(self, n_faces: int, centroid: np.ndarray):
-        self.c = _Form(np.arange(n_faces))
+        self.form = _Form(np.ones(n_faces, dtype=bool))
         self.k = np.zeros(n_faces, dtype=np.int64)
         self.energy = 100.0
         self.centroid = centroid
 
-    def best(self, moves, cycles):
+    def best(self, moves: list[Move], cycles) -> Pick | None:
         if not moves:
             return None
-        e = [float(np.linalg.norm(np.subtract(*self.centroid[list(ch)]))) for _, ch in moves]
+        e = [float(np.linalg.norm(np.subtract(*self.centroid[list(m.change)]))) for m in moves]
         i = int(np.argmin(e))
-        return moves[i][0], moves[i][1], 0, e[i], (0, 0, e[i])
+        return Pick(moves[i], 0, e[i], (0, 0, e[i]))
 
 
 def test_cancelled_pairs_come_back_level_and_in_reach():

@@ -18,7 +18,7 @@ import pytest
 PLANNER = Path(__file__).resolve().parents[1] / "planner"
 # Packages whose tolerances other helpers are moving at the same time (issue 16): they follow
 # the same pattern, and the lead empties this tuple once their branches are merged.
-NOT_YET_CHECKED = ("s2",)
+NOT_YET_CHECKED: tuple[str, ...] = ()
 SMALLEST_SPELLED_OUT = 1e-3  # a float below this (and > 0) written out is a tolerance too
 
 

@@ -14,7 +14,7 @@ Here every cancelled pair (``removed``, ``{face: index}``, two faces of opposite
 offered level: one end stays, the other moves to one of the ``near`` free faces closest to
 where it was among those within ``LEVEL`` periods of arc height of the end that stays and
 ``ALONG`` periods from it. The variant of lowest exact energy on the caller's mover
-(``strategy._Mover``) that keeps every held helix cycle balanced is the pair's candidate;
+(``planner.s2.mover.Mover``) that keeps every held helix cycle balanced is the pair's candidate;
 ``restore.restore_pairs`` (with no variants of its own) then re-inserts the candidates that
 lower the energy, verified by a trace. So, as there, the result is never helical and never
 higher in energy than the helix-free state it starts from.
@@ -27,19 +27,21 @@ from __future__ import annotations
 
 import numpy as np
 
+from planner.s2.mover import Move, Mover
+
 LEVEL = 0.25  # periods of arc height the two ends of a level pair may differ
 ALONG = (1.0, 4.0)  # periods between the two ends of a level pair (a short row 1–4 stitches)
 NEAR = 8  # faces tried for the moved end
 
 
-def level_candidates(mover, removed: list[dict[int, int]], height: np.ndarray,
+def level_candidates(mover: Mover, removed: list[dict[int, int]], height: np.ndarray,
                      centroid: np.ndarray, free: np.ndarray, period: float,
                      cycles: list | None = None, near: int = NEAR) -> list[dict[int, int]]:
     """One level variant per cancelled pair whose faces are free and still 0 (module
     docstring): the lowest-energy variant that keeps ``cycles`` balanced, pairs sharing no
     face. ``free`` (F,) bool marks the faces that may hold a course index."""
-    kf = mover.c.faces(mover.k)
-    ok = free & (mover.c.col_of_face >= 0) & (kf == 0)
+    kf = mover.form.faces(mover.k)
+    ok = free & mover.form.free & (kf == 0)
     used: set[int] = set()
     out = []
     for pair in removed:
@@ -55,11 +57,11 @@ def level_candidates(mover, removed: list[dict[int, int]], height: np.ndarray,
                               & (d >= ALONG[0] * period) & (d <= ALONG[1] * period))[0]
             pool = pool[~np.isin(pool, list(used))]
             dist = np.linalg.norm(centroid[pool] - centroid[other], axis=1)
-            moves += [("level", {keep: ks, int(f): os}) for f in pool[np.argsort(dist)[:near]]
+            moves += [Move("level", {keep: ks, int(f): os}) for f in pool[np.argsort(dist)[:near]]
                       if int(f) != keep and keep not in used]
         pick = mover.best(moves, cycles or [])
-        if pick is None or pick[2] != 0:
+        if pick is None or pick.unbalanced != 0:
             continue
-        out.append(pick[1])
-        used.update(pick[1])
+        out.append(pick.change)
+        used.update(pick.change)
     return out
