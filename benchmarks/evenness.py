@@ -39,7 +39,7 @@ BUNDLED = ROOT / "tests" / "data" / "meshes"
 
 
 def _models(extra: list[str]) -> list[tuple[str, Path, str]]:
-    """(name, mesh file, how the ends are chosen: ``benchmarks.knitgraph._ends``)."""
+    """(name, mesh file, how the ends are chosen: ``benchmarks.knitgraph.model_ends``)."""
     from benchmarks.knitgraph import MODELS, SHARED
 
     out = []
@@ -65,7 +65,7 @@ def measure(mesh_path: str, how: str, factor: float, strategy: str, repeat: int,
     """One model with the code on sys.path: figures of the module docstring."""
     import numpy as np
 
-    from benchmarks.knitgraph import _ends
+    from benchmarks.knitgraph import model_ends
     from planner.ends import protrusion_tips
     from planner.guidance import guidance_forms
     from planner.knitgraph.check import check_knitgraph
@@ -90,7 +90,7 @@ def measure(mesh_path: str, how: str, factor: float, strategy: str, repeat: int,
         end, vtx = [], protrusion_tips(mesh, start)
     else:
         mesh = load_mesh(mesh_path)
-        start, end, vtx = _ends(mesh, how)
+        start, end, vtx = model_ends(mesh, how)
     lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
     P = factor * float(np.median(lengths)) if period is None else period
     try:  # the time functions of this tree; a base checkout may only have the harmonic one

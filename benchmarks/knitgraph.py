@@ -52,7 +52,7 @@ PAPER = {  # Table 1: strategy, V, F, integers, seconds
     "bunny": ("S2", 2669, 5228, 5230, "287"), "cylinder": ("S1", 270, 580, 3, "< 1"),
 }
 BUNDLED = ROOT / "tests" / "data" / "meshes"
-# name, file, how to pick the start/end (see _ends). Bundled meshes always; the sock and the
+# name, file, how to pick the start/end (see model_ends). Bundled meshes always; the sock and the
 # bunny come from the optional ../shared corpus when it is present; every bundled garment.
 MODELS = [
     ("curved-cylinder", BUNDLED / "curved-cylinder-9x6.obj", "loops"),
@@ -84,7 +84,7 @@ def model_mesh(rel: Path, how: str):
     return load_mesh(rel)
 
 
-def _ends(mesh, how, tips: bool = True):
+def model_ends(mesh, how, tips: bool = True):
     """(start loops, end loops, end vertices or None). A mesh with one opening ends at every
     protrusion tip (``planner.ends``, as ``plan --end-tips``); ``tips=False`` keeps the single
     vertex farthest along the surface (the first session's choice)."""
@@ -110,7 +110,6 @@ def _ends(mesh, how, tips: bool = True):
     return [start.id], [], [int(np.argmax(dist))]
 
 
-model_ends = _ends  # the public name (other benchmarks still import ``_ends``)
 
 
 def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int = 1,
@@ -126,7 +125,7 @@ def run(factor: float, names: set[str] | None, max_iterations: int, repeat: int 
         if names and name not in names:
             continue
         mesh = model_mesh(rel, how)
-        start, end, vtx = _ends(mesh, how, tips)
+        start, end, vtx = model_ends(mesh, how, tips)
         h = harmonic_time(mesh, start, end, vtx)
         oc, ow = guidance_forms(mesh, h)
         lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)

@@ -146,14 +146,14 @@ def garment_cases(work: Path) -> Iterator[tuple[str, Path, PlanParams]]:
 
 
 def corpus_cases() -> Iterator[tuple[str, Path, PlanParams]]:
-    from benchmarks.knitgraph import MODELS, SHARED, _ends
+    from benchmarks.knitgraph import MODELS, SHARED, model_ends
 
     for name, rel, how in MODELS:
         path = SHARED / rel
         if not path.exists():
             continue
         mesh = load_mesh(path)
-        start, end, vtx = _ends(mesh, how)
+        start, end, vtx = model_ends(mesh, how)
         lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
         p = float(np.median(lengths))
         yield f"shared/{name}", path, PlanParams(

@@ -24,7 +24,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks.knitgraph import MODELS, _ends, model_mesh  # noqa: E402
+from benchmarks.knitgraph import MODELS, model_ends, model_mesh  # noqa: E402
 from planner.constraints import ConstraintSet, compile_system  # noqa: E402
 from planner.dec import energy_weights  # noqa: E402
 from planner.guidance import guidance_forms  # noqa: E402
@@ -61,7 +61,7 @@ def run(factors: list[float], names: set[str] | None, full: bool) -> None:
         if names and name not in names:
             continue
         mesh = model_mesh(rel, how)
-        start, end, vtx = _ends(mesh, how)
+        start, end, vtx = model_ends(mesh, how)
         h = harmonic_time(mesh, start, end, vtx)
         oc, ow = guidance_forms(mesh, h)
         lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)

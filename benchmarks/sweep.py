@@ -1,8 +1,8 @@
 """End-to-end sweep over the open meshes (bundled, the garments, ../shared when present): the
 whole product, through its CLI.
 
-For every model of ``benchmarks.knitgraph.MODELS`` (start/end picked by its ``_ends``) and every
-period factor F (course height = wale width = F × median edge length), it runs:
+For every model of ``benchmarks.knitgraph.MODELS`` (start/end picked by ``model_ends``) and
+every period factor F (course height = wale width = F × median edge length), it runs:
 
 1. ``knit-station plan MESH --strategy s2 --start … --end …|--end-vertex … --out DIR``: exit
    code, wall seconds, and from ``report.json``: S2 helices (before → after), the share of
@@ -48,7 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.knitgraph import MODELS, SHARED, _ends, model_mesh
+from benchmarks.knitgraph import MODELS, SHARED, model_ends, model_mesh
 from planner.knitgraph import read_knitgraph
 from planner.knitout import read_knitout
 from planner.profile import MachineProfile
@@ -95,7 +95,7 @@ def cases(factors: list[float], names: set[str] | None = None) -> list[Case]:
         if names and name not in names:
             continue
         mesh = model_mesh(rel, how)
-        start, end, vtx = _ends(mesh, how)
+        start, end, vtx = model_ends(mesh, how)
         lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)
         median = float(np.median(lengths))
         for f in factors:

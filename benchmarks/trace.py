@@ -34,14 +34,14 @@ def _forms(name: str, factor: float, iterations: int, out: Path) -> Path:
     """S2's forms for one model and factor, saved as .npz (current code)."""
     import numpy as np
 
-    from benchmarks.knitgraph import MODELS, SHARED, _ends, model_mesh
+    from benchmarks.knitgraph import MODELS, SHARED, model_ends, model_mesh
     from planner.guidance import guidance_forms
     from planner.s2 import plan_s2
     from planner.timefunction import harmonic_time
 
     rel, how = next((r, h) for n, r, h in MODELS if n == name)
     mesh = model_mesh(rel, how)
-    start, end, vtx = _ends(mesh, how)
+    start, end, vtx = model_ends(mesh, how)
     h = harmonic_time(mesh, start, end, vtx)
     oc, ow = guidance_forms(mesh, h)
     lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)

@@ -22,7 +22,7 @@ from planner.knitgraph.deadends import dead_ends
 from planner.knitgraph.graph import NONE, KnitGraph
 from planner.schedule.generators import GraphMaker
 from planner.trace.reroute import repair_dead_ends, shift_plan
-from planner.trace.tracer import _compact, _join, _order_slots
+from planner.trace.tracer import compact_graph, join_wale_end, order_slots
 
 
 def _three_rows(links: list[tuple[int, int]], top: int, closed: bool = True
@@ -45,8 +45,8 @@ def _rows_of(g: KnitGraph) -> list[list[int]]:
 
 
 def _repair(g: KnitGraph) -> list[str]:
-    fix = repair_dead_ends(g, _join, lambda u: f"at node {u}")
-    _order_slots(g)
+    fix = repair_dead_ends(g, join_wale_end, lambda u: f"at node {u}")
+    order_slots(g)
     return fix.lines
 
 
@@ -104,7 +104,7 @@ def test_a_cast_on_stitch_at_a_short_row_end_under_a_course_is_dead():
 def test_stuck_decrease_shifts_along_its_row_to_the_free_slot():
     # B1 = {A2, A3}, B2 = {A5, A6}, B3 = {A7}: A4 is stuck, the only free slot is B3's
     g, _, a, b = _three_rows([(0, 0), (1, 0), (2, 1), (3, 1), (5, 2), (6, 2), (7, 3)], 4)
-    assert _join(g, a[4], True) == -1
+    assert join_wale_end(g, a[4], True) == -1
     rows_before = _rows_of(g)
     wales_before = len(g.wale_edges())
     right, left = shift_plan(g, a[4], 1), shift_plan(g, a[4], -1)
@@ -145,12 +145,12 @@ def test_saturated_row_above_moves_the_decrease_down_a_row():
         gm.wale(a[i], b[i // 2])
     g = gm.graph()
     assert check_knitgraph(g).dead_ends == [a[8]]
-    fix = repair_dead_ends(g, _join, lambda u: f"at node {u}")
+    fix = repair_dead_ends(g, join_wale_end, lambda u: f"at node {u}")
     assert fix.lowered == 1 and fix.dropped == [a[8]] and fix.left == []
     keep = np.ones(g.n, dtype=bool)
     keep[fix.dropped] = False
-    h = _compact(g, keep)
-    _order_slots(h)
+    h = compact_graph(g, keep)
+    order_slots(h)
     rep = check_knitgraph(h)
     assert rep.ok and rep.dead_ends == [], rep.lines()
     assert sorted(len(r) for r in h.rows()) == [4, 8, 9]  # A has the stitch fewer
@@ -166,12 +166,12 @@ def test_a_cast_on_dead_end_is_taken_out_of_its_row():
     for i in range(8):
         gm.wale(a[i], b[i // 2])
     g = gm.graph()
-    fix = repair_dead_ends(g, _join, lambda u: f"at node {u}")
+    fix = repair_dead_ends(g, join_wale_end, lambda u: f"at node {u}")
     assert fix.merged == 1 and fix.dropped == [a[8]] and fix.left == []
     assert g.row_out[a[7]] == a[0] and g.row_in[a[8]] == NONE  # its neighbours join
     keep = np.ones(g.n, dtype=bool)
     keep[fix.dropped] = False
-    h = _compact(g, keep)
+    h = compact_graph(g, keep)
     assert check_knitgraph(h).ok
 
 
@@ -188,13 +188,13 @@ def test_a_saturated_tip_closes_one_row_lower():
         gm.wale(a[i], b[i // 2])
     g = gm.graph()
     assert check_knitgraph(g).dead_ends == [a[6]]
-    fix = repair_dead_ends(g, _join, lambda u: f"at node {u}")
+    fix = repair_dead_ends(g, join_wale_end, lambda u: f"at node {u}")
     assert fix.tips == 1 and sorted(fix.dropped) == sorted(b) and fix.left == []
     assert "closes the tip" in fix.lines[0]
     keep = np.ones(g.n, dtype=bool)
     keep[fix.dropped] = False
-    h = _compact(g, keep)
-    _order_slots(h)
+    h = compact_graph(g, keep)
+    order_slots(h)
     rep = check_knitgraph(h)
     assert rep.ok and sorted(len(r) for r in h.rows()) == [7, 14], rep.lines()
 
@@ -205,7 +205,7 @@ def test_a_dead_end_no_repair_reaches_is_left_and_refused(monkeypatch):
     monkeypatch.setattr(reroute, "LOWER_ROWS", 0)  # a stand-in: no room below either
     # every node of B a decrease and B not a top row: no shift, no tip to close
     g, _, a, _ = _saturated_with_row_above()
-    fix = repair_dead_ends(g, _join, lambda u: f"at node {u}")
+    fix = repair_dead_ends(g, join_wale_end, lambda u: f"at node {u}")
     assert fix.left == [a[8]] and fix.dropped == []
     assert "knit check refuses the graph" in fix.lines[0]
     assert check_knitgraph(g).dead_ends == [a[8]]
@@ -238,14 +238,14 @@ def test_traced_cap_has_no_dead_ends():
     """The BFF hemisphere planned with S2 to its pole: wales converge at the tip, where the
     tracer used to leave dead ends (8 on the current main); the repair leaves none and says
     what it moved."""
-    from benchmarks.knitgraph import _ends
+    from benchmarks.knitgraph import model_ends
     from planner.guidance import guidance_forms
     from planner.mesh.load import load_mesh
     from planner.s2 import plan_s2
     from planner.timefunction import harmonic_time
 
     mesh = load_mesh(MESHES / "hemisphere-bff.obj")
-    start, end, vtx = _ends(mesh, "vertex")
+    start, end, vtx = model_ends(mesh, "vertex")
     h = harmonic_time(mesh, start, end, vtx)
     oc, ow = guidance_forms(mesh, h)
     lengths = np.linalg.norm(np.diff(mesh.vertices[mesh.edges], axis=1)[:, 0], axis=1)

@@ -1,4 +1,4 @@
-"""A stuck decrease (``tracer._join``): hand-made flat rows, row C (7 nodes) feeding row A
+"""A stuck decrease (``tracer.join_wale_end``): hand-made flat rows, row C (7 nodes) feeding row A
 (7 nodes) one to one; in row B above, the successors of A3's row neighbours (and of the next
 ones out) have two wale parents each, so the wale end A3 cannot decrease (−1, not 0: the
 tracer then moves the decrease down a row or leaves it to the dead-end repair, instead of
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner.knitgraph.graph import NONE, KnitGraph
-from planner.trace.tracer import _join, _link
+from planner.trace.tracer import join_wale_end, link_wale
 
 
 def _rows() -> KnitGraph:
@@ -26,18 +26,18 @@ def _rows() -> KnitGraph:
         for a, b in zip(ids[:-1], ids[1:], strict=True):
             g.row_out[a], g.row_in[b] = b, a
     for c in range(7):
-        _link(g, c, 7 + c)
+        link_wale(g, c, 7 + c)
     for a, b in ((7, 14), (8, 15), (9, 15), (11, 16), (12, 16), (13, 17)):
-        _link(g, a, b)
+        link_wale(g, a, b)
     return g
 
 
 def test_stuck_wale_end_cannot_decrease():
     g = _rows()
-    assert _join(g, 10, up=True) == -1  # A3: every successor near it has two parents
+    assert join_wale_end(g, 10, up=True) == -1  # A3: every successor near it has two parents
     assert (g.col_out[10] == NONE).all()
 
 
 def test_wale_end_in_a_top_row_has_nothing_to_join():
     g = _rows()
-    assert _join(g, 15, up=True) == 0  # B0: no node of row B has a wale successor
+    assert join_wale_end(g, 15, up=True) == 0  # B0: no node of row B has a wale successor

@@ -479,7 +479,7 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
         while todo:
             again = []
             for u, up, face in todo:
-                done = _join(g, u, up)
+                done = join_wale_end(g, u, up)
                 if done == 1:
                     n_dec += up
                     n_inc += not up
@@ -492,7 +492,7 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
                                     "(cast on in place)")
             todo, left = (again if len(again) < len(todo) else []), again
         for u in stuck:  # a decrease that one row down mends moves there now
-            low = lower_decrease(g, u, _join, STUCK_ROWS) if (g.col_out[u] == NONE).all() \
+            low = lower_decrease(g, u, join_wale_end, STUCK_ROWS) if (g.col_out[u] == NONE).all() \
                 else None
             if low is not None:
                 warnings.append(low.line(f"in face {int(nodes['face'][u])}",
@@ -500,14 +500,14 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
                 n_inc, n_dec = n_inc + low.increases, n_dec + low.decreases
                 dropped += low.dropped
         todo = left if len(left) < size else []  # lowering links new wale neighbours
-    fix = repair_dead_ends(g, _join, lambda u: f"in face {int(nodes['face'][u])}")
+    fix = repair_dead_ends(g, join_wale_end, lambda u: f"in face {int(nodes['face'][u])}")
     warnings += fix.lines
     n_inc, n_dec = n_inc + fix.increases, n_dec + fix.decreases
     keep = np.ones(n, dtype=bool)
     keep[dropped] = False
     keep[fix.dropped] = False
-    g = _compact(g, keep)
-    rows = _order_slots(g)
+    g = compact_graph(g, keep)
+    rows = order_slots(g)
     return g, rows, keep, n_inc, n_dec, warnings
 
 
@@ -547,7 +547,7 @@ def _cut_wale(g: KnitGraph, u: int, up: bool) -> int:
     return v
 
 
-def _compact(g: KnitGraph, keep: np.ndarray) -> KnitGraph:
+def compact_graph(g: KnitGraph, keep: np.ndarray) -> KnitGraph:
     """The graph of the kept nodes, renumbered in order (links to dropped nodes are cut)."""
     if keep.all():
         return g
@@ -580,7 +580,7 @@ def _consecutive(poly: np.ndarray, par: np.ndarray, closed: np.ndarray
     return np.concatenate([a, la[wrap]]), np.concatenate([b, fi[wrap]])
 
 
-def _join(g: KnitGraph, u: int, up: bool) -> int:
+def join_wale_end(g: KnitGraph, u: int, up: bool) -> int:
     """Link a wale end u to the nearest wale neighbour (above if ``up``, else below) of its
     row neighbours that has a free slot: 1 if linked, −1 if every one is taken, 0 if there
     is none at all (u is in the first or last row, where a wale just starts or ends)."""
@@ -591,9 +591,9 @@ def _join(g: KnitGraph, u: int, up: bool) -> int:
     if cand and nbr[u, 1] == NONE:
         v = cand[0] if len(cand) == 1 else _nearest(g.positions, u, cand)
         if up:
-            _link(g, u, v)
+            link_wale(g, u, v)
         else:
-            _link(g, v, u)
+            link_wale(g, v, u)
         return 1
     return -1 if near else 0
 
@@ -620,7 +620,8 @@ def _where(face: int) -> str:
     return "where it touches a row" if face == TOUCH else f"in face {face}"
 
 
-def _link(g: KnitGraph, a: int, b: int) -> None:
+def link_wale(g: KnitGraph, a: int, b: int) -> None:
+    """A wale edge a -> b in the first free col_out slot of a and col_in slot of b."""
     sa = 0 if g.col_out[a, 0] == NONE else 1
     sb = 0 if g.col_in[b, 0] == NONE else 1
     if g.col_out[a, sa] != NONE or g.col_in[b, sb] != NONE:
@@ -629,7 +630,7 @@ def _link(g: KnitGraph, a: int, b: int) -> None:
     g.col_in[b, sb] = a
 
 
-def _order_slots(g: KnitGraph) -> tuple[np.ndarray, np.ndarray]:
+def order_slots(g: KnitGraph) -> tuple[np.ndarray, np.ndarray]:
     """Put the earlier node along the row in slot 0; returns ``g.row_order()``."""
     order, lengths = g.row_order()
     _, pos = order_places(g.n, order, lengths)
