@@ -56,7 +56,9 @@ def _models(extra: list[str]) -> list[tuple[str, Path, str]]:
         from planner.garments import GARMENTS
     except ImportError:
         GARMENTS = {}
-    out += [(f"garment-{name}", Path(name), f"garment:{name}") for name in GARMENTS]
+    have = {name for name, _, _ in out}  # MODELS lists the garments too once they are written
+    out += [(f"garment-{name}", Path(name), f"garment:{name}") for name in GARMENTS
+            if f"garment-{name}" not in have]
     return out
 
 
