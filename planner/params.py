@@ -14,8 +14,11 @@ from planner.errors import InputError
 STRATEGIES = ("s1", "s2")
 MACHINE_COURSES_PER_ROW = 2  # the scheduler knits each knit-graph node twice (two loops)
 PAIR_SOURCES = ("s2", "knoppel")  # where --auto-pair takes its singular triangles from
-# the time function (planner.timefunction): the paper's harmonic one, or a geodesic distance
-TIME_FUNCTIONS = ("harmonic", "distance")
+# the time function (planner.timefunction): the paper's harmonic one, or a geodesic distance;
+# "auto": harmonic, and where its stitches are uneven (a share of course or wale edges within
+# 10 % of the target below AUTO_TIME_SHARE) distance too, keeping the more even plan
+TIME_FUNCTIONS = ("harmonic", "distance", "auto")
+AUTO_TIME_SHARE = 0.9
 
 
 @dataclass(frozen=True)
@@ -51,7 +54,7 @@ class PlanParams:
     knit: bool = True  # run trace, check and schedule when they exist
     relax: bool = True  # slide nodes along their rows for even spacing (planner.trace.relax)
     verify: bool = True  # the virtual-bed check and the fidelity proof (--no-verify skips)
-    time: str = "harmonic"  # time function: harmonic or distance (planner.timefunction)
+    time: str = "harmonic"  # time function: harmonic, distance or auto (planner.timefunction)
     s1_deadline: float = 10.0  # seconds of S1 integer search per form, then "not proven"
 
     def __post_init__(self) -> None:

@@ -49,6 +49,7 @@ from planner.guidance import guidance_forms
 from planner.mesh.load import load_mesh
 from planner.mesh.record import Mesh
 from planner.params import (  # noqa: F401  (re-exported: the pipeline's public names)
+    AUTO_TIME_SHARE,
     MACHINE_COURSES_PER_ROW,
     PAIR_SOURCES,
     STRATEGIES,
@@ -137,9 +138,44 @@ def plan_mesh(mesh_or_path: Mesh | str | Path, params: PlanParams, out_dir: str 
             mesh, source = load_mesh(mesh_or_path, scale=params.scale), str(mesh_or_path)
     report.mesh = {"path": source, "vertices": mesh.n_vertices, "faces": mesh.n_faces,
                    "edges": mesh.n_edges, "loops": len(mesh.loops), "scale": params.scale}
-    with st.stage("time", f"{params.time} time function"):
+    if params.time == "auto":
+        planned = _auto_time(mesh, params, st, report, progress)
+    else:
+        planned = _plan_forms(mesh, params, params.time, st, report, progress)
+    forms, systems, solved, traced = (planned.forms, planned.systems, planned.solved,
+                                      planned.traced)
+    for form in ("course", "wale"):
+        report.forms[form] = _form_report(mesh, systems[form], solved[form],
+                                          getattr(forms, f"k_{form}"))
+    result = PlanResult(out, mesh, forms, report)
+    try:
+        with st.stage("export", "forms.npz, stripes.obj, stripes.png"):
+            _export(result, params)
+        if params.knit:
+            _knit_stages(result, params, st, progress, traced)
+    finally:
+        report.artefacts = {k: p.name for k, p in result.artefacts.items()}
+        write_report(out / "report.json", report)
+        result.artefacts["report"] = out / "report.json"
+    return result
+
+
+@dataclass
+class _Planned:
+    """The forms of one time function, before tracing (``traced`` where S2 traced already)."""
+
+    forms: PlanForms  # forms.time is the time function
+    systems: dict[str, Any]
+    solved: dict[str, _Solved]
+    traced: tuple[Any, Any] | None
+
+
+def _plan_forms(mesh: Mesh, params: PlanParams, kind: str, st: _Stages, report: PlanReport,
+                progress: Progress) -> _Planned:
+    """Time function ``kind`` → guidance → constraints → the solve of both forms."""
+    with st.stage("time", f"{kind} time function"):
         ends = _end_vertices(mesh, params)
-        h = time_function(mesh, params.start, params.end, ends, params.time)
+        h = time_function(mesh, params.start, params.end, ends, kind)
         if ends is not None:
             report.extra["end_vertices"] = {"vertices": list(ends),
                                             "source": "tips" if params.end_tips else "given"}
@@ -179,21 +215,52 @@ def plan_mesh(mesh_or_path: Mesh | str | Path, params: PlanParams, out_dir: str 
         report.extra["s2"] = {"iterations": [entry.to_dict() for entry in r.log],
                               "helices_before": r.helices_before,
                               "helices_after": r.helices_after, "cycles": len(r.cycles)}
-    forms = _forms(mesh, h, solved, params)
-    for form in ("course", "wale"):
-        report.forms[form] = _form_report(mesh, systems[form], solved[form],
-                                          getattr(forms, f"k_{form}"))
-    result = PlanResult(out, mesh, forms, report)
-    try:
-        with st.stage("export", "forms.npz, stripes.obj, stripes.png"):
-            _export(result, params)
-        if params.knit:
-            _knit_stages(result, params, st, progress, traced)
-    finally:
-        report.artefacts = {k: p.name for k, p in result.artefacts.items()}
-        write_report(out / "report.json", report)
-        result.artefacts["report"] = out / "report.json"
-    return result
+    return _Planned(_forms(mesh, h, solved, params), systems, solved, traced)
+
+
+def _auto_time(mesh: Mesh, params: PlanParams, st: _Stages, report: PlanReport,
+               progress: Progress) -> _Planned:
+    """``--time auto``: the harmonic plan, and where its course or wale share (relaxed
+    positions, within 10 % of the target) is below ``AUTO_TIME_SHARE`` the distance plan too;
+    the one whose smaller share is larger is kept (the harmonic one on a tie). What each gave
+    goes to ``report.extra["time_auto"]``."""
+    tried, best = [], None
+    for kind in ("harmonic", "distance"):
+        before = dict(report.extra)
+        planned = _plan_forms(mesh, params, kind, st, report, progress)
+        with st.stage("time auto", f"stitch evenness of the {kind} plan"):
+            course, wale = _shares(mesh, planned, params, progress)
+        tried.append({"time": kind, "course_within_10pct": course,
+                      "wale_within_10pct": wale})
+        extra = {k: v for k, v in report.extra.items() if before.get(k) is not v}
+        if best is None or min(course, wale) > best[0]:
+            best = (min(course, wale), kind, planned, extra)
+        report.extra = before
+        if min(course, wale) >= AUTO_TIME_SHARE:
+            break
+    _, kind, planned, extra = best
+    report.extra.update(extra)
+    report.extra["time_auto"] = {"chosen": kind, "tried": tried, "share": AUTO_TIME_SHARE}
+    progress("time auto", 1.0, f"time function: {kind} (" + ", ".join(
+        f"{t['time']} course {100 * t['course_within_10pct']:.1f} % / wale "
+        f"{100 * t['wale_within_10pct']:.1f} %" for t in tried) + " within 10 %)")
+    return planned
+
+
+def _shares(mesh: Mesh, planned: _Planned, params: PlanParams,
+            progress: Progress) -> tuple[float, float]:
+    """Course and wale share within 10 % of the target, on the positions ``plan`` writes."""
+    from planner.knitgraph.stats import edge_stats
+    from planner.trace import trace_knitgraph
+    from planner.trace.relax import relax_rows
+
+    f = planned.forms
+    tr = planned.traced[0] if planned.traced is not None else trace_knitgraph(
+        mesh, f.sigma_course, f.sigma_wale, f.period_course, f.period_wale, f.time, progress)
+    graph = (relax_rows(mesh, tr, f.period_course, f.period_wale).graph(tr.graph)
+             if params.relax else tr.graph)
+    stats = edge_stats(graph, f.period_course, f.period_wale)
+    return stats.course.within, stats.wale.within
 
 
 def course_convention(params: PlanParams) -> dict[str, float | int | str]:

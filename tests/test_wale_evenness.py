@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from planner.garments import make_garment
@@ -50,3 +51,38 @@ def test_sweater_plan_with_distance_time_meets_both_shares(tmp_path, capsys):
     assert es["wale"]["within_10pct"] >= 0.90 and es["course"]["within_10pct"] >= 0.90
     assert report["params"]["time"] == "distance"
     assert main(["check", str(out / "knitgraph.txt")]) == 0
+
+
+def _plan_garment(name: str, time: str, out):
+    from planner.pipeline import PlanParams, plan_mesh
+
+    g = make_garment(name)
+    P = float(g.values["course_height"])
+    params = PlanParams(start=tuple(g.start), end=tuple(g.end),
+                        end_vertices=tuple(g.end_vertices), course_height=P, wale_width=P,
+                        strategy="s2", time=time, render=False, verify=False, knit=False)
+    return plan_mesh(g.mesh, params, out)
+
+
+def test_auto_time_plans_distance_where_the_harmonic_wales_are_short(tmp_path):
+    """The mitten: harmonic 89.6 % wale (short), distance 95.6 %: auto keeps distance."""
+    result = _plan_garment("mitten", "auto", tmp_path)
+    report = result.report
+    auto = report.extra["time_auto"]
+    assert [t["time"] for t in auto["tried"]] == ["harmonic", "distance"]
+    harmonic, distance = auto["tried"]
+    assert min(harmonic["course_within_10pct"], harmonic["wale_within_10pct"]) < 0.9
+    assert auto["chosen"] == "distance"
+    assert min(distance["course_within_10pct"], distance["wale_within_10pct"]) >= 0.9
+    # the kept plan is the one measured: its forms follow the distance time
+    g = make_garment("mitten")
+    h = time_function(g.mesh, list(g.start), list(g.end), list(g.end_vertices) or None,
+                      "distance")
+    assert np.allclose(result.forms.time, h)
+    assert report.extra["s2"]["helices_after"] == 0
+
+
+def test_auto_time_stops_at_harmonic_where_it_is_even(tmp_path):
+    report = _plan_garment("sleeve", "auto", tmp_path).report
+    auto = report.extra["time_auto"]
+    assert auto["chosen"] == "harmonic" and len(auto["tried"]) == 1

@@ -102,9 +102,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", metavar="FILE",
                         help="machine profile (TOML) for scheduling (default SWG091N2)")
     parser.add_argument("--time", choices=TIME_FUNCTIONS, default="harmonic",
-                        help="time function the rows follow: harmonic (the paper's, default) "
-                             "or distance (geodesic distance from the start: rows evenly "
-                             "spaced, more decreases; planner.timefunction)")
+                        help="time function the rows follow: harmonic (the paper's, default), "
+                             "distance (geodesic distance from the start: rows evenly spaced, "
+                             "more decreases; planner.timefunction) or auto (harmonic, and "
+                             "where fewer than 90 %% of its course or wale edges are within "
+                             "10 %% of their length also distance, keeping the more even; "
+                             "report.json extra.time_auto)")
     parser.add_argument("--no-render", action="store_true", help="skip the PNG pictures")
     parser.add_argument("--no-relax", action="store_true",
                         help="write the raw level-set node positions instead of the relaxed "

@@ -65,8 +65,8 @@ def add_plan_arguments(p: argparse.ArgumentParser) -> None:
                    help="where --auto-pair finds singular faces: s2 (helix-free S2 first) or "
                         "knoppel (default s2)")
     p.add_argument("--time", choices=TIME_FUNCTIONS, default=None,
-                   help="time function the rows follow: harmonic (default) or distance "
-                        "(as knit-station plan --time)")
+                   help="time function the rows follow: harmonic (default), distance or "
+                        "auto (as knit-station plan --time)")
     p.add_argument("--no-verify", action="store_true",
                    help="skip the virtual-bed check and the fidelity proof (said in the job "
                         "history)")
