@@ -13,7 +13,6 @@ passes where it acts, no dead end left anywhere.
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from planner.guidance import guidance_forms
 from planner.knitgraph.check import check_knitgraph
@@ -57,11 +56,9 @@ def test_hat_tips_lower_their_stuck_decreases_and_leave_no_dead_end():
     assert busy >= 2, "no hat of the family has stuck decreases any more: widen HATS"
 
 
-# Known (left open): on hats of HATS (first: (4, 12, 0.35), after 9 lowerings) the tracer
-# reports an increase the graph no longer has (report.json's trace.increases is too high
-# there; the graph and the schedule are right). Strict: the day the count is fixed, this passes.
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="the tracer's increase count misses one cancelled increase")
+# (The tracer kept a running tally of increases through joins, lowerings and repairs, and
+# on the (4, 12, 0.35) hat it reported one increase the graph no longer had; it counts on the
+# graph now.)
 def test_the_counts_the_tracer_reports_are_those_of_the_graph():
     for rings, around, factor in HATS:
         mesh, h, res, P = _hat_forms(rings, around, factor)

@@ -464,7 +464,6 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
                         "side ending there decreases into the row above, the side starting "
                         "there increases from the row below or is cast on in place)")
     wale_ends, dropped = _trim_lone(g, wale_ends)
-    n_inc = n_dec = 0
     todo: list[tuple[int, bool, int]] = []  # (node, up, face): a decrease, then an increase
     for first, last, born, dies in wale_ends:
         if dies != -1:  # wale dies at a centre going up: a decrease above ``last``
@@ -480,14 +479,11 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
             again = []
             for u, up, face in todo:
                 done = join_wale_end(g, u, up)
-                if done == 1:
-                    n_dec += up
-                    n_inc += not up
-                elif done == 0:
+                if done == 0:
                     again.append((u, up, face))
-                elif up:
+                elif done == -1 and up:
                     stuck.append(u)
-                else:
+                elif done == -1:
                     warnings.append(f"wale born {_where(face)}: no node to increase from "
                                     "(cast on in place)")
             todo, left = (again if len(again) < len(todo) else []), again
@@ -497,17 +493,20 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
             if low is not None:
                 warnings.append(low.line(f"in face {int(nodes['face'][u])}",
                                          " as the wales were joined"))
-                n_inc, n_dec = n_inc + low.increases, n_dec + low.decreases
                 dropped += low.dropped
         todo = left if len(left) < size else []  # lowering links new wale neighbours
     fix = repair_dead_ends(g, join_wale_end, lambda u: f"in face {int(nodes['face'][u])}")
     warnings += fix.lines
-    n_inc, n_dec = n_inc + fix.increases, n_dec + fix.decreases
     keep = np.ones(n, dtype=bool)
     keep[dropped] = False
     keep[fix.dropped] = False
     g = compact_graph(g, keep)
     rows = order_slots(g)
+    # counted on the graph itself (a node with two wale children / parents), as the knit check
+    # counts them: a running tally through joins, lowerings and repairs missed a cancelled
+    # increase once
+    n_inc = int(((g.col_out != NONE).sum(axis=1) == 2).sum())
+    n_dec = int(((g.col_in != NONE).sum(axis=1) == 2).sum())
     return g, rows, keep, n_inc, n_dec, warnings
 
 
