@@ -39,7 +39,7 @@ async def test_a_dialog_is_centred_bordered_and_its_buttons_are_on_screen(tmp_pa
         body = app.screen.query_one("#body")
         if size[1] < 24:
             assert body.max_scroll_y > 0  # the form scrolls; the buttons stay put
-        field = app.screen.query_one("#pair-source")  # the last field can be reached
+        field = app.screen.query_one("#time")  # the last field can be reached
         body.scroll_to_widget(field, animate=False)
         await pilot.pause()
         r = field.region

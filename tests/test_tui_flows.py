@@ -276,9 +276,11 @@ async def test_add_job_dialog_carries_auto_pair_and_shows_bad_values(tmp_path, s
         dialog.query_one("#course", Input).value = "3"
         dialog.query_one("#auto-pair", Checkbox).value = True
         dialog.query_one("#pair-source", Select).value = "knoppel"
+        dialog.query_one("#time", Select).value = "auto"
         await click(pilot, "#add")
         [job] = app.queue.jobs()
         assert job.params.auto_pair and job.params.pair_source == "knoppel"
+        assert job.params.time == "auto"
         assert job.params.course_height == 3.0 and job.params.strategy == "s1"
 
 

@@ -114,6 +114,8 @@ async def test_every_parameter_has_a_label_and_bad_values_are_named_beside_the_f
             screen.params()
         screen.query_one("#strategy", Select).value = "s1"
         screen.query_one("#pair-source", Select).value = "knoppel"
+        screen.query_one("#time", Select).value = "distance"
         p = screen.params()
         assert (p.course_height, p.wale_width, p.start, p.end) == (3.0, 5.0, (0,), (1,))
         assert p.auto_pair and p.pair_source == "knoppel" and p.strategy == "s1"
+        assert p.time == "distance"

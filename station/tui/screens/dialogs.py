@@ -20,7 +20,7 @@ from textual.screen import ModalScreen
 from textual.widgets import Button, Checkbox, DirectoryTree, Input, Label, Select, Static
 
 from planner.errors import InputError
-from planner.params import PAIR_SOURCES, STRATEGIES, PlanParams
+from planner.params import PAIR_SOURCES, STRATEGIES, TIME_FUNCTIONS, PlanParams
 from station.jobs import Job
 from station.tui.mesh_info import MeshInfo, read_mesh_info
 from station.tui.widgets.param_fields import ParamField, loop_ids, positive_number
@@ -224,6 +224,10 @@ class AddJobDialog(Dialog):
             yield Label("Pair source")
             yield Select([(s, s) for s in PAIR_SOURCES], value=d.pair_source,
                          allow_blank=False, id="pair-source", compact=True)
+        with Horizontal(classes="choice"):
+            yield Label("Time function")
+            yield Select([(t, t) for t in TIME_FUNCTIONS], value=d.time, allow_blank=False,
+                         id="time", compact=True)
 
     def buttons(self) -> ComposeResult:
         yield Button("Cancel", id="cancel")
@@ -327,7 +331,8 @@ class AddJobDialog(Dialog):
                                 constraints=self.defaults.constraints,
                                 strategy=str(self.query_one("#strategy", Select).value),
                                 auto_pair=self.query_one("#auto-pair", Checkbox).value,
-                                pair_source=str(self.query_one("#pair-source", Select).value))
+                                pair_source=str(self.query_one("#pair-source", Select).value),
+                                time=str(self.query_one("#time", Select).value))
             copies = int(self._value("copies")) if self.job is None else self.job.copies
         except InputError as exc:
             self.show_error(str(exc))

@@ -28,7 +28,7 @@ from textual.widgets import (
 
 from planner.errors import InputError, KnitStationError
 from planner.knitgraph import read_knitgraph
-from planner.params import PAIR_SOURCES, STRATEGIES, PlanParams
+from planner.params import PAIR_SOURCES, STRATEGIES, TIME_FUNCTIONS, PlanParams
 from station.tui.mesh_info import MeshInfo, read_mesh_info
 from station.tui.screens.base import StationScreen, station_footer
 from station.tui.screens.dialogs import FilePickerDialog
@@ -123,6 +123,10 @@ class PlannerScreen(StationScreen):
                     yield Select([(s, s) for s in PAIR_SOURCES], value="s2",
                                  allow_blank=False, id="pair-source",
                                  compact=True)
+                with Horizontal(classes="choice"):
+                    yield Label("Time function")
+                    yield Select([(t, t) for t in TIME_FUNCTIONS], value="harmonic",
+                                 allow_blank=False, id="time", compact=True)
                 yield Label("", id="choice-error", classes="loops-error")
             with Vertical(id="planner-right"):
                 yield StageProgress(id="stages")
@@ -243,7 +247,8 @@ class PlannerScreen(StationScreen):
         return PlanParams(start=loops["start"], end=loops["end"], course_height=num["course"],
                           wale_width=num["wale"], scale=num["scale"], strategy=str(strategy),
                           auto_pair=bool(auto_pair),
-                          pair_source=str(self.query_one("#pair-source", Select).value))
+                          pair_source=str(self.query_one("#pair-source", Select).value),
+                          time=str(self.query_one("#time", Select).value))
 
     @on(Button.Pressed, "#run")
     def run_planner(self) -> None:
