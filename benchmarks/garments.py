@@ -3,9 +3,10 @@ garment NAME --json`` tells ``plan`` to: mesh size, knit-graph nodes and rows, S
 (median of ``--repeat``, the whole ``plan_mesh`` without pictures), helices left, and the share
 of edges within 10 % of their target (all / course / wale, the written positions).
 
-``--time distance`` plans with the geodesic-distance time function (``plan --time``).
+The time function is the garment's own (``auto``, as its plan arguments say); ``--time
+harmonic|distance`` forces one (``plan --time``).
 
-Run: ``.venv/bin/python -m benchmarks.garments [--repeat 3] [--only sock glove] [--time distance]``.
+Run: ``.venv/bin/python -m benchmarks.garments [--repeat 3] [--only sock glove] [--time T]``.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from planner.params import PlanParams  # noqa: E402
 from planner.pipeline import plan_mesh  # noqa: E402
 
 
-def plan_once(name: str, work: Path, time_kind: str = "harmonic") -> tuple[float, dict]:
+def plan_once(name: str, work: Path, time_kind: str | None = None) -> tuple[float, dict]:
     g = make_garment(name)
     mesh_path = work / f"{name}.obj"
     mesh_path.write_text(g.obj_text(), encoding="utf-8")
@@ -34,7 +35,7 @@ def plan_once(name: str, work: Path, time_kind: str = "harmonic") -> tuple[float
     ends = {"end": tuple(a["end"])} if a["end"] else {"end_vertices": tuple(a["end_vertices"])}
     params = PlanParams(start=tuple(a["start"]), **ends, course_height=a["course_height"],
                         wale_width=a["wale_width"], strategy="s2", render=False,
-                        time=time_kind)
+                        time=time_kind or a.get("time", "harmonic"))
     t0 = time.perf_counter()
     result = plan_mesh(mesh_path, params, work / name)
     seconds = time.perf_counter() - t0
@@ -53,8 +54,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--only", nargs="*", choices=sorted(GARMENTS))
-    ap.add_argument("--time", choices=("harmonic", "distance"), default="harmonic",
-                    help="time function (planner.timefunction)")
+    ap.add_argument("--time", choices=("harmonic", "distance", "auto"), default=None,
+                    help="time function (default: the garment's own, auto)")
     args = ap.parse_args()
     print(f"{'garment':<8} {'V':>5} {'F':>5} {'P mm':>5} {'nodes':>6} {'rows':>5} "
           f"{'plan s':>7} {'helices':>7} {'check':>5}  within 10 % all / course / wale")

@@ -66,12 +66,13 @@ class Case:
     start: tuple[int, ...]
     end: tuple[int, ...]
     end_vertex: list[int] | None
+    time: str = "harmonic"  # plan --time (a garment's plan arguments say auto)
 
     def plan_argv(self, out: Path, relax: bool = True) -> list[str]:
         argv = ["plan", str(self.mesh), "--strategy", "s2",
                 "--start", ",".join(map(str, self.start)),
                 "--course-height", repr(self.period), "--wale-width", repr(self.period),
-                "--no-render", "--out", str(out)]
+                "--time", self.time, "--no-render", "--out", str(out)]
         argv += (["--end", ",".join(map(str, self.end))] if self.end
                  else ["--end-vertex", ",".join(str(v) for v in self.end_vertex)])
         return argv + ([] if relax else ["--no-relax"])

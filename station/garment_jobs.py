@@ -29,4 +29,5 @@ def garment_plan_params(plan: dict, **given) -> PlanParams:
     return PlanParams(start=tuple(plan["start"]), **ends,
                       course_height=chosen.pop("course_height", plan["course_height"]),
                       wale_width=chosen.pop("wale_width", plan["wale_width"]),
-                      strategy=chosen.pop("strategy", "s2"), **chosen)
+                      strategy=chosen.pop("strategy", plan.get("strategy", "s2")),
+                      time=chosen.pop("time", plan.get("time", "harmonic")), **chosen)

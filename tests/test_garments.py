@@ -112,7 +112,7 @@ def test_queue_add_garment_queues_its_plan_arguments(tmp_path, capsys):
     (job,) = json.loads(out.strip().splitlines()[-1])["jobs"]
     built = make_garment("mitten", {"thumb_length": 50})
     assert job["name"] == "mitten" and job["copies"] == 2
-    assert job["params"]["strategy"] == "s2"
+    assert job["params"]["strategy"] == "s2" and job["params"]["time"] == "auto"
     assert list(job["params"]["end_vertices"]) == built.end_vertices
     mesh = load_mesh(f"{job['folder']}/mesh.obj")
     assert mesh.n_vertices == built.mesh.n_vertices
@@ -149,13 +149,14 @@ def test_each_garment_plans_helix_free_and_knits_on_the_simulator(name, sim, tmp
     plan = json.loads(capsys.readouterr().out)
     assert plan["course_height"] == plan["wale_width"]
     case = Case(name, tmp_path / f"{name}.obj", 1.0, plan["course_height"],
-                tuple(plan["start"]), tuple(plan["end"]), plan["end_vertices"] or None)
+                tuple(plan["start"]), tuple(plan["end"]), plan["end_vertices"] or None,
+                time=plan["time"])
     o = run_case(case, tmp_path / "out", sim)
     assert o.failures == [], o.failures
     f = o.figures
     assert f["helices"][1] == 0 and f["nodes"] > 300
     assert f["roundtrip"] and f["fabric_match"]
     assert f["courses"][0] == f["courses"][1] > 0
-    # all, course, wale within 10 % of their target (the sweater's wale share is the lowest,
-    # 0.82 at its default period; benchmarks.garments prints them all)
-    assert min(f["within"]) >= 0.80
+    # all, course, wale within 10 % of their target: 90 % each with the garment's own plan
+    # arguments (time auto: the mitten and the sweater plan distance; benchmarks.garments)
+    assert min(f["within"]) >= 0.90, f["within"]

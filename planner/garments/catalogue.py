@@ -81,10 +81,13 @@ class GarmentMesh:
     end_vertices: list[int] = field(default_factory=list)
 
     def plan_arguments(self, mesh_path: str | Path) -> dict:
+        """How ``plan`` should knit this garment: its loops and ends, its periods, S2, and the
+        ``auto`` time function (harmonic, or distance where the harmonic plan's stitches are
+        uneven: the mitten's and the sweater's wales are, at 89-90 %)."""
         return {"mesh": str(mesh_path), "start": self.start, "end": self.end,
                 "end_vertices": self.end_vertices, "end_tips": False,
                 "course_height": self.values["course_height"],
-                "wale_width": self.values["wale_width"]}
+                "wale_width": self.values["wale_width"], "strategy": "s2", "time": "auto"}
 
     def obj_text(self) -> str:
         lines = [f"# knit station garment {self.name} (planner.garments), millimetres: "

@@ -101,6 +101,6 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {args.out}: {plan['vertices']} vertices, {plan['faces']} faces (mm)")
     print(f"knit it with: knit-station plan {args.out} --start "
           f"{','.join(map(str, plan['start']))} {ends} --course-height "
-          f"{plan['course_height']:g} --wale-width {plan['wale_width']:g} --strategy s2 "
-          "--out DIR")
+          f"{plan['course_height']:g} --wale-width {plan['wale_width']:g} --strategy "
+          f"{plan['strategy']} --time {plan['time']} --out DIR")
     return exit_codes.OK
