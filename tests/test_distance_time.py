@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pytest
+from test_timefunction import bottom_top  # the end loops of a generated tube
 
 from planner.errors import InputError
 from planner.garments import make_garment
@@ -22,14 +23,9 @@ from planner.timefunction import (
 )
 
 
-def _bottom_top(m):
-    loops = sorted(m.loops, key=lambda lp: lp.centroid[2])
-    return loops[0].id, loops[-1].id
-
-
 def test_straight_cylinder_distance_is_height():
     m = cylinder(12, 9, height=4.0)
-    b, t = _bottom_top(m)
+    b, t = bottom_top(m)
     h = distance_time(m, [b], [t])
     assert np.abs(h - m.vertices[:, 2] / 4.0).max() < 1e-9
 
@@ -69,7 +65,7 @@ def test_sweater_end_loops_are_balanced_by_distance():
 def test_an_end_that_is_no_maximum_falls_back_to_harmonic():
     # a vertex half-way up a cylinder is no local maximum of the distance from the bottom
     m = cylinder(12, 9, height=4.0)
-    b, _ = _bottom_top(m)
+    b, _ = bottom_top(m)
     mid = int(np.argmin(np.abs(m.vertices[:, 2] - 2.0)))
     assert np.array_equal(distance_time(m, [b], end_vertex=mid),
                           harmonic_time(m, [b], end_vertex=mid))
@@ -77,7 +73,7 @@ def test_an_end_that_is_no_maximum_falls_back_to_harmonic():
 
 def test_time_function_picks_and_names_the_kind():
     m = cylinder(6, 8)
-    b, t = _bottom_top(m)
+    b, t = bottom_top(m)
     assert np.array_equal(time_function(m, [b], [t], kind="distance"), distance_time(m, [b], [t]))
     assert np.array_equal(time_function(m, [b], [t]), harmonic_time(m, [b], [t]))
     with pytest.raises(TimeFunctionError, match="unknown time function 'heat'"):

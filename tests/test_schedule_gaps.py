@@ -14,16 +14,14 @@ from __future__ import annotations
 import random
 
 import pytest
+from test_schedule_planned import proved  # scheduled, run on the bed, proved to knit g
 
-from planner.knitgraph.check import check_knitgraph
 from planner.knitgraph.graph import KnitGraph
 from planner.knitout import knitout_text
-from planner.knitout.bed import VirtualBed
 from planner.knitout.peer import peer_check
 from planner.knitout.program import Needle
 from planner.profile import MachineProfile
-from planner.schedule import ScheduleResult, schedule_knitgraph
-from planner.schedule.fidelity import prove_fidelity
+from planner.schedule import ScheduleResult
 from planner.schedule.gaps import gap_lengths, groups, long_gaps, merge_groups
 from planner.schedule.generators import GraphMaker
 from planner.schedule.scheduler import MAX_FLOAT
@@ -72,19 +70,6 @@ def steps(needles: list[Needle]) -> list[int]:
     return [abs(b.index - a.index) for a, b in zip(needles, needles[1:], strict=False)]
 
 
-def scheduled(g: KnitGraph, profile: MachineProfile, finish: str = "bind-off"
-              ) -> ScheduleResult:
-    """Scheduled, run on the virtual bed (which refuses a float over ``profile.max_float``)
-    and proved to knit ``g``."""
-    assert check_knitgraph(g).ok
-    result = schedule_knitgraph(g, profile, finish=finish)
-    fabric = VirtualBed(profile).run(result.program)
-    report = prove_fidelity(g, result.program, profile, fabric=fabric)
-    assert report.wale_links == len(g.wale_edges())
-    assert report.course_links == len(g.course_edges())
-    return result
-
-
 PROFILES = [MachineProfile(), MachineProfile(rack_limit=2, sliders=False),
             MachineProfile(rack_limit=1, sliders=False)]
 
@@ -94,7 +79,7 @@ PROFILES = [MachineProfile(), MachineProfile(rack_limit=2, sliders=False),
 @pytest.mark.parametrize("profile", PROFILES, ids=lambda p: f"rack{p.rack_limit}")
 def test_far_stitch_is_brought_next_to_its_row(decrease, finish, profile):
     g = far_stitch(decrease=decrease)
-    result = scheduled(g, profile, finish)
+    result = proved(g, profile, finish)[0]
     assert result.max_float <= MAX_FLOAT
     # neighbours on one bed are 2 apart at half gauge; round a tube's edge at most 3
     assert max(steps(stitch_needles(result, short_row(g)))) <= 3
@@ -108,7 +93,7 @@ def test_far_stitch_program_is_accepted_by_the_peer(decrease):
     hook or long-float warning (before the change: two long-float warnings, and the bed's
     "float" refusal)."""
     profile = MachineProfile()
-    result = scheduled(far_stitch(decrease=decrease), profile)
+    result = proved(far_stitch(decrease=decrease), profile)[0]
     verdict = peer_check(knitout_text(result.program), profile)
     assert verdict.ok, verdict.summary()
     assert verdict.hook_or_float_warnings == (), verdict.summary()
@@ -120,7 +105,7 @@ def test_the_limit_follows_the_profile(max_float):
     and brought next to the row when the profile allows only 12 needles; the bed checks the
     profile's limit either way."""
     g = far_stitch(far=7)
-    result = scheduled(g, MachineProfile(max_float=max_float))
+    result = proved(g, MachineProfile(max_float=max_float))[0]
     longest = max(steps(stitch_needles(result, short_row(g))))
     assert longest <= max_float
     assert (longest == 14) == (max_float == 20), longest
@@ -129,7 +114,7 @@ def test_the_limit_follows_the_profile(max_float):
 def test_rows_within_the_limit_are_unchanged():
     """A gap within the limits is left as it is (no transfer to close it)."""
     g = far_stitch(far=8)  # 16 needles: within MAX_FLOAT + 2 and max_float 20
-    result = scheduled(g, MachineProfile())
+    result = proved(g, MachineProfile())[0]
     text = "\n".join(c for cs in result.program.comments.values() for c in cs)
     assert "brought together" not in text
     assert max(steps(stitch_needles(result, short_row(g)))) == 16

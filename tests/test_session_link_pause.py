@@ -22,14 +22,14 @@ class MachineAheadOfItsReports:
         self.listeners.append(fn)
 
     def connect(self) -> None:
-        pass
+        """Connected from the start (nothing to do)."""
 
     def emit(self, course: int) -> None:
         for fn in self.listeners:
             fn(KnitProgress(time=0.0, name="p", course=course, courses=10, pass_=2 * course))
 
     def poll(self, seconds: float) -> None:
-        pass
+        """Nothing arrives between reports: they come with the pause's answer."""
 
     def pause(self) -> None:
         self.emit(4)

@@ -10,10 +10,10 @@ energy and the continuous minimum), using dense numpy only. Compared here:
   the continuous solution is not optimal (counted: a search that only rounded would fail).
 * ``solve_form`` on integers tied by dependent rows (free faces with boundary alignment:
   Stokes ties Σ k = 0), which it solves by a penalty and does not flag ``proven_optimal``:
-  feasible and never below the optimum. Two strict xfails state what the oracle found there:
-  it misses the optimum in 5 of 40 cases, and its ``lower_bound`` lies above the optimum in
-  37 of 40 (a bug in ``planner/solve/s1.py``, another helper's area; the relaxation
-  ``solve_relaxed`` is checked to stay below).
+  feasible and never below the optimum, and its ``lower_bound`` (the whole system's
+  continuous relaxation) never above it (it was, in 37 of 40 cases, before this test found
+  it). A strict xfail states the one limitation left: it misses the optimum in 5 of 40 cases
+  (≤ 8 % above).
 * ``integer_least_squares``: the same minimum as the enumeration of its provable box.
 """
 

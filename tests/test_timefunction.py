@@ -11,27 +11,27 @@ from planner.mesh.generate import cap, cylinder
 from planner.timefunction import TimeFunctionError, harmonic_time
 
 
-def _bottom_top(m):
+def bottom_top(m):
     loops = sorted(m.loops, key=lambda lp: lp.centroid[2])
     return loops[0].id, loops[-1].id
 
 
 def test_straight_cylinder_time_is_linear_in_height():
     m = cylinder(12, 9, height=4.0)
-    b, t = _bottom_top(m)
+    b, t = bottom_top(m)
     h = harmonic_time(m, [b], [t])
     assert np.abs(h - m.vertices[:, 2] / 4.0).max() < 1e-10
 
 
 def test_reversed_choice_gives_one_minus_h():
     m = cylinder(10, 8, jitter=0.4)
-    b, t = _bottom_top(m)
+    b, t = bottom_top(m)
     assert np.abs(harmonic_time(m, [b], [t]) + harmonic_time(m, [t], [b]) - 1).max() < 1e-10
 
 
 def test_boundary_values_and_harmonic_elsewhere():
     m = cylinder(10, 8, jitter=0.4)
-    b, t = _bottom_top(m)
+    b, t = bottom_top(m)
     h = harmonic_time(m, [b], [t])
     assert (h[m.loops[b].vertices] == 0).all() and (h[m.loops[t].vertices] == 1).all()
     interior = np.setdiff1d(np.arange(m.n_vertices),

@@ -19,7 +19,9 @@ Rows the factorisation cannot satisfy for k = 0 while no integer column can chan
 contradiction (``ConstraintConflictError`` naming the rows). When integer columns themselves are
 tied by dependent rows (e.g. free face indices plus boundary alignment on every loop, Stokes),
 the tie ``M k = −n₀`` is enforced by a large exact-penalty term; that case is solved but not
-flagged ``proven_optimal``.
+flagged ``proven_optimal`` (``tests/test_solve_exact.py``: above the optimum in 5 of 40 exact
+cases, by at most 8 %), and its lower bound is the relaxation of the whole system with every
+integer real (``solve_relaxed``), which no tied integer point can beat.
 """
 
 from __future__ import annotations
