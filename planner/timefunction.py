@@ -205,6 +205,10 @@ def time_function(mesh: Mesh, start_loops: Sequence[int], end_loops: Sequence[in
         return harmonic_time(mesh, start_loops, end_loops, end_vertex)
     if kind == "distance":
         return distance_time(mesh, start_loops, end_loops, end_vertex)
+    if kind == "auto":  # a choice between two plans, made where both can be traced
+        raise TimeFunctionError("time function 'auto' is chosen by planner.pipeline.plan_mesh "
+                                "(it plans harmonic, then distance where needed); give "
+                                "'harmonic' or 'distance' here")
     raise TimeFunctionError(f"unknown time function {kind!r}: use "
                             f"{' or '.join(TIME_FUNCTIONS)}")
 

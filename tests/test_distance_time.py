@@ -78,6 +78,8 @@ def test_time_function_picks_and_names_the_kind():
     assert np.array_equal(time_function(m, [b], [t]), harmonic_time(m, [b], [t]))
     with pytest.raises(TimeFunctionError, match="unknown time function 'heat'"):
         time_function(m, [b], [t], kind="heat")
+    with pytest.raises(TimeFunctionError, match="'auto' is chosen by planner.pipeline"):
+        time_function(m, [b], [t], kind="auto")
     with pytest.raises(TimeFunctionError, match="no end given"):
         distance_time(m, [b])
     with pytest.raises(InputError, match="unknown time function 'heat' .*--time harmonic"):
