@@ -3,9 +3,10 @@ model of the SWG091N2 (``knitout-interpreter`` + ``virtual-knitting-machine``, p
 test extra) with no error and no hook or long-float warning, and the project's own virtual bed
 refuses what the peer refuses, naming the same line.
 
-The peer is slow (about 3 ms per instruction, most of it in Python 3.11's protocol checks), so
-the default run takes the small and medium programs; the large ones (the elbow, the bunny, the
-planned cactus graphs, every random tube on every profile) are marked slow."""
+The peer is slow (about 1 ms per instruction even with Python 3.11's protocol checks cached,
+``planner.knitout.protocol_checks``; 3 ms without), so the default run takes the small and
+medium programs; the large ones (the elbow, the bunny, the planned cactus graphs, every random
+tube on every profile) are marked slow."""
 
 from __future__ import annotations
 

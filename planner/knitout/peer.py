@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass, field
 from importlib import metadata
 
 from planner.errors import KnitStationError
+from planner.knitout.protocol_checks import protocol_checks_cached
 from planner.profile import MachineProfile
 
 PACKAGES = ("knitout-interpreter", "virtual-knitting-machine")
@@ -175,7 +176,8 @@ def peer_check(text: str, profile: MachineProfile | None = None) -> PeerVerdict:
 
     errors: list[PeerIssue] = []
     passes: int | None = None
-    with warnings.catch_warnings():
+    # protocol_checks_cached: the peer's protocol isinstance tests dominate its time on 3.11
+    with warnings.catch_warnings(), protocol_checks_cached():
         warnings.simplefilter("always")
         warnings.showwarning = record
         try:
