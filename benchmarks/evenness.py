@@ -118,7 +118,7 @@ def measure(mesh_path: str, how: str, factor: float, strategy: str, repeat: int,
         times.append(time.perf_counter() - t0)
     graph = relax_rows(mesh, tr, P, P).graph(tr.graph)
     st = edge_stats(graph, P, P)
-    dead = _dead_ends(tr.graph)  # the current definition, also for base code without it
+    dead = dead_ends_now(tr.graph)  # the current definition, also for base code without it
     out = {"nodes": tr.graph.n, "dead": dead,
            "mended": sum(w.startswith("dead end") for w in tr.warnings),
            "helices": len(rep.helices), "ok": rep.ok and not dead, "course": st.course.within,
@@ -133,7 +133,7 @@ def measure(mesh_path: str, how: str, factor: float, strategy: str, repeat: int,
     return out
 
 
-def _dead_ends(graph) -> int:
+def dead_ends_now(graph) -> int:
     """Dead ends by this tree's ``planner/knitgraph/deadends.py``, loaded from its file (a
     base checkout being measured may predate it)."""
     import importlib.util

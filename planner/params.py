@@ -19,6 +19,9 @@ PAIR_SOURCES = ("s2", "knoppel")  # where --auto-pair takes its singular triangl
 # 10 % of the target below AUTO_TIME_SHARE) distance too, keeping the more even plan
 TIME_FUNCTIONS = ("harmonic", "distance", "auto")
 AUTO_TIME_SHARE = 0.9
+# auto by default: even stitches on every mesh (issue 11); it costs a second solve only where
+# the harmonic plan is uneven (the bunny), elsewhere the evenness measurement (~0.1 s)
+DEFAULT_TIME = "auto"
 
 
 @dataclass(frozen=True)
@@ -54,7 +57,7 @@ class PlanParams:
     knit: bool = True  # run trace, check and schedule when they exist
     relax: bool = True  # slide nodes along their rows for even spacing (planner.trace.relax)
     verify: bool = True  # the virtual-bed check and the fidelity proof (--no-verify skips)
-    time: str = "harmonic"  # time function: harmonic, distance or auto (planner.timefunction)
+    time: str = DEFAULT_TIME  # harmonic, distance or auto (planner.timefunction)
     s1_deadline: float = 10.0  # seconds of S1 integer search per form, then "not proven"
 
     def __post_init__(self) -> None:

@@ -152,7 +152,7 @@ def plan_mesh(mesh_or_path: Mesh | str | Path, params: PlanParams, out_dir: str 
         with st.stage("export", "forms.npz, stripes.obj, stripes.png"):
             _export(result, params)
         if params.knit:
-            _knit_stages(result, params, st, progress, traced)
+            _knit_stages(result, params, st, progress, traced, planned.relaxed)
     finally:
         report.artefacts = {k: p.name for k, p in result.artefacts.items()}
         write_report(out / "report.json", report)
@@ -168,6 +168,7 @@ class _Planned:
     systems: dict[str, Any]
     solved: dict[str, _Solved]
     traced: tuple[Any, Any] | None
+    relaxed: Any = None  # planner.trace.relax result where --time auto relaxed it already
 
 
 def _plan_forms(mesh: Mesh, params: PlanParams, kind: str, st: _Stages, report: PlanReport,
@@ -249,16 +250,24 @@ def _auto_time(mesh: Mesh, params: PlanParams, st: _Stages, report: PlanReport,
 
 def _shares(mesh: Mesh, planned: _Planned, params: PlanParams,
             progress: Progress) -> tuple[float, float]:
-    """Course and wale share within 10 % of the target, on the positions ``plan`` writes."""
+    """Course and wale share within 10 % of the target, on the positions ``plan`` writes; the
+    trace and relaxation made for it stay in ``planned`` (the later stages reuse them)."""
     from planner.knitgraph.stats import edge_stats
     from planner.trace import trace_knitgraph
     from planner.trace.relax import relax_rows
 
     f = planned.forms
-    tr = planned.traced[0] if planned.traced is not None else trace_knitgraph(
-        mesh, f.sigma_course, f.sigma_wale, f.period_course, f.period_wale, f.time, progress)
-    graph = (relax_rows(mesh, tr, f.period_course, f.period_wale).graph(tr.graph)
-             if params.relax else tr.graph)
+    if planned.traced is None:  # S1: traced here and kept, so the trace stage need not repeat it
+        from planner.knitgraph.check import check_knitgraph
+
+        tr = trace_knitgraph(mesh, f.sigma_course, f.sigma_wale, f.period_course,
+                             f.period_wale, f.time, progress)
+        planned.traced = (tr, check_knitgraph(tr.graph, tr.row_ends))
+    tr = planned.traced[0]
+    graph = tr.graph
+    if params.relax:
+        planned.relaxed = relax_rows(mesh, tr, f.period_course, f.period_wale)
+        graph = planned.relaxed.graph(tr.graph)
     stats = edge_stats(graph, f.period_course, f.period_wale)
     return stats.course.within, stats.wale.within
 
@@ -425,8 +434,9 @@ def _degenerate_hint(tr: Any, params: PlanParams, mesh: Mesh) -> str:
 
 
 def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: Progress,
-                 traced: tuple[Any, Any] | None) -> None:
-    """Trace (unless S2 already did) → check → schedule → ``program.k``."""
+                 traced: tuple[Any, Any] | None, relaxed: Any = None) -> None:
+    """Trace (unless S2 already did) → check → schedule → ``program.k``; ``relaxed``: the
+    relaxation of ``traced`` where ``--time auto`` made it to compare the time functions."""
     from planner.knitgraph import write_knitgraph
     from planner.knitgraph.check import check_knitgraph
     from planner.knitgraph.render import write_knitgraph_png
@@ -449,7 +459,8 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
         if params.relax:  # inside the trace stage: the positions it writes are the relaxed ones
             from planner.trace.relax import relax_rows
 
-            rel = relax_rows(mesh, tr, forms.period_course, forms.period_wale)
+            rel = relaxed if relaxed is not None and traced is not None else relax_rows(
+                mesh, tr, forms.period_course, forms.period_wale)
             result.relaxed = rel
             graph, faces = rel.graph(tr.graph), rel.node_faces
             report.extra["relax"] = {"enabled": True, **rel.to_dict()}

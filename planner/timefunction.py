@@ -61,7 +61,9 @@ by construction):
   10 % rise on the bunny, the sweater, the mitten, the glove and the sock at half period;
   they fall on the cactus and on the sock at F = 1 (more decreases: geodesic wales converge
   where the fronts meet, and a decrease's diagonal edges are √(1 + ¼) P long at ideal
-  spacing). So the harmonic kind stays the default.
+  spacing). So neither kind wins everywhere: ``plan`` defaults to ``auto``
+  (``planner.params.DEFAULT_TIME``; decided in ``planner.pipeline``), the harmonic plan and,
+  where its stitches are uneven, the distance plan too, keeping the more even.
 """
 
 from __future__ import annotations

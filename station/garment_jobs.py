@@ -8,7 +8,7 @@ import hashlib
 import json
 from pathlib import Path
 
-from planner.params import PlanParams
+from planner.params import DEFAULT_TIME, PlanParams
 
 
 def write_job_garment(name: str, settings: dict[str, float], data_root: Path) -> dict:
@@ -30,4 +30,4 @@ def garment_plan_params(plan: dict, **given) -> PlanParams:
                       course_height=chosen.pop("course_height", plan["course_height"]),
                       wale_width=chosen.pop("wale_width", plan["wale_width"]),
                       strategy=chosen.pop("strategy", plan.get("strategy", "s2")),
-                      time=chosen.pop("time", plan.get("time", "harmonic")), **chosen)
+                      time=chosen.pop("time", plan.get("time", DEFAULT_TIME)), **chosen)

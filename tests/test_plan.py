@@ -100,8 +100,13 @@ def test_report_json(planned):
     _, out, _, mesh = planned
     rep = json.loads((out / "report.json").read_text())
     names = [s["name"] for s in rep["stages"]]
-    assert names[:7] == ["load", "time", "guidance", "constraints", "solve course",
-                         "solve wale", "export"]
+    # the default time function is auto: the harmonic plan, measured, is even enough here
+    assert names[:8] == ["load", "time", "guidance", "constraints", "solve course",
+                         "solve wale", "time auto", "export"]
+    auto = rep["extra"]["time_auto"]
+    assert auto["chosen"] == "harmonic" and [t["time"] for t in auto["tried"]] == ["harmonic"]
+    assert min(auto["tried"][0]["course_within_10pct"],
+               auto["tried"][0]["wale_within_10pct"]) >= auto["share"]
     assert all(s["seconds"] >= 0 for s in rep["stages"])
     assert rep["seconds_total"] == pytest.approx(sum(s["seconds"] for s in rep["stages"]))
     assert rep["mesh"]["faces"] == mesh.n_faces
@@ -121,7 +126,7 @@ def test_knit_graph_and_program(planned):
     _, out, _, _ = planned
     rep = json.loads((out / "report.json").read_text())
     assert rep["skipped"] == {}
-    assert [s["name"] for s in rep["stages"]][7:] == ["trace", "check", "schedule", "verify",
+    assert [s["name"] for s in rep["stages"]][8:] == ["trace", "check", "schedule", "verify",
                                                       "peer_check"]
     graph = read_knitgraph(out / "knitgraph.txt")
     assert graph.n == rep["extra"]["trace"]["nodes"] > 0

@@ -188,7 +188,7 @@ def test_queue_add_keeps_the_time_function(root, mesh, capsys):
     capsys.readouterr()
     assert q(root, "list", "--json") == 0
     times = [j["params"]["time"] for j in json.loads(capsys.readouterr().out)["jobs"]]
-    assert times == ["distance", "distance", "harmonic"]
+    assert times == ["distance", "distance", "auto"]  # auto: plan's default
     with pytest.raises(SystemExit) as info:
         q(root, "add", str(mesh), "--time", "fastest")
     assert info.value.code == 2

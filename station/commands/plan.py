@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from planner.params import PAIR_SOURCES, STRATEGIES, TIME_FUNCTIONS
+from planner.params import DEFAULT_TIME, PAIR_SOURCES, STRATEGIES, TIME_FUNCTIONS
 from station import exit_codes
 
 NAME = "plan"
@@ -101,13 +101,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "solve, default) or knoppel (its start only, faster)")
     parser.add_argument("--profile", metavar="FILE",
                         help="machine profile (TOML) for scheduling (default SWG091N2)")
-    parser.add_argument("--time", choices=TIME_FUNCTIONS, default="harmonic",
-                        help="time function the rows follow: harmonic (the paper's, default), "
+    parser.add_argument("--time", choices=TIME_FUNCTIONS, default=DEFAULT_TIME,
+                        help="time function the rows follow: harmonic (the paper's), "
                              "distance (geodesic distance from the start: rows evenly spaced, "
-                             "more decreases; planner.timefunction) or auto (harmonic, and "
-                             "where fewer than 90 %% of its course or wale edges are within "
-                             "10 %% of their length also distance, keeping the more even; "
-                             "report.json extra.time_auto)")
+                             "more decreases; planner.timefunction) or auto (default: "
+                             "harmonic, and where fewer than 90 %% of its course or wale edges "
+                             "are within 10 %% of their length also distance, keeping the more "
+                             "even; report.json extra.time_auto)")
     parser.add_argument("--no-render", action="store_true", help="skip the PNG pictures")
     parser.add_argument("--no-relax", action="store_true",
                         help="write the raw level-set node positions instead of the relaxed "

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from planner.errors import InputError
-from planner.params import PAIR_SOURCES, STRATEGIES, TIME_FUNCTIONS, PlanParams
+from planner.params import DEFAULT_TIME, PAIR_SOURCES, STRATEGIES, TIME_FUNCTIONS, PlanParams
 from planner.text import plural
 from station import exit_codes
 from station.commands.garment import add_garment_arguments
@@ -65,8 +65,8 @@ def add_plan_arguments(p: argparse.ArgumentParser) -> None:
                    help="where --auto-pair finds singular faces: s2 (helix-free S2 first) or "
                         "knoppel (default s2)")
     p.add_argument("--time", choices=TIME_FUNCTIONS, default=None,
-                   help="time function the rows follow: harmonic (default), distance or "
-                        "auto (as knit-station plan --time)")
+                   help="time function the rows follow: harmonic, distance or auto "
+                        f"(default {DEFAULT_TIME}; as knit-station plan --time)")
     p.add_argument("--no-verify", action="store_true",
                    help="skip the virtual-bed check and the fidelity proof (said in the job "
                         "history)")
@@ -80,7 +80,7 @@ def params_from_args(args: argparse.Namespace) -> PlanParams:
                       wale_width=args.wale_width or 4.0, scale=args.scale,
                       constraints=args.constraints, strategy=args.strategy or "s1",
                       auto_pair=args.auto_pair, pair_source=args.pair_source,
-                      time=args.time or "harmonic", verify=not args.no_verify)
+                      time=args.time or DEFAULT_TIME, verify=not args.no_verify)
 
 
 def garment_params(plan: dict, args: argparse.Namespace) -> PlanParams:

@@ -28,7 +28,7 @@ from textual.widgets import (
 
 from planner.errors import InputError, KnitStationError
 from planner.knitgraph import read_knitgraph
-from planner.params import PAIR_SOURCES, STRATEGIES, TIME_FUNCTIONS, PlanParams
+from planner.params import DEFAULT_TIME, PAIR_SOURCES, STRATEGIES, TIME_FUNCTIONS, PlanParams
 from station.tui.mesh_info import MeshInfo, read_mesh_info
 from station.tui.screens.base import StationScreen, station_footer
 from station.tui.screens.dialogs import FilePickerDialog
@@ -125,7 +125,7 @@ class PlannerScreen(StationScreen):
                                  compact=True)
                 with Horizontal(classes="choice"):
                     yield Label("Time function")
-                    yield Select([(t, t) for t in TIME_FUNCTIONS], value="harmonic",
+                    yield Select([(t, t) for t in TIME_FUNCTIONS], value=DEFAULT_TIME,
                                  allow_blank=False, id="time", compact=True)
                 yield Label("", id="choice-error", classes="loops-error")
             with Vertical(id="planner-right"):
