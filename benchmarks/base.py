@@ -69,6 +69,7 @@ def run_at_ref(ref: str, module_name: str, args: Sequence[str] = (),
         env["PYTHONPATH"] = os.pathsep.join([str(tree)] + [p for p in
                                              env.get("PYTHONPATH", "").split(os.pathsep) if p])
         env["KNIT_BENCH_BASE_REF"] = ref  # a benchmark may say which side it is
+        env["KNIT_BENCH_ROOT"] = str(root)  # and measure with this checkout's own code
         cmd = [sys.executable, "-m", f"benchmarks.{module_name}", "--json", *args]
         done = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True,
                               timeout=timeout_s)

@@ -134,12 +134,15 @@ def measure(mesh_path: str, how: str, factor: float, strategy: str, repeat: int,
 
 
 def dead_ends_now(graph) -> int:
-    """Dead ends by this tree's ``planner/knitgraph/deadends.py``, loaded from its file (a
-    base checkout being measured may predate it)."""
+    """Dead ends by this checkout's ``planner/knitgraph/deadends.py``, loaded from its file (a
+    base being measured may predate it; under ``benchmarks.base.run_at_ref`` this checkout is
+    ``KNIT_BENCH_ROOT``)."""
     import importlib.util
+    import os
 
+    here = Path(os.environ.get("KNIT_BENCH_ROOT", ROOT))
     spec = importlib.util.spec_from_file_location(
-        "_deadends_now", ROOT / "planner" / "knitgraph" / "deadends.py")
+        "_deadends_now", here / "planner" / "knitgraph" / "deadends.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return len(mod.dead_ends(graph))

@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import statistics
 import sys
 import tempfile
@@ -35,7 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+# the workload is this checkout's, also when run on a base's code (benchmarks.base.run_at_ref)
+ROOT = Path(os.environ.get("KNIT_BENCH_ROOT", Path(__file__).resolve().parents[1]))
 BUNDLED = ROOT / "tests" / "data" / "meshes"
 SHARED = ROOT.parent / "shared" / "meshes"
 COLUMNS = ["nodes", "dead_ends", "helices", "course_pct", "wale_pct", "time", "peer_errors",
