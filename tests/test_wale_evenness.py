@@ -86,3 +86,30 @@ def test_auto_time_stops_at_harmonic_where_it_is_even(tmp_path):
     report = _plan_garment("sleeve", "auto", tmp_path).report
     auto = report.extra["time_auto"]
     assert auto["chosen"] == "harmonic" and len(auto["tried"]) == 1
+
+
+def test_plan_without_time_is_auto_and_writes_what_auto_measured(tmp_path, capsys):
+    """``plan`` with no ``--time`` (the operator's default) on the mitten: auto, the distance
+    plan kept, and the knit graph it writes has the shares auto measured (its trace and
+    relaxation are the ones written, not made again)."""
+    obj = tmp_path / "mitten.obj"
+    assert main(["garment", "mitten", "--out", str(obj), "--json"]) == 0
+    a = json.loads(capsys.readouterr().out)
+    out = tmp_path / "plan"
+    assert main(["plan", str(obj), "--start", ",".join(map(str, a["start"])),
+                 "--end-vertex", ",".join(map(str, a["end_vertices"])),
+                 "--course-height", str(a["course_height"]),
+                 "--wale-width", str(a["wale_width"]), "--strategy", "s2", "--no-render",
+                 "--no-verify", "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["params"]["time"] == "auto"
+    auto = report["extra"]["time_auto"]
+    assert auto["chosen"] == "distance" and [t["time"] for t in auto["tried"]] == [
+        "harmonic", "distance"]
+    es, kept = report["extra"]["edge_stats"], auto["tried"][1]
+    assert es["course"]["within_10pct"] == pytest.approx(kept["course_within_10pct"], abs=1e-12)
+    assert es["wale"]["within_10pct"] == pytest.approx(kept["wale_within_10pct"], abs=1e-12)
+    assert min(kept["course_within_10pct"], kept["wale_within_10pct"]) >= 0.9
+    names = [s["name"] for s in report["stages"]]
+    assert names.count("solve s2") == 2 and names.count("trace") == 1
+    assert main(["check", str(out / "knitgraph.txt")]) == 0
