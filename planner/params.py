@@ -56,7 +56,7 @@ class PlanParams:
     render: bool = True  # write stripes.png / knitgraph.png
     knit: bool = True  # run trace, check and schedule when they exist
     relax: bool = True  # slide nodes along their rows for even spacing (planner.trace.relax)
-    verify: bool = True  # the virtual-bed check and the fidelity proof (--no-verify skips)
+    verify: bool = True  # virtual-bed check, fidelity proof, peer check (--no-verify skips)
     time: str = DEFAULT_TIME  # harmonic, distance or auto (planner.timefunction)
     s1_deadline: float = 10.0  # seconds of S1 integer search per form, then "not proven"
 

@@ -523,7 +523,10 @@ def _knit_stages(result: PlanResult, params: PlanParams, st: _Stages, progress: 
     write_knitout(sched.program, out / "program.k")
     result.program = sched
     result.artefacts["program"] = out / "program.k"
-    _peer_stage(report, st, sched.program, profile)
+    if params.verify:
+        _peer_stage(report, st, sched.program, profile)
+    else:  # the peer is a verification too: --no-verify gives its seconds back as well
+        report.skipped["peer_check"] = "--no-verify"
 
 
 def _verify(st: _Stages, report: PlanReport, program: Any, graph: Any, profile: Any,

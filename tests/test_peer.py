@@ -211,6 +211,22 @@ def test_report_says_the_peer_was_skipped_when_it_is_not_installed(tmp_path, mon
     assert (tmp_path / "program.k").exists()  # the plan itself is unaffected
 
 
+def test_no_verify_skips_the_peer_and_says_so(tmp_path):
+    """``plan --no-verify`` skips every check of program.k, the peer's too (its seconds are
+    the largest of the three), and report.json says why."""
+    from station.cli import main
+
+    assert main(["plan", str(MESHES / "cylinder-27x10.obj"), "--start", "0", "--end", "1",
+                 "--course-height", "0.5", "--wale-width", "0.5", "--no-render",
+                 "--no-verify", "--out", str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["skipped"]["peer_check"] == "--no-verify"
+    assert "peer_check" not in report["extra"]
+    assert "peer_check" not in [s["name"] for s in report["stages"]]
+    assert report["extra"]["verify"] == {"skipped": "--no-verify"}
+    assert (tmp_path / "program.k").stat().st_size > 0
+
+
 @pytest.mark.integration
 def test_the_demo_program_passes_the_peer(tmp_path):
     """``knit-station demo`` in a real child process: its program.k and its report.json."""

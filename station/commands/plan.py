@@ -113,7 +113,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write the raw level-set node positions instead of the relaxed "
                              "ones (each node slid along its row for even stitch spacing)")
     parser.add_argument("--no-verify", action="store_true",
-                        help="skip the virtual-bed check and the fidelity proof of program.k")
+                        help="skip the virtual-bed check, the fidelity proof and the peer check of "
+                             "program.k")
     parser.add_argument("--forms-only", action="store_true",
                         help="stop after the stripe forms (no tracing or scheduling)")
     parser.add_argument("--s1-deadline", type=positive, default=10.0, metavar="SECONDS",

@@ -68,8 +68,8 @@ def add_plan_arguments(p: argparse.ArgumentParser) -> None:
                    help="time function the rows follow: harmonic, distance or auto "
                         f"(default {DEFAULT_TIME}; as knit-station plan --time)")
     p.add_argument("--no-verify", action="store_true",
-                   help="skip the virtual-bed check and the fidelity proof (said in the job "
-                        "history)")
+                   help="skip the virtual-bed check, the fidelity proof and the peer check "
+                        "(said in the job history)")
 
 
 def params_from_args(args: argparse.Namespace) -> PlanParams:

@@ -31,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--finish", choices=FINISHES, default="bind-off",
                         help="how the last courses are secured (default bind-off)")
     parser.add_argument("--no-check", action="store_true",
-                        help="skip the virtual-bed check and the fidelity proof")
+                        help="skip the virtual-bed check, the fidelity proof and the peer check")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
 
 
