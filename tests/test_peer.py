@@ -3,10 +3,9 @@ model of the SWG091N2 (``knitout-interpreter`` + ``virtual-knitting-machine``, p
 test extra) with no error and no hook or long-float warning, and the project's own virtual bed
 refuses what the peer refuses, naming the same line.
 
-The peer is slow (about 1 ms per instruction even with Python 3.11's protocol checks cached,
-``planner.knitout.protocol_checks``; 3 ms without), so the default run takes the small and
-medium programs; the large ones (the elbow, the bunny, the planned cactus graphs, every random
-tube on every profile) are marked slow."""
+The peer takes about 0.4 ms per instruction with Python 3.11's protocol checks cached
+(``planner.knitout.protocol_checks``; 1 ms without), so the default run takes every program
+but the 24 random tubes on every profile and finish (marked slow: 28 s)."""
 
 from __future__ import annotations
 
@@ -124,7 +123,6 @@ def test_generated_graphs_with_waste_yarn(name):
     check_scheduled(gen.SAMPLES[name](), finish="waste", what=f"{name} waste")
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(gen.SAMPLES))
 def test_every_generated_graph_with_waste_yarn(name):
     check_scheduled(gen.SAMPLES[name](), finish="waste", what=f"{name} waste")
@@ -136,7 +134,6 @@ def test_bundled_knit_graphs(path):
     check_scheduled(read_knitgraph(path), what=path.stem)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("name", ["elbow", "schedule-bunny-tips", "schedule-cactus-p040",
                                   "schedule-cactus-p045", "schedule-cactus-p050"])
 @pytest.mark.parametrize("finish", ["bind-off", "waste"])
@@ -194,7 +191,6 @@ def test_bundled_meshes_planned(name, tmp_path):
     plan_and_check(name, MESH_PLANS[name], tmp_path)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(SLOW_MESH_PLANS))
 def test_bundled_meshes_planned_slow(name, tmp_path):
     plan_and_check(name, SLOW_MESH_PLANS[name], tmp_path)
