@@ -80,35 +80,52 @@ class Mover:
         cancellation, then the lowest energy; with ``force`` a cancellation comes first."""
         if not moves:
             return None
-        form, green = self.form, self.form.green
-        kf = form.faces(self.k)
-        green.load_z({f for m in moves for f in m.change})
-        n, width = len(moves), max(len(m.change) for m in moves)
-        # moves padded to ``width`` faces (a padded slot changes nothing: dv = 0)
-        face = np.zeros((n, width), dtype=np.int64)
-        dv = np.zeros((n, width))
-        for i, m in enumerate(moves):
-            for j, (f, v) in enumerate(m.change.items()):
-                face[i, j], dv[i, j] = f, v - int(kf[f])
-        col = green.z_columns(face.ravel()).reshape(n, width)
-        step = form.P * dv
-        Z, lam = green.Z, self.lam[green.zrows[col]]
-        d = sum(Z[:, col[:, j]] * step[:, j] for j in range(width))  # (E, n): Δσ per move
-        e = (self.energy + 2.0 * (lam * step).sum(axis=1)
-             + np.einsum("en,en->n", d, form.w[:, None] * d))
-        if cycles:
-            regions = np.array([c.region for c in cycles], dtype=np.int64)
-            sums = regions @ kf
-            new = sums[:, None] + sum(regions[:, face[:, j]] * dv[:, j].astype(np.int64)
-                                      for j in range(width))
-            unbalanced = np.abs(new).sum(axis=0)
-        else:
-            unbalanced = np.zeros(n, dtype=np.int64)
+        e, unbalanced = self.scores(moves, cycles)
         first = np.array([0 if prefer_cancel and m.is_cancellation else 1 for m in moves])
         keys = (e, unbalanced, first) if force else (e, first, unbalanced)
         i = int(np.lexsort(keys)[0])  # the last key is the primary one
         key = (keys[2][i], keys[1][i], e[i])
         return Pick(moves[i], int(unbalanced[i]), float(e[i]), key)
+
+    def scores(self, moves: list[Move], cycles: list[HelixCycle]
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """(exact energy (n,), cycles left unbalanced (n,)) of each move on the current state.
+
+        Each move is scored on its own (its own row of Δσ, its own sum over the edges), so a
+        move's score does not depend on which other moves are scored with it: scoring many
+        in one call gives the bits that scoring each alone gives."""
+        form, green = self.form, self.form.green
+        kf = form.faces(self.k)
+        n, width = len(moves), max(len(m.change) for m in moves)
+        # moves padded to ``width`` faces with their first face (a padded slot changes
+        # nothing: dv = 0)
+        face = np.zeros((n, width), dtype=np.int64)
+        new = np.zeros((n, width), dtype=np.int64)
+        sizes = np.zeros(n, dtype=np.int64)
+        for i, m in enumerate(moves):
+            c = sizes[i] = len(m.change)
+            face[i, :c] = list(m.change)
+            face[i, c:] = face[i, 0]
+            new[i, :c] = list(m.change.values())
+        pad = np.arange(width)[None, :] >= sizes[:, None]
+        dvi = np.where(pad, 0, new - kf[face])
+        dv = dvi.astype(float)
+        green.load_z(face.ravel())
+        col = green.z_columns(face.ravel()).reshape(n, width)
+        step = form.P * dv
+        lam = self.lam[green.zrows[col]]
+        # (n, E): Δσ per move, one contiguous row each (the cache holds z columns as rows)
+        d = sum(green.z_rows(col[:, j]) * step[:, j, None] for j in range(width))
+        e = self.energy + 2.0 * (lam * step).sum(axis=1) + np.einsum("ne,ne->n", d, d * form.w)
+        if cycles:
+            regions = np.array([c.region for c in cycles], dtype=np.int64)
+            sums = regions @ kf
+            new_sums = sums[:, None] + sum(regions[:, face[:, j]] * dvi[:, j]
+                                           for j in range(width))
+            unbalanced = np.abs(new_sums).sum(axis=0)
+        else:
+            unbalanced = np.zeros(n, dtype=np.int64)
+        return e, unbalanced
 
     def snapshot(self) -> tuple[np.ndarray, np.ndarray, float]:
         return self.k.copy(), self.sigma.copy(), self.energy
@@ -126,7 +143,7 @@ class Mover:
             self.removed.append({f: int(kf[f]) for f in fs})
         dv = np.array([change[f] - int(kf[f]) for f in fs], dtype=float)
         form.green.load_z(fs)
-        d = form.green.Z[:, form.green.z_columns(fs)] @ (form.P * dv)
+        d = form.green.z_rows(form.green.z_columns(fs)).T @ (form.P * dv)
         for f in fs:
             self.k[form.col_of_face[f]] = change[f]
         self.sigma += d

@@ -41,6 +41,8 @@ import numpy as np
 from planner.s2.mover import Move, Mover
 from planner.s2.tolerances import ACCEPT
 
+SCORE_CHUNK = 128  # variants scored per call (memory: SCORE_CHUNK × edges floats)
+
 
 @dataclass
 class RestoreLog:
@@ -88,12 +90,22 @@ def restore_pairs(mover: Mover, removed: list[dict[int, int]], movable: np.ndarr
                 d = np.linalg.norm(centroid[pool] - centroid[other], axis=1)
                 opts += [{keep: ks, int(g): ch[other]} for g in pool[np.argsort(d)[:near]]]
         variants.append(opts)
+    # every variant scored on the one state (each on its own, as ``Mover.scores`` does), in
+    # chunks of moves so that the (moves, edges) arrays stay small
+    flat = [Move("restore", ch) for opts in variants for ch in opts]
+    energy, left = np.empty(len(flat)), np.empty(len(flat), dtype=np.int64)
+    for lo in range(0, len(flat), SCORE_CHUNK):
+        energy[lo:lo + SCORE_CHUNK], left[lo:lo + SCORE_CHUNK] = mover.scores(
+            flat[lo:lo + SCORE_CHUNK], cycles)
     gains, best = [], []
+    at = 0
     for opts in variants:
-        scored = [(pick.energy, n) for n, ch in enumerate(opts)
-                  if (pick := mover.best([Move("restore", ch)], cycles)).unbalanced == 0]
-        e, n = min(scored) if scored else (np.inf, 0)
-        gains.append(e0 - e)
+        e_opts, ok = energy[at:at + len(opts)], left[at:at + len(opts)] == 0
+        at += len(opts)
+        # the lowest energy among the variants that keep the cycles balanced (the first of
+        # equal ones)
+        n = int(np.flatnonzero(ok)[np.argmin(e_opts[ok])]) if ok.any() else 0
+        gains.append(e0 - (float(e_opts[n]) if ok.any() else np.inf))
         best.append(opts[n])
     cands = best
     order = [n for n in np.argsort(gains)[::-1] if gains[n] > ACCEPT * e0]
