@@ -19,6 +19,10 @@ import numpy as np
 from planner.s2.cycles import HelixCycle
 from planner.s2.form import S2Form
 
+# moves whose Δσ rows are formed at once: (rows, E) arrays that stay in cache (measured on
+# the bunny, E = 8781: 16 rows score 128 moves 4x faster than all 128 rows at once)
+SCORE_ROWS = 16
+
 
 @dataclass(frozen=True)
 class Move:
@@ -114,9 +118,13 @@ class Mover:
         col = green.z_columns(face.ravel()).reshape(n, width)
         step = form.P * dv
         lam = self.lam[green.zrows[col]]
-        # (n, E): Δσ per move, one contiguous row each (the cache holds z columns as rows)
-        d = sum(green.z_rows(col[:, j]) * step[:, j, None] for j in range(width))
-        e = self.energy + 2.0 * (lam * step).sum(axis=1) + np.einsum("ne,ne->n", d, d * form.w)
+        quad = np.empty(n)
+        for lo in range(0, n, SCORE_ROWS):
+            c, s = col[lo:lo + SCORE_ROWS], step[lo:lo + SCORE_ROWS]
+            # (rows, E): Δσ per move, one contiguous row each (the cache holds z as rows)
+            d = sum(green.z_rows(c[:, j]) * s[:, j, None] for j in range(width))
+            quad[lo:lo + SCORE_ROWS] = np.einsum("ne,ne->n", d, d * form.w)
+        e = self.energy + 2.0 * (lam * step).sum(axis=1) + quad
         if cycles:
             regions = np.array([c.region for c in cycles], dtype=np.int64)
             sums = regions @ kf

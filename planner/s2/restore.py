@@ -41,8 +41,6 @@ import numpy as np
 from planner.s2.mover import Move, Mover
 from planner.s2.tolerances import ACCEPT
 
-SCORE_CHUNK = 128  # variants scored per call (memory: SCORE_CHUNK × edges floats)
-
 
 @dataclass
 class RestoreLog:
@@ -90,13 +88,10 @@ def restore_pairs(mover: Mover, removed: list[dict[int, int]], movable: np.ndarr
                 d = np.linalg.norm(centroid[pool] - centroid[other], axis=1)
                 opts += [{keep: ks, int(g): ch[other]} for g in pool[np.argsort(d)[:near]]]
         variants.append(opts)
-    # every variant scored on the one state (each on its own, as ``Mover.scores`` does), in
-    # chunks of moves so that the (moves, edges) arrays stay small
-    flat = [Move("restore", ch) for opts in variants for ch in opts]
-    energy, left = np.empty(len(flat)), np.empty(len(flat), dtype=np.int64)
-    for lo in range(0, len(flat), SCORE_CHUNK):
-        energy[lo:lo + SCORE_CHUNK], left[lo:lo + SCORE_CHUNK] = mover.scores(
-            flat[lo:lo + SCORE_CHUNK], cycles)
+    # every variant scored on the one state in one call (``Mover.scores`` scores each move on
+    # its own: the same bits as one call per variant)
+    energy, left = mover.scores([Move("restore", ch) for opts in variants for ch in opts],
+                                cycles)
     gains, best = [], []
     at = 0
     for opts in variants:
