@@ -81,28 +81,65 @@ class Mover:
     def best(self, moves: list[Move], cycles: list[HelixCycle], prefer_cancel: bool = False,
              force: bool = False) -> Pick | None:
         """The move with the fewest unbalanced cycles, then (with ``prefer_cancel``) a pair
-        cancellation, then the lowest energy; with ``force`` a cancellation comes first."""
+        cancellation, then the lowest energy (the first of equal ones); with ``force`` a
+        cancellation comes first."""
         if not moves:
             return None
-        e, unbalanced = self.scores(moves, cycles)
+        unbalanced = self.unbalanced(moves, cycles)
         first = np.array([0 if prefer_cancel and m.is_cancellation else 1 for m in moves])
-        keys = (e, unbalanced, first) if force else (e, first, unbalanced)
-        i = int(np.lexsort(keys)[0])  # the last key is the primary one
-        key = (keys[2][i], keys[1][i], e[i])
-        return Pick(moves[i], int(unbalanced[i]), float(e[i]), key)
+        a, b = (first, unbalanced) if force else (unbalanced, first)  # primary, secondary
+        # the energy only orders the moves of the best (a, b) class: only those are scored
+        # (a z column costs a back-solve per new face)
+        top = np.flatnonzero(a == a.min())
+        top = top[b[top] == b[top].min()]
+        e = self.energies([moves[i] for i in top])
+        j = int(np.argsort(e, kind="stable")[0])
+        i = int(top[j])
+        return Pick(moves[i], int(unbalanced[i]), float(e[j]), (a[i], b[i], e[j]))
 
     def scores(self, moves: list[Move], cycles: list[HelixCycle]
                ) -> tuple[np.ndarray, np.ndarray]:
-        """(exact energy (n,), cycles left unbalanced (n,)) of each move on the current state.
+        """(``energies(moves)``, ``unbalanced(moves, cycles)``)."""
+        return self.energies(moves), self.unbalanced(moves, cycles)
+
+    def energies(self, moves: list[Move]) -> np.ndarray:
+        """(n,): the exact energy of each move on the current state (module docstring).
 
         Each move is scored on its own (its own row of Δσ, its own sum over the edges), so a
         move's score does not depend on which other moves are scored with it: scoring many
         in one call gives the bits that scoring each alone gives."""
         form, green = self.form, self.form.green
-        kf = form.faces(self.k)
+        face, dvi = self._padded(moves)
+        n, width = face.shape
+        green.load_z(face.ravel())
+        col = green.z_columns(face.ravel()).reshape(n, width)
+        step = form.P * dvi.astype(float)
+        lam = self.lam[green.zrows[col]]
+        quad = np.empty(n)
+        for lo in range(0, n, SCORE_ROWS):
+            c, s = col[lo:lo + SCORE_ROWS], step[lo:lo + SCORE_ROWS]
+            # (rows, E): Δσ per move, one contiguous row each (the cache holds z as rows)
+            d = sum(green.z_rows(c[:, j]) * s[:, j, None] for j in range(width))
+            quad[lo:lo + SCORE_ROWS] = np.einsum("ne,ne->n", d, d * form.w)
+        return self.energy + 2.0 * (lam * step).sum(axis=1) + quad
+
+    def unbalanced(self, moves: list[Move], cycles: list[HelixCycle]) -> np.ndarray:
+        """(n,) int: the total ``|Σ_R k|`` over the cycles' regions after each move (0: every
+        cycle balanced; integers only, no back-solve)."""
+        if not cycles or not moves:
+            return np.zeros(len(moves), dtype=np.int64)
+        face, dvi = self._padded(moves)
+        regions = np.array([c.region for c in cycles], dtype=np.int64)
+        sums = regions @ self.form.faces(self.k)
+        new_sums = sums[:, None] + sum(regions[:, face[:, j]] * dvi[:, j]
+                                       for j in range(face.shape[1]))
+        return np.abs(new_sums).sum(axis=0)
+
+    def _padded(self, moves: list[Move]) -> tuple[np.ndarray, np.ndarray]:
+        """(faces (n, width), index changes (n, width)) of the moves, each padded to the
+        widest with its first face and a change of 0 (a padded slot changes nothing)."""
+        kf = self.form.faces(self.k)
         n, width = len(moves), max(len(m.change) for m in moves)
-        # moves padded to ``width`` faces with their first face (a padded slot changes
-        # nothing: dv = 0)
         face = np.zeros((n, width), dtype=np.int64)
         new = np.zeros((n, width), dtype=np.int64)
         sizes = np.zeros(n, dtype=np.int64)
@@ -112,28 +149,7 @@ class Mover:
             face[i, c:] = face[i, 0]
             new[i, :c] = list(m.change.values())
         pad = np.arange(width)[None, :] >= sizes[:, None]
-        dvi = np.where(pad, 0, new - kf[face])
-        dv = dvi.astype(float)
-        green.load_z(face.ravel())
-        col = green.z_columns(face.ravel()).reshape(n, width)
-        step = form.P * dv
-        lam = self.lam[green.zrows[col]]
-        quad = np.empty(n)
-        for lo in range(0, n, SCORE_ROWS):
-            c, s = col[lo:lo + SCORE_ROWS], step[lo:lo + SCORE_ROWS]
-            # (rows, E): Δσ per move, one contiguous row each (the cache holds z as rows)
-            d = sum(green.z_rows(c[:, j]) * s[:, j, None] for j in range(width))
-            quad[lo:lo + SCORE_ROWS] = np.einsum("ne,ne->n", d, d * form.w)
-        e = self.energy + 2.0 * (lam * step).sum(axis=1) + quad
-        if cycles:
-            regions = np.array([c.region for c in cycles], dtype=np.int64)
-            sums = regions @ kf
-            new_sums = sums[:, None] + sum(regions[:, face[:, j]] * dvi[:, j]
-                                           for j in range(width))
-            unbalanced = np.abs(new_sums).sum(axis=0)
-        else:
-            unbalanced = np.zeros(n, dtype=np.int64)
-        return e, unbalanced
+        return face, np.where(pad, 0, new - kf[face])
 
     def snapshot(self) -> tuple[np.ndarray, np.ndarray, float]:
         return self.k.copy(), self.sigma.copy(), self.energy

@@ -88,10 +88,13 @@ def restore_pairs(mover: Mover, removed: list[dict[int, int]], movable: np.ndarr
                 d = np.linalg.norm(centroid[pool] - centroid[other], axis=1)
                 opts += [{keep: ks, int(g): ch[other]} for g in pool[np.argsort(d)[:near]]]
         variants.append(opts)
-    # every variant scored on the one state in one call (``Mover.scores`` scores each move on
-    # its own: the same bits as one call per variant)
-    energy, left = mover.scores([Move("restore", ch) for opts in variants for ch in opts],
-                                cycles)
+    # every variant that keeps the cycles balanced scored on the one state in one call
+    # (``Mover.energies`` scores each move on its own: the same bits as one call per variant)
+    flat = [Move("restore", ch) for opts in variants for ch in opts]
+    left = mover.unbalanced(flat, cycles)
+    energy = np.full(len(flat), np.inf)
+    if (left == 0).any():
+        energy[left == 0] = mover.energies([m for m, u in zip(flat, left) if u == 0])
     gains, best = [], []
     at = 0
     for opts in variants:
@@ -116,9 +119,12 @@ def restore_pairs(mover: Mover, removed: list[dict[int, int]], movable: np.ndarr
             if spacing > 0 and len(taken) and len(at) and np.min(
                     np.linalg.norm(taken[:, None] - at[None, :], axis=2)) < spacing:
                 continue  # too close to a pair re-inserted in this round: the next one
-            pick = mover.best([Move("restore", cands[n])], cycles)
-            if pick.unbalanced == 0 and pick.energy < mover.energy - ACCEPT * e0:
-                mover.apply(cands[n], pick.energy)
+            move = [Move("restore", cands[n])]
+            if mover.unbalanced(move, cycles)[0]:
+                continue  # unbalances a cycle: its energy does not matter
+            energy = float(mover.energies(move)[0])
+            if energy < mover.energy - ACCEPT * e0:
+                mover.apply(cands[n], energy)
                 accepted.append(n)
                 taken = np.vstack([taken, at])
         if not accepted:
