@@ -109,3 +109,32 @@ def test_the_non_face_integers_are_s1s_on_the_forms_own_factorisation(tube, whic
                 if has_rest[c]]
         assert got[has_rest].tolist() == want
         assert np.array_equal(got[~has_rest], k[~has_rest])
+
+
+def test_z_rows_across_storage_blocks_are_each_faces_own_column():
+    """Loading z columns in batches that straddle the storage blocks (``Z_BLOCK`` rows) keeps
+    every face's column exactly ``W⁻¹Aᵀ g_f`` of its own back-solve (bit for bit, as one face at
+    a time), and ``z_rows`` reads them back in any order."""
+    from planner.s2.green import Z_BLOCK
+
+    mesh = cylinder(rings=12, around=14, radius=1, height=2, jitter=0.2, seed=5)
+    form = _form(mesh, guidance_forms(mesh, harmonic_time(mesh, [0], [1]))[0])
+    green, fac = form.green, form.green.factor
+    rng = np.random.default_rng(4)
+    faces = rng.permutation(np.nonzero(green.row_of_face >= 0)[0])[:Z_BLOCK + 40]
+    assert len(faces) > Z_BLOCK
+    green.load_z(faces[:Z_BLOCK - 10])
+    green.load_z(faces)  # the second batch crosses into a second block
+    assert green.solves == len(faces) and green.Z.shape == (mesh.n_edges, len(faces))
+    order = rng.permutation(faces)
+    rows = green.z_rows(green.z_columns(order))
+    for f, z in zip(order, rows, strict=True):
+        e = np.zeros(green.n_rows)
+        e[green.row_of_face[f]] = 1.0
+        own = (fac.AT @ fac.lu.solve(e)[:, None])[:, 0] * fac.winv
+        assert np.array_equal(z, own)
+    assert np.array_equal(green.Z[:, green.z_columns(order)].T, rows)
+    with pytest.raises(KeyError, match="load_z"):
+        unloaded = next(f for f in range(mesh.n_faces) if f not in green.zcol
+                        and green.row_of_face[f] >= 0)
+        green.z_columns([unloaded])

@@ -115,7 +115,7 @@ class GreenCache:
         self._zrows[base:self._zm] = rows
         cols = np.arange(base, self._zm)
         self._zcol[need] = cols
-        self.zcol.update(zip(need.tolist(), cols.tolist()))
+        self.zcol.update(zip(need.tolist(), cols.tolist(), strict=True))
 
     def z_columns(self, faces: Iterable[int] | np.ndarray) -> np.ndarray:
         """Column indices into ``Z`` (rows of ``ZT``) of ``faces`` (all loaded before:

@@ -94,7 +94,7 @@ def restore_pairs(mover: Mover, removed: list[dict[int, int]], movable: np.ndarr
     left = mover.unbalanced(flat, cycles)
     energy = np.full(len(flat), np.inf)
     if (left == 0).any():
-        energy[left == 0] = mover.energies([m for m, u in zip(flat, left) if u == 0])
+        energy[left == 0] = mover.energies([m for m, u in zip(flat, left, strict=True) if u == 0])
     gains, best = [], []
     at = 0
     for opts in variants:
