@@ -8,6 +8,13 @@ back-solve per face for the whole run) and the energy ``E = Σ w(σ−ω)²`` by
 λ_row(f)``, S symmetric): one back-solve per accepted state, all candidates scored at once.
 The scores use the unrefined factorisation (relative error ~ its ε); the caller re-solves
 the accepted state with refinement (``S2Form.solve``) when it needs the exact σ.
+
+Cost: a move's balance of the cycles (``unbalanced``) is integers only; its energy needs the z
+column of each of its faces (a back-solve the first time a face is asked), so ``best`` scores
+energies only for the moves whose (unbalanced, cancellation first) class is the best, the only
+ones the energy orders. Each move's energy is its own row of Δσ and its own sum over the
+edges: the bits do not depend on the moves scored with it, so scoring fewer (or more) moves
+per call cannot change a pick or break a tie differently.
 """
 
 from __future__ import annotations

@@ -11,7 +11,8 @@ so once the pattern is helix-free S2 tries them again:
    moved to one of the ``near`` faces closest to it that lie in the other end's *cell* (the
    same side of every balanced helix cycle): a pair inside one cell keeps every cycle
    balanced, so the helix that cycle stands for cannot come back; the variant of lowest
-   energy that keeps the cycles balanced is the pair's candidate.
+   energy that keeps the cycles balanced is the pair's candidate (all variants are scored in
+   one call, energies only for those that keep the cycles balanced).
 2. **Energy first**: each candidate's exact energy change on the current state is scored on
    the caller's ``planner.s2.mover.Mover``; in order of gain, a candidate is re-inserted when
    its exact change *given the ones already re-inserted* lowers the energy (interactions are
