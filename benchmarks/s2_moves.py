@@ -12,8 +12,12 @@ the S2 move code (``planner.s2.mover``, ``green``, ``restore``, ``refine``, ``mo
 With ``--base REF`` the same script also runs on REF's product code (``benchmarks.base``) and
 both are printed side by side from one run, with ``rest`` ratios (base / now: > 1 is faster).
 
-Measured (speed-mover branch vs 651cd81, ``--repeat 5``, a 2-core machine shared with two
-other jobs, so the seconds are pessimistic; see the branch's report for the numbers).
+Measured (speed-mover branch vs 651cd81, a 2-core machine shared with two other jobs, so the
+seconds are pessimistic and drift between the base's run and this one; the figures below are
+medians of 7 runs alternating base and branch): harmonic rest 3.04 → 1.76 s (1.73×), distance
+rest 1.18 → 1.14 s (1.04×: its rest is mostly the wale refinement's back-solves, one per
+Green's column, which stay), both 4.37 → 2.90 s (1.51×); tracing (unchanged code) 1.10 / 0.30
+s on both sides; the same nodes, iterations and objective (Δobj = 0).
 """
 
 from __future__ import annotations
