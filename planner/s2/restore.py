@@ -93,14 +93,14 @@ def restore_pairs(mover: Mover, removed: list[dict[int, int]], movable: np.ndarr
     # (``Mover.energies`` scores each move on its own: the same bits as one call per variant)
     flat = [Move("restore", ch) for opts in variants for ch in opts]
     left = mover.unbalanced(flat, cycles)
-    energy = np.full(len(flat), np.inf)
+    scored = np.full(len(flat), np.inf)
     if (left == 0).any():
-        energy[left == 0] = mover.energies([m for m, u in zip(flat, left, strict=True) if u == 0])
+        scored[left == 0] = mover.energies([m for m, u in zip(flat, left, strict=True) if u == 0])
     gains, best = [], []
-    at = 0
+    pos = 0
     for opts in variants:
-        e_opts, ok = energy[at:at + len(opts)], left[at:at + len(opts)] == 0
-        at += len(opts)
+        e_opts, ok = scored[pos:pos + len(opts)], left[pos:pos + len(opts)] == 0
+        pos += len(opts)
         # the lowest energy among the variants that keep the cycles balanced (the first of
         # equal ones)
         n = int(np.flatnonzero(ok)[np.argmin(e_opts[ok])]) if ok.any() else 0
