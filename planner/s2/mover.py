@@ -104,11 +104,6 @@ class Mover:
         i = int(top[j])
         return Pick(moves[i], int(unbalanced[i]), float(e[j]), (a[i], b[i], e[j]))
 
-    def scores(self, moves: list[Move], cycles: list[HelixCycle]
-               ) -> tuple[np.ndarray, np.ndarray]:
-        """(``energies(moves)``, ``unbalanced(moves, cycles)``)."""
-        return self.energies(moves), self.unbalanced(moves, cycles)
-
     def energies(self, moves: list[Move]) -> np.ndarray:
         """(n,): the exact energy of each move on the current state (module docstring).
 
@@ -116,6 +111,8 @@ class Mover:
         move's score does not depend on which other moves are scored with it: scoring many
         in one call gives the bits that scoring each alone gives."""
         form, green = self.form, self.form.green
+        if not moves:
+            return np.zeros(0)
         face, dvi = self._padded(moves)
         n, width = face.shape
         green.load_z(face.ravel())
