@@ -11,7 +11,8 @@ so once the pattern is helix-free S2 tries them again:
    moved to one of the ``near`` faces closest to it that lie in the other end's *cell* (the
    same side of every balanced helix cycle): a pair inside one cell keeps every cycle
    balanced, so the helix that cycle stands for cannot come back; the variant of lowest
-   energy that keeps the cycles balanced is the pair's candidate.
+   energy that keeps the cycles balanced is the pair's candidate (all variants are scored in
+   one call, energies only for those that keep the cycles balanced).
 2. **Energy first**: each candidate's exact energy change on the current state is scored on
    the caller's ``planner.s2.mover.Mover``; in order of gain, a candidate is re-inserted when
    its exact change *given the ones already re-inserted* lowers the energy (interactions are
@@ -88,12 +89,22 @@ def restore_pairs(mover: Mover, removed: list[dict[int, int]], movable: np.ndarr
                 d = np.linalg.norm(centroid[pool] - centroid[other], axis=1)
                 opts += [{keep: ks, int(g): ch[other]} for g in pool[np.argsort(d)[:near]]]
         variants.append(opts)
+    # every variant that keeps the cycles balanced scored on the one state in one call
+    # (``Mover.energies`` scores each move on its own: the same bits as one call per variant)
+    flat = [Move("restore", ch) for opts in variants for ch in opts]
+    left = mover.unbalanced(flat, cycles)
+    scored = np.full(len(flat), np.inf)
+    if (left == 0).any():
+        scored[left == 0] = mover.energies([m for m, u in zip(flat, left, strict=True) if u == 0])
     gains, best = [], []
+    pos = 0
     for opts in variants:
-        scored = [(pick.energy, n) for n, ch in enumerate(opts)
-                  if (pick := mover.best([Move("restore", ch)], cycles)).unbalanced == 0]
-        e, n = min(scored) if scored else (np.inf, 0)
-        gains.append(e0 - e)
+        e_opts, ok = scored[pos:pos + len(opts)], left[pos:pos + len(opts)] == 0
+        pos += len(opts)
+        # the lowest energy among the variants that keep the cycles balanced (the first of
+        # equal ones)
+        n = int(np.flatnonzero(ok)[np.argmin(e_opts[ok])]) if ok.any() else 0
+        gains.append(e0 - (float(e_opts[n]) if ok.any() else np.inf))
         best.append(opts[n])
     cands = best
     order = [n for n in np.argsort(gains)[::-1] if gains[n] > ACCEPT * e0]
@@ -109,9 +120,12 @@ def restore_pairs(mover: Mover, removed: list[dict[int, int]], movable: np.ndarr
             if spacing > 0 and len(taken) and len(at) and np.min(
                     np.linalg.norm(taken[:, None] - at[None, :], axis=2)) < spacing:
                 continue  # too close to a pair re-inserted in this round: the next one
-            pick = mover.best([Move("restore", cands[n])], cycles)
-            if pick.unbalanced == 0 and pick.energy < mover.energy - ACCEPT * e0:
-                mover.apply(cands[n], pick.energy)
+            move = [Move("restore", cands[n])]
+            if mover.unbalanced(move, cycles)[0]:
+                continue  # unbalances a cycle: its energy does not matter
+            energy = float(mover.energies(move)[0])
+            if energy < mover.energy - ACCEPT * e0:
+                mover.apply(cands[n], energy)
                 accepted.append(n)
                 taken = np.vstack([taken, at])
         if not accepted:
