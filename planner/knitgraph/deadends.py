@@ -21,33 +21,59 @@ from planner.knitgraph.graph import NONE, KnitGraph
 
 def dead_ends(graph: KnitGraph, row_of: np.ndarray | None = None) -> np.ndarray:
     """Ids (ascending) of the dead ends (module docstring). ``row_of``: ``graph.row_of()``
-    when the caller has it already."""
+    when the caller has it already (only needed where row links are not mutual)."""
     if graph.n == 0:
         return np.zeros(0, dtype=np.int64)
-    rid = graph.row_of() if row_of is None else np.asarray(row_of, dtype=np.int64)
     has_child = (graph.col_out != NONE).any(axis=1)
-    goes_on = np.zeros(int(rid.max()) + 1, dtype=bool)
-    np.logical_or.at(goes_on, rid, has_child)
-    suspects = np.flatnonzero(~has_child & goes_on[rid]).tolist()
+    mutual = _mutual_rows(graph)
+    if mutual:
+        # a row is then the component of u's row links, so a covering bound found by the walk
+        # lies in u's row and that row goes on: the row numbering is not needed
+        suspects = np.flatnonzero(~has_child).tolist()
+    else:
+        rid = graph.row_of() if row_of is None else np.asarray(row_of, dtype=np.int64)
+        goes_on = np.zeros(int(rid.max()) + 1, dtype=bool)
+        np.logical_or.at(goes_on, rid, has_child)
+        suspects = np.flatnonzero(~has_child & goes_on[rid]).tolist()
     if not suspects:
         return np.zeros(0, dtype=np.int64)
     row_in, row_out = graph.row_in.tolist(), graph.row_out.tolist()
-    kids = [[c for c in pair if c != NONE] for pair in graph.col_out.tolist()]
-    return np.array([u for u in suspects if _covered(u, row_in, row_out, kids)],
-                    dtype=np.int64)
+    col_out = graph.col_out.tolist()
+    childless = (~has_child).tolist()
+    verdict: dict[int, bool] = {}  # per childless node, once its stretch is walked
+    for u in suspects:
+        if u not in verdict:
+            stretch, hit = _covered(u, row_in, row_out, col_out, childless)
+            # (links that are not mutual: the walks both ways need not agree, so no sharing)
+            verdict.update(dict.fromkeys(stretch if mutual else [u], hit))
+    return np.array([u for u in suspects if verdict[u]], dtype=np.int64)
 
 
-def _covered(u: int, row_in: list[int], row_out: list[int], kids: list[list[int]]) -> bool:
+def _mutual_rows(g: KnitGraph) -> bool:
+    """Whether every row link is mutual (then rows are the components of the row links)."""
+    ids = np.arange(g.n)
+    has_o, has_i = g.row_out != NONE, g.row_in != NONE
+    return bool(np.array_equal(g.row_in[g.row_out[has_o]], ids[has_o])
+                and np.array_equal(g.row_out[g.row_in[has_i]], ids[has_i]))
+
+
+def _covered(u: int, row_in: list[int], row_out: list[int], col_out: list[list[int]],
+             childless: list[bool]) -> tuple[list[int], bool]:
     """Whether the row above runs on over u's childless stretch (module docstring): the child
-    of a bounding node nearest the stretch has a row neighbour on the stretch's side."""
+    of a bounding node nearest the stretch has a row neighbour on the stretch's side. Returns
+    the stretch's nodes walked from u with the verdict: every node of the stretch reaches
+    the same bounds (the nearest nodes with children, or the walk's ends), so shares it."""
+    stretch = [u]
     left, right = u, u
-    while not kids[left] and row_in[left] not in (NONE, u):
+    while childless[left] and row_in[left] not in (NONE, u):
         left = row_in[left]
-    while not kids[right] and row_out[right] not in (NONE, u):
+        stretch.append(left)
+    while childless[right] and row_out[right] not in (NONE, u):
         right = row_out[right]
+        stretch.append(right)
     for bound, toward in ((left, row_out), (right, row_in)):
-        mine = kids[bound]
+        mine = [c for c in col_out[bound] if c != NONE]
         near = [c for c in mine if toward[c] not in mine]  # an increase: its child nearer u
         if near and toward[near[0]] != NONE:
-            return True
-    return False
+            return stretch, True
+    return stretch, False

@@ -71,9 +71,15 @@ def repair_dead_ends(g: KnitGraph, join: Join, where: Callable[[int], str]) -> R
     join (1 linked, −1 every slot taken, 0 nothing above); ``where(u)`` names the place of
     node u for the report (its face)."""
     rep = RerouteReport()
-    for u in dead_ends(g).tolist():
-        if u not in set(dead_ends(g).tolist()):  # mended by an earlier repair (a lowering
-            continue  # re-joins parents, a closed tip makes its row the top)
+    todo = dead_ends(g).tolist()
+    now = set(todo)  # the dead ends of g as it is (recounted only after g changed)
+    changed = False
+    for u in todo:
+        if changed:
+            now, changed = set(dead_ends(g).tolist()), False
+        if u not in now:  # mended by an earlier repair (a lowering re-joins parents, a
+            continue  # closed tip makes its row the top)
+        changed = True  # every branch below but the last changes g
         if not _parents(g, u):  # cast on and never knit through: it holds nothing
             _drop_from_row(g, u)
             rep.dropped.append(u)
@@ -109,6 +115,7 @@ def repair_dead_ends(g: KnitGraph, join: Join, where: Callable[[int], str]) -> R
                              "stitch(es)) cannot take the row below, which closes the tip "
                              "instead (bound off one row lower)")
         else:
+            changed = False  # shift, lowering and tip found nothing: g is as it was
             rep.left.append(u)
             rep.lines.append(f"dead end {where(u)}: no free stitch above within "
                              f"{SHIFT_REACH} stitches or {LOWER_ROWS} rows down (a dropped "

@@ -584,9 +584,11 @@ def join_wale_end(g: KnitGraph, u: int, up: bool) -> int:
     row neighbours that has a free slot: 1 if linked, −1 if every one is taken, 0 if there
     is none at all (u is in the first or last row, where a wale just starts or ends)."""
     nbr, own = (g.col_out, g.col_in) if up else (g.col_in, g.col_out)
-    near = [v for nb in _row_near(g, u) for v in nbr[nb].tolist() if v != NONE and v != u]
+    # (one gather for all row neighbours: their slots in order, as a loop over them reads)
+    near = [v for v in nbr[_row_near(g, u)].ravel().tolist() if v != NONE and v != u]
     # slot 0 fills first, so a free slot 1 means fewer than two links
-    cand = list(dict.fromkeys(v for v in near if own[v, 1] == NONE))
+    free = own[near, 1].tolist() if near else []
+    cand = list(dict.fromkeys(v for v, f in zip(near, free, strict=True) if f == NONE))
     if cand and nbr[u, 1] == NONE:
         v = cand[0] if len(cand) == 1 else _nearest(g.positions, u, cand)
         if up:
@@ -600,10 +602,13 @@ def join_wale_end(g: KnitGraph, u: int, up: bool) -> int:
 def _nearest(pos: np.ndarray, u: int, cand: list[int]) -> int:
     """The first of the nearest candidates to node u (3-D distance); a near tie is settled
     by the 1-D norms one by one, as a plain ``min`` would."""
-    d = np.linalg.norm(pos[cand] - pos[u], axis=1)
-    two = np.partition(d, 1)[:2]
-    if two[1] - two[0] > NEAR_TIE * two[1]:
-        return cand[int(np.argmin(d))]
+    x = pos[cand] - pos[u]
+    # np.linalg.norm's own sums (bit for bit), read as floats: few candidates, so plain
+    # Python picks the two smallest and the first minimum cheaper than partition / argmin
+    d = np.sqrt(np.add.reduce(x * x, axis=1)).tolist()
+    first, second = sorted(d)[:2]
+    if second - first > NEAR_TIE * second:
+        return cand[d.index(first)]
     return min(cand, key=lambda c: np.linalg.norm(pos[c] - pos[u]))
 
 
