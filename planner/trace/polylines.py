@@ -11,6 +11,8 @@ from dataclasses import dataclass
 from itertools import chain
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
 from planner.trace.curves import CENTRE, Piece
 from planner.trace.texture import TraceError
@@ -64,6 +66,81 @@ def chain_flat(face: np.ndarray, ends: np.ndarray, n_crossings: int
     is_open = np.zeros(2 * n_p, dtype=bool)
     is_open[flat == CENTRE] = True
     is_open[att[n_att[xs] == 1]] = True
+    chained = _chain_arrays(face, flat, across, is_open)
+    if chained is None:  # a crossing twice the end of one piece: walk as the rule says
+        return _walk_chains(face, flat, across, is_open)
+    return chained
+
+
+def _chain_arrays(face: np.ndarray, flat: np.ndarray, across: np.ndarray, is_open: np.ndarray
+                  ) -> tuple[list[Polyline], FlatParts] | None:
+    """The chains of ``_walk_chains`` without walking: pieces are grouped into chains (the
+    components of the crossing links), each chain gets the start the walk would take (open:
+    the smallest piece with an open end, entered there; closed: its smallest piece, entered
+    at end 0) and every state ``2 p + side_in`` its distance from that start by pointer
+    doubling; chains come open first, then closed, each by its start piece. None where an
+    end is neither linked nor open (only the walk says what that gives)."""
+    n_p = len(face)
+    if ((across < 0) & ~is_open).any():
+        return None
+    if not n_p:
+        return [], _flat(np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool),
+                         np.zeros(0, dtype=np.int64))
+    linked = np.flatnonzero(across >= 0)
+    links = sp.csr_matrix((np.ones(len(linked)), (linked >> 1, across[linked] >> 1)),
+                          shape=(n_p, n_p))
+    n_c, comp = connected_components(links, directed=False)
+    pieces = np.arange(n_p, dtype=np.int64)
+    open_piece = is_open.reshape(-1, 2).any(axis=1)
+    closed = np.ones(n_c, dtype=bool)
+    closed[comp[open_piece]] = False
+    first = np.full(n_c, n_p, dtype=np.int64)  # open: smallest piece with an open end
+    np.minimum.at(first, comp[open_piece], pieces[open_piece])
+    smallest = np.full(n_c, n_p, dtype=np.int64)
+    np.minimum.at(smallest, comp, pieces)
+    first[closed] = smallest[closed]
+    start = 2 * first + (~closed & ~is_open[2 * first])  # side 1 only where end 0 is linked
+    # the state entered before state s = 2 p + side_in is the one leaving through across[s];
+    # a closed chain is cut before its start both ways round, so every state lies on a path
+    pred = np.where(across >= 0, across ^ 1, -1)
+    pred[2 * first[closed]] = pred[2 * first[closed] + 1] = -1
+    ids = np.arange(2 * n_p, dtype=np.int64)
+    jump = np.where(pred >= 0, pred, ids)
+    dist = (pred >= 0).astype(np.int64)
+    while True:
+        twice = jump[jump]
+        if np.array_equal(twice, jump):
+            break
+        dist += dist[jump]
+        jump = twice
+    forward = np.flatnonzero(jump == start[comp[ids >> 1]])
+    if len(forward) != n_p:
+        raise TraceError("internal: the chains do not walk every curve piece once")
+    rank = np.empty(n_c, dtype=np.int64)  # chains: open first, then closed, by start piece
+    rank[np.lexsort((first, closed))] = np.arange(n_c)
+    seq = forward[np.lexsort((dist[forward], rank[comp[forward >> 1]]))]
+    counts = np.bincount(rank[comp], minlength=n_c)
+    piece, rev = seq >> 1, (seq & 1).astype(bool)
+    by_rank = np.argsort(rank)
+    last = seq[np.cumsum(counts) - 1]
+    starts_at = np.where(flat[start] == CENTRE, face[first], -1)[by_rank].tolist()
+    ends_at = np.where(flat[last ^ 1] == CENTRE, face[last >> 1], -1).tolist()
+    shut = closed[by_rank].tolist()
+    parts = list(zip(piece.tolist(), rev.tolist(), strict=True))
+    out: list[Polyline] = []
+    at = 0
+    for c, m in enumerate(counts.tolist()):
+        out.append(Polyline(parts[at:at + m], shut[c], -1 if shut[c] else starts_at[c],
+                            -1 if shut[c] else ends_at[c]))
+        at += m
+    return out, _flat(piece, rev, counts)
+
+
+def _walk_chains(face: np.ndarray, flat: np.ndarray, across: np.ndarray, is_open: np.ndarray
+                 ) -> tuple[list[Polyline], FlatParts]:
+    """The chains walked piece by piece: open ones from every piece with an open end (in
+    piece order, skipping pieces walked already), then closed ones from every piece left."""
+    n_p = len(face)
     nxt = across.tolist()
     ends_l = flat.tolist()
     face_l = face.tolist()
