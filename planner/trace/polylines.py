@@ -44,13 +44,52 @@ def chain_ends(face: np.ndarray, ends: np.ndarray, n_crossings: int) -> list[Pol
 def chain_flat(face: np.ndarray, ends: np.ndarray, n_crossings: int
                ) -> tuple[list[Polyline], FlatParts]:
     """``chain_ends`` and the ``flat_parts`` of its polylines, collected on the walk."""
+    chains = chain_arrays(face, ends, n_crossings)
+    return chains.polylines(), chains.flat
+
+
+@dataclass
+class Chains:
+    """Polylines as arrays (``chain_arrays``): their parts, line after line, and per line
+    whether it is closed and the singular faces at its ends (−1 for none)."""
+
+    flat: FlatParts
+    closed: np.ndarray  # (L,) bool
+    start_face: np.ndarray  # (L,) int: as ``Polyline.start_face``
+    end_face: np.ndarray  # (L,) int
+
+    def __len__(self) -> int:
+        return len(self.closed)
+
+    def polylines(self) -> list[Polyline]:
+        """The same lines as ``Polyline`` records."""
+        parts = list(zip(self.flat.piece.tolist(), self.flat.rev.tolist(), strict=True))
+        ends = np.cumsum(self.flat.counts).tolist()
+        return [Polyline(parts[e - m:e], c, s, t) for e, m, c, s, t in
+                zip(ends, self.flat.counts.tolist(), self.closed.tolist(),
+                    self.start_face.tolist(), self.end_face.tolist(), strict=True)]
+
+    def reversed(self, flip: np.ndarray) -> Chains:
+        """The lines after ``Polyline.reverse()`` of every line with ``flip`` (L,) set."""
+        return Chains(self.flat.reversed(flip), self.closed,
+                      np.where(flip, self.end_face, self.start_face),
+                      np.where(flip, self.start_face, self.end_face))
+
+
+def chains_of(lines: list[Polyline]) -> Chains:
+    """``Chains`` of a list of polylines."""
+    return Chains(flat_parts(lines), np.array([pl.closed for pl in lines], dtype=bool),
+                  np.array([pl.start_face for pl in lines], dtype=np.int64),
+                  np.array([pl.end_face for pl in lines], dtype=np.int64))
+
+
+def chain_arrays(face: np.ndarray, ends: np.ndarray, n_crossings: int) -> Chains:
+    """``chain_flat`` as ``Chains`` (no ``Polyline`` records made)."""
     n_p = len(face)
-    # attachments (piece, side) of every crossing, in the order (piece, side)
+    # attachments (piece, side) of every crossing (at most two: the smaller and larger id)
     flat = ends.ravel()
     att = np.flatnonzero(flat != CENTRE)
     xs = flat[att]
-    order = np.argsort(xs, kind="stable")
-    att, xs = att[order], xs[order]
     n_att = np.bincount(xs, minlength=n_crossings) if len(xs) else np.zeros(n_crossings,
                                                                              dtype=np.int64)
     if n_crossings and n_att.max() > 2:
@@ -59,35 +98,38 @@ def chain_flat(face: np.ndarray, ends: np.ndarray, n_crossings: int
     # across[2p + side]: the (piece, side) on the other side of end ``side`` of piece p, −1
     # for none (a centre, a boundary crossing, or only p itself there)
     across = np.full(2 * n_p, -1, dtype=np.int64)
-    pair = np.flatnonzero(xs[1:] == xs[:-1]) if len(xs) else np.zeros(0, dtype=np.int64)
-    a, b = att[pair], att[pair + 1]
+    lo = np.full(n_crossings, len(flat), dtype=np.int64)
+    hi = np.full(n_crossings, -1, dtype=np.int64)
+    np.minimum.at(lo, xs, att)
+    np.maximum.at(hi, xs, att)
+    two = n_att == 2
+    a, b = lo[two], hi[two]
     other = (a // 2) != (b // 2)
     across[a[other]], across[b[other]] = b[other], a[other]
     is_open = np.zeros(2 * n_p, dtype=bool)
     is_open[flat == CENTRE] = True
     is_open[att[n_att[xs] == 1]] = True
-    chained = _chain_arrays(face, flat, across, is_open)
-    if chained is None:  # a crossing twice the end of one piece: walk as the rule says
-        return _walk_chains(face, flat, across, is_open)
-    return chained
+    if ((across < 0) & ~is_open).any():  # a crossing twice the end of one piece: walk as the
+        return chains_of(_walk_chains(face, flat, across, is_open))  # rule says
+    return _chains_by_doubling(face, flat, across, is_open)
 
 
-def _chain_arrays(face: np.ndarray, flat: np.ndarray, across: np.ndarray, is_open: np.ndarray
-                  ) -> tuple[list[Polyline], FlatParts] | None:
+def _chains_by_doubling(face: np.ndarray, flat: np.ndarray, across: np.ndarray,
+                        is_open: np.ndarray) -> Chains:
     """The chains of ``_walk_chains`` without walking: pieces are grouped into chains (the
     components of the crossing links), each chain gets the start the walk would take (open:
     the smallest piece with an open end, entered there; closed: its smallest piece, entered
     at end 0) and every state ``2 p + side_in`` its distance from that start by pointer
-    doubling; chains come open first, then closed, each by its start piece. None where an
-    end is neither linked nor open (only the walk says what that gives)."""
+    doubling; chains come open first, then closed, each by its start piece. Needs every end
+    linked or open."""
     n_p = len(face)
-    if ((across < 0) & ~is_open).any():
-        return None
     if not n_p:
-        return [], _flat(np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool),
-                         np.zeros(0, dtype=np.int64))
-    linked = np.flatnonzero(across >= 0)
-    links = sp.csr_matrix((np.ones(len(linked)), (linked >> 1, across[linked] >> 1)),
+        none = np.zeros(0, dtype=np.int64)
+        return Chains(_flat(none, none.astype(bool), none), none.astype(bool), none, none)
+    linked = np.flatnonzero(across >= 0)  # in piece order: the rows of the link matrix
+    indptr = np.zeros(n_p + 1, dtype=np.int64)
+    np.cumsum(np.bincount(linked >> 1, minlength=n_p), out=indptr[1:])
+    links = sp.csr_matrix((np.ones(len(linked)), across[linked] >> 1, indptr),
                           shape=(n_p, n_p))
     n_c, comp = connected_components(links, directed=False)
     pieces = np.arange(n_p, dtype=np.int64)
@@ -117,27 +159,20 @@ def _chain_arrays(face: np.ndarray, flat: np.ndarray, across: np.ndarray, is_ope
     if len(forward) != n_p:
         raise TraceError("internal: the chains do not walk every curve piece once")
     rank = np.empty(n_c, dtype=np.int64)  # chains: open first, then closed, by start piece
-    rank[np.lexsort((first, closed))] = np.arange(n_c)
-    seq = forward[np.lexsort((dist[forward], rank[comp[forward >> 1]]))]
+    by_rank = np.lexsort((first, closed))
+    rank[by_rank] = np.arange(n_c)
     counts = np.bincount(rank[comp], minlength=n_c)
-    piece, rev = seq >> 1, (seq & 1).astype(bool)
-    by_rank = np.argsort(rank)
+    seq = np.empty(n_p, dtype=np.int64)
+    seq[(np.cumsum(counts) - counts)[rank[comp[forward >> 1]]] + dist[forward]] = forward
     last = seq[np.cumsum(counts) - 1]
-    starts_at = np.where(flat[start] == CENTRE, face[first], -1)[by_rank].tolist()
-    ends_at = np.where(flat[last ^ 1] == CENTRE, face[last >> 1], -1).tolist()
-    shut = closed[by_rank].tolist()
-    parts = list(zip(piece.tolist(), rev.tolist(), strict=True))
-    out: list[Polyline] = []
-    at = 0
-    for c, m in enumerate(counts.tolist()):
-        out.append(Polyline(parts[at:at + m], shut[c], -1 if shut[c] else starts_at[c],
-                            -1 if shut[c] else ends_at[c]))
-        at += m
-    return out, _flat(piece, rev, counts)
+    starts_at = np.where(~closed & (flat[start] == CENTRE), face[first], -1)[by_rank]
+    ends_at = np.where(~closed[by_rank] & (flat[last ^ 1] == CENTRE), face[last >> 1], -1)
+    return Chains(_flat(seq >> 1, (seq & 1).astype(bool), counts), closed[by_rank],
+                  starts_at, ends_at)
 
 
 def _walk_chains(face: np.ndarray, flat: np.ndarray, across: np.ndarray, is_open: np.ndarray
-                 ) -> tuple[list[Polyline], FlatParts]:
+                 ) -> list[Polyline]:
     """The chains walked piece by piece: open ones from every piece with an open end (in
     piece order, skipping pieces walked already), then closed ones from every piece left."""
     n_p = len(face)
@@ -146,7 +181,6 @@ def _walk_chains(face: np.ndarray, flat: np.ndarray, across: np.ndarray, is_open
     face_l = face.tolist()
     used = [False] * n_p
     out: list[Polyline] = []
-    seq: list[int] = []  # 2 p + side_in of every part, in walking order
 
     def walk(p: int, side_in: int) -> tuple[list[tuple[int, bool]], bool, int]:
         """Walk from piece p entered at end ``side_in``; returns (parts, closed, end face)."""
@@ -155,7 +189,6 @@ def _walk_chains(face: np.ndarray, flat: np.ndarray, across: np.ndarray, is_open
         while True:
             used[p] = True
             parts.append((p, side_in == 1))
-            seq.append(2 * p + side_in)
             out_end = 2 * p + 1 - side_in
             if ends_l[out_end] == CENTRE:
                 return parts, False, face_l[p]
@@ -180,9 +213,7 @@ def _walk_chains(face: np.ndarray, flat: np.ndarray, across: np.ndarray, is_open
             if not closed:
                 raise TraceError("internal: a chain without open ends did not close")
             out.append(Polyline(parts, True, -1, -1))
-    code = np.array(seq, dtype=np.int64)
-    counts = np.fromiter(map(len, (pl.parts for pl in out)), dtype=np.int64, count=len(out))
-    return out, _flat(code >> 1, (code & 1).astype(bool), counts)
+    return out
 
 
 @dataclass

@@ -80,7 +80,7 @@ from planner.progress import Progress, no_progress
 from planner.text import plural
 from planner.trace.arclength import along, flat_arcs
 from planner.trace.curves import Piece, PieceArrays, edge_crossings, piece_arrays
-from planner.trace.polylines import FlatParts, Polyline, chain_ends, chain_flat, flat_parts
+from planner.trace.polylines import Chains, FlatParts, Polyline, chain_arrays, chains_of
 from planner.trace.reroute import lower_decrease, repair_dead_ends
 from planner.trace.texture import StripeTexture, TraceError, integrate, lifted_values
 from planner.trace.tolerances import (
@@ -152,6 +152,7 @@ class WaleLevels:
     pieces: list[Piece]
     lines: list[Polyline]
     piece_arrays: PieceArrays | None = None  # ``pieces`` as flat arrays (None: made from them)
+    chains: Chains | None = None  # ``lines`` as arrays (None: made from them)
 
 
 def wale_levels(mesh: Mesh, sigma_w: np.ndarray, period_w: float,
@@ -160,8 +161,9 @@ def wale_levels(mesh: Mesh, sigma_w: np.ndarray, period_w: float,
                       "wale form")
     xw = edge_crossings(mesh, tex_w)
     pw = piece_arrays(mesh, tex_w, xw)
-    return WaleLevels(np.array(sigma_w, dtype=float), tex_w, pw.to_list(),
-                      chain_ends(pw.face, pw.ends, len(xw.t)), pw)
+    chains = chain_arrays(pw.face, pw.ends, len(xw.t))
+    return WaleLevels(np.array(sigma_w, dtype=float), tex_w, pw.to_list(), chains.polylines(),
+                      pw, chains)
 
 
 def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period_c: float,
@@ -183,7 +185,9 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     pw = wale.piece_arrays
     if pw is None or len(pw) != len(wale.pieces):
         pw = PieceArrays.from_list(wale.pieces)
-    lw = [Polyline(list(pl.parts), pl.closed, pl.start_face, pl.end_face) for pl in wale.lines]
+    # the wale lines as arrays: orienting them below makes new arrays, so the cached wale
+    # levels stay as they are
+    cw = wale.chains if wale.chains is not None else chains_of(wale.lines)
     both = np.nonzero((tex_c.face_k != 0) & (tex_w.face_k != 0))[0]
     warnings = []
     if len(both):
@@ -193,9 +197,8 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     progress("trace", 0.2, "level curves")
     xc = edge_crossings(mesh, tex_c)
     pc = piece_arrays(mesh, tex_c, xc)
-    lc, fc = chain_flat(pc.face, pc.ends, len(xc.t))
-    chains_c = fc  # _orient returns new parts: these stay as chained
-    fw = flat_parts(lw)
+    cc = chain_arrays(pc.face, pc.ends, len(xc.t))
+    chains_c = cc.flat  # _orient returns new parts: these stay as chained
     normals, _ = face_normals(mesh)
     grad = _face_gradients(mesh, lifted_values(tex_c, mesh)[:, :3], normals)
     regular = tex_c.face_k == 0
@@ -204,15 +207,16 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     score_c = np.einsum("ij,ij->i", normals[fc_], np.cross(dc, grad[fc_])) * regular[fc_]
     dw, fw_ = _piece_directions(pw, x)
     score_w = np.einsum("ij,ij->i", dw, grad[fw_]) * regular[fw_]
-    fc = _orient(lc, fc, score_c)
-    fw = _orient(lw, fw, score_w)
-    closed_wales = sum(pl.closed for pl in lw)
+    cc = _orient(cc, score_c)
+    cw = _orient(cw, score_w)
+    fc, fw = cc.flat, cw.flat
+    closed_wales = int(cw.closed.sum())
     if closed_wales:
         warnings.append(f"{plural(closed_wales, 'closed wale')}: the wale field winds around "
                         "itself")
-    progress("trace", 0.5, f"{len(lc)} course and {len(lw)} wale polylines; placing nodes")
+    progress("trace", 0.5, f"{len(cc)} course and {len(cw)} wale polylines; placing nodes")
     nodes = _nodes(mesh, pc, pw, fc, fw, min(period_c, period_w) * MERGE_TOL, grad)
-    graph, rows, keep, n_inc, n_dec, w = _assemble(mesh, nodes, lc, lw)
+    graph, rows, keep, n_inc, n_dec, w = _assemble(mesh, nodes, cc, cw)
     warnings += w
     nodes = {k: v[keep] for k, v in nodes.items()}
     faces, bary = nodes["face"], nodes["bary"]
@@ -221,8 +225,9 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     if graph.n:  # each row takes the ends of the course polyline of its last node
         last = np.full(len(row_ends), -1, dtype=np.int64)
         np.maximum.at(last, row_of, np.arange(graph.n))
+        born, dies = cc.start_face.tolist(), cc.end_face.tolist()
         for r, li in enumerate(nodes["cpoly"][last].tolist()):
-            row_ends[r] = (lc[li].start_face, lc[li].end_face)
+            row_ends[r] = (born[li], dies[li])
     if time is not None:
         t = np.asarray(time, dtype=float)
         pos_t = np.einsum("ij,ij->i", bary, t[mesh.faces[faces]]) if graph.n else np.zeros(0)
@@ -234,10 +239,9 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     arc_w, len_w = flat_arcs(x, pw, fw, nodes["wpoly"], nodes["wpar"])
     progress("trace", 1.0, f"{graph.n} nodes")
     return TraceResult(graph, faces, bary, tex_c, tex_w, np.nonzero(tex_c.face_k)[0],
-                       np.nonzero(tex_w.face_k)[0], row_ends, len(lc), len(lw), n_inc, n_dec,
+                       np.nonzero(tex_w.face_k)[0], row_ends, len(cc), len(cw), n_inc, n_dec,
                        warnings, arc_c, arc_w, nodes["cpoly"], nodes["wpoly"], len_c, len_w,
-                       np.array([pl.closed for pl in lc], dtype=bool),
-                       np.array([pl.closed for pl in lw], dtype=bool), pc, chains_c)
+                       cc.closed.copy(), cw.closed.copy(), pc, chains_c)
 
 
 def _root_vertex(mesh: Mesh, time: np.ndarray | None) -> int:
@@ -271,21 +275,22 @@ def _piece_directions(pieces: PieceArrays, x: np.ndarray) -> tuple[np.ndarray, n
     return np.einsum("pi,pij->pj", b1 - b0, x[pieces.face]), pieces.face
 
 
-def _orient(lines: list[Polyline], flat: FlatParts, score: np.ndarray) -> FlatParts:
-    """Reverse every polyline whose vote Σ ±score (− for a reversed part) is negative; returns
-    the parts after that. The per-line sums add the parts in walking order, as a plain loop
-    would (``np.bincount`` accumulates in input order); near-ties are re-summed in Python."""
-    if not lines:
-        return flat
+def _orient(lines: Chains, score: np.ndarray) -> Chains:
+    """The lines with every polyline reversed whose vote Σ ±score (− for a reversed part) is
+    negative. The per-line sums add the parts in walking order, as a plain loop would
+    (``np.bincount`` accumulates in input order); near-ties are re-summed in Python."""
+    if not len(lines):
+        return lines
+    flat = lines.flat
     terms = np.where(flat.rev, -score[flat.piece], score[flat.piece])
     total = np.bincount(flat.line, weights=terms, minlength=len(lines))
     size = np.bincount(flat.line, weights=np.abs(terms), minlength=len(lines))
+    begin = np.cumsum(flat.counts) - flat.counts
     for li in np.flatnonzero(np.abs(total) <= SIGN_TIE * size).tolist():
-        total[li] = sum(-score[p] if r else score[p] for p, r in lines[li].parts)
-    flip = total < 0
-    for li in np.flatnonzero(flip).tolist():
-        lines[li].reverse()
-    return flat.reversed(flip)
+        at = slice(int(begin[li]), int(begin[li] + flat.counts[li]))
+        total[li] = sum(-score[p] if r else score[p] for p, r in
+                        zip(flat.piece[at].tolist(), flat.rev[at].tolist(), strict=True))
+    return lines.reversed(total < 0)
 
 
 def _piece_params(flat: FlatParts, n_pieces: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -415,18 +420,17 @@ def _merge_close(cpoly: np.ndarray, wpoly: np.ndarray, pos: np.ndarray, tol: flo
     return np.flatnonzero(keep)
 
 
-def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
-              lw: list[Polyline]):
+def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: Chains, lw: Chains):
     n = len(nodes["face"])
     g = KnitGraph(nodes["pos"], np.full(n, NONE), np.full(n, NONE), np.full((n, 2), NONE),
                   np.full((n, 2), NONE))
     warnings: list[str] = []
     cpoly, wpoly = nodes["cpoly"], nodes["wpoly"]
     # course rows: consecutive nodes along each course polyline, round a closed one
-    a, b = _consecutive(cpoly, nodes["cpar"], np.array([pl.closed for pl in lc], dtype=bool))
+    a, b = _consecutive(cpoly, nodes["cpar"], lc.closed)
     g.row_out[a], g.row_in[b] = b, a
     # wales: the same along each wale polyline, except where an open wale touches a row
-    closed_w = np.array([pl.closed for pl in lw], dtype=bool)
+    closed_w = lw.closed
     a, b = _consecutive(wpoly, nodes["wpar"], closed_w)
     # split where two consecutive nodes lie on one course polyline and the wale crosses it
     # downward at one of them: the wale only touches that row and turns back, so it gives
@@ -451,13 +455,14 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
     rank[order] = np.arange(n)
     ordl = order.tolist()
     wale_ends: list[tuple[int, int, int, int]] = []
-    for li, pl in enumerate(lw):
-        if pl.closed or lo[li] == hi[li]:
+    for li, (shut, start, end) in enumerate(zip(closed_w.tolist(), lw.start_face.tolist(),
+                                                lw.end_face.tolist(), strict=True)):
+        if shut or lo[li] == hi[li]:
             continue
         cut = [lo[li]] + sorted(int(rank[s]) for s in splits.get(li, [])) + [hi[li]]
         for k in range(len(cut) - 1):
-            born = pl.start_face if k == 0 else TOUCH
-            dies = pl.end_face if k == len(cut) - 2 else TOUCH
+            born = start if k == 0 else TOUCH
+            dies = end if k == len(cut) - 2 else TOUCH
             wale_ends.append((ordl[cut[k]], ordl[cut[k + 1] - 1], born, dies))
     if touches:
         warnings.append(f"{plural(touches, 'wale')} touch a row and turn back (split there: the "
