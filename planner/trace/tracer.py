@@ -80,13 +80,14 @@ from planner.progress import Progress, no_progress
 from planner.text import plural
 from planner.trace.arclength import along, flat_arcs
 from planner.trace.curves import Piece, PieceArrays, edge_crossings, piece_arrays
+from planner.trace.joins import WaleJoins, join_wale_end
+from planner.trace.joins import link_wale as link_wale  # re-exported: tests and callers
 from planner.trace.polylines import Chains, FlatParts, Polyline, chain_arrays, chains_of
 from planner.trace.reroute import lower_decrease, repair_dead_ends
 from planner.trace.texture import StripeTexture, TraceError, integrate, lifted_values
 from planner.trace.tolerances import (
     DIVISOR_FLOOR,
     MERGE_TOL,
-    NEAR_TIE,
     PARALLEL_DET,
     SEGMENT_SLACK,
     SIGN_TIE,
@@ -476,6 +477,7 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: Chains, lw: Chains):
         if born != -1:  # wale born at a centre: an increase below ``first``
             todo.append((first, False, born))
     while todo:  # ends with no wale neighbour yet are tried again once others are linked
+        joins = WaleJoins(g)  # (copies taken again: a lowering below changes g)
         gone = set(dropped)
         todo = [t for t in todo if t[0] not in gone]
         stuck: list[int] = []  # decreases with every slot above taken
@@ -483,7 +485,7 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: Chains, lw: Chains):
         while todo:
             again = []
             for u, up, face in todo:
-                done = join_wale_end(g, u, up)
+                done = joins.join(u, up)
                 if done == 0:
                     again.append((u, up, face))
                 elif done == -1 and up:
@@ -584,59 +586,8 @@ def _consecutive(poly: np.ndarray, par: np.ndarray, closed: np.ndarray
     return np.concatenate([a, la[wrap]]), np.concatenate([b, fi[wrap]])
 
 
-def join_wale_end(g: KnitGraph, u: int, up: bool) -> int:
-    """Link a wale end u to the nearest wale neighbour (above if ``up``, else below) of its
-    row neighbours that has a free slot: 1 if linked, −1 if every one is taken, 0 if there
-    is none at all (u is in the first or last row, where a wale just starts or ends)."""
-    nbr, own = (g.col_out, g.col_in) if up else (g.col_in, g.col_out)
-    # (one gather for all row neighbours: their slots in order, as a loop over them reads)
-    near = [v for v in nbr[_row_near(g, u)].ravel().tolist() if v != NONE and v != u]
-    # slot 0 fills first, so a free slot 1 means fewer than two links
-    free = own[near, 1].tolist() if near else []
-    cand = list(dict.fromkeys(v for v, f in zip(near, free, strict=True) if f == NONE))
-    if cand and nbr[u, 1] == NONE:
-        v = cand[0] if len(cand) == 1 else _nearest(g.positions, u, cand)
-        if up:
-            link_wale(g, u, v)
-        else:
-            link_wale(g, v, u)
-        return 1
-    return -1 if near else 0
-
-
-def _nearest(pos: np.ndarray, u: int, cand: list[int]) -> int:
-    """The first of the nearest candidates to node u (3-D distance); a near tie is settled
-    by the 1-D norms one by one, as a plain ``min`` would."""
-    x = pos[cand] - pos[u]
-    # np.linalg.norm's own sums (bit for bit), read as floats: few candidates, so plain
-    # Python picks the two smallest and the first minimum cheaper than partition / argmin
-    d = np.sqrt(np.add.reduce(x * x, axis=1)).tolist()
-    first, second = sorted(d)[:2]
-    if second - first > NEAR_TIE * second:
-        return cand[d.index(first)]
-    return min(cand, key=lambda c: np.linalg.norm(pos[c] - pos[u]))
-
-
-def _row_near(g: KnitGraph, i: int) -> list[int]:
-    """The row neighbours of node i, then the next ones out (when the nearest are taken)."""
-    a, b = int(g.row_in[i]), int(g.row_out[i])
-    near = [n for n in (a, b) if n != NONE]
-    far = [int(g.row_in[a]) if a != NONE else NONE, int(g.row_out[b]) if b != NONE else NONE]
-    return near + [n for n in far if n != NONE and n != i and n not in near]
-
-
 def _where(face: int) -> str:
     return "where it touches a row" if face == TOUCH else f"in face {face}"
-
-
-def link_wale(g: KnitGraph, a: int, b: int) -> None:
-    """A wale edge a -> b in the first free col_out slot of a and col_in slot of b."""
-    sa = 0 if g.col_out[a, 0] == NONE else 1
-    sb = 0 if g.col_in[b, 0] == NONE else 1
-    if g.col_out[a, sa] != NONE or g.col_in[b, sb] != NONE:
-        raise TraceError(f"internal: node {a} or {b} has no free wale slot")
-    g.col_out[a, sa] = b
-    g.col_in[b, sb] = a
 
 
 def order_slots(g: KnitGraph) -> tuple[np.ndarray, np.ndarray]:
