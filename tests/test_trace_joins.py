@@ -56,5 +56,6 @@ def test_list_joins_make_the_graph_joins(seed):
         assert joins.join(u, up) == want
         verdicts.add(want)
         assert np.array_equal(h.col_in, g.col_in) and np.array_equal(h.col_out, g.col_out)
-        assert joins.col_in == g.col_in.tolist() and joins.col_out == g.col_out.tolist()
+        assert joins.col_out == g.col_out.ravel().tolist()  # the copies follow the links
+        assert joins.col_in == g.col_in.ravel().tolist()
     assert 1 in verdicts  # the walk made links (the comparison is not vacuous)

@@ -192,13 +192,13 @@ def _row_problems(g: KnitGraph, rows: list[list[int]]) -> list[Problem]:
 def _slot_problems(g: KnitGraph, row_id: np.ndarray, pos: np.ndarray) -> list[Problem]:
     out = []
     for name, arr in (("col_out", g.col_out), ("col_in", g.col_in)):
-        for i in np.nonzero((arr != NONE).all(axis=1))[0]:
-            a, b = int(arr[i, 0]), int(arr[i, 1])
-            if row_id[a] != row_id[b]:
-                continue
-            if not earlier_along_row(g, a, b, pos):
-                out.append(Problem("slot", int(i), f"{name} = [{a}, {b}] but {b} comes before "
-                                                   f"{a} along the row (slot 0 must be earlier)"))
+        both = np.flatnonzero((arr != NONE).all(axis=1))
+        first, second = arr[both, 0], arr[both, 1]
+        bad = (row_id[first] == row_id[second]) & ~earlier_along_rows(g, first, second, pos)
+        for i, a, b in zip(both[bad].tolist(), first[bad].tolist(), second[bad].tolist(),
+                           strict=True):
+            out.append(Problem("slot", i, f"{name} = [{a}, {b}] but {b} comes before "
+                                          f"{a} along the row (slot 0 must be earlier)"))
     return out
 
 
@@ -210,3 +210,9 @@ def earlier_along_row(g: KnitGraph, a: int, b: int, pos: np.ndarray) -> bool:
     if g.row_out[b] == a:
         return False
     return bool(pos[a] < pos[b])
+
+
+def earlier_along_rows(g: KnitGraph, a: np.ndarray, b: np.ndarray, pos: np.ndarray
+                       ) -> np.ndarray:
+    """``earlier_along_row`` of every pair (a[m], b[m]), as a bool array."""
+    return (g.row_out[a] == b) | ((g.row_out[b] != a) & (pos[a] < pos[b]))

@@ -38,7 +38,7 @@ def dead_ends(graph: KnitGraph, row_of: np.ndarray | None = None) -> np.ndarray:
     if not suspects:
         return np.zeros(0, dtype=np.int64)
     row_in, row_out = graph.row_in.tolist(), graph.row_out.tolist()
-    col_out = graph.col_out.tolist()
+    col_out = graph.col_out  # read at the bounds only (a list of every pair costs more)
     childless = (~has_child).tolist()
     verdict: dict[int, bool] = {}  # per childless node, once its stretch is walked
     for u in suspects:
@@ -57,7 +57,7 @@ def _mutual_rows(g: KnitGraph) -> bool:
                 and np.array_equal(g.row_out[g.row_in[has_i]], ids[has_i]))
 
 
-def _covered(u: int, row_in: list[int], row_out: list[int], col_out: list[list[int]],
+def _covered(u: int, row_in: list[int], row_out: list[int], col_out: np.ndarray,
              childless: list[bool]) -> tuple[list[int], bool]:
     """Whether the row above runs on over u's childless stretch (module docstring): the child
     of a bounding node nearest the stretch has a row neighbour on the stretch's side. Returns
@@ -72,7 +72,7 @@ def _covered(u: int, row_in: list[int], row_out: list[int], col_out: list[list[i
         right = row_out[right]
         stretch.append(right)
     for bound, toward in ((left, row_out), (right, row_in)):
-        mine = [c for c in col_out[bound] if c != NONE]
+        mine = [c for c in col_out[bound].tolist() if c != NONE]
         near = [c for c in mine if toward[c] not in mine]  # an increase: its child nearer u
         if near and toward[near[0]] != NONE:
             return stretch, True

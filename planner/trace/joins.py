@@ -51,15 +51,17 @@ class WaleJoins:
     def __init__(self, g: KnitGraph):
         self.g = g
         self.row_in, self.row_out = g.row_in.tolist(), g.row_out.tolist()
-        self.col_in, self.col_out = g.col_in.tolist(), g.col_out.tolist()
+        # slots flat (node v's at 2 v, 2 v + 1): one list, not a list per node
+        self.col_in, self.col_out = g.col_in.ravel().tolist(), g.col_out.ravel().tolist()
 
     def join(self, u: int, up: bool) -> int:
         """``join_wale_end(self.g, u, up)``."""
         nbr, own = (self.col_out, self.col_in) if up else (self.col_in, self.col_out)
-        near = [v for nb in self._row_near(u) for v in nbr[nb] if v != NONE and v != u]
+        near = [v for nb in self._row_near(u) for v in nbr[2 * nb:2 * nb + 2]
+                if v != NONE and v != u]
         # slot 0 fills first, so a free slot 1 means fewer than two links
-        cand = list(dict.fromkeys(v for v in near if own[v][1] == NONE))
-        if cand and nbr[u][1] == NONE:
+        cand = list(dict.fromkeys(v for v in near if own[2 * v + 1] == NONE))
+        if cand and nbr[2 * u + 1] == NONE:
             v = cand[0] if len(cand) == 1 else nearest(self.g.positions, u, cand)
             if up:
                 self.link(u, v)
@@ -71,8 +73,8 @@ class WaleJoins:
     def link(self, a: int, b: int) -> None:
         """``link_wale(self.g, a, b)``, in the copies too."""
         link_wale(self.g, a, b)
-        self.col_out[a][0 if self.col_out[a][0] == NONE else 1] = b
-        self.col_in[b][0 if self.col_in[b][0] == NONE else 1] = a
+        self.col_out[2 * a + (self.col_out[2 * a] != NONE)] = b
+        self.col_in[2 * b + (self.col_in[2 * b] != NONE)] = a
 
     def _row_near(self, i: int) -> list[int]:
         """The row neighbours of node i, then the next ones out (when the nearest are

@@ -73,7 +73,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.dec import face_normals
-from planner.knitgraph.check import earlier_along_row
+from planner.knitgraph.check import earlier_along_rows
 from planner.knitgraph.graph import NONE, KnitGraph, order_places
 from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
@@ -594,9 +594,8 @@ def order_slots(g: KnitGraph) -> tuple[np.ndarray, np.ndarray]:
     """Put the earlier node along the row in slot 0; returns ``g.row_order()``."""
     order, lengths = g.row_order()
     _, pos = order_places(g.n, order, lengths)
-    for arr in (g.col_out, g.col_in):
-        for i in np.nonzero((arr != NONE).all(axis=1))[0]:
-            a, b = int(arr[i, 0]), int(arr[i, 1])
-            if not earlier_along_row(g, a, b, pos):
-                arr[i] = (b, a)
+    for arr in (g.col_out, g.col_in):  # each swap changes its own pair only: all at once
+        i = np.flatnonzero((arr != NONE).all(axis=1))
+        swap = i[~earlier_along_rows(g, arr[i, 0], arr[i, 1], pos)]
+        arr[swap] = arr[swap][:, ::-1]
     return order, lengths
