@@ -124,3 +124,38 @@ def test_precomputed_wale_levels_give_the_same_graph_and_must_match():
     with pytest.raises(TraceError, match="another wale form"):
         trace_knitgraph(mesh, s1.course.sigma, s1.wale.sigma * 1.01, 0.25, 0.22, time=h,
                         wale=levels)
+
+
+def test_a_prepared_mesh_gives_the_same_trace_and_must_match():
+    from planner.trace import TraceError, wale_levels
+    from planner.trace.prepared import prepare_mesh
+
+    mesh = cylinder(rings=20, around=30, radius=1, height=2, jitter=0.3, seed=4)
+    h = harmonic_time(mesh, [0], [1])
+    oc, ow = guidance_forms(mesh, h)
+    c = mesh.vertices[mesh.faces].mean(axis=1)
+    a = int(np.argmin((c[:, 2] - 0.7) ** 2 + c[:, 1] ** 2 + (c[:, 0] - 1) ** 2))
+    b = int(np.argmin((c[:, 2] - 1.4) ** 2 + c[:, 1] ** 2 + (c[:, 0] + 1) ** 2))
+    cset = ConstraintSet((FaceIndex(a, 1, "course"), FaceIndex(b, -1, "course"),
+                          FaceIndex(b, 1, "wale"), FaceIndex(a, -1, "wale")))
+    s1 = solve_s1(mesh, oc, ow, cset, 0.25, 0.22)
+    prep = prepare_mesh(mesh, h)
+    levels = wale_levels(mesh, s1.wale.sigma, 0.22, h, prep)
+    fresh = trace_knitgraph(mesh, s1.course.sigma, s1.wale.sigma, 0.25, 0.22, time=h)
+    for _ in range(2):  # nothing prepared or cached is changed by a trace
+        kept = trace_knitgraph(mesh, s1.course.sigma, s1.wale.sigma, 0.25, 0.22, time=h,
+                               wale=levels, prepared=prep)
+        for name in ("positions", "row_in", "row_out", "col_in", "col_out"):
+            assert np.array_equal(getattr(kept.graph, name), getattr(fresh.graph, name))
+        for name in ("node_bary", "course_arc", "wale_arc", "course_line_lengths",
+                     "wale_line_lengths"):
+            assert np.array_equal(getattr(kept, name), getattr(fresh, name))
+        assert kept.row_ends == fresh.row_ends and kept.warnings == fresh.warnings
+    assert fresh.increases >= 1 and fresh.decreases >= 1 and len(fresh.course_singular) == 2
+    other = cylinder(rings=20, around=30, radius=1, height=2, jitter=0.3, seed=4)
+    with pytest.raises(TraceError, match="another mesh or root"):
+        trace_knitgraph(other, s1.course.sigma, s1.wale.sigma, 0.25, 0.22, time=h,
+                        prepared=prep)
+    with pytest.raises(TraceError, match="another mesh or root"):
+        trace_knitgraph(mesh, s1.course.sigma, s1.wale.sigma, 0.25, 0.22, time=1.0 - h,
+                        prepared=prep)

@@ -13,6 +13,8 @@ corners where the polyline bends over a mesh edge.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from planner.mesh.record import Mesh
@@ -27,9 +29,18 @@ def node_arcs(mesh: Mesh, pieces: list[Piece] | PieceArrays, lines: list[Polylin
     return flat_arcs(mesh.vertices[mesh.faces], pa, flat_parts(lines), poly, par)
 
 
-def flat_arcs(x: np.ndarray, pa: PieceArrays, flat: FlatParts, poly: np.ndarray,
-              par: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``node_arcs`` from the face corners x (F, 3, 3), the pieces and the polylines' parts."""
+@dataclass(frozen=True)
+class PieceLengths:
+    """Arc lengths inside the pieces of one ``PieceArrays`` (``piece_lengths``): they depend
+    on the pieces and the mesh only, so pieces traced once (the wale levels) keep them."""
+
+    length: np.ndarray  # (p,) length of every piece
+    cum: np.ndarray  # (c, K) cumulative length at every point of every curved piece (padded)
+    row: np.ndarray  # (p,) row of a curved piece in ``cum``, −1 for a straight one
+
+
+def piece_lengths(x: np.ndarray, pa: PieceArrays) -> PieceLengths:
+    """``PieceLengths`` of the pieces pa, from the face corners x (F, 3, 3)."""
     counts = pa.counts
     plen = np.zeros(len(pa))
     two = counts == 2
@@ -55,6 +66,19 @@ def flat_arcs(x: np.ndarray, pa: PieceArrays, flat: FlatParts, poly: np.ndarray,
         seg[np.arange(cum.shape[1] - 1)[None, :] >= (nc - 1)[:, None]] = 0.0
         cum[:, 1:] = np.cumsum(seg, axis=1)
         plen[curved] = cum[np.arange(len(curved)), nc - 1]
+    return PieceLengths(plen, cum, row_of)
+
+
+def flat_arcs(x: np.ndarray, pa: PieceArrays, flat: FlatParts, poly: np.ndarray,
+              par: np.ndarray, lengths: PieceLengths | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """``node_arcs`` from the face corners x (F, 3, 3), the pieces and the polylines' parts;
+    ``lengths``: ``piece_lengths(x, pa)`` when the caller has them already."""
+    if lengths is None:
+        lengths = piece_lengths(x, pa)
+    counts = pa.counts
+    plen, cum, row_of = lengths.length, lengths.cum, lengths.row
+    two = counts == 2
     # flat list of (polyline, part): piece, reversed, arc length where the part begins
     piece, rev, n_parts = flat.piece, flat.rev, flat.counts
     offset = np.concatenate([[0], np.cumsum(n_parts)])

@@ -47,8 +47,10 @@ class StripeTexture:
 
 
 def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float,
-              root: int = 0, name: str = "form") -> StripeTexture:
-    """Integrate ``sigma`` from ``root`` and return its texture (raises ``TraceError``)."""
+              root: int = 0, name: str = "form", tree: SpanningTree | None = None
+              ) -> StripeTexture:
+    """Integrate ``sigma`` from ``root`` and return its texture (raises ``TraceError``).
+    ``tree``: ``spanning_tree(mesh, root)`` when the caller has it already."""
     sigma = np.asarray(sigma, dtype=float)
     if sigma.shape != (mesh.n_edges,):
         raise TraceError(f"{name}: expected one value per edge ({mesh.n_edges}), got shape "
@@ -60,7 +62,7 @@ def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float
         raise TraceError(f"{name}: period must be positive, got {period}")
     i, j = mesh.edges[:, 0], mesh.edges[:, 1]
     nv = mesh.n_vertices
-    alpha, reached = tree_values(mesh, sigma, root)
+    alpha, reached = tree_values(mesh, sigma, root, tree)
     if reached != nv:
         raise TraceError(f"{name}: the mesh is not connected ({nv - reached} vertices are "
                          f"not reachable from vertex {root})")
@@ -91,9 +93,25 @@ def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float
     return StripeTexture(period, level, value, shift, face_k, lift, level_index, int(root))
 
 
-def tree_values(mesh: Mesh, sigma: np.ndarray, root: int = 0) -> tuple[np.ndarray, int]:
-    """(∫σ from ``root`` along a BFS spanning tree at every vertex (V,), number of vertices
-    reached); a vertex not reached (another component) keeps 0."""
+@dataclass(frozen=True)
+class SpanningTree:
+    """The BFS spanning tree ``tree_values`` integrates along: it depends on the mesh and the
+    root only, so a caller integrating many forms on one mesh makes it once."""
+
+    root: int
+    child: np.ndarray  # (r − 1,) vertices reached after the root, in BFS order
+    parent: np.ndarray  # (r − 1,) the tree parent of each
+    edge: np.ndarray  # (r − 1,) canonical edge id between them
+    sign: np.ndarray  # (r − 1,) +1.0 where the edge runs parent → child (parent < child)
+
+    @property
+    def reached(self) -> int:
+        """Number of vertices reached (the root's component)."""
+        return len(self.child) + 1
+
+
+def spanning_tree(mesh: Mesh, root: int = 0) -> SpanningTree:
+    """The BFS spanning tree of the mesh's edges from ``root``."""
     i, j = mesh.edges[:, 0], mesh.edges[:, 1]
     nv = mesh.n_vertices
     adj = sp.csr_matrix((np.arange(1, mesh.n_edges + 1, dtype=float), (i, j)), shape=(nv, nv))
@@ -105,11 +123,23 @@ def tree_values(mesh: Mesh, sigma: np.ndarray, root: int = 0) -> tuple[np.ndarra
     keys = mesh.edges[:, 0] * (nv + 1) + mesh.edges[:, 1]
     tree_e = np.searchsorted(keys, np.minimum(parent, child) * (nv + 1)
                              + np.maximum(parent, child))
-    step = np.where(parent < child, 1.0, -1.0) * sigma[tree_e]
-    alpha = np.zeros(nv)
-    for v, u, d in zip(child.tolist(), parent.tolist(), step.tolist(), strict=True):
+    return SpanningTree(int(root), child, parent, tree_e, np.where(parent < child, 1.0, -1.0))
+
+
+def tree_values(mesh: Mesh, sigma: np.ndarray, root: int = 0,
+                tree: SpanningTree | None = None) -> tuple[np.ndarray, int]:
+    """(∫σ from ``root`` along a BFS spanning tree at every vertex (V,), number of vertices
+    reached); a vertex not reached (another component) keeps 0. ``tree``: the
+    ``spanning_tree(mesh, root)`` when the caller has it already."""
+    if tree is None:
+        tree = spanning_tree(mesh, root)
+    elif tree.root != root:
+        raise TraceError(f"the spanning tree was made from vertex {tree.root}, not {root}")
+    step = (tree.sign * np.asarray(sigma, dtype=float)[tree.edge]).tolist()
+    alpha = [0.0] * mesh.n_vertices  # plain floats: the same sums, without NumPy's per-item cost
+    for v, u, d in zip(tree.child.tolist(), tree.parent.tolist(), step, strict=True):
         alpha[v] = alpha[u] + d  # BFS order: every parent is set before its children
-    return alpha, len(order)
+    return np.array(alpha), tree.reached
 
 
 def choose_level(value: np.ndarray, period: float, nominal: float) -> float:

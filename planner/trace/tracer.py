@@ -8,8 +8,8 @@ Choices the paper leaves open, made here:
 
 * **Integration root.** α is integrated from the first vertex of the *start* boundary loop (the
   loop with the lowest mean ``time`` when a time function is given, else loop 0, else vertex
-  0); β from the same vertex. With σ_c|∂M = 0 and tight stripes every boundary then sits at
-  α ≡ 0 or P/2, a quarter period from the nearest row.
+  0; ``prepared.root_vertex``); β from the same vertex. With σ_c|∂M = 0 and tight stripes
+  every boundary then sits at α ≡ 0 or P/2, a quarter period from the nearest row.
 * **Generic levels.** Each level is nudged by < 1 % of P so that no vertex lies within 1e-4 P
   of it (``texture.choose_level``); a level never passes through a vertex.
 * **No virtual vertices.** Edge crossings are computed once per edge, face pieces are chained
@@ -72,21 +72,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.dec import face_normals
 from planner.knitgraph.check import earlier_along_rows
 from planner.knitgraph.graph import NONE, KnitGraph, order_places
 from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
 from planner.text import plural
-from planner.trace.arclength import along, flat_arcs
+from planner.trace.arclength import PieceLengths, along, flat_arcs, piece_lengths
 from planner.trace.curves import Piece, PieceArrays, edge_crossings, piece_arrays
 from planner.trace.joins import WaleJoins, join_wale_end
 from planner.trace.joins import link_wale as link_wale  # re-exported: tests and callers
 from planner.trace.polylines import Chains, FlatParts, Polyline, chain_arrays, chains_of
+from planner.trace.prepared import PreparedMesh, prepare_mesh, root_vertex
 from planner.trace.reroute import lower_decrease, repair_dead_ends
 from planner.trace.texture import StripeTexture, TraceError, integrate, lifted_values
 from planner.trace.tolerances import (
-    DIVISOR_FLOOR,
     MERGE_TOL,
     PARALLEL_DET,
     SEGMENT_SLACK,
@@ -154,30 +153,50 @@ class WaleLevels:
     lines: list[Polyline]
     piece_arrays: PieceArrays | None = None  # ``pieces`` as flat arrays (None: made from them)
     chains: Chains | None = None  # ``lines`` as arrays (None: made from them)
+    # of ``piece_arrays`` (None: computed per trace): 3-D end − start of every piece, and
+    # the arc lengths inside the pieces
+    directions: np.ndarray | None = None
+    lengths: PieceLengths | None = None
 
 
 def wale_levels(mesh: Mesh, sigma_w: np.ndarray, period_w: float,
-                time: np.ndarray | None = None) -> WaleLevels:
-    tex_w = integrate(mesh, sigma_w, period_w, period_w / 4.0, _root_vertex(mesh, time),
-                      "wale form")
+                time: np.ndarray | None = None, prepared: PreparedMesh | None = None
+                ) -> WaleLevels:
+    """The ``WaleLevels`` of ``sigma_w``; ``prepared``: ``prepare_mesh(mesh, time)`` when the
+    caller has it already (checked)."""
+    prep = _prepared(mesh, time, prepared)
+    tex_w = integrate(mesh, sigma_w, period_w, period_w / 4.0, prep.root, "wale form",
+                      prep.tree)
     xw = edge_crossings(mesh, tex_w)
     pw = piece_arrays(mesh, tex_w, xw)
     chains = chain_arrays(pw.face, pw.ends, len(xw.t))
     return WaleLevels(np.array(sigma_w, dtype=float), tex_w, pw.to_list(), chains.polylines(),
-                      pw, chains)
+                      pw, chains, _piece_directions(pw, prep.corners)[0],
+                      piece_lengths(prep.corners, pw))
+
+
+def _prepared(mesh: Mesh, time: np.ndarray | None, prepared: PreparedMesh | None
+              ) -> PreparedMesh:
+    if prepared is None:
+        return prepare_mesh(mesh, time)
+    prepared.check(mesh, root_vertex(mesh, time))
+    return prepared
 
 
 def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period_c: float,
                     period_w: float, time: np.ndarray | None = None,
                     progress: Progress = no_progress,
-                    wale: WaleLevels | None = None) -> TraceResult:
+                    wale: WaleLevels | None = None,
+                    prepared: PreparedMesh | None = None) -> TraceResult:
     """Trace the knit graph of the stripe forms ``sigma_c`` (courses) and ``sigma_w`` (wales).
-    ``wale``: the precomputed ``wale_levels`` of this ``sigma_w`` (checked), else computed."""
-    root = _root_vertex(mesh, time)
+    ``wale``: the precomputed ``wale_levels`` of this ``sigma_w`` (checked), else computed;
+    ``prepared``: ``prepare_mesh(mesh, time)`` (checked), else made here."""
+    prep = _prepared(mesh, time, prepared)
+    root = prep.root
     progress("trace", 0.0, f"integrating forms from vertex {root}")
-    tex_c = integrate(mesh, sigma_c, period_c, period_c / 4.0, root, "course form")
+    tex_c = integrate(mesh, sigma_c, period_c, period_c / 4.0, root, "course form", prep.tree)
     if wale is None:
-        wale = wale_levels(mesh, sigma_w, period_w, time)
+        wale = wale_levels(mesh, sigma_w, period_w, time, prep)
     elif (wale.texture.period != period_w or wale.texture.root != root
           or not np.array_equal(wale.sigma_w, sigma_w)):
         raise TraceError("the precomputed wale levels belong to another wale form, period or "
@@ -186,6 +205,7 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     pw = wale.piece_arrays
     if pw is None or len(pw) != len(wale.pieces):
         pw = PieceArrays.from_list(wale.pieces)
+    cached = pw is wale.piece_arrays  # the wale's own arrays: their derived arrays hold
     # the wale lines as arrays: orienting them below makes new arrays, so the cached wale
     # levels stay as they are
     cw = wale.chains if wale.chains is not None else chains_of(wale.lines)
@@ -200,13 +220,14 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     pc = piece_arrays(mesh, tex_c, xc)
     cc = chain_arrays(pc.face, pc.ends, len(xc.t))
     chains_c = cc.flat  # _orient returns new parts: these stay as chained
-    normals, _ = face_normals(mesh)
-    grad = _face_gradients(mesh, lifted_values(tex_c, mesh)[:, :3], normals)
+    normals = prep.normals
+    grad = prep.gradients(lifted_values(tex_c, mesh)[:, :3])
     regular = tex_c.face_k == 0
-    x = mesh.vertices[mesh.faces]
+    x = prep.corners
     dc, fc_ = _piece_directions(pc, x)
     score_c = np.einsum("ij,ij->i", normals[fc_], np.cross(dc, grad[fc_])) * regular[fc_]
-    dw, fw_ = _piece_directions(pw, x)
+    dw, fw_ = (wale.directions, pw.face) if cached and wale.directions is not None else \
+        _piece_directions(pw, x)
     score_w = np.einsum("ij,ij->i", dw, grad[fw_]) * regular[fw_]
     cc = _orient(cc, score_c)
     cw = _orient(cw, score_w)
@@ -237,34 +258,13 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
         if down:
             warnings.append(f"{down} of {len(we)} wale edges go down in time")
     arc_c, len_c = flat_arcs(x, pc, fc, nodes["cpoly"], nodes["cpar"])
-    arc_w, len_w = flat_arcs(x, pw, fw, nodes["wpoly"], nodes["wpar"])
+    arc_w, len_w = flat_arcs(x, pw, fw, nodes["wpoly"], nodes["wpar"],
+                             wale.lengths if cached else None)
     progress("trace", 1.0, f"{graph.n} nodes")
     return TraceResult(graph, faces, bary, tex_c, tex_w, np.nonzero(tex_c.face_k)[0],
                        np.nonzero(tex_w.face_k)[0], row_ends, len(cc), len(cw), n_inc, n_dec,
                        warnings, arc_c, arc_w, nodes["cpoly"], nodes["wpoly"], len_c, len_w,
                        cc.closed.copy(), cw.closed.copy(), pc, chains_c)
-
-
-def _root_vertex(mesh: Mesh, time: np.ndarray | None) -> int:
-    if not mesh.loops:
-        return 0
-    if time is None:
-        return int(mesh.loops[0].vertices[0])
-    t = np.asarray(time, dtype=float)
-    loop = min(mesh.loops, key=lambda lp: float(np.mean(t[lp.vertices])))
-    return int(loop.vertices[0])
-
-
-def _face_gradients(mesh: Mesh, A: np.ndarray, normals: np.ndarray) -> np.ndarray:
-    """∇ of the linear interpolant of corner values A (F, 3): (1/2A) Σ_m A_m (N × e_m)."""
-    x = mesh.vertices[mesh.faces]
-    n2 = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
-    area2 = np.maximum(np.linalg.norm(n2, axis=1), DIVISOR_FLOOR)
-    g = np.zeros((len(A), 3))
-    for m in range(3):
-        e = x[:, (m + 2) % 3] - x[:, (m + 1) % 3]
-        g += A[:, m:m + 1] * np.cross(normals, e)
-    return g / area2[:, None]
 
 
 def _piece_directions(pieces: PieceArrays, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
