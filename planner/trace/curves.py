@@ -232,8 +232,9 @@ def _simple_pieces(mesh: Mesh, tex: StripeTexture, cross: Crossings, Mb: np.ndar
     f = np.nonzero(simple)[0]
     if not len(f):
         return f, np.zeros((0, 2), dtype=np.int64), np.zeros((0, 2, 3)), rest
-    has = count[f] == 1
-    ms = np.argsort(~has, axis=1, kind="stable")[:, :2]  # the two crossed edges, in order
+    # the two crossed edges in order: all but the one edge not crossed (as a stable argsort
+    # of ~has would list them)
+    ms = _OTHER_TWO[np.argmin(count[f] == 1, axis=1)]
     rows = np.arange(len(f))[:, None]
     sign = mesh.face_signs[f[:, None], ms]
     e = mesh.face_edges[f[:, None], ms]
@@ -248,6 +249,9 @@ def _simple_pieces(mesh: Mesh, tex: StripeTexture, cross: Crossings, Mb: np.ndar
     return f, x.astype(np.int64), bary, rest
 
 
+_OTHER_TWO = np.array([[1, 2], [0, 2], [0, 1]], dtype=np.int64)  # edges but m, in order
+
+
 class _Polar:
     """Knöppel's interpolant on the singular faces in polar form about their barycentres, one
     row per face: α = lin(c) + P k ψ + ρ D(ψ). Every method takes a face row per sample."""
@@ -255,10 +259,11 @@ class _Polar:
     def __init__(self, k: np.ndarray, A: np.ndarray, P: float):
         self.k, self.P = k, P
         self.hat = np.column_stack([A[:, 0], A[:, 1] - P * k / 3.0, A[:, 2] - 2.0 * P * k / 3.0])
-        # per face, as the mean of a 3-vector (the same rounding whatever the number of faces)
-        self.lin_c = np.array([float(h.mean()) for h in self.hat])
-        self.dmax = np.array([float(np.max(np.abs(h - c)))
-                              for h, c in zip(self.hat, self.lin_c.tolist(), strict=True)])
+        # per face, as the mean of a 3-vector (the same rounding whatever the number of faces):
+        # NumPy sums a 3-vector left to right (test_trace_rounding pins that this is its mean)
+        h = self.hat
+        self.lin_c = ((h[:, 0] + h[:, 1]) + h[:, 2]) / 3.0
+        self.dmax = np.max(np.abs(h - self.lin_c[:, None]), axis=1)
 
     def D(self, row: np.ndarray, psi: np.ndarray) -> np.ndarray:
         s = 3.0 * np.mod(psi, 1.0)
