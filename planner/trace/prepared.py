@@ -3,9 +3,10 @@ times (every course state of a plan), so these are made once per plan and passed
 
 Holds the integration root (``root_vertex``: the first vertex of the start boundary loop, the
 one with the lowest mean time; loop 0 without a time function; vertex 0 without loops), the
-BFS spanning tree from it (``texture.spanning_tree``), the face corners, unit normals and the
-terms of the per-face gradient ``∇ lin(A) = (1/2A) Σ_m A_m (N × e_m)`` (e_m: the edge
-opposite corner m, from corner m + 1 to m + 2; 2A floored at ``DIVISOR_FLOOR``).
+BFS spanning tree from it (``texture.spanning_tree``), the exterior derivative ``d1`` (the
+integration's closedness check), the face corners, unit normals and the terms of the
+per-face gradient ``∇ lin(A) = (1/2A) Σ_m A_m (N × e_m)`` (e_m: the edge opposite corner m,
+from corner m + 1 to m + 2; 2A floored at ``DIVISOR_FLOOR``).
 """
 
 from __future__ import annotations
@@ -13,8 +14,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
-from planner.dec import face_normals
+from planner.dec import d1, face_normals
 from planner.mesh.record import Mesh
 from planner.trace.texture import SpanningTree, TraceError, spanning_tree
 from planner.trace.tolerances import DIVISOR_FLOOR
@@ -31,6 +33,7 @@ class PreparedMesh:
     normals: np.ndarray  # (F, 3) unit normals
     edge_terms: np.ndarray  # (3, F, 3) N × e_m for corner m
     area2: np.ndarray  # (F,) twice the face area, floored
+    d1: sp.csr_matrix  # the exterior derivative on 1-forms (``planner.dec.d1``)
 
     def check(self, mesh: Mesh, root: int) -> None:
         """Raise ``TraceError`` unless this was prepared for ``mesh`` and ``root``."""
@@ -66,4 +69,5 @@ def prepare_mesh(mesh: Mesh, time: np.ndarray | None = None) -> PreparedMesh:
     area2 = np.maximum(np.linalg.norm(n2, axis=1), DIVISOR_FLOOR)
     terms = np.stack([np.cross(normals, x[:, (m + 2) % 3] - x[:, (m + 1) % 3])
                       for m in range(3)])
-    return PreparedMesh(mesh, root, spanning_tree(mesh, root), x, normals, terms, area2)
+    return PreparedMesh(mesh, root, spanning_tree(mesh, root), x, normals, terms, area2,
+                        d1(mesh))

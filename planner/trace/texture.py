@@ -47,10 +47,11 @@ class StripeTexture:
 
 
 def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float,
-              root: int = 0, name: str = "form", tree: SpanningTree | None = None
-              ) -> StripeTexture:
+              root: int = 0, name: str = "form", tree: SpanningTree | None = None,
+              d1_matrix: sp.csr_matrix | None = None) -> StripeTexture:
     """Integrate ``sigma`` from ``root`` and return its texture (raises ``TraceError``).
-    ``tree``: ``spanning_tree(mesh, root)`` when the caller has it already."""
+    ``tree``: ``spanning_tree(mesh, root)``, ``d1_matrix``: ``planner.dec.d1(mesh)`` when the
+    caller has them already."""
     sigma = np.asarray(sigma, dtype=float)
     if sigma.shape != (mesh.n_edges,):
         raise TraceError(f"{name}: expected one value per edge ({mesh.n_edges}), got shape "
@@ -82,7 +83,7 @@ def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float
     lift = np.zeros((mesh.n_faces, 4), dtype=np.int64)
     lift[:, 1:] = np.cumsum(step, axis=1)
     face_k = lift[:, 3].copy()
-    curl = d1(mesh) @ sigma / period
+    curl = (d1(mesh) if d1_matrix is None else d1_matrix) @ sigma / period
     bad = np.abs(curl - face_k)
     fw = int(np.argmax(bad)) if len(bad) else 0
     if len(bad) and bad[fw] > RESIDUAL_TOL:

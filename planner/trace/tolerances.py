@@ -43,6 +43,10 @@ SIGN_TIE = 1e-9
 # relative (of the larger distance): two candidate distances this close are a tie, settled by
 # the one-by-one norms a plain ``min`` would take.
 NEAR_TIE = 1e-9
+# relative (of the merge tolerance): a node pair's distance in plain floats this far from the
+# merge tolerance decides the merge alone (it differs from np.linalg.norm's by a few ulps, ~1e-16);
+# closer, the norm itself decides, as before the floats were used.
+CLEAR_MARGIN = 1e-9
 # fraction of a segment (0..1): a course and a wale segment crossing this close past a
 # segment's end still cross (the clip to [0, 1] follows); rounding of the 2×2 solve is ~1e-16.
 SEGMENT_SLACK = 1e-12

@@ -68,6 +68,7 @@ Choices the paper leaves open, made here:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -86,6 +87,7 @@ from planner.trace.prepared import PreparedMesh, prepare_mesh, root_vertex
 from planner.trace.reroute import lower_decrease, repair_dead_ends
 from planner.trace.texture import StripeTexture, TraceError, integrate, lifted_values
 from planner.trace.tolerances import (
+    CLEAR_MARGIN,
     MERGE_TOL,
     PARALLEL_DET,
     SEGMENT_SLACK,
@@ -166,7 +168,7 @@ def wale_levels(mesh: Mesh, sigma_w: np.ndarray, period_w: float,
     caller has it already (checked)."""
     prep = _prepared(mesh, time, prepared)
     tex_w = integrate(mesh, sigma_w, period_w, period_w / 4.0, prep.root, "wale form",
-                      prep.tree)
+                      prep.tree, prep.d1)
     xw = edge_crossings(mesh, tex_w)
     pw = piece_arrays(mesh, tex_w, xw)
     chains = chain_arrays(pw.face, pw.ends, len(xw.t))
@@ -194,7 +196,8 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     prep = _prepared(mesh, time, prepared)
     root = prep.root
     progress("trace", 0.0, f"integrating forms from vertex {root}")
-    tex_c = integrate(mesh, sigma_c, period_c, period_c / 4.0, root, "course form", prep.tree)
+    tex_c = integrate(mesh, sigma_c, period_c, period_c / 4.0, root, "course form", prep.tree,
+                      prep.d1)
     if wale is None:
         wale = wale_levels(mesh, sigma_w, period_w, time, prep)
     elif (wale.texture.period != period_w or wale.texture.root != root
@@ -237,7 +240,7 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
         warnings.append(f"{plural(closed_wales, 'closed wale')}: the wale field winds around "
                         "itself")
     progress("trace", 0.5, f"{len(cc)} course and {len(cw)} wale polylines; placing nodes")
-    nodes = _nodes(mesh, pc, pw, fc, fw, min(period_c, period_w) * MERGE_TOL, grad)
+    nodes = _nodes(x, pc, pw, fc, fw, min(period_c, period_w) * MERGE_TOL, grad)
     graph, rows, keep, n_inc, n_dec, w = _assemble(mesh, nodes, cc, cw)
     warnings += w
     nodes = {k: v[keep] for k, v in nodes.items()}
@@ -344,7 +347,7 @@ def _segment_pair_hits(pc: PieceArrays, pw: PieceArrays, pi: np.ndarray, pj: np.
     return m[h], sa[h], np.clip(u[h], 0, 1), sb[h], np.clip(v[h], 0, 1)
 
 
-def _nodes(mesh: Mesh, pc: PieceArrays, pw: PieceArrays, fc: FlatParts, fw: FlatParts,
+def _nodes(x: np.ndarray, pc: PieceArrays, pw: PieceArrays, fc: FlatParts, fw: FlatParts,
            tol: float, grad: np.ndarray) -> dict[str, np.ndarray]:
     """Course ∩ wale points, in the order: hits of two straight pieces (by course piece, then
     wale piece), then the hits involving a curved piece (same order, then by segments).
@@ -381,7 +384,6 @@ def _nodes(mesh: Mesh, pc: PieceArrays, pw: PieceArrays, fc: FlatParts, fw: Flat
     wd = (pw.bary[pw.start[j] + sb + 1] - pw.bary[pw.start[j] + sb]) \
         * np.where(wrev[j], -1.0, 1.0)[:, None]
     face = pc.face[i]
-    x = mesh.vertices[mesh.faces]
     pos3 = np.einsum("pi,pij->pj", bpt, x[face]) if len(face) else np.zeros((0, 3))
     kept = _merge_close(cpoly[i], wpoly[j], pos3, tol)
     face, wd = face[kept], wd[kept]
@@ -411,10 +413,22 @@ def _merge_close(cpoly: np.ndarray, wpoly: np.ndarray, pos: np.ndarray, tol: flo
     dup = np.zeros(len(ks), dtype=bool)
     dup[1:] = ks[1:] == ks[:-1]
     dup[:-1] |= dup[1:]
+    ids = np.sort(o[dup]).tolist()  # only points sharing their pair of polylines
+    xyz = dict(zip(ids, pos[ids].tolist(), strict=True))
+    lo, hi = tol * (1.0 - CLEAR_MARGIN), tol * (1.0 + CLEAR_MARGIN)
+
+    def close(k: int, q: int) -> bool:
+        # plain floats where the distance is clearly below or above tol (they differ from
+        # np.linalg.norm by a few ulps at most); the norm itself decides the rest
+        d = math.dist(xyz[k], xyz[q])
+        if d < lo or d > hi:
+            return d < lo
+        return bool(np.linalg.norm(pos[k] - pos[q]) < tol)
+
     seen: dict[int, list[int]] = {}
-    for k in np.sort(o[dup]).tolist():  # only points sharing their pair of polylines
-        same = seen.setdefault(int(key[k]), [])
-        if any(np.linalg.norm(pos[k] - pos[q]) < tol for q in same):
+    for k, kk in zip(ids, key[ids].tolist(), strict=True):
+        same = seen.setdefault(kk, [])
+        if any(close(k, q) for q in same):
             keep[k] = False
         else:
             same.append(k)
