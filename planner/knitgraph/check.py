@@ -112,18 +112,18 @@ def check_knitgraph(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = N
     if link_ok:
         problems += _row_problems(graph, rows)
         problems += _slot_problems(graph, *order_places(graph.n, order, lengths))
-    helices = find_helices(graph, row_ends) if not problems else []
+    row_id = order_places(graph.n, order, lengths)[0]
+    helices = find_helices(graph, row_ends, (row_id, lengths)) if not problems else []
     dead: list[int] = []
     dead_rows: list[int] = []
     if not problems:
-        row_id = order_places(graph.n, order, lengths)[0]
         dead = dead_ends(graph, row_id).tolist()
         dead_rows = row_id[dead].tolist()
     n_inc = int(np.sum((graph.col_out != NONE).sum(axis=1) == 2))
     n_dec = int(np.sum((graph.col_in != NONE).sum(axis=1) == 2))
     return CheckReport(graph.n, len(rows), closed, len(rows) - closed, n_inc, n_dec,
                        problems, helices, dead, dead_rows,
-                       degenerate_cause(graph) if link_ok else None)
+                       degenerate_cause(graph, lengths) if link_ok else None)
 
 
 def link_problems(g: KnitGraph) -> list[Problem]:

@@ -9,21 +9,26 @@ program that knits next to nothing (a cast-on and its bind-off), so the check re
 
 from __future__ import annotations
 
+import numpy as np
+
 from planner.knitgraph.graph import NONE, KnitGraph
 
 MIN_ROW = 3  # stitches the longest row needs: below that the periods are coarser than the mesh
 
 
-def degenerate_cause(graph: KnitGraph) -> str | None:
+def degenerate_cause(graph: KnitGraph, lengths: np.ndarray | None = None) -> str | None:
     """Why the graph cannot be knitted as fabric (empty, no stitch knit through another, or
-    no row of ``MIN_ROW`` stitches), or None."""
+    no row of ``MIN_ROW`` stitches), or None. ``lengths``: the row lengths of
+    ``graph.row_order()`` when the caller has them already."""
+    if lengths is None and graph.n:
+        lengths = graph.row_order()[1]
     if graph.n == 0:
         return "the knit graph is empty (0 nodes: no course row crosses a wale)"
     if not (graph.col_out != NONE).any():
-        rows = len(graph.rows())
+        rows = len(lengths)
         return (f"no wale links: {graph.n} node(s) in {rows} row(s), none knit through "
                 "another (fewer than two rows of stitches)")
-    longest = int(graph.row_order()[1].max())
+    longest = int(lengths.max())
     if longest < MIN_ROW:
         return (f"no row has {MIN_ROW} stitches (the longest has {longest}: the wale width is "
                 "coarser than the mesh)")

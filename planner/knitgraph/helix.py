@@ -55,13 +55,14 @@ def row_digraph(graph: KnitGraph, row_of: np.ndarray | None = None
         np.zeros((0, 2), dtype=np.int64)
 
 
-def find_helices(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = None
-                 ) -> list[Helix]:
+def find_helices(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = None,
+                 rows: tuple[np.ndarray, np.ndarray] | None = None) -> list[Helix]:
     """Every self-loop and every strongly connected group (> 1 row) of the row digraph.
 
     ``row_ends[r] = (birth_face, death_face)`` for row r (``-1`` for none), as returned by the
-    tracer, adds where each helical stripe starts and ends."""
-    row_of, sizes_r = row_numbers(graph)
+    tracer, adds where each helical stripe starts and ends. ``rows``: ``row_numbers(graph)``
+    when the caller has it already (the numbering of ``KnitGraph.rows()``)."""
+    row_of, sizes_r = row_numbers(graph) if rows is None else rows
     wale = graph.wale_edges()
     nr = len(sizes_r)
     if nr == 0 or len(wale) == 0:
