@@ -104,6 +104,7 @@ class SpanningTree:
     parent: np.ndarray  # (r − 1,) the tree parent of each
     edge: np.ndarray  # (r − 1,) canonical edge id between them
     sign: np.ndarray  # (r − 1,) +1.0 where the edge runs parent → child (parent < child)
+    levels: np.ndarray  # (d + 1,) offsets into ``child`` of each BFS depth 1..d (contiguous)
 
     @property
     def reached(self) -> int:
@@ -124,7 +125,13 @@ def spanning_tree(mesh: Mesh, root: int = 0) -> SpanningTree:
     keys = mesh.edges[:, 0] * (nv + 1) + mesh.edges[:, 1]
     tree_e = np.searchsorted(keys, np.minimum(parent, child) * (nv + 1)
                              + np.maximum(parent, child))
-    return SpanningTree(int(root), child, parent, tree_e, np.where(parent < child, 1.0, -1.0))
+    depth = [0] * nv
+    for v, u in zip(child.tolist(), parent.tolist(), strict=True):
+        depth[v] = depth[u] + 1
+    d = np.array(depth, dtype=np.int64)[child]  # non-decreasing: BFS order
+    levels = np.searchsorted(d, np.arange(1, int(d[-1]) + 2 if len(d) else 1))
+    return SpanningTree(int(root), child, parent, tree_e, np.where(parent < child, 1.0, -1.0),
+                        levels)
 
 
 def tree_values(mesh: Mesh, sigma: np.ndarray, root: int = 0,
@@ -136,11 +143,13 @@ def tree_values(mesh: Mesh, sigma: np.ndarray, root: int = 0,
         tree = spanning_tree(mesh, root)
     elif tree.root != root:
         raise TraceError(f"the spanning tree was made from vertex {tree.root}, not {root}")
-    step = (tree.sign * np.asarray(sigma, dtype=float)[tree.edge]).tolist()
-    alpha = [0.0] * mesh.n_vertices  # plain floats: the same sums, without NumPy's per-item cost
-    for v, u, d in zip(tree.child.tolist(), tree.parent.tolist(), step, strict=True):
-        alpha[v] = alpha[u] + d  # BFS order: every parent is set before its children
-    return np.array(alpha), tree.reached
+    step = tree.sign * np.asarray(sigma, dtype=float)[tree.edge]
+    alpha = np.zeros(mesh.n_vertices)
+    # one BFS depth at a time: every parent is set before its children (the same one sum per
+    # vertex as a walk in BFS order)
+    for a, b in zip(tree.levels[:-1].tolist(), tree.levels[1:].tolist(), strict=True):
+        alpha[tree.child[a:b]] = alpha[tree.parent[a:b]] + step[a:b]
+    return alpha, tree.reached
 
 
 def choose_level(value: np.ndarray, period: float, nominal: float) -> float:
