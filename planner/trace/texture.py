@@ -125,10 +125,18 @@ def spanning_tree(mesh: Mesh, root: int = 0) -> SpanningTree:
     keys = mesh.edges[:, 0] * (nv + 1) + mesh.edges[:, 1]
     tree_e = np.searchsorted(keys, np.minimum(parent, child) * (nv + 1)
                              + np.maximum(parent, child))
-    depth = [0] * nv
-    for v, u in zip(child.tolist(), parent.tolist(), strict=True):
-        depth[v] = depth[u] + 1
-    d = np.array(depth, dtype=np.int64)[child]  # non-decreasing: BFS order
+    # depth of every vertex: steps to the root, by pointer doubling along the parents
+    jump = np.arange(nv, dtype=np.int64)
+    jump[child] = parent
+    depth = np.zeros(nv, dtype=np.int64)
+    depth[child] = 1
+    while True:
+        twice = jump[jump]
+        if np.array_equal(twice, jump):
+            break
+        depth += depth[jump]
+        jump = twice
+    d = depth[child]  # non-decreasing: BFS order
     levels = np.searchsorted(d, np.arange(1, int(d[-1]) + 2 if len(d) else 1))
     return SpanningTree(int(root), child, parent, tree_e, np.where(parent < child, 1.0, -1.0),
                         levels)

@@ -166,15 +166,21 @@ def wale_levels(mesh: Mesh, sigma_w: np.ndarray, period_w: float,
                 ) -> WaleLevels:
     """The ``WaleLevels`` of ``sigma_w``; ``prepared``: ``prepare_mesh(mesh, time)`` when the
     caller has it already (checked)."""
-    prep = _prepared(mesh, time, prepared)
+    tex_w, pw, chains, directions, lengths = _wale_arrays(
+        mesh, sigma_w, period_w, _prepared(mesh, time, prepared))
+    return WaleLevels(np.array(sigma_w, dtype=float), tex_w, pw.to_list(), chains.polylines(),
+                      pw, chains, directions, lengths)
+
+
+def _wale_arrays(mesh: Mesh, sigma_w: np.ndarray, period_w: float, prep: PreparedMesh
+                 ) -> tuple[StripeTexture, PieceArrays, Chains, np.ndarray, PieceLengths]:
+    """What the trace uses of the wale levels (``WaleLevels`` but its list forms)."""
     tex_w = integrate(mesh, sigma_w, period_w, period_w / 4.0, prep.root, "wale form",
                       prep.tree, prep.d1)
     xw = edge_crossings(mesh, tex_w)
     pw = piece_arrays(mesh, tex_w, xw)
-    chains = chain_arrays(pw.face, pw.ends, len(xw.t))
-    return WaleLevels(np.array(sigma_w, dtype=float), tex_w, pw.to_list(), chains.polylines(),
-                      pw, chains, _piece_directions(pw, prep.corners)[0],
-                      piece_lengths(prep.corners, pw))
+    return (tex_w, pw, chain_arrays(pw.face, pw.ends, len(xw.t)),
+            _piece_directions(pw, prep.corners)[0], piece_lengths(prep.corners, pw))
 
 
 def _prepared(mesh: Mesh, time: np.ndarray | None, prepared: PreparedMesh | None
@@ -198,20 +204,22 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     progress("trace", 0.0, f"integrating forms from vertex {root}")
     tex_c = integrate(mesh, sigma_c, period_c, period_c / 4.0, root, "course form", prep.tree,
                       prep.d1)
-    if wale is None:
-        wale = wale_levels(mesh, sigma_w, period_w, time, prep)
+    if wale is None:  # (the list forms of ``wale_levels`` are not needed here)
+        tex_w, pw, cw, w_dirs, w_lengths = _wale_arrays(mesh, sigma_w, period_w, prep)
     elif (wale.texture.period != period_w or wale.texture.root != root
           or not np.array_equal(wale.sigma_w, sigma_w)):
         raise TraceError("the precomputed wale levels belong to another wale form, period or "
                          "root vertex")
-    tex_w = wale.texture
-    pw = wale.piece_arrays
-    if pw is None or len(pw) != len(wale.pieces):
-        pw = PieceArrays.from_list(wale.pieces)
-    cached = pw is wale.piece_arrays  # the wale's own arrays: their derived arrays hold
-    # the wale lines as arrays: orienting them below makes new arrays, so the cached wale
-    # levels stay as they are
-    cw = wale.chains if wale.chains is not None else chains_of(wale.lines)
+    else:
+        tex_w = wale.texture
+        pw = wale.piece_arrays
+        if pw is None or len(pw) != len(wale.pieces):
+            pw = PieceArrays.from_list(wale.pieces)
+        cached = pw is wale.piece_arrays  # the wale's own arrays: their derived arrays hold
+        w_dirs, w_lengths = (wale.directions, wale.lengths) if cached else (None, None)
+        # the wale lines as arrays: orienting them below makes new arrays, so the cached
+        # wale levels stay as they are
+        cw = wale.chains if wale.chains is not None else chains_of(wale.lines)
     both = np.nonzero((tex_c.face_k != 0) & (tex_w.face_k != 0))[0]
     warnings = []
     if len(both):
@@ -229,8 +237,7 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     x = prep.corners
     dc, fc_ = _piece_directions(pc, x)
     score_c = np.einsum("ij,ij->i", normals[fc_], np.cross(dc, grad[fc_])) * regular[fc_]
-    dw, fw_ = (wale.directions, pw.face) if cached and wale.directions is not None else \
-        _piece_directions(pw, x)
+    dw, fw_ = (w_dirs, pw.face) if w_dirs is not None else _piece_directions(pw, x)
     score_w = np.einsum("ij,ij->i", dw, grad[fw_]) * regular[fw_]
     cc = _orient(cc, score_c)
     cw = _orient(cw, score_w)
@@ -261,8 +268,7 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
         if down:
             warnings.append(f"{down} of {len(we)} wale edges go down in time")
     arc_c, len_c = flat_arcs(x, pc, fc, nodes["cpoly"], nodes["cpar"])
-    arc_w, len_w = flat_arcs(x, pw, fw, nodes["wpoly"], nodes["wpar"],
-                             wale.lengths if cached else None)
+    arc_w, len_w = flat_arcs(x, pw, fw, nodes["wpoly"], nodes["wpar"], w_lengths)
     progress("trace", 1.0, f"{graph.n} nodes")
     return TraceResult(graph, faces, bary, tex_c, tex_w, np.nonzero(tex_c.face_k)[0],
                        np.nonzero(tex_w.face_k)[0], row_ends, len(cc), len(cw), n_inc, n_dec,
