@@ -1,10 +1,13 @@
 """The NumPy rounding the tracer's vectorised forms rely on to give the same numbers as the
 loops they replaced (bit for bit): the mean of a 3-vector is its left-to-right sum over 3
-(``curves``: the per-face centre value of a singular face), and ``np.linalg.norm`` along rows
-is the square root of the row sums of squares (``joins.nearest``). On triples spread over
-forty orders of magnitude, where the order of a sum shows."""
+(``curves``: the per-face centre value of a singular face), and ``np.linalg.norm`` along the
+rows of a few 3-vectors is the square root of each row's squares summed left to right
+(``joins.nearest``). On triples spread over forty orders of magnitude, where the order of a
+sum shows."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -22,8 +25,10 @@ def test_the_mean_of_a_3_vector_is_its_sum_left_to_right_over_3():
     assert not np.array_equal((h[:, 0] + (h[:, 1] + h[:, 2])) / 3.0, means)
 
 
-def test_row_norms_are_root_sums_of_squares():
-    for k in (1, 2, 3, 5, 8):  # a join has a few candidates
-        x = _triples(3 * k).reshape(-1, 3)[:k] * 1e-20
-        assert np.array_equal(np.sqrt(np.add.reduce(x * x, axis=1)),
-                              np.linalg.norm(x, axis=1))
+def test_row_norms_are_root_sums_of_squares_left_to_right():
+    h = _triples() * 1e-20  # squares stay finite
+    for k in (1, 2, 3, 4, 5, 8):  # a join has a few candidates
+        for at in range(0, 2000 * k, k):
+            x = h[at:at + k]
+            want = [math.sqrt((a * a + b * b) + c * c) for a, b, c in x.tolist()]
+            assert np.linalg.norm(x, axis=1).tolist() == want

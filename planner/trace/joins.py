@@ -10,6 +10,8 @@ equal; a caller that changes the graph by other means takes new copies (``WaleJo
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from planner.knitgraph.graph import NONE, KnitGraph
@@ -88,10 +90,12 @@ class WaleJoins:
 def nearest(pos: np.ndarray, u: int, cand: list[int]) -> int:
     """The first of the nearest candidates to node u (3-D distance); a near tie is settled
     by the 1-D norms one by one, as a plain ``min`` would."""
-    x = pos[cand] - pos[u]
-    # np.linalg.norm's own sums (bit for bit), read as floats: few candidates, so plain
-    # Python picks the two smallest and the first minimum cheaper than partition / argmin
-    d = np.sqrt(np.add.reduce(x * x, axis=1)).tolist()
+    *rows, (ux, uy, uz) = pos[cand + [u]].tolist()
+    # np.linalg.norm(pos[cand] - pos[u], axis=1) bit for bit (NumPy sums each row's squares
+    # left to right: test_trace_rounding), in plain floats: few candidates, so Python picks
+    # the two smallest and the first minimum cheaper than NumPy would
+    d = [math.sqrt(((x - ux) * (x - ux) + (y - uy) * (y - uy)) + (z - uz) * (z - uz))
+         for x, y, z in rows]
     first, second = sorted(d)[:2]
     if second - first > NEAR_TIE * second:
         return cand[d.index(first)]
