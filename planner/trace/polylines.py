@@ -3,6 +3,12 @@
 A crossing is shared by the pieces of its (one or two) faces, so chains need no distance-based
 merging. An open chain ends at a singular-face centre or at a boundary crossing; a closed chain
 is a loop. A polyline's ``parts`` list ``(piece id, reversed)`` in walking order.
+
+The walking order is a rule (open chains from every piece with an open end, in piece order,
+entered there; then closed chains from every piece left, entered at end 0), but the chains are
+found without walking (``chain_arrays``: components of the crossing links, places along each
+chain by pointer doubling) and kept as arrays (``Chains``); ``Polyline`` records are made only
+for callers that want them.
 """
 
 from __future__ import annotations
