@@ -326,23 +326,22 @@ def _piece_pairs(pc: PieceArrays, pw: PieceArrays) -> tuple[np.ndarray, np.ndarr
     return pi, ow[np.repeat(lo, cnt) + ramp]
 
 
-def _segment_pair_hits(pc: PieceArrays, pw: PieceArrays, pi: np.ndarray, pj: np.ndarray
-                       ) -> tuple[np.ndarray, ...]:
+def _segment_pair_hits(pc: PieceArrays, pw: PieceArrays, pi: np.ndarray, pj: np.ndarray,
+                       planar: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
     """Intersections of the segments of course piece pi[m] with those of wale piece pj[m]
     (in barycentric coordinates 1 and 2), every segment pair (sa, sb) in row-major order
-    within each piece pair: (pair m, sa, u, sb, v) of each hit, u and v clipped to [0, 1]."""
+    within each piece pair: (pair m, sa, u, sb, v) of each hit, u and v clipped to [0, 1].
+    ``planar``: ``_planar(pc)`` and ``_planar(pw)``, (points, steps to the next point) each."""
     na = pc.counts[pi] - 1
     nb = pw.counts[pj] - 1
     per = na * nb
     m = np.repeat(np.arange(len(pi), dtype=np.int64), per)
     r = np.arange(len(m)) - np.repeat(np.cumsum(per) - per, per)
     sa, sb = r // nb[m], r % nb[m]
-    a0 = pc.bary[pc.start[pi[m]] + sa]
-    a1 = pc.bary[pc.start[pi[m]] + sa + 1]
-    b0 = pw.bary[pw.start[pj[m]] + sb]
-    b1 = pw.bary[pw.start[pj[m]] + sb + 1]
-    r2, q2 = (a1 - a0)[:, 1:], (b1 - b0)[:, 1:]
-    qp = (b0 - a0)[:, 1:]
+    ca, cd, wa, wd = planar
+    ia, ib = pc.start[pi[m]] + sa, pw.start[pj[m]] + sb
+    a0, r2, b0, q2 = ca[ia], cd[ia], wa[ib], wd[ib]
+    qp = b0 - a0
     den = r2[:, 0] * q2[:, 1] - r2[:, 1] * q2[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
         u = (qp[:, 0] * q2[:, 1] - qp[:, 1] * q2[:, 0]) / den
@@ -351,6 +350,14 @@ def _segment_pair_hits(pc: PieceArrays, pw: PieceArrays, pi: np.ndarray, pj: np.
     ok = (np.abs(den) > flat) & (u >= -eps) & (u <= 1 + eps) & (v >= -eps) & (v <= 1 + eps)
     h = np.flatnonzero(ok)
     return m[h], sa[h], np.clip(u[h], 0, 1), sb[h], np.clip(v[h], 0, 1)
+
+
+def _planar(pieces: PieceArrays) -> tuple[np.ndarray, np.ndarray]:
+    """(barycentric coordinates 1 and 2 of every point (N, 2), the step from each point to
+    the next (N − 1, 2)): the segments' starts and directions, made once per trace, not
+    gathered twice and subtracted per segment pair (the same differences)."""
+    b = np.ascontiguousarray(pieces.bary[:, 1:])
+    return b, b[1:] - b[:-1]
 
 
 def _nodes(x: np.ndarray, pc: PieceArrays, pw: PieceArrays, fc: FlatParts, fw: FlatParts,
@@ -368,8 +375,9 @@ def _nodes(x: np.ndarray, pc: PieceArrays, pw: PieceArrays, fc: FlatParts, fw: F
     while cuts[-1] < len(pi):
         base = acc[cuts[-1] - 1] if cuts[-1] else 0
         cuts.append(max(cuts[-1] + 1, int(np.searchsorted(acc, base + CHUNK, side="right"))))
-    parts = [_segment_pair_hits(pc, pw, pi[a:b], pj[a:b]) for a, b in zip(cuts[:-1], cuts[1:],
-                                                                          strict=True)]
+    planar = _planar(pc) + _planar(pw)
+    parts = [_segment_pair_hits(pc, pw, pi[a:b], pj[a:b], planar)
+             for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
     offs = np.array(cuts[:-1], dtype=np.int64)
     m = np.concatenate([p[0] + o for p, o in zip(parts, offs, strict=True)]) if parts else \
         np.zeros(0, dtype=np.int64)
