@@ -112,18 +112,18 @@ def check_knitgraph(graph: KnitGraph, row_ends: list[tuple[int, int]] | None = N
     if link_ok:
         problems += _row_problems(graph, rows)
         problems += _slot_problems(graph, *order_places(graph.n, order, lengths))
-    helices = find_helices(graph, row_ends) if not problems else []
+    row_id = order_places(graph.n, order, lengths)[0]
+    helices = find_helices(graph, row_ends, (row_id, lengths)) if not problems else []
     dead: list[int] = []
     dead_rows: list[int] = []
     if not problems:
-        row_id = order_places(graph.n, order, lengths)[0]
         dead = dead_ends(graph, row_id).tolist()
         dead_rows = row_id[dead].tolist()
     n_inc = int(np.sum((graph.col_out != NONE).sum(axis=1) == 2))
     n_dec = int(np.sum((graph.col_in != NONE).sum(axis=1) == 2))
     return CheckReport(graph.n, len(rows), closed, len(rows) - closed, n_inc, n_dec,
                        problems, helices, dead, dead_rows,
-                       degenerate_cause(graph) if link_ok else None)
+                       degenerate_cause(graph, lengths) if link_ok else None)
 
 
 def link_problems(g: KnitGraph) -> list[Problem]:
@@ -192,13 +192,13 @@ def _row_problems(g: KnitGraph, rows: list[list[int]]) -> list[Problem]:
 def _slot_problems(g: KnitGraph, row_id: np.ndarray, pos: np.ndarray) -> list[Problem]:
     out = []
     for name, arr in (("col_out", g.col_out), ("col_in", g.col_in)):
-        for i in np.nonzero((arr != NONE).all(axis=1))[0]:
-            a, b = int(arr[i, 0]), int(arr[i, 1])
-            if row_id[a] != row_id[b]:
-                continue
-            if not earlier_along_row(g, a, b, pos):
-                out.append(Problem("slot", int(i), f"{name} = [{a}, {b}] but {b} comes before "
-                                                   f"{a} along the row (slot 0 must be earlier)"))
+        both = np.flatnonzero((arr != NONE).all(axis=1))
+        first, second = arr[both, 0], arr[both, 1]
+        bad = (row_id[first] == row_id[second]) & ~earlier_along_rows(g, first, second, pos)
+        for i, a, b in zip(both[bad].tolist(), first[bad].tolist(), second[bad].tolist(),
+                           strict=True):
+            out.append(Problem("slot", i, f"{name} = [{a}, {b}] but {b} comes before "
+                                          f"{a} along the row (slot 0 must be earlier)"))
     return out
 
 
@@ -210,3 +210,9 @@ def earlier_along_row(g: KnitGraph, a: int, b: int, pos: np.ndarray) -> bool:
     if g.row_out[b] == a:
         return False
     return bool(pos[a] < pos[b])
+
+
+def earlier_along_rows(g: KnitGraph, a: np.ndarray, b: np.ndarray, pos: np.ndarray
+                       ) -> np.ndarray:
+    """``earlier_along_row`` of every pair (a[m], b[m]), as a bool array."""
+    return (g.row_out[a] == b) | ((g.row_out[b] != a) & (pos[a] < pos[b]))

@@ -47,8 +47,11 @@ class StripeTexture:
 
 
 def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float,
-              root: int = 0, name: str = "form") -> StripeTexture:
-    """Integrate ``sigma`` from ``root`` and return its texture (raises ``TraceError``)."""
+              root: int = 0, name: str = "form", tree: SpanningTree | None = None,
+              d1_matrix: sp.csr_matrix | None = None) -> StripeTexture:
+    """Integrate ``sigma`` from ``root`` and return its texture (raises ``TraceError``).
+    ``tree``: ``spanning_tree(mesh, root)``, ``d1_matrix``: ``planner.dec.d1(mesh)`` when the
+    caller has them already."""
     sigma = np.asarray(sigma, dtype=float)
     if sigma.shape != (mesh.n_edges,):
         raise TraceError(f"{name}: expected one value per edge ({mesh.n_edges}), got shape "
@@ -60,7 +63,7 @@ def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float
         raise TraceError(f"{name}: period must be positive, got {period}")
     i, j = mesh.edges[:, 0], mesh.edges[:, 1]
     nv = mesh.n_vertices
-    alpha, reached = tree_values(mesh, sigma, root)
+    alpha, reached = tree_values(mesh, sigma, root, tree)
     if reached != nv:
         raise TraceError(f"{name}: the mesh is not connected ({nv - reached} vertices are "
                          f"not reachable from vertex {root})")
@@ -80,7 +83,7 @@ def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float
     lift = np.zeros((mesh.n_faces, 4), dtype=np.int64)
     lift[:, 1:] = np.cumsum(step, axis=1)
     face_k = lift[:, 3].copy()
-    curl = d1(mesh) @ sigma / period
+    curl = (d1(mesh) if d1_matrix is None else d1_matrix) @ sigma / period
     bad = np.abs(curl - face_k)
     fw = int(np.argmax(bad)) if len(bad) else 0
     if len(bad) and bad[fw] > RESIDUAL_TOL:
@@ -91,9 +94,26 @@ def integrate(mesh: Mesh, sigma: np.ndarray, period: float, nominal_level: float
     return StripeTexture(period, level, value, shift, face_k, lift, level_index, int(root))
 
 
-def tree_values(mesh: Mesh, sigma: np.ndarray, root: int = 0) -> tuple[np.ndarray, int]:
-    """(∫σ from ``root`` along a BFS spanning tree at every vertex (V,), number of vertices
-    reached); a vertex not reached (another component) keeps 0."""
+@dataclass(frozen=True)
+class SpanningTree:
+    """The BFS spanning tree ``tree_values`` integrates along: it depends on the mesh and the
+    root only, so a caller integrating many forms on one mesh makes it once."""
+
+    root: int
+    child: np.ndarray  # (r − 1,) vertices reached after the root, in BFS order
+    parent: np.ndarray  # (r − 1,) the tree parent of each
+    edge: np.ndarray  # (r − 1,) canonical edge id between them
+    sign: np.ndarray  # (r − 1,) +1.0 where the edge runs parent → child (parent < child)
+    levels: np.ndarray  # (d + 1,) offsets into ``child`` of each BFS depth 1..d (contiguous)
+
+    @property
+    def reached(self) -> int:
+        """Number of vertices reached (the root's component)."""
+        return len(self.child) + 1
+
+
+def spanning_tree(mesh: Mesh, root: int = 0) -> SpanningTree:
+    """The BFS spanning tree of the mesh's edges from ``root``."""
     i, j = mesh.edges[:, 0], mesh.edges[:, 1]
     nv = mesh.n_vertices
     adj = sp.csr_matrix((np.arange(1, mesh.n_edges + 1, dtype=float), (i, j)), shape=(nv, nv))
@@ -105,11 +125,39 @@ def tree_values(mesh: Mesh, sigma: np.ndarray, root: int = 0) -> tuple[np.ndarra
     keys = mesh.edges[:, 0] * (nv + 1) + mesh.edges[:, 1]
     tree_e = np.searchsorted(keys, np.minimum(parent, child) * (nv + 1)
                              + np.maximum(parent, child))
-    step = np.where(parent < child, 1.0, -1.0) * sigma[tree_e]
-    alpha = np.zeros(nv)
-    for v, u, d in zip(child.tolist(), parent.tolist(), step.tolist(), strict=True):
-        alpha[v] = alpha[u] + d  # BFS order: every parent is set before its children
-    return alpha, len(order)
+    # depth of every vertex: steps to the root, by pointer doubling along the parents
+    jump = np.arange(nv, dtype=np.int64)
+    jump[child] = parent
+    depth = np.zeros(nv, dtype=np.int64)
+    depth[child] = 1
+    while True:
+        twice = jump[jump]
+        if np.array_equal(twice, jump):
+            break
+        depth += depth[jump]
+        jump = twice
+    d = depth[child]  # non-decreasing: BFS order
+    levels = np.searchsorted(d, np.arange(1, int(d[-1]) + 2 if len(d) else 1))
+    return SpanningTree(int(root), child, parent, tree_e, np.where(parent < child, 1.0, -1.0),
+                        levels)
+
+
+def tree_values(mesh: Mesh, sigma: np.ndarray, root: int = 0,
+                tree: SpanningTree | None = None) -> tuple[np.ndarray, int]:
+    """(∫σ from ``root`` along a BFS spanning tree at every vertex (V,), number of vertices
+    reached); a vertex not reached (another component) keeps 0. ``tree``: the
+    ``spanning_tree(mesh, root)`` when the caller has it already."""
+    if tree is None:
+        tree = spanning_tree(mesh, root)
+    elif tree.root != root:
+        raise TraceError(f"the spanning tree was made from vertex {tree.root}, not {root}")
+    step = tree.sign * np.asarray(sigma, dtype=float)[tree.edge]
+    alpha = np.zeros(mesh.n_vertices)
+    # one BFS depth at a time: every parent is set before its children (the same one sum per
+    # vertex as a walk in BFS order)
+    for a, b in zip(tree.levels[:-1].tolist(), tree.levels[1:].tolist(), strict=True):
+        alpha[tree.child[a:b]] = alpha[tree.parent[a:b]] + step[a:b]
+    return alpha, tree.reached
 
 
 def choose_level(value: np.ndarray, period: float, nominal: float) -> float:

@@ -8,8 +8,8 @@ Choices the paper leaves open, made here:
 
 * **Integration root.** α is integrated from the first vertex of the *start* boundary loop (the
   loop with the lowest mean ``time`` when a time function is given, else loop 0, else vertex
-  0); β from the same vertex. With σ_c|∂M = 0 and tight stripes every boundary then sits at
-  α ≡ 0 or P/2, a quarter period from the nearest row.
+  0; ``prepared.root_vertex``); β from the same vertex. With σ_c|∂M = 0 and tight stripes
+  every boundary then sits at α ≡ 0 or P/2, a quarter period from the nearest row.
 * **Generic levels.** Each level is nudged by < 1 % of P so that no vertex lies within 1e-4 P
   of it (``texture.choose_level``); a level never passes through a vertex.
 * **No virtual vertices.** Edge crossings are computed once per edge, face pieces are chained
@@ -68,25 +68,27 @@ Choices the paper leaves open, made here:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.dec import face_normals
-from planner.knitgraph.check import earlier_along_row
+from planner.knitgraph.check import earlier_along_rows
 from planner.knitgraph.graph import NONE, KnitGraph, order_places
 from planner.mesh.record import Mesh
 from planner.progress import Progress, no_progress
 from planner.text import plural
-from planner.trace.arclength import along, flat_arcs
+from planner.trace.arclength import PieceLengths, along, flat_arcs, piece_lengths
 from planner.trace.curves import Piece, PieceArrays, edge_crossings, piece_arrays
-from planner.trace.polylines import FlatParts, Polyline, chain_ends, chain_flat, flat_parts
+from planner.trace.joins import WaleJoins, join_wale_end
+from planner.trace.joins import link_wale as link_wale  # re-exported: tests and callers
+from planner.trace.polylines import Chains, FlatParts, Polyline, chain_arrays, chains_of
+from planner.trace.prepared import PreparedMesh, prepare_mesh, root_vertex
 from planner.trace.reroute import lower_decrease, repair_dead_ends
 from planner.trace.texture import StripeTexture, TraceError, integrate, lifted_values
 from planner.trace.tolerances import (
-    DIVISOR_FLOOR,
+    CLEAR_MARGIN,
     MERGE_TOL,
-    NEAR_TIE,
     PARALLEL_DET,
     SEGMENT_SLACK,
     SIGN_TIE,
@@ -152,38 +154,72 @@ class WaleLevels:
     pieces: list[Piece]
     lines: list[Polyline]
     piece_arrays: PieceArrays | None = None  # ``pieces`` as flat arrays (None: made from them)
+    chains: Chains | None = None  # ``lines`` as arrays (None: made from them)
+    # of ``piece_arrays`` (None: computed per trace): 3-D end − start of every piece, and
+    # the arc lengths inside the pieces
+    directions: np.ndarray | None = None
+    lengths: PieceLengths | None = None
 
 
 def wale_levels(mesh: Mesh, sigma_w: np.ndarray, period_w: float,
-                time: np.ndarray | None = None) -> WaleLevels:
-    tex_w = integrate(mesh, sigma_w, period_w, period_w / 4.0, _root_vertex(mesh, time),
-                      "wale form")
+                time: np.ndarray | None = None, prepared: PreparedMesh | None = None
+                ) -> WaleLevels:
+    """The ``WaleLevels`` of ``sigma_w``; ``prepared``: ``prepare_mesh(mesh, time)`` when the
+    caller has it already (checked)."""
+    tex_w, pw, chains, directions, lengths = _wale_arrays(
+        mesh, sigma_w, period_w, _prepared(mesh, time, prepared))
+    return WaleLevels(np.array(sigma_w, dtype=float), tex_w, pw.to_list(), chains.polylines(),
+                      pw, chains, directions, lengths)
+
+
+def _wale_arrays(mesh: Mesh, sigma_w: np.ndarray, period_w: float, prep: PreparedMesh
+                 ) -> tuple[StripeTexture, PieceArrays, Chains, np.ndarray, PieceLengths]:
+    """What the trace uses of the wale levels (``WaleLevels`` but its list forms)."""
+    tex_w = integrate(mesh, sigma_w, period_w, period_w / 4.0, prep.root, "wale form",
+                      prep.tree, prep.d1)
     xw = edge_crossings(mesh, tex_w)
     pw = piece_arrays(mesh, tex_w, xw)
-    return WaleLevels(np.array(sigma_w, dtype=float), tex_w, pw.to_list(),
-                      chain_ends(pw.face, pw.ends, len(xw.t)), pw)
+    return (tex_w, pw, chain_arrays(pw.face, pw.ends, len(xw.t)),
+            _piece_directions(pw, prep.corners)[0], piece_lengths(prep.corners, pw))
+
+
+def _prepared(mesh: Mesh, time: np.ndarray | None, prepared: PreparedMesh | None
+              ) -> PreparedMesh:
+    if prepared is None:
+        return prepare_mesh(mesh, time)
+    prepared.check(mesh, root_vertex(mesh, time))
+    return prepared
 
 
 def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period_c: float,
                     period_w: float, time: np.ndarray | None = None,
                     progress: Progress = no_progress,
-                    wale: WaleLevels | None = None) -> TraceResult:
+                    wale: WaleLevels | None = None,
+                    prepared: PreparedMesh | None = None) -> TraceResult:
     """Trace the knit graph of the stripe forms ``sigma_c`` (courses) and ``sigma_w`` (wales).
-    ``wale``: the precomputed ``wale_levels`` of this ``sigma_w`` (checked), else computed."""
-    root = _root_vertex(mesh, time)
+    ``wale``: the precomputed ``wale_levels`` of this ``sigma_w`` (checked), else computed;
+    ``prepared``: ``prepare_mesh(mesh, time)`` (checked), else made here."""
+    prep = _prepared(mesh, time, prepared)
+    root = prep.root
     progress("trace", 0.0, f"integrating forms from vertex {root}")
-    tex_c = integrate(mesh, sigma_c, period_c, period_c / 4.0, root, "course form")
-    if wale is None:
-        wale = wale_levels(mesh, sigma_w, period_w, time)
+    tex_c = integrate(mesh, sigma_c, period_c, period_c / 4.0, root, "course form", prep.tree,
+                      prep.d1)
+    if wale is None:  # (the list forms of ``wale_levels`` are not needed here)
+        tex_w, pw, cw, w_dirs, w_lengths = _wale_arrays(mesh, sigma_w, period_w, prep)
     elif (wale.texture.period != period_w or wale.texture.root != root
           or not np.array_equal(wale.sigma_w, sigma_w)):
         raise TraceError("the precomputed wale levels belong to another wale form, period or "
                          "root vertex")
-    tex_w = wale.texture
-    pw = wale.piece_arrays
-    if pw is None or len(pw) != len(wale.pieces):
-        pw = PieceArrays.from_list(wale.pieces)
-    lw = [Polyline(list(pl.parts), pl.closed, pl.start_face, pl.end_face) for pl in wale.lines]
+    else:
+        tex_w = wale.texture
+        pw = wale.piece_arrays
+        if pw is None or len(pw) != len(wale.pieces):
+            pw = PieceArrays.from_list(wale.pieces)
+        cached = pw is wale.piece_arrays  # the wale's own arrays: their derived arrays hold
+        w_dirs, w_lengths = (wale.directions, wale.lengths) if cached else (None, None)
+        # the wale lines as arrays: orienting them below makes new arrays, so the cached
+        # wale levels stay as they are
+        cw = wale.chains if wale.chains is not None else chains_of(wale.lines)
     both = np.nonzero((tex_c.face_k != 0) & (tex_w.face_k != 0))[0]
     warnings = []
     if len(both):
@@ -193,26 +229,26 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     progress("trace", 0.2, "level curves")
     xc = edge_crossings(mesh, tex_c)
     pc = piece_arrays(mesh, tex_c, xc)
-    lc, fc = chain_flat(pc.face, pc.ends, len(xc.t))
-    chains_c = fc  # _orient returns new parts: these stay as chained
-    fw = flat_parts(lw)
-    normals, _ = face_normals(mesh)
-    grad = _face_gradients(mesh, lifted_values(tex_c, mesh)[:, :3], normals)
+    cc = chain_arrays(pc.face, pc.ends, len(xc.t))
+    chains_c = cc.flat  # _orient returns new parts: these stay as chained
+    normals = prep.normals
+    grad = prep.gradients(lifted_values(tex_c, mesh)[:, :3])
     regular = tex_c.face_k == 0
-    x = mesh.vertices[mesh.faces]
+    x = prep.corners
     dc, fc_ = _piece_directions(pc, x)
     score_c = np.einsum("ij,ij->i", normals[fc_], np.cross(dc, grad[fc_])) * regular[fc_]
-    dw, fw_ = _piece_directions(pw, x)
+    dw, fw_ = (w_dirs, pw.face) if w_dirs is not None else _piece_directions(pw, x)
     score_w = np.einsum("ij,ij->i", dw, grad[fw_]) * regular[fw_]
-    fc = _orient(lc, fc, score_c)
-    fw = _orient(lw, fw, score_w)
-    closed_wales = sum(pl.closed for pl in lw)
+    cc = _orient(cc, score_c)
+    cw = _orient(cw, score_w)
+    fc, fw = cc.flat, cw.flat
+    closed_wales = int(cw.closed.sum())
     if closed_wales:
         warnings.append(f"{plural(closed_wales, 'closed wale')}: the wale field winds around "
                         "itself")
-    progress("trace", 0.5, f"{len(lc)} course and {len(lw)} wale polylines; placing nodes")
-    nodes = _nodes(mesh, pc, pw, fc, fw, min(period_c, period_w) * MERGE_TOL, grad)
-    graph, rows, keep, n_inc, n_dec, w = _assemble(mesh, nodes, lc, lw)
+    progress("trace", 0.5, f"{len(cc)} course and {len(cw)} wale polylines; placing nodes")
+    nodes = _nodes(x, pc, pw, fc, fw, min(period_c, period_w) * MERGE_TOL, grad)
+    graph, rows, keep, n_inc, n_dec, w = _assemble(mesh, nodes, cc, cw)
     warnings += w
     nodes = {k: v[keep] for k, v in nodes.items()}
     faces, bary = nodes["face"], nodes["bary"]
@@ -221,8 +257,9 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
     if graph.n:  # each row takes the ends of the course polyline of its last node
         last = np.full(len(row_ends), -1, dtype=np.int64)
         np.maximum.at(last, row_of, np.arange(graph.n))
+        born, dies = cc.start_face.tolist(), cc.end_face.tolist()
         for r, li in enumerate(nodes["cpoly"][last].tolist()):
-            row_ends[r] = (lc[li].start_face, lc[li].end_face)
+            row_ends[r] = (born[li], dies[li])
     if time is not None:
         t = np.asarray(time, dtype=float)
         pos_t = np.einsum("ij,ij->i", bary, t[mesh.faces[faces]]) if graph.n else np.zeros(0)
@@ -231,35 +268,12 @@ def trace_knitgraph(mesh: Mesh, sigma_c: np.ndarray, sigma_w: np.ndarray, period
         if down:
             warnings.append(f"{down} of {len(we)} wale edges go down in time")
     arc_c, len_c = flat_arcs(x, pc, fc, nodes["cpoly"], nodes["cpar"])
-    arc_w, len_w = flat_arcs(x, pw, fw, nodes["wpoly"], nodes["wpar"])
+    arc_w, len_w = flat_arcs(x, pw, fw, nodes["wpoly"], nodes["wpar"], w_lengths)
     progress("trace", 1.0, f"{graph.n} nodes")
     return TraceResult(graph, faces, bary, tex_c, tex_w, np.nonzero(tex_c.face_k)[0],
-                       np.nonzero(tex_w.face_k)[0], row_ends, len(lc), len(lw), n_inc, n_dec,
+                       np.nonzero(tex_w.face_k)[0], row_ends, len(cc), len(cw), n_inc, n_dec,
                        warnings, arc_c, arc_w, nodes["cpoly"], nodes["wpoly"], len_c, len_w,
-                       np.array([pl.closed for pl in lc], dtype=bool),
-                       np.array([pl.closed for pl in lw], dtype=bool), pc, chains_c)
-
-
-def _root_vertex(mesh: Mesh, time: np.ndarray | None) -> int:
-    if not mesh.loops:
-        return 0
-    if time is None:
-        return int(mesh.loops[0].vertices[0])
-    t = np.asarray(time, dtype=float)
-    loop = min(mesh.loops, key=lambda lp: float(np.mean(t[lp.vertices])))
-    return int(loop.vertices[0])
-
-
-def _face_gradients(mesh: Mesh, A: np.ndarray, normals: np.ndarray) -> np.ndarray:
-    """∇ of the linear interpolant of corner values A (F, 3): (1/2A) Σ_m A_m (N × e_m)."""
-    x = mesh.vertices[mesh.faces]
-    n2 = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
-    area2 = np.maximum(np.linalg.norm(n2, axis=1), DIVISOR_FLOOR)
-    g = np.zeros((len(A), 3))
-    for m in range(3):
-        e = x[:, (m + 2) % 3] - x[:, (m + 1) % 3]
-        g += A[:, m:m + 1] * np.cross(normals, e)
-    return g / area2[:, None]
+                       cc.closed.copy(), cw.closed.copy(), pc, chains_c)
 
 
 def _piece_directions(pieces: PieceArrays, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -271,21 +285,22 @@ def _piece_directions(pieces: PieceArrays, x: np.ndarray) -> tuple[np.ndarray, n
     return np.einsum("pi,pij->pj", b1 - b0, x[pieces.face]), pieces.face
 
 
-def _orient(lines: list[Polyline], flat: FlatParts, score: np.ndarray) -> FlatParts:
-    """Reverse every polyline whose vote Σ ±score (− for a reversed part) is negative; returns
-    the parts after that. The per-line sums add the parts in walking order, as a plain loop
-    would (``np.bincount`` accumulates in input order); near-ties are re-summed in Python."""
-    if not lines:
-        return flat
+def _orient(lines: Chains, score: np.ndarray) -> Chains:
+    """The lines with every polyline reversed whose vote Σ ±score (− for a reversed part) is
+    negative. The per-line sums add the parts in walking order, as a plain loop would
+    (``np.bincount`` accumulates in input order); near-ties are re-summed in Python."""
+    if not len(lines):
+        return lines
+    flat = lines.flat
     terms = np.where(flat.rev, -score[flat.piece], score[flat.piece])
     total = np.bincount(flat.line, weights=terms, minlength=len(lines))
     size = np.bincount(flat.line, weights=np.abs(terms), minlength=len(lines))
+    begin = np.cumsum(flat.counts) - flat.counts
     for li in np.flatnonzero(np.abs(total) <= SIGN_TIE * size).tolist():
-        total[li] = sum(-score[p] if r else score[p] for p, r in lines[li].parts)
-    flip = total < 0
-    for li in np.flatnonzero(flip).tolist():
-        lines[li].reverse()
-    return flat.reversed(flip)
+        at = slice(int(begin[li]), int(begin[li] + flat.counts[li]))
+        total[li] = sum(-score[p] if r else score[p] for p, r in
+                        zip(flat.piece[at].tolist(), flat.rev[at].tolist(), strict=True))
+    return lines.reversed(total < 0)
 
 
 def _piece_params(flat: FlatParts, n_pieces: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -311,23 +326,22 @@ def _piece_pairs(pc: PieceArrays, pw: PieceArrays) -> tuple[np.ndarray, np.ndarr
     return pi, ow[np.repeat(lo, cnt) + ramp]
 
 
-def _segment_pair_hits(pc: PieceArrays, pw: PieceArrays, pi: np.ndarray, pj: np.ndarray
-                       ) -> tuple[np.ndarray, ...]:
+def _segment_pair_hits(pc: PieceArrays, pw: PieceArrays, pi: np.ndarray, pj: np.ndarray,
+                       planar: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
     """Intersections of the segments of course piece pi[m] with those of wale piece pj[m]
     (in barycentric coordinates 1 and 2), every segment pair (sa, sb) in row-major order
-    within each piece pair: (pair m, sa, u, sb, v) of each hit, u and v clipped to [0, 1]."""
+    within each piece pair: (pair m, sa, u, sb, v) of each hit, u and v clipped to [0, 1].
+    ``planar``: ``_planar(pc)`` and ``_planar(pw)``, (points, steps to the next point) each."""
     na = pc.counts[pi] - 1
     nb = pw.counts[pj] - 1
     per = na * nb
     m = np.repeat(np.arange(len(pi), dtype=np.int64), per)
     r = np.arange(len(m)) - np.repeat(np.cumsum(per) - per, per)
     sa, sb = r // nb[m], r % nb[m]
-    a0 = pc.bary[pc.start[pi[m]] + sa]
-    a1 = pc.bary[pc.start[pi[m]] + sa + 1]
-    b0 = pw.bary[pw.start[pj[m]] + sb]
-    b1 = pw.bary[pw.start[pj[m]] + sb + 1]
-    r2, q2 = (a1 - a0)[:, 1:], (b1 - b0)[:, 1:]
-    qp = (b0 - a0)[:, 1:]
+    ca, cd, wa, wd = planar
+    ia, ib = pc.start[pi[m]] + sa, pw.start[pj[m]] + sb
+    a0, r2, b0, q2 = ca[ia], cd[ia], wa[ib], wd[ib]
+    qp = b0 - a0
     den = r2[:, 0] * q2[:, 1] - r2[:, 1] * q2[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
         u = (qp[:, 0] * q2[:, 1] - qp[:, 1] * q2[:, 0]) / den
@@ -338,7 +352,15 @@ def _segment_pair_hits(pc: PieceArrays, pw: PieceArrays, pi: np.ndarray, pj: np.
     return m[h], sa[h], np.clip(u[h], 0, 1), sb[h], np.clip(v[h], 0, 1)
 
 
-def _nodes(mesh: Mesh, pc: PieceArrays, pw: PieceArrays, fc: FlatParts, fw: FlatParts,
+def _planar(pieces: PieceArrays) -> tuple[np.ndarray, np.ndarray]:
+    """(barycentric coordinates 1 and 2 of every point (N, 2), the step from each point to
+    the next (N − 1, 2)): the segments' starts and directions, made once per trace, not
+    gathered twice and subtracted per segment pair (the same differences)."""
+    b = np.ascontiguousarray(pieces.bary[:, 1:])
+    return b, b[1:] - b[:-1]
+
+
+def _nodes(x: np.ndarray, pc: PieceArrays, pw: PieceArrays, fc: FlatParts, fw: FlatParts,
            tol: float, grad: np.ndarray) -> dict[str, np.ndarray]:
     """Course ∩ wale points, in the order: hits of two straight pieces (by course piece, then
     wale piece), then the hits involving a curved piece (same order, then by segments).
@@ -353,8 +375,9 @@ def _nodes(mesh: Mesh, pc: PieceArrays, pw: PieceArrays, fc: FlatParts, fw: Flat
     while cuts[-1] < len(pi):
         base = acc[cuts[-1] - 1] if cuts[-1] else 0
         cuts.append(max(cuts[-1] + 1, int(np.searchsorted(acc, base + CHUNK, side="right"))))
-    parts = [_segment_pair_hits(pc, pw, pi[a:b], pj[a:b]) for a, b in zip(cuts[:-1], cuts[1:],
-                                                                          strict=True)]
+    planar = _planar(pc) + _planar(pw)
+    parts = [_segment_pair_hits(pc, pw, pi[a:b], pj[a:b], planar)
+             for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
     offs = np.array(cuts[:-1], dtype=np.int64)
     m = np.concatenate([p[0] + o for p, o in zip(parts, offs, strict=True)]) if parts else \
         np.zeros(0, dtype=np.int64)
@@ -375,7 +398,6 @@ def _nodes(mesh: Mesh, pc: PieceArrays, pw: PieceArrays, fc: FlatParts, fw: Flat
     wd = (pw.bary[pw.start[j] + sb + 1] - pw.bary[pw.start[j] + sb]) \
         * np.where(wrev[j], -1.0, 1.0)[:, None]
     face = pc.face[i]
-    x = mesh.vertices[mesh.faces]
     pos3 = np.einsum("pi,pij->pj", bpt, x[face]) if len(face) else np.zeros((0, 3))
     kept = _merge_close(cpoly[i], wpoly[j], pos3, tol)
     face, wd = face[kept], wd[kept]
@@ -405,28 +427,39 @@ def _merge_close(cpoly: np.ndarray, wpoly: np.ndarray, pos: np.ndarray, tol: flo
     dup = np.zeros(len(ks), dtype=bool)
     dup[1:] = ks[1:] == ks[:-1]
     dup[:-1] |= dup[1:]
+    ids = np.sort(o[dup]).tolist()  # only points sharing their pair of polylines
+    xyz = dict(zip(ids, pos[ids].tolist(), strict=True))
+    lo, hi = tol * (1.0 - CLEAR_MARGIN), tol * (1.0 + CLEAR_MARGIN)
+
+    def close(k: int, q: int) -> bool:
+        # plain floats where the distance is clearly below or above tol (they differ from
+        # np.linalg.norm by a few ulps at most); the norm itself decides the rest
+        d = math.dist(xyz[k], xyz[q])
+        if d < lo or d > hi:
+            return d < lo
+        return bool(np.linalg.norm(pos[k] - pos[q]) < tol)
+
     seen: dict[int, list[int]] = {}
-    for k in np.sort(o[dup]).tolist():  # only points sharing their pair of polylines
-        same = seen.setdefault(int(key[k]), [])
-        if any(np.linalg.norm(pos[k] - pos[q]) < tol for q in same):
+    for k, kk in zip(ids, key[ids].tolist(), strict=True):
+        same = seen.setdefault(kk, [])
+        if any(close(k, q) for q in same):
             keep[k] = False
         else:
             same.append(k)
     return np.flatnonzero(keep)
 
 
-def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
-              lw: list[Polyline]):
+def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: Chains, lw: Chains):
     n = len(nodes["face"])
     g = KnitGraph(nodes["pos"], np.full(n, NONE), np.full(n, NONE), np.full((n, 2), NONE),
                   np.full((n, 2), NONE))
     warnings: list[str] = []
     cpoly, wpoly = nodes["cpoly"], nodes["wpoly"]
     # course rows: consecutive nodes along each course polyline, round a closed one
-    a, b = _consecutive(cpoly, nodes["cpar"], np.array([pl.closed for pl in lc], dtype=bool))
+    a, b = _consecutive(cpoly, nodes["cpar"], lc.closed)
     g.row_out[a], g.row_in[b] = b, a
     # wales: the same along each wale polyline, except where an open wale touches a row
-    closed_w = np.array([pl.closed for pl in lw], dtype=bool)
+    closed_w = lw.closed
     a, b = _consecutive(wpoly, nodes["wpar"], closed_w)
     # split where two consecutive nodes lie on one course polyline and the wale crosses it
     # downward at one of them: the wale only touches that row and turns back, so it gives
@@ -451,13 +484,14 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
     rank[order] = np.arange(n)
     ordl = order.tolist()
     wale_ends: list[tuple[int, int, int, int]] = []
-    for li, pl in enumerate(lw):
-        if pl.closed or lo[li] == hi[li]:
+    for li, (shut, start, end) in enumerate(zip(closed_w.tolist(), lw.start_face.tolist(),
+                                                lw.end_face.tolist(), strict=True)):
+        if shut or lo[li] == hi[li]:
             continue
         cut = [lo[li]] + sorted(int(rank[s]) for s in splits.get(li, [])) + [hi[li]]
         for k in range(len(cut) - 1):
-            born = pl.start_face if k == 0 else TOUCH
-            dies = pl.end_face if k == len(cut) - 2 else TOUCH
+            born = start if k == 0 else TOUCH
+            dies = end if k == len(cut) - 2 else TOUCH
             wale_ends.append((ordl[cut[k]], ordl[cut[k + 1] - 1], born, dies))
     if touches:
         warnings.append(f"{plural(touches, 'wale')} touch a row and turn back (split there: the "
@@ -471,6 +505,7 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
         if born != -1:  # wale born at a centre: an increase below ``first``
             todo.append((first, False, born))
     while todo:  # ends with no wale neighbour yet are tried again once others are linked
+        joins = WaleJoins(g)  # (copies taken again: a lowering below changes g)
         gone = set(dropped)
         todo = [t for t in todo if t[0] not in gone]
         stuck: list[int] = []  # decreases with every slot above taken
@@ -478,7 +513,7 @@ def _assemble(mesh: Mesh, nodes: dict[str, np.ndarray], lc: list[Polyline],
         while todo:
             again = []
             for u, up, face in todo:
-                done = join_wale_end(g, u, up)
+                done = joins.join(u, up)
                 if done == 0:
                     again.append((u, up, face))
                 elif done == -1 and up:
@@ -579,63 +614,16 @@ def _consecutive(poly: np.ndarray, par: np.ndarray, closed: np.ndarray
     return np.concatenate([a, la[wrap]]), np.concatenate([b, fi[wrap]])
 
 
-def join_wale_end(g: KnitGraph, u: int, up: bool) -> int:
-    """Link a wale end u to the nearest wale neighbour (above if ``up``, else below) of its
-    row neighbours that has a free slot: 1 if linked, −1 if every one is taken, 0 if there
-    is none at all (u is in the first or last row, where a wale just starts or ends)."""
-    nbr, own = (g.col_out, g.col_in) if up else (g.col_in, g.col_out)
-    near = [v for nb in _row_near(g, u) for v in nbr[nb].tolist() if v != NONE and v != u]
-    # slot 0 fills first, so a free slot 1 means fewer than two links
-    cand = list(dict.fromkeys(v for v in near if own[v, 1] == NONE))
-    if cand and nbr[u, 1] == NONE:
-        v = cand[0] if len(cand) == 1 else _nearest(g.positions, u, cand)
-        if up:
-            link_wale(g, u, v)
-        else:
-            link_wale(g, v, u)
-        return 1
-    return -1 if near else 0
-
-
-def _nearest(pos: np.ndarray, u: int, cand: list[int]) -> int:
-    """The first of the nearest candidates to node u (3-D distance); a near tie is settled
-    by the 1-D norms one by one, as a plain ``min`` would."""
-    d = np.linalg.norm(pos[cand] - pos[u], axis=1)
-    two = np.partition(d, 1)[:2]
-    if two[1] - two[0] > NEAR_TIE * two[1]:
-        return cand[int(np.argmin(d))]
-    return min(cand, key=lambda c: np.linalg.norm(pos[c] - pos[u]))
-
-
-def _row_near(g: KnitGraph, i: int) -> list[int]:
-    """The row neighbours of node i, then the next ones out (when the nearest are taken)."""
-    a, b = int(g.row_in[i]), int(g.row_out[i])
-    near = [n for n in (a, b) if n != NONE]
-    far = [int(g.row_in[a]) if a != NONE else NONE, int(g.row_out[b]) if b != NONE else NONE]
-    return near + [n for n in far if n != NONE and n != i and n not in near]
-
-
 def _where(face: int) -> str:
     return "where it touches a row" if face == TOUCH else f"in face {face}"
-
-
-def link_wale(g: KnitGraph, a: int, b: int) -> None:
-    """A wale edge a -> b in the first free col_out slot of a and col_in slot of b."""
-    sa = 0 if g.col_out[a, 0] == NONE else 1
-    sb = 0 if g.col_in[b, 0] == NONE else 1
-    if g.col_out[a, sa] != NONE or g.col_in[b, sb] != NONE:
-        raise TraceError(f"internal: node {a} or {b} has no free wale slot")
-    g.col_out[a, sa] = b
-    g.col_in[b, sb] = a
 
 
 def order_slots(g: KnitGraph) -> tuple[np.ndarray, np.ndarray]:
     """Put the earlier node along the row in slot 0; returns ``g.row_order()``."""
     order, lengths = g.row_order()
     _, pos = order_places(g.n, order, lengths)
-    for arr in (g.col_out, g.col_in):
-        for i in np.nonzero((arr != NONE).all(axis=1))[0]:
-            a, b = int(arr[i, 0]), int(arr[i, 1])
-            if not earlier_along_row(g, a, b, pos):
-                arr[i] = (b, a)
+    for arr in (g.col_out, g.col_in):  # each swap changes its own pair only: all at once
+        i = np.flatnonzero((arr != NONE).all(axis=1))
+        swap = i[~earlier_along_rows(g, arr[i, 0], arr[i, 1], pos)]
+        arr[swap] = arr[swap][:, ::-1]
     return order, lengths
