@@ -57,8 +57,10 @@ def run_at_ref(ref: str, module_name: str, args: Sequence[str] = (),
     """Run ``benchmarks.<module_name> --json ARGS`` of this checkout on REF's product code.
 
     Returns the rows the benchmark printed (a JSON array on stdout). The interpreter is this
-    one (same installed dependencies); ``sys.path`` starts at the exported tree, so its
-    ``planner``/``drivers``/``simulators``/``station`` shadow the editable install.
+    one (same installed dependencies); ``sys.path`` starts at the exported tree, and
+    ``benchmarks/confine.py`` takes ``planner``/``drivers``/``simulators``/``station`` from that
+    tree alone: a module REF lacks is missing there (``ImportError``), not filled in from this
+    checkout by its editable install.
     """
     with tempfile.TemporaryDirectory(prefix="knit-bench-base-") as tmp:
         tree = export_ref(ref, Path(tmp), root)
@@ -70,7 +72,9 @@ def run_at_ref(ref: str, module_name: str, args: Sequence[str] = (),
                                              env.get("PYTHONPATH", "").split(os.pathsep) if p])
         env["KNIT_BENCH_BASE_REF"] = ref  # a benchmark may say which side it is
         env["KNIT_BENCH_ROOT"] = str(root)  # and measure with this checkout's own code
-        cmd = [sys.executable, "-m", f"benchmarks.{module_name}", "--json", *args]
+        # confine.py: the base's product modules only, none filled in from this checkout
+        cmd = [sys.executable, str(Path(__file__).with_name("confine.py")), str(tree),
+               f"benchmarks.{module_name}", "--json", *args]
         done = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True,
                               timeout=timeout_s)
         if done.returncode != 0:

@@ -41,6 +41,24 @@ def test_the_current_benchmark_runs_on_the_base_product_code(repo: Path) -> None
     assert rows == [{"n": 7, "version": "old"}]
 
 
+def test_a_module_the_base_lacks_is_missing_not_taken_from_this_checkout(repo: Path) -> None:
+    """The editable install of this checkout would answer ``planner.pipeline`` (the fixture's
+    base has only ``planner/__init__.py``); at the base it must be missing."""
+    import importlib.util
+
+    assert importlib.util.find_spec("planner.pipeline") is not None  # here it exists
+    (repo / "benchmarks" / "probe.py").write_text(textwrap.dedent("""\
+        import json
+        try:
+            import planner.pipeline
+            found = planner.pipeline.__file__
+        except ImportError as exc:
+            found = type(exc).__name__
+        print(json.dumps([{"pipeline": found}]))
+    """))
+    assert run_at_ref("HEAD", "probe", root=repo) == [{"pipeline": "ModuleNotFoundError"}]
+
+
 def test_a_bad_ref_is_named(repo: Path) -> None:
     with pytest.raises(BaseRunError, match="no-such-branch"):
         run_at_ref("no-such-branch", "probe", ["1"], root=repo)
