@@ -17,9 +17,12 @@ the bunny's plan within 10 % of the time the issue was filed with.
 
 ``--base REF`` runs the same workload on REF's product code in the same run
 (``benchmarks.base.run_at_ref``) and prints both side by side with ratios; REF without
-``planner.garments`` has no garment rows, REF without ``time`` plans harmonic.
+``planner.garments`` has no garment rows, REF without ``time`` plans harmonic. ``--rounds N``
+lets the two take turns N times and prints the medians (the seconds of one side alone drift
+with the machine's load by 20 % and more between minutes).
 
-Run: ``.venv/bin/python -m benchmarks.real_garments [--repeat 3] [--only bunny] [--base REF]``.
+Run: ``.venv/bin/python -m benchmarks.real_garments [--repeat 3] [--only bunny] [--base REF
+[--rounds 3]]``.
 """
 
 from __future__ import annotations
@@ -141,28 +144,57 @@ def print_table(rows: list[dict]) -> None:
               f"{r['peer_s']:6.2f} {r['plan_less_peer_s']:6.2f}")
 
 
+TIMES = ("plan_s", "peer_s", "plan_less_peer_s")
+
+
+def median_rows(rounds: list[list[dict]]) -> list[dict]:
+    """Each model's row of the first round with the seconds replaced by their median over the
+    rounds (the other figures are the same every round: the plans are deterministic)."""
+    out = []
+    for i, first in enumerate(rounds[0]):
+        row = dict(first)
+        for key in TIMES:
+            got = [r[i][key] for r in rounds if key in r[i]]
+            if got:
+                row[key] = statistics.median(got)
+        out.append(row)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--repeat", type=int, default=1, help="plans per model and round")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="with --base: this checkout and REF taking turns this many times "
+                         "(the medians are printed; load changes hit both alike)")
     ap.add_argument("--only", nargs="*", help="model names (e.g. bunny garment-glove)")
     ap.add_argument("--base", metavar="REF", help="also run REF's code, side by side")
     ap.add_argument("--json", action="store_true", help="print the rows as one JSON array")
     args = ap.parse_args(argv)
-    rows = []
-    for name, path, how in models():
-        if args.only and name not in args.only:
-            continue
-        print(f"planning {name} ...", file=sys.stderr, flush=True)
-        rows.append(measure(name, path, how, args.repeat))
+    chosen = [m for m in models() if not args.only or m[0] in args.only]
+    now_rounds: list[list[dict]] = []
+    base_rounds: list[list[dict]] = []
+    for _ in range(max(1, args.rounds) if args.base else 1):
+        rows = []
+        for name, path, how in chosen:
+            print(f"planning {name} ...", file=sys.stderr, flush=True)
+            rows.append(measure(name, path, how, args.repeat))
+        now_rounds.append(rows)
+        if args.base:
+            from benchmarks.base import run_at_ref
+
+            extra = ["--repeat", str(args.repeat)] + (["--only", *args.only] if args.only
+                                                      else [])
+            base_rounds.append(run_at_ref(args.base, "real_garments", extra))
+    rows = median_rows(now_rounds)
     if args.json:
         print(json.dumps(rows))
         return 0
     print_table(rows)
     if args.base:
-        from benchmarks.base import print_side_by_side, run_at_ref
+        from benchmarks.base import print_side_by_side
 
-        extra = ["--repeat", str(args.repeat)] + (["--only", *args.only] if args.only else [])
-        base_rows = run_at_ref(args.base, "real_garments", extra)
+        base_rows = median_rows(base_rounds)
         print(f"\nat {args.base}:")
         print_table(base_rows)
         print()
