@@ -15,9 +15,9 @@ from __future__ import annotations
 from planner.tolerances import DIVISOR_FLOOR
 
 __all__ = [
-    "ARC_SLACK", "CLEAR_MARGIN", "DIVISOR_FLOOR", "LENGTH_RTOL", "LEVEL_MARGIN", "MATCH_TOL", "MERGE_TOL",
-    "MIN_CLEARANCE", "NEAR_TIE", "PARALLEL_DET", "RESIDUAL_TOL", "SCORE_TIE", "SEGMENT_SLACK",
-    "SIGN_TIE",
+    "ARC_SLACK", "CLEAR_MARGIN", "DIVISOR_FLOOR", "LENGTH_RTOL", "LEVEL_MARGIN", "MATCH_TOL",
+    "MERGE_TOL", "MIN_CLEARANCE", "NEAR_TIE", "PARALLEL_DET", "RESIDUAL_TOL", "SCORE_TIE",
+    "SEGMENT_SLACK", "SIGN_TIE",
 ]
 
 # --- stripe texture (texture.py) ---
