@@ -20,6 +20,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from planner.forest import climb
 from planner.trace.curves import CENTRE, Piece
 from planner.trace.texture import TraceError
 
@@ -153,14 +154,7 @@ def _chains_by_doubling(face: np.ndarray, flat: np.ndarray, across: np.ndarray,
     pred = np.where(across >= 0, across ^ 1, -1)
     pred[2 * first[closed]] = pred[2 * first[closed] + 1] = -1
     ids = np.arange(2 * n_p, dtype=np.int64)
-    jump = np.where(pred >= 0, pred, ids)
-    dist = (pred >= 0).astype(np.int64)
-    while True:
-        twice = jump[jump]
-        if np.array_equal(twice, jump):
-            break
-        dist += dist[jump]
-        jump = twice
+    jump, dist = climb(np.where(pred >= 0, pred, ids), (pred >= 0).astype(np.int64))
     forward = np.flatnonzero(jump == start[comp[ids >> 1]])
     if len(forward) != n_p:
         raise TraceError("internal: the chains do not walk every curve piece once")

@@ -26,6 +26,7 @@ from scipy.sparse.csgraph import breadth_first_order
 
 from planner.dec import d1
 from planner.errors import KnitStationError
+from planner.forest import climb
 from planner.mesh.record import Mesh
 from planner.trace.tolerances import LEVEL_MARGIN, MIN_CLEARANCE, RESIDUAL_TOL
 
@@ -126,16 +127,9 @@ def spanning_tree(mesh: Mesh, root: int = 0) -> SpanningTree:
     tree_e = np.searchsorted(keys, np.minimum(parent, child) * (nv + 1)
                              + np.maximum(parent, child))
     # depth of every vertex: steps to the root, by pointer doubling along the parents
-    jump = np.arange(nv, dtype=np.int64)
-    jump[child] = parent
-    depth = np.zeros(nv, dtype=np.int64)
-    depth[child] = 1
-    while True:
-        twice = jump[jump]
-        if np.array_equal(twice, jump):
-            break
-        depth += depth[jump]
-        jump = twice
+    up = np.arange(nv, dtype=np.int64)
+    up[child] = parent
+    _, depth = climb(up, np.ones(nv, dtype=np.int64))
     d = depth[child]  # non-decreasing: BFS order
     levels = np.searchsorted(d, np.arange(1, int(d[-1]) + 2 if len(d) else 1))
     return SpanningTree(int(root), child, parent, tree_e, np.where(parent < child, 1.0, -1.0),

@@ -22,6 +22,8 @@ import numpy as np
 from rich.text import Text
 from textual.widgets import Static
 
+from planner.forest import climb
+
 STRIPE_STYLES = ["on #3465a4", "on #73d216", "on #cc0000", "on #edd400"]
 ROW_STYLES = ["#729fcf", "#fcaf3e"]
 
@@ -69,12 +71,9 @@ def vertex_phase(n_vertices: int, edges: np.ndarray, sigma: np.ndarray) -> np.nd
             signed = np.asarray(graph[parent, child]).reshape(-1).astype(np.int64)
             up[child] = np.sign(signed) * s[np.abs(signed) - 1]
             anc[child] = parent
-    # pointer doubling: after k rounds up[v] sums the 2^k tree steps above v, so log2(depth)
-    # array passes give every path sum (a Python walk over 100k vertices took seconds)
-    # (up[root] = 0 keeps a vertex whose ancestor is already the root as it is)
-    while not np.array_equal(anc[anc], anc):
-        up, anc = up + up[anc], anc[anc]
-    return up
+    # pointer doubling (planner.forest): log2(depth) array passes give every path sum (a
+    # Python walk over 100k vertices took seconds)
+    return climb(anc, up)[1]
 
 
 def stripe_raster(vertices: np.ndarray, faces: np.ndarray, band: np.ndarray, width: int,
