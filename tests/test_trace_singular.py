@@ -102,15 +102,22 @@ def test_wale_pair_makes_one_increase_and_one_decrease():
     assert lengths == [31, 32]  # one more column between the pair
 
 
-def test_precomputed_wale_levels_give_the_same_graph_and_must_match():
-    from planner.trace import TraceError, wale_levels
-
+def jittered_tube_with_two_faces():
+    """A jittered 20 × 30 tube, its harmonic time and guidance forms, and two faces a (low,
+    +x side) and b (higher, −x side) to place a singular pair on."""
     mesh = cylinder(rings=20, around=30, radius=1, height=2, jitter=0.3, seed=4)
     h = harmonic_time(mesh, [0], [1])
     oc, ow = guidance_forms(mesh, h)
     c = mesh.vertices[mesh.faces].mean(axis=1)
     a = int(np.argmin((c[:, 2] - 0.7) ** 2 + c[:, 1] ** 2 + (c[:, 0] - 1) ** 2))
     b = int(np.argmin((c[:, 2] - 1.4) ** 2 + c[:, 1] ** 2 + (c[:, 0] + 1) ** 2))
+    return mesh, h, oc, ow, a, b
+
+
+def test_precomputed_wale_levels_give_the_same_graph_and_must_match():
+    from planner.trace import TraceError, wale_levels
+
+    mesh, h, oc, ow, a, b = jittered_tube_with_two_faces()
     cset = ConstraintSet((FaceIndex(a, 1, "wale"), FaceIndex(b, -1, "wale")))
     s1 = solve_s1(mesh, oc, ow, cset, 0.25, 0.22)
     levels = wale_levels(mesh, s1.wale.sigma, 0.22, h)
@@ -130,12 +137,7 @@ def test_a_prepared_mesh_gives_the_same_trace_and_must_match():
     from planner.trace import TraceError, wale_levels
     from planner.trace.prepared import prepare_mesh
 
-    mesh = cylinder(rings=20, around=30, radius=1, height=2, jitter=0.3, seed=4)
-    h = harmonic_time(mesh, [0], [1])
-    oc, ow = guidance_forms(mesh, h)
-    c = mesh.vertices[mesh.faces].mean(axis=1)
-    a = int(np.argmin((c[:, 2] - 0.7) ** 2 + c[:, 1] ** 2 + (c[:, 0] - 1) ** 2))
-    b = int(np.argmin((c[:, 2] - 1.4) ** 2 + c[:, 1] ** 2 + (c[:, 0] + 1) ** 2))
+    mesh, h, oc, ow, a, b = jittered_tube_with_two_faces()
     cset = ConstraintSet((FaceIndex(a, 1, "course"), FaceIndex(b, -1, "course"),
                           FaceIndex(b, 1, "wale"), FaceIndex(a, -1, "wale")))
     s1 = solve_s1(mesh, oc, ow, cset, 0.25, 0.22)

@@ -34,19 +34,26 @@ def test_mitten_wales_within_ten_percent_with_the_distance_time():
                                                                   st.wale.within)
 
 
+def plan_garment_cli(name: str, tmp_path, capsys, *extra: str):
+    """``garment NAME --json`` then ``plan`` with the arguments it printed (S2, no pictures,
+    ``extra`` added), as an operator runs them; (output folder, its report.json)."""
+    obj = tmp_path / f"{name}.obj"
+    assert main(["garment", name, "--out", str(obj), "--json"]) == 0
+    a = json.loads(capsys.readouterr().out)
+    ends = (["--end", ",".join(map(str, a["end"]))] if a["end"]
+            else ["--end-vertex", ",".join(map(str, a["end_vertices"]))])
+    out = tmp_path / "plan"
+    assert main(["plan", str(obj), "--start", ",".join(map(str, a["start"])), *ends,
+                 "--course-height", str(a["course_height"]),
+                 "--wale-width", str(a["wale_width"]), "--strategy", "s2", "--no-render",
+                 *extra, "--out", str(out)]) == 0
+    return out, json.loads((out / "report.json").read_text())
+
+
 @pytest.mark.slow
 def test_sweater_plan_with_distance_time_meets_both_shares(tmp_path, capsys):
     """Through the CLI as an operator runs it: garment → plan --time distance → check."""
-    obj = tmp_path / "sweater.obj"
-    assert main(["garment", "sweater", "--out", str(obj), "--json"]) == 0
-    a = json.loads(capsys.readouterr().out)
-    out = tmp_path / "plan"
-    assert main(["plan", str(obj), "--start", ",".join(map(str, a["start"])),
-                 "--end", ",".join(map(str, a["end"])),
-                 "--course-height", str(a["course_height"]),
-                 "--wale-width", str(a["wale_width"]), "--strategy", "s2", "--time", "distance",
-                 "--no-render", "--out", str(out)]) == 0
-    report = json.loads((out / "report.json").read_text())
+    out, report = plan_garment_cli("sweater", tmp_path, capsys, "--time", "distance")
     es = report["extra"]["edge_stats"]
     assert es["wale"]["within_10pct"] >= 0.90 and es["course"]["within_10pct"] >= 0.90
     assert report["params"]["time"] == "distance"
@@ -92,16 +99,7 @@ def test_plan_without_time_is_auto_and_writes_what_auto_measured(tmp_path, capsy
     """``plan`` with no ``--time`` (the operator's default) on the mitten: auto, the distance
     plan kept, and the knit graph it writes has the shares auto measured (its trace and
     relaxation are the ones written, not made again)."""
-    obj = tmp_path / "mitten.obj"
-    assert main(["garment", "mitten", "--out", str(obj), "--json"]) == 0
-    a = json.loads(capsys.readouterr().out)
-    out = tmp_path / "plan"
-    assert main(["plan", str(obj), "--start", ",".join(map(str, a["start"])),
-                 "--end-vertex", ",".join(map(str, a["end_vertices"])),
-                 "--course-height", str(a["course_height"]),
-                 "--wale-width", str(a["wale_width"]), "--strategy", "s2", "--no-render",
-                 "--no-verify", "--out", str(out)]) == 0
-    report = json.loads((out / "report.json").read_text())
+    out, report = plan_garment_cli("mitten", tmp_path, capsys, "--no-verify")
     assert report["params"]["time"] == "auto"
     auto = report["extra"]["time_auto"]
     assert auto["chosen"] == "distance" and [t["time"] for t in auto["tried"]] == [
