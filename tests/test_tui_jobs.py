@@ -103,7 +103,12 @@ async def test_the_detail_view_of_a_planned_job_shows_its_previews(tmp_path):
         assert "▲ start" in text_of(screen.query_one("#stripes"))
         graph = text_of(screen.query_one("#graph"))
         assert "▲ start row" in graph and "stitches" in graph
-        assert "courses" in text_of(screen.query_one("#figures"))
+        figures = text_of(screen.query_one("#figures"))
+        assert "courses" in figures
+        # what the plan report says of the fabric (station.tui.report_lines), no raw dicts
+        assert "even stitches" in figures and "time function  " in figures and "(auto: " in figures
+        assert "knit check     knittable" in figures and "peer check     peer accepts" in figures
+        assert "histogram" not in figures and "{" not in figures
 
 
 async def test_done_and_fault_ring_raise_a_banner_and_run_the_hook(tmp_path, mesh):

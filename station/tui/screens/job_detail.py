@@ -25,6 +25,7 @@ from planner.params import PlanParams
 from station.jobs import Job
 from station.jobs.state import RETRYABLE
 from station.queue import JobQueue
+from station.tui.report_lines import report_lines
 from station.tui.screens.base import StationScreen, station_footer
 from station.tui.screens.job_actions import edit_job, retry_job
 from station.tui.snapshot import Snapshot
@@ -48,19 +49,17 @@ def params_lines(p: PlanParams) -> list[str]:
 
 
 def figures_lines(job: Job, folder: Path) -> list[str]:
-    """The job's figures (worker stats) and the plan report's edge statistics."""
+    """The job's figures (worker stats) and what the plan report says of the fabric
+    (``station.tui.report_lines``)."""
     out = [f"{k:<14} {v:.2f}" if isinstance(v, float) else f"{k:<14} {v}"
            for k, v in sorted(job.stats.items())]
     report = folder / job.artefacts.get("report", "report.json")
     if report.is_file():
         try:
-            extra = json.loads(report.read_text()).get("extra", {})
+            data = json.loads(report.read_text())
         except (OSError, ValueError):
-            extra = {}
-        stats = extra.get("edge_stats") or {}
-        for k in sorted(stats):
-            v = stats[k]
-            out.append(f"{k:<14} {v:.3f}" if isinstance(v, float) else f"{k:<14} {v}")
+            data = {}
+        out += report_lines(data if isinstance(data, dict) else {})
     return out or ["no figures yet (the job is not planned)"]
 
 
