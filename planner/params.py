@@ -20,7 +20,8 @@ PAIR_SOURCES = ("s2", "knoppel")  # where --auto-pair takes its singular triangl
 TIME_FUNCTIONS = ("harmonic", "distance", "auto")
 AUTO_TIME_SHARE = 0.9
 # auto by default: even stitches on every mesh (issue 11); it costs a second solve only where
-# the harmonic plan is uneven (the bunny), elsewhere the evenness measurement (~0.1 s)
+# the harmonic plan is uneven (the bunny); elsewhere only the edge statistics, since the trace
+# and relaxation it measures are the ones the plan writes
 DEFAULT_TIME = "auto"
 
 

@@ -13,7 +13,15 @@
   positions, ``extra.edge_stats_level_set`` of the raw traced ones, ``extra.relax`` the moves
   in units of P_w), and ``program.k`` (``planner.schedule``) when the graph is knittable and
   the program passes the virtual-bed check and the fidelity proof (stage ``verify``,
-  ``report.json`` ``extra.verify``; ``knit=False`` stops after the forms).
+  ``report.json`` ``extra.verify``), then the peer check where its packages are installed
+  (``extra.peer_check``; ``verify=False`` skips all three); ``knit=False`` stops after the
+  forms.
+
+Time function ``params.time`` (``planner.timefunction``): ``harmonic``, ``distance``, or
+``auto`` (the default, ``planner.params.DEFAULT_TIME``): the harmonic plan is traced, relaxed
+and measured, and where a share within 10 % is below ``AUTO_TIME_SHARE`` the distance plan
+too; the more even is kept (``extra.time_auto``) and its trace and relaxation are the ones
+written. Under ``auto`` even ``knit=False`` traces, to choose.
 
 Solve: S1 (``planner.solve``) with the file's singular faces; S1 with ``auto_pair``
 (``planner.s2.autopair.auto_pair_s1``: singular faces from S2 or Knöppel, paired on the Reeb

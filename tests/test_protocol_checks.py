@@ -49,16 +49,16 @@ class Structural:  # matches without deriving
         self.size = 2
 
     def grow(self) -> None:
-        pass
+        self.size += 1
 
 
 class StructuralBlocked(Structural):  # a blocked method: not an instance
     grow = None  # type: ignore[assignment]
 
 
-class Missing:
+class Missing:  # has the method but no ``size``: not an instance
     def grow(self) -> None:
-        pass
+        self.size = 0
 
 
 OBJECTS = [Nominal(), NominalBlocked(), Structural(), StructuralBlocked(), Missing(), 3, None]

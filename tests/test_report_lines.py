@@ -52,3 +52,20 @@ def test_an_older_report_shows_what_it_has_and_guesses_nothing():
     assert report_lines(old) == ["even stitches  50.0 % of edges within 10 % (course -, "
                                  "wale -)"]
     assert report_lines({"params": {"time": "distance"}}) == ["time function  distance"]
+
+
+@pytest.mark.parametrize("report, want", [
+    ({"extra": []}, []),
+    ({"extra": {"edge_stats": [1, 2]}}, []),
+    ({"extra": {"time_auto": {"chosen": "distance", "tried": 3}}}, ["time function  distance"]),
+    ({"extra": {"check": {"ok": "yes", "helices": 2}}},
+     ["knit check     NOT knittable, 0 helices, 0 dead ends"]),
+    ({"extra": {"edge_stats": {"within_10pct": "x", "course": 5}}},
+     ["even stitches  - of edges within 10 % (course -, wale -)"]),
+    ({"params": [], "skipped": "no"}, []),
+    ({"extra": {"time_auto": {"chosen": 7, "tried": [None]}}}, []),
+])
+def test_a_foreign_report_shows_what_is_sound_and_never_raises(report, want):
+    """A hand-edited or foreign report.json: wrong kinds count as missing (the detail view
+    must open whatever the file holds)."""
+    assert report_lines(report) == want

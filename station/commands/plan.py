@@ -116,7 +116,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="skip the virtual-bed check, the fidelity proof and the peer check of "
                              "program.k")
     parser.add_argument("--forms-only", action="store_true",
-                        help="stop after the stripe forms (no tracing or scheduling)")
+                        help="stop after the stripe forms (no scheduling; with --time auto, the "
+                             "default, the candidates are still traced to choose between them)")
     parser.add_argument("--s1-deadline", type=positive, default=10.0, metavar="SECONDS",
                         help="seconds of S1 integer search per form (default 10); past it the "
                              "best point found is used and reported as not proven optimal, with "
